@@ -1,0 +1,155 @@
+"""``hover-design``: derive, tabulate, check and emit the controllers of the 3 DOF Hover.
+
+Commands
+--------
+``derive [--latex]``
+    Every derived result, labelled with the paper's equation number.
+``gains [--config F] [--variant V] [--axis A] [--format table|json|latex]``
+    Gain tables for every controller variant and axis, from a parameter set.
+``polynomials [--config F] [--variant istr|mrac_of]``
+    R, S, T, A_m, B_m and H as polynomials in q (STR) or s (output-feedback MRAC).
+``errata [--config F] [--format table|json]``
+    Each discrepancy of the paper, computed live from ``derive``.
+``generate [--check]``
+    Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files).
+
+Exit codes: 0 success, 1 check failed, 2 bad usage or bad configuration (one line per problem
+on stderr, never a traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+__all__ = ["main", "main_entry", "build_parser"]
+
+VARIANTS = ("proportional", "istr", "mrac_fsf", "mrac_of", "mrac_dr")
+AXES = ("pitch", "roll", "yaw")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``hover-design`` (one sub-parser per command)."""
+    parser = argparse.ArgumentParser(
+        prog="hover-design",
+        description="Derive, design and emit adaptive controllers for the Quanser 3 DOF Hover.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("derive", help="print every derived result, labelled with its equation number")
+    p.add_argument("--latex", action="store_true", help="print LaTeX instead of text")
+
+    def add_config(sp):
+        sp.add_argument("--config", metavar="FILE", help="parameter set (TOML); default: the paper's")
+
+    p = sub.add_parser("gains", help="gain tables for every controller variant and axis")
+    add_config(p)
+    p.add_argument("--variant", choices=VARIANTS, help="only this controller variant")
+    p.add_argument("--axis", choices=AXES, help="only this axis")
+    p.add_argument("--format", choices=("table", "json", "latex"), default="table")
+
+    p = sub.add_parser("polynomials", help="controller and model polynomials (q for STR, s for MRAC OF)")
+    add_config(p)
+    p.add_argument("--variant", choices=("istr", "mrac_of"), help="only this variant")
+    p.add_argument("--axis", choices=AXES, help="only this axis")
+
+    p = sub.add_parser("errata", help="the paper's discrepancies, computed live")
+    add_config(p)
+    p.add_argument("--format", choices=("table", "json"), default="table")
+
+    p = sub.add_parser("generate", help="write generated/ from the derivations")
+    p.add_argument("--check", action="store_true", help="do not write; exit 1 if generated/ is stale")
+    p.add_argument("--out", metavar="DIR", help="target directory (default: the generated package)")
+    return parser
+
+
+def _load(config):
+    from design.parameters import load_parameters
+
+    return load_parameters(config)
+
+
+def _cmd_derive(args) -> int:
+    from design.derivations import render_derivations
+
+    print(render_derivations(latex=args.latex))
+    return 0
+
+
+def _cmd_gains(args) -> int:
+    from design.gains import design_all, render_gains
+
+    tables = design_all(_load(args.config))
+    print(render_gains(tables, variant=args.variant, axis=args.axis, fmt=args.format))
+    return 0
+
+
+def _cmd_polynomials(args) -> int:
+    from design.gains import design_all, render_polynomials
+
+    tables = design_all(_load(args.config))
+    print(render_polynomials(tables, variant=args.variant, axis=args.axis))
+    return 0
+
+
+def _cmd_errata(args) -> int:
+    from design.errata import compute_errata, render_errata
+
+    print(render_errata(compute_errata(_load(args.config)), fmt=args.format))
+    return 0
+
+
+def _cmd_generate(args) -> int:
+    from design.codegen import check_generated, write_generated
+
+    if args.check:
+        stale = check_generated(out=args.out)
+        if stale:
+            for name in stale:
+                print(f"stale: {name}", file=sys.stderr)
+            print("generated/ is out of date: run `hover-design generate`", file=sys.stderr)
+            return 1
+        print("generated/ is up to date")
+        return 0
+    for path in write_generated(out=args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+_COMMANDS = {
+    "derive": _cmd_derive,
+    "gains": _cmd_gains,
+    "polynomials": _cmd_polynomials,
+    "errata": _cmd_errata,
+    "generate": _cmd_generate,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hover-design`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    from design.parameters import ConfigError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+    except SystemExit as exc:  # argparse: --help (0) or usage error (2)
+        return int(exc.code or 0)
+    try:
+        return _COMMANDS[args.command](args)
+    except ConfigError as exc:
+        for line in exc.problems:
+            print(f"hover-design: {line}", file=sys.stderr)
+        return 2
+    except (ValueError, TypeError) as exc:
+        print(f"hover-design: {exc}", file=sys.stderr)
+        return 2
+
+
+def main_entry() -> None:
+    """Console-script entry point."""
+    try:
+        code = main()
+    except BrokenPipeError:  # e.g. `hover-design derive | head`
+        code = 0
+    sys.exit(code)

@@ -1,0 +1,885 @@
+"""Sampled-data closed-loop simulation: continuous plant, sampled controller, zero-order hold.
+
+The engine composes a continuous-time :class:`Plant` ``x' = f(x, u, d)`` (paper Eq. 7-9: the
+rigid body or one of its linearizations) with a pure sampled :class:`Controller` step
+``(z[k+1], u[k], log[k]) = g(z[k], meas[k], r[k])`` (the discrete laws of Section IV, run at the
+rates of Section V) into one CasADi function per control period, then iterates that function with
+``Function.mapaccum`` over chunks of a few thousand plant steps.  No Python loop runs per time
+step.
+
+Timing convention (one control period of ``M = controller.dt / plant_dt`` plant steps)
+-------------------------------------------------------------------------------------
+At the start ``t_k`` of the period the controller samples ``meas = measure(x(t_k), v(t_k))`` and
+the reference ``r(t_k)`` (first sub-step of the period), updates its state and returns ``u_k``,
+which is held constant (zero-order hold) over ``[t_k, t_k + M plant_dt)``.  The plant is advanced
+by ``M`` fixed steps of the classical fourth-order Runge-Kutta method (:func:`rk4_step`, each step
+split into ``n_sub`` sub-steps), the disturbance ``d`` being held over each plant step at its
+value at the start of that step.  There is no computational delay: ``u_k`` acts from ``t_k``.
+
+Every array of a :class:`Trajectory` has one row per plant sample ``t_i = i plant_dt``,
+``i = 0..N``, and row ``i`` is consistent in time:
+
+* ``x[i]``   plant state at ``t_i`` (row 0 is the initial condition ``x0``),
+* ``u[i]``   input held on ``[t_i, t_{i+1})`` (right-continuous ZOH; draw with ``steps-post``),
+* ``log[i]`` the controller's log vector of the period that contains ``t_i`` (held),
+* ``reference[i]``, ``disturbance[i]`` the input sequences at ``t_i``.
+
+Units are those of the plant and controller (SI, radians inside; the paper's figures show
+degrees: convert when plotting, see :mod:`sim.figures`).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import casadi as ca
+import numpy as np
+
+__all__ = [
+    "AXES",
+    "DEFAULT_CHUNK_STEPS",
+    "DEFAULT_LIMITS",
+    "DivergenceError",
+    "Plant",
+    "Controller",
+    "ClosedLoop",
+    "Trajectory",
+    "rk4_step",
+    "rk4_function",
+    "build_closed_loop",
+    "simulate",
+    "signal_axis",
+]
+
+#: Axis names (same as ``derive.symbols.AXES``; repeated here because ``sim`` never imports
+#: ``derive``).  Paper naming: phi = pitch (I_x), theta = roll (I_y), psi = yaw (I_z).
+AXES = ("pitch", "roll", "yaw")
+
+#: Plant steps per ``mapaccum`` chunk when ``chunk_periods`` is not given.  Building a
+#: ``mapaccum`` of N iterations costs super-linearly in N (about 0.02 s for 2000, 3.5 s for
+#: 100 000 on the development machine), evaluation cost is linear: chunks of a few thousand
+#: steps keep both small.
+DEFAULT_CHUNK_STEPS = 2000
+
+#: Divergence bounds applied unless overridden (keys: group ``'x'``/``'u'``/``'log'``, a signal
+#: name, or a dotted prefix such as ``'pitch'`` for ``'pitch.theta1'``).  Non-finite values are
+#: always divergence.
+DEFAULT_LIMITS: Mapping[str, float] = {"x": 1e6, "u": 1e9}
+
+#: Above this many plant steps per control period the period function is built in MX around an
+#: inner ``mapaccum`` of the plant step (instead of unrolling every step in SX).
+_UNROLL_MAX = 32
+
+# Paper symbol names (derive/symbols.py) -> axis.
+_NAME_AXIS = {
+    "phi": "pitch", "phi_dot": "pitch", "tau_x": "pitch", "tau_wx": "pitch",
+    "theta": "roll", "theta_dot": "roll", "tau_y": "roll", "tau_wy": "roll",
+    "psi": "yaw", "psi_dot": "yaw", "tau_z": "yaw", "tau_wz": "yaw",
+}
+
+
+# --------------------------------------------------------------------------------------------
+# errors and small validators
+# --------------------------------------------------------------------------------------------
+
+class DivergenceError(RuntimeError):
+    """The simulation left its admissible region (non-finite value or a bound exceeded).
+
+    Attributes
+    ----------
+    time : float
+        First sample time (s) at which an offending value appears.
+    signal : str
+        Name of the offending signal (plant state, input or controller log entry).
+    axis : str or None
+        Axis of that signal ('pitch', 'roll', 'yaw') when known (see :func:`signal_axis`).
+    value : float
+        The offending value (may be ``inf`` or ``nan``).
+    limit : float
+        The bound that applied (``inf`` when only finiteness was required).
+    group : str or None
+        ``'x'`` (plant state), ``'u'`` (input) or ``'log'`` (controller log).
+    """
+
+    def __init__(self, *, time, signal, axis, value, limit=math.inf, group=None):
+        self.time = float(time)
+        self.signal = str(signal)
+        self.axis = axis
+        self.value = float(value)
+        self.limit = float(limit)
+        self.group = group
+        where = f" on axis '{axis}'" if axis else ""
+        bound = f"limit {self.limit:.3g}" if math.isfinite(self.limit) else "non-finite"
+        super().__init__(
+            f"simulation diverged at t = {self.time:.3f} s: signal '{self.signal}'{where} = "
+            f"{self.value:.6g} ({bound})"
+        )
+
+    def __reduce__(self):
+        return (_rebuild_divergence, (self.time, self.signal, self.axis, self.value,
+                                      self.limit, self.group))
+
+
+def _rebuild_divergence(time, signal, axis, value, limit, group):
+    return DivergenceError(time=time, signal=signal, axis=axis, value=value, limit=limit,
+                           group=group)
+
+
+def _real(name: str, value, *, positive=False, finite=True) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
+    v = float(value)
+    if math.isnan(v) or (finite and not math.isfinite(v)):
+        raise ValueError(f"{name}: must be finite, got {value!r}")
+    if positive and not v > 0:
+        raise ValueError(f"{name}: must be > 0, got {value!r}")
+    return v
+
+
+def _int(name: str, value, *, minimum=1) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}: expected an integer, got {type(value).__name__}")
+    if value < minimum:
+        raise ValueError(f"{name}: must be >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _names(name: str, value, size: int | None = None) -> tuple[str, ...]:
+    if isinstance(value, str) or not isinstance(value, (tuple, list)):
+        raise TypeError(f"{name}: expected a tuple of str, got {type(value).__name__}")
+    out = tuple(value)
+    for item in out:
+        if not isinstance(item, str) or not item:
+            raise TypeError(f"{name}: expected non-empty str entries, got {item!r}")
+    if len(set(out)) != len(out):
+        dup = sorted({n for n in out if out.count(n) > 1})
+        raise ValueError(f"{name}: names must be unique, duplicated {dup}")
+    if size is not None and len(out) != size:
+        raise ValueError(f"{name}: expected {size} names, got {len(out)}")
+    return out
+
+
+def _check_function(name: str, fn, n_in: int, n_out: int) -> None:
+    if not isinstance(fn, ca.Function):
+        raise TypeError(f"{name}: expected a casadi.Function, got {type(fn).__name__}")
+    if fn.n_in() != n_in or fn.n_out() != n_out:
+        raise ValueError(f"{name}: expected {n_in} inputs and {n_out} outputs, got "
+                         f"{fn.n_in()} and {fn.n_out()}")
+    for i in range(n_in):
+        if fn.size2_in(i) != 1 and fn.numel_in(i) != 0:
+            raise ValueError(f"{name}: input {i} must be a column vector, got shape "
+                             f"{fn.size_in(i)}")
+    for i in range(n_out):
+        if fn.size2_out(i) != 1 and fn.numel_out(i) != 0:
+            raise ValueError(f"{name}: output {i} must be a column vector, got shape "
+                             f"{fn.size_out(i)}")
+
+
+def _axes_tuple(name: str, value, size: int):
+    if value is None:
+        return None
+    out = tuple(value)
+    if len(out) != size:
+        raise ValueError(f"{name}: expected {size} entries, got {len(out)}")
+    for a in out:
+        if a is not None and not isinstance(a, str):
+            raise TypeError(f"{name}: entries must be str or None, got {a!r}")
+    return out
+
+
+def signal_axis(name: str) -> str | None:
+    """Axis of a signal name, or ``None``.
+
+    Rules, in order: a dotted name whose prefix is an axis (``'pitch.theta1'`` -> ``'pitch'``);
+    a paper symbol (``phi``, ``phi_dot``, ``tau_x``, ``tau_wx`` -> ``'pitch'``; ``theta``,
+    ``tau_y`` ... -> ``'roll'``; ``psi``, ``tau_z`` ... -> ``'yaw'``); a name containing an axis
+    word as a ``_``/``.``-separated token (``'pitch_rate'`` -> ``'pitch'``).
+    """
+    if "." in name:
+        prefix = name.split(".", 1)[0]
+        if prefix in AXES:
+            return prefix
+    if name in _NAME_AXIS:
+        return _NAME_AXIS[name]
+    tokens = name.replace(".", "_").split("_")
+    for axis in AXES:
+        if axis in tokens:
+            return axis
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# plant, controller, RK4
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """Continuous-time plant ``x' = f(x, u, d)``.
+
+    Parameters
+    ----------
+    name : str
+    rhs : casadi.Function
+        ``(x[nx], u[nu], d[nd]) -> xdot[nx]`` (three column-vector inputs, one output; ``nd``
+        may be 0).  For the hover: Eq. 6-7 (nonlinear) or Eq. 10 (linear), state order
+        ``[phi, phi_dot, theta, theta_dot, psi, psi_dot]``, inputs ``tau_x, tau_y, tau_z``
+        (N m), disturbances ``tau_wx, tau_wy, tau_wz`` (N m).
+    state_names, input_names, disturbance_names : tuple of str
+        One unique name per entry of ``x``, ``u``, ``d``.
+    state_axes, input_axes : tuple of (str or None), optional
+        Axis of each state / input for error messages; default from :func:`signal_axis`.
+    """
+
+    name: str
+    rhs: ca.Function
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    disturbance_names: tuple[str, ...] = ()
+    state_axes: tuple[str | None, ...] | None = None
+    input_axes: tuple[str | None, ...] | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.name, str):
+            raise TypeError(f"name: expected str, got {type(self.name).__name__}")
+        _check_function("rhs", self.rhs, 3, 1)
+        nx, nu, nd = (self.rhs.numel_in(i) for i in range(3))
+        object.__setattr__(self, "state_names", _names("state_names", self.state_names, nx))
+        object.__setattr__(self, "input_names", _names("input_names", self.input_names, nu))
+        object.__setattr__(self, "disturbance_names",
+                           _names("disturbance_names", self.disturbance_names, nd))
+        if self.rhs.numel_out(0) != nx:
+            raise ValueError(f"rhs: output has {self.rhs.numel_out(0)} entries, expected "
+                             f"nx = {nx}")
+        object.__setattr__(self, "state_axes", _axes_tuple("state_axes", self.state_axes, nx))
+        object.__setattr__(self, "input_axes", _axes_tuple("input_axes", self.input_axes, nu))
+
+    @property
+    def nx(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def nu(self) -> int:
+        return len(self.input_names)
+
+    @property
+    def nd(self) -> int:
+        return len(self.disturbance_names)
+
+
+@dataclass(frozen=True, eq=False)
+class Controller:
+    """Pure sampled controller step ``(z, meas, ref) -> (z_next, u, log)``.
+
+    Parameters
+    ----------
+    name : str
+    step : casadi.Function
+        ``(z[nz], meas[nm], ref[nr]) -> (z_next[nz], u[nu], log[nl])``; called once per control
+        period ``dt`` at its start (see the module docstring for the timing).  ``u`` is applied
+        immediately and held (ZOH) until the next call.
+    z0 : array_like, shape (nz,)
+        Initial controller state (stored as a read-only float array).
+    dt : float
+        Control period (s), e.g. 0.5e-3 for the 2 kHz MRAC, 0.5 for the STR.
+    state_names : tuple of str
+        Names of the ``nz`` controller states.
+    log_names : tuple of str
+        Names of the ``nl`` log entries, ``'<axis>.<quantity>'`` by convention (``'pitch.y_m'``,
+        ``'pitch.theta1'``, ``'roll.d_hat'``) so that divergence reports name the axis.
+    measure : casadi.Function or None
+        ``(x[nx], noise[nv]) -> meas[nm]``; default ``meas = x + noise`` (``nv = nm = nx``).
+    reference_names : tuple of str, optional
+        Names of the ``nr`` reference entries (default ``'ref[0]'``, ...).
+    """
+
+    name: str
+    step: ca.Function
+    z0: np.ndarray
+    dt: float
+    state_names: tuple[str, ...]
+    log_names: tuple[str, ...]
+    measure: ca.Function | None = None
+    reference_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        if not isinstance(self.name, str):
+            raise TypeError(f"name: expected str, got {type(self.name).__name__}")
+        _check_function("step", self.step, 3, 3)
+        nz, nm, nr = (self.step.numel_in(i) for i in range(3))
+        if self.step.numel_out(0) != nz:
+            raise ValueError(f"step: z_next has {self.step.numel_out(0)} entries, expected "
+                             f"nz = {nz}")
+        try:
+            z0 = np.array(self.z0, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"z0: expected an array of {nz} numbers") from exc
+        if z0.size != nz:
+            raise ValueError(f"z0: expected {nz} values, got {z0.size}")
+        if not np.all(np.isfinite(z0)):
+            raise ValueError("z0: must be finite")
+        z0.setflags(write=False)
+        object.__setattr__(self, "z0", z0)
+        object.__setattr__(self, "dt", _real("dt", self.dt, positive=True))
+        object.__setattr__(self, "state_names", _names("state_names", self.state_names, nz))
+        object.__setattr__(self, "log_names",
+                           _names("log_names", self.log_names, self.step.numel_out(2)))
+        if self.reference_names in ((), None):
+            ref_names = tuple(f"ref[{i}]" for i in range(nr))
+        else:
+            ref_names = _names("reference_names", self.reference_names, nr)
+        object.__setattr__(self, "reference_names", ref_names)
+        if self.measure is not None:
+            _check_function("measure", self.measure, 2, 1)
+            if self.measure.numel_out(0) != nm:
+                raise ValueError(f"measure: returns {self.measure.numel_out(0)} values, step "
+                                 f"expects meas of size {nm}")
+
+    @property
+    def nz(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def nm(self) -> int:
+        return self.step.numel_in(1)
+
+    @property
+    def nr(self) -> int:
+        return self.step.numel_in(2)
+
+    @property
+    def nu(self) -> int:
+        return self.step.numel_out(1)
+
+    @property
+    def nl(self) -> int:
+        return len(self.log_names)
+
+
+def rk4_step(rhs: ca.Function, x, u, d, dt, *, n_sub: int = 1):
+    """One fixed step of the classical Runge-Kutta method with ``u`` and ``d`` held.
+
+    ``n_sub`` sub-steps of ``h = dt / n_sub``:
+    ``x <- x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` with ``k1 = f(x)``, ``k2 = f(x + h/2 k1)``,
+    ``k3 = f(x + h/2 k2)``, ``k4 = f(x + h k3)`` (local error O(h^5), global O(h^4)).
+
+    Parameters
+    ----------
+    rhs : casadi.Function
+        ``(x, u, d) -> xdot``.
+    x, u, d : casadi SX/MX/DM or array_like
+        Symbolic arguments give a symbolic expression (to build Functions), numeric ones a DM.
+    dt : float
+        Step length (s), > 0.
+    n_sub : int, keyword-only
+        Number of RK4 sub-steps (>= 1).
+    """
+    if not isinstance(rhs, ca.Function):
+        raise TypeError(f"rhs: expected a casadi.Function, got {type(rhs).__name__}")
+    dt = _real("dt", dt, positive=True)
+    n_sub = _int("n_sub", n_sub)
+    h = dt / n_sub
+    for _ in range(n_sub):
+        k1 = rhs(x, u, d)
+        k2 = rhs(x + (h / 2) * k1, u, d)
+        k3 = rhs(x + (h / 2) * k2, u, d)
+        k4 = rhs(x + h * k3, u, d)
+        x = x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def rk4_function(rhs: ca.Function, dt, *, n_sub: int = 1, name: str = "rk4") -> ca.Function:
+    """:func:`rk4_step` as a ``casadi.Function`` ``(x, u, d) -> x_next`` (SX when possible)."""
+    _check_function("rhs", rhs, 3, 1)
+    last = None
+    for sym in (ca.SX, ca.MX):
+        try:
+            x = sym.sym("x", rhs.numel_in(0))
+            u = sym.sym("u", rhs.numel_in(1))
+            d = sym.sym("d", rhs.numel_in(2))
+            x_next = rk4_step(rhs, x, u, d, dt, n_sub=n_sub)
+            return ca.Function(name, [x, u, d], [ca.densify(x_next)], ["x", "u", "d"],
+                               ["x_next"])
+        except (RuntimeError, NotImplementedError) as exc:  # rhs not SX-evaluable
+            last = exc
+    raise last  # pragma: no cover
+
+
+# --------------------------------------------------------------------------------------------
+# closed loop
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """Plant and controller composed into one CasADi function per control period.
+
+    Attributes
+    ----------
+    plant, controller : Plant, Controller
+    plant_dt : float
+        Plant integration step (s); ``controller.dt = steps_per_period * plant_dt``.
+    n_sub : int
+        RK4 sub-steps per plant step.
+    steps_per_period : int
+        ``M``.
+    period_function : casadi.Function
+        ``F(s[nz+nx], w[nw x M]) -> (s_next[nz+nx], y[n_out x M])`` with ``s = [z; x]``
+        (controller state first), ``w`` rows ``[ref (nr); d (nd); noise (nv)]`` and one column
+        per plant step of the period, and ``y`` rows ``[x (before the step); u; log]``.
+    output_names : tuple of str
+        Row names of ``y``: plant states, inputs, controller log entries.
+    input_row_names : tuple of str
+        Row names of ``w``.
+    jit : bool
+        Whether ``period_function`` was compiled with CasADi's JIT.
+    """
+
+    plant: Plant
+    controller: Controller
+    plant_dt: float
+    n_sub: int
+    steps_per_period: int
+    period_function: ca.Function
+    output_names: tuple[str, ...]
+    input_row_names: tuple[str, ...]
+    jit: bool = False
+    _chunks: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    @property
+    def n_state(self) -> int:
+        """Size of the closed-loop state ``s = [z; x]``."""
+        return self.controller.nz + self.plant.nx
+
+    @property
+    def n_noise(self) -> int:
+        m = self.controller.measure
+        return self.plant.nx if m is None else m.numel_in(1)
+
+    @property
+    def n_w(self) -> int:
+        return len(self.input_row_names)
+
+    @property
+    def n_out(self) -> int:
+        return len(self.output_names)
+
+    def chunk_function(self, n_periods: int) -> ca.Function:
+        """``period_function.mapaccum`` over ``n_periods`` periods (built once, cached).
+
+        ``C(s0, W[nw x n_periods M]) -> (S[ns x n_periods], Y[n_out x n_periods M])``.
+        """
+        n_periods = _int("n_periods", n_periods)
+        fn = self._chunks.get(n_periods)
+        if fn is None:
+            fn = self.period_function.mapaccum(f"{self.period_function.name()}_x{n_periods}",
+                                               n_periods)
+            self._chunks[n_periods] = fn
+        return fn
+
+
+def _identifier(text: str) -> str:
+    """A C identifier derived from ``text`` (CasADi function names end up in generated code)."""
+    out = re.sub(r"[^0-9A-Za-z_]", "_", text)
+    return out if out[:1].isalpha() else f"f_{out}"
+
+
+def _jit_options() -> dict:
+    import tempfile
+    return {"jit": True, "compiler": "shell", "jit_temp_suffix": True,
+            "jit_options": {"flags": ["-O2"], "directory": tempfile.gettempdir(),
+                            "verbose": False}}
+
+
+def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: int = 1,
+                      jit: bool = False) -> ClosedLoop:
+    """Compose ``plant`` and ``controller`` into a :class:`ClosedLoop`.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+        ``controller.step``'s ``u`` must have ``plant.nu`` entries; without ``measure`` the
+        controller must measure the full state (``nm = plant.nx``).
+    plant_dt : float, keyword-only
+        Plant integration step (s); ``controller.dt / plant_dt`` must be a positive integer
+        ``M`` (relative tolerance 1e-9).  ``M = 1``: MRAC at 2 kHz; STR: ``dt = 0.5``,
+        ``plant_dt = 1e-3`` -> ``M = 500`` (intersample ripple visible).
+    n_sub : int, keyword-only
+        RK4 sub-steps per plant step.
+    jit : bool, keyword-only
+        Compile the period function with CasADi's JIT (shell compiler, needs a C compiler).
+
+    Raises
+    ------
+    ValueError
+        ``plant_dt: ...`` when ``controller.dt / plant_dt`` is not an integer; size mismatches.
+    """
+    if not isinstance(plant, Plant):
+        raise TypeError(f"plant: expected a Plant, got {type(plant).__name__}")
+    if not isinstance(controller, Controller):
+        raise TypeError(f"controller: expected a Controller, got {type(controller).__name__}")
+    plant_dt = _real("plant_dt", plant_dt, positive=True)
+    n_sub = _int("n_sub", n_sub)
+    ratio = controller.dt / plant_dt
+    M = int(round(ratio))
+    if M < 1 or abs(ratio - M) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"plant_dt: controller.dt / plant_dt must be a positive integer, got "
+                         f"{controller.dt!r} / {plant_dt!r} = {ratio!r}")
+    nx, nu, nd = plant.nx, plant.nu, plant.nd
+    nz, nm, nr, nl = controller.nz, controller.nm, controller.nr, controller.nl
+    if controller.nu != nu:
+        raise ValueError(f"controller: step returns u with {controller.nu} entries, plant "
+                         f"'{plant.name}' has {nu} inputs")
+    if controller.measure is None:
+        if nm != nx:
+            raise ValueError(f"controller: measures {nm} values but the plant has {nx} states; "
+                             f"give controller.measure")
+        nv = nx
+    else:
+        if controller.measure.numel_in(0) != nx:
+            raise ValueError(f"controller: measure expects x of size "
+                             f"{controller.measure.numel_in(0)}, plant has {nx} states")
+        nv = controller.measure.numel_in(1)
+    output_names = plant.state_names + plant.input_names + controller.log_names
+    if len(set(output_names)) != len(output_names):
+        dup = sorted({n for n in output_names if output_names.count(n) > 1})
+        raise ValueError(f"controller: log_names duplicate plant signal names {dup}")
+    input_row_names = (controller.reference_names + plant.disturbance_names
+                       + tuple(f"noise[{i}]" for i in range(nv)))
+    opts = _jit_options() if jit else {}
+
+    def build(sym, unroll):
+        s = sym.sym("s", nz + nx)
+        W = sym.sym("w", nr + nd + nv, M)
+        z, x = s[:nz], s[nz:]
+        w0 = W[:, 0]
+        ref, noise = w0[:nr], w0[nr + nd:]
+        meas = x + noise if controller.measure is None else controller.measure(x, noise)
+        z_next, u, lg = controller.step(z, meas, ref)
+        if unroll:
+            cols, xj = [], x
+            for j in range(M):
+                cols.append(ca.vertcat(xj, u, lg))
+                xj = rk4_step(plant.rhs, xj, u, W[nr:nr + nd, j], plant_dt, n_sub=n_sub)
+            Y, x_end = ca.horzcat(*cols), xj
+        else:
+            G = rk4_function(plant.rhs, plant_dt, n_sub=n_sub,
+                             name=_identifier(f"{plant.name}_rk4"))
+            X = G.mapaccum("plant_steps", M)(x, ca.repmat(u, 1, M), W[nr:nr + nd, :])
+            Xb = ca.horzcat(x, X[:, :M - 1]) if M > 1 else x
+            Y = ca.vertcat(Xb, ca.repmat(u, 1, M), ca.repmat(lg, 1, M))
+            x_end = X[:, M - 1]
+        return ca.Function(_identifier(f"{controller.name}_{plant.name}_period"),
+                           [s, W], [ca.densify(ca.vertcat(z_next, x_end)), ca.densify(Y)],
+                           ["s", "w"], ["s_next", "y"], opts)
+
+    F = None
+    if M <= _UNROLL_MAX:
+        try:
+            F = build(ca.SX, True)
+        except (RuntimeError, NotImplementedError):  # some Function not SX-evaluable
+            F = None
+    if F is None:
+        F = build(ca.MX, False)
+    return ClosedLoop(plant=plant, controller=controller, plant_dt=plant_dt, n_sub=n_sub,
+                      steps_per_period=M, period_function=F, output_names=output_names,
+                      input_row_names=input_row_names, jit=bool(jit))
+
+
+# --------------------------------------------------------------------------------------------
+# trajectory and simulate
+# --------------------------------------------------------------------------------------------
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Result of :func:`simulate`: one row per plant sample ``t_i = i plant_dt``, ``i = 0..N``.
+
+    Attributes
+    ----------
+    t : ndarray (N+1,)
+        Sample times (s), ``t[0] = 0``.
+    x : ndarray (N+1, nx)
+        Plant state at ``t_i`` (row 0 = ``x0``).
+    u : ndarray (N+1, nu)
+        Input held on ``[t_i, t_{i+1})`` (ZOH, right-continuous).
+    log : ndarray (N+1, nl)
+        Controller log of the control period containing ``t_i`` (held between samples).
+    reference : ndarray (N+1, nr)
+        Reference sequence at the plant rate (the controller samples it at period starts).
+    disturbance : ndarray (N+1, nd)
+        Disturbance sequence at the plant rate (held over each plant step).
+    state_names, input_names, log_names, reference_names, disturbance_names : tuple of str
+    plant_name, controller_name : str
+    plant_dt, control_dt : float
+        Plant step and control period (s).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    log: np.ndarray
+    reference: np.ndarray
+    disturbance: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    log_names: tuple[str, ...]
+    reference_names: tuple[str, ...]
+    disturbance_names: tuple[str, ...]
+    plant_name: str
+    controller_name: str
+    plant_dt: float
+    control_dt: float
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """All signal names: states, inputs, log, reference, disturbance."""
+        return (self.state_names + self.input_names + self.log_names + self.reference_names
+                + self.disturbance_names)
+
+    def signal(self, name: str) -> np.ndarray:
+        """Column of the signal ``name`` (searched in x, u, log, reference, disturbance)."""
+        for names, data in ((self.state_names, self.x), (self.input_names, self.u),
+                            (self.log_names, self.log), (self.reference_names, self.reference),
+                            (self.disturbance_names, self.disturbance)):
+            if name in names:
+                return data[:, names.index(name)]
+        raise KeyError(f"name: no signal {name!r}; known: {', '.join(self.names)}")
+
+
+def _sequence(name: str, value, t: np.ndarray, width: int, *, default_zero: bool) -> np.ndarray:
+    """Evaluate/validate an input sequence to shape (len(t), width)."""
+    n = t.size
+    if value is None:
+        if default_zero:
+            return np.zeros((n, width))
+        raise TypeError(f"{name}: required")
+    if callable(value):
+        try:
+            arr = value(t.copy())
+        except Exception as exc:
+            raise ValueError(f"{name}: calling it on the time grid (shape {t.shape}) failed: "
+                             f"{exc}") from exc
+        origin = f"{name}(t)"
+    else:
+        arr = value
+        origin = name
+    if isinstance(arr, (str, bytes)):
+        raise TypeError(f"{name}: expected a callable or an array, got {type(arr).__name__}")
+    try:
+        arr = np.asarray(arr, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}: expected a callable or a numeric array, got "
+                        f"{type(value).__name__}") from exc
+    if arr.ndim == 0:
+        arr = np.full((n, width), float(arr))
+    elif arr.ndim == 1 and width == 1 and arr.shape[0] == n:
+        arr = arr.reshape(n, 1)
+    elif arr.ndim == 1 and arr.shape[0] == width and n != width:
+        arr = np.broadcast_to(arr, (n, width))
+    if arr.shape != (n, width):
+        raise ValueError(f"{name}: {origin} must have shape ({n}, {width}) (one row per plant "
+                         f"sample, N+1 = {n}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite")
+    return arr
+
+
+def _limit_vector(limits, loop: ClosedLoop):
+    """Per-output-row bound (inf = only finiteness) from DEFAULT_LIMITS updated with limits."""
+    if limits is not None and not isinstance(limits, Mapping):
+        raise TypeError(f"limits: expected a dict name -> bound, got {type(limits).__name__}")
+    p, c = loop.plant, loop.controller
+    groups = ("x",) * p.nx + ("u",) * p.nu + ("log",) * c.nl
+    names = loop.output_names
+    merged = dict(DEFAULT_LIMITS)
+    user = dict(limits or {})
+    for key, val in user.items():
+        if not isinstance(key, str):
+            raise TypeError(f"limits: keys must be str, got {key!r}")
+        v = _real(f"limits[{key!r}]", val, positive=True, finite=False)
+        if key not in ("x", "u", "log") and not any(
+                n == key or n.startswith(key + ".") for n in names):
+            raise ValueError(f"limits: key {key!r} matches no signal; use 'x', 'u', 'log', a "
+                             f"signal name or a dotted prefix (signals: {', '.join(names)})")
+        merged[key] = v
+    lim = np.full(len(names), math.inf)
+    for j, (n, g) in enumerate(zip(names, groups)):
+        best, rank = None, -1
+        for key, v in merged.items():
+            if key == n:
+                r = 10_000
+            elif n.startswith(key + "."):
+                r = 1 + len(key)
+            elif key == g:
+                r = 0
+            else:
+                continue
+            if r > rank:
+                best, rank = v, r
+        if best is not None:
+            lim[j] = best
+    return lim, groups
+
+
+def _axis_of_row(loop: ClosedLoop, j: int) -> str | None:
+    p = loop.plant
+    name = loop.output_names[j]
+    if j < p.nx and p.state_axes is not None:
+        return p.state_axes[j]
+    if p.nx <= j < p.nx + p.nu and p.input_axes is not None:
+        return p.input_axes[j - p.nx]
+    return signal_axis(name)
+
+
+class _Runner:
+    """Evaluate a chunk function on NumPy buffers (no DM conversion) when CasADi allows it."""
+
+    def __init__(self, fn: ca.Function, n_periods: int, n_state: int):
+        self.fn = fn
+        self.S = np.zeros((n_periods, n_state))  # col-major (ns x K) == C-order (K x ns)
+        try:
+            self.buf, self.trig = fn.buffer()
+        except (AttributeError, NotImplementedError, RuntimeError):  # pragma: no cover
+            self.buf = None
+
+    def __call__(self, s: np.ndarray, W: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        if self.buf is not None:
+            s = np.ascontiguousarray(s, dtype=float)
+            self.buf.set_arg(0, memoryview(s))
+            self.buf.set_arg(1, memoryview(W))
+            self.buf.set_res(0, memoryview(self.S))
+            self.buf.set_res(1, memoryview(Y))
+            self.trig()
+            if self.buf.ret() != 0:  # pragma: no cover
+                raise RuntimeError(f"casadi evaluation of {self.fn.name()} failed")
+        else:  # pragma: no cover - old CasADi
+            S, Yd = self.fn(s, W.T)
+            self.S[...] = np.asarray(S).T
+            Y[...] = np.asarray(Yd).T
+        return self.S[-1].copy()
+
+
+def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noise=None,
+             z0=None, chunk_periods: int | None = None, limits=None) -> Trajectory:
+    """Simulate a :class:`ClosedLoop` from ``x0`` over ``[0, duration]``.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    x0 : array_like (nx,)
+        Initial plant state.
+    duration : float
+        Simulated time (s), > 0, an integer multiple ``N plant_dt`` (relative tol. 1e-9).
+    reference : callable or array_like
+        ``reference(t)`` evaluated once on the time grid ``t`` (shape (N+1,)), or an array, of
+        shape (N+1, nr) ((N+1,) when nr = 1; a scalar or an (nr,) vector = constant).
+    disturbance, noise : callable, array_like or None
+        Same conventions with widths ``nd`` and ``nv`` (noise entering ``controller.measure``);
+        ``None`` = zeros.
+    z0 : array_like (nz,), optional
+        Controller initial state (default ``loop.controller.z0``).
+    chunk_periods : int, optional
+        Control periods per ``mapaccum`` chunk (default: about DEFAULT_CHUNK_STEPS plant steps).
+        Results do not depend on it.
+    limits : dict, optional
+        Divergence bounds ``|value| <= limit`` merged over :data:`DEFAULT_LIMITS`.  Keys:
+        ``'x'``, ``'u'``, ``'log'`` (whole group), a signal name (``'tau_x'``), or a dotted
+        prefix (``'pitch'`` bounds ``'pitch.theta1'``, ...); most specific key wins; ``inf``
+        removes a bound.  Non-finite values are always divergence.
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    DivergenceError
+        At the end of the first chunk containing an offending sample, naming the first offending
+        time, signal and axis (the simulation stops there).
+    ValueError, TypeError
+        Bad arguments; the message starts with the argument name.
+    """
+    if not isinstance(loop, ClosedLoop):
+        raise TypeError(f"loop: expected a ClosedLoop (see build_closed_loop), got "
+                        f"{type(loop).__name__}")
+    p, c = loop.plant, loop.controller
+    M, dt = loop.steps_per_period, loop.plant_dt
+    duration = _real("duration", duration, positive=True)
+    ratio = duration / dt
+    N = int(round(ratio))
+    if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"duration: must be a positive integer multiple of plant_dt = {dt!r}, "
+                         f"got {duration!r}")
+    t = np.arange(N + 1) * dt
+
+    def vector(name, value, size):
+        if value is None:
+            raise TypeError(f"{name}: required")
+        try:
+            v = np.array(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"{name}: expected {size} numbers") from exc
+        if v.ndim > 1 and v.size == size:
+            v = v.reshape(-1)
+        if v.shape != (size,):
+            raise ValueError(f"{name}: expected {size} values, got shape {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name}: must be finite")
+        return v
+
+    x0 = vector("x0", x0, p.nx)
+    z0 = c.z0 if z0 is None else vector("z0", z0, c.nz)
+    R = _sequence("reference", reference, t, c.nr, default_zero=c.nr == 0)
+    D = _sequence("disturbance", disturbance, t, p.nd, default_zero=True)
+    V = _sequence("noise", noise, t, loop.n_noise, default_zero=True)
+    if chunk_periods is None:
+        K = max(1, -(-DEFAULT_CHUNK_STEPS // M))
+    else:
+        K = _int("chunk_periods", chunk_periods)
+    lim, groups = _limit_vector(limits, loop)
+    lim_cmp = np.where(np.isfinite(lim), lim, np.finfo(float).max)
+
+    P = N // M + 1                      # periods needed to reach sample N (row N included)
+    rows = P * M
+    W = np.empty((rows, loop.n_w))
+    W[:N + 1] = np.hstack([R, D, V])
+    W[N + 1:] = W[N]                    # padding beyond the horizon (its outputs are discarded)
+    Y = np.empty((rows, loop.n_out))
+    s = np.concatenate([z0, x0])
+    runners: dict[int, _Runner] = {}
+    period = 0
+    while period < P:
+        k = min(K, P - period)
+        run = runners.get(k)
+        if run is None:
+            run = runners[k] = _Runner(loop.chunk_function(k), k, loop.n_state)
+        r0, r1 = period * M, (period + k) * M
+        s = run(s, W[r0:r1], Y[r0:r1])
+        r1c = min(r1, N + 1)
+        block = Y[r0:r1c]
+        bad = ~(np.abs(block) <= lim_cmp)
+        if bad.any():
+            i, j = (int(a[0]) for a in np.nonzero(bad))
+            raise DivergenceError(time=t[r0 + i], signal=loop.output_names[j],
+                                  axis=_axis_of_row(loop, j), value=block[i, j],
+                                  limit=lim[j], group=groups[j])
+        period += k
+
+    Y = Y[:N + 1]
+    nx, nu = p.nx, p.nu
+    return Trajectory(
+        t=_readonly(t), x=_readonly(Y[:, :nx]), u=_readonly(Y[:, nx:nx + nu]),
+        log=_readonly(Y[:, nx + nu:]), reference=_readonly(R), disturbance=_readonly(D),
+        state_names=p.state_names, input_names=p.input_names, log_names=c.log_names,
+        reference_names=c.reference_names, disturbance_names=p.disturbance_names,
+        plant_name=p.name, controller_name=c.name, plant_dt=dt, control_dt=c.dt,
+    )

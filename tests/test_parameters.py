@@ -1,0 +1,126 @@
+"""Parameter-set loader: the shipped file, overlays, and one message per kind of mistake."""
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+from design.parameters import (
+    ConfigError,
+    load_parameters,
+    paper_parameters_path,
+    parameters_from_dict,
+)
+
+
+def test_paper_set_matches_tables():
+    p = load_parameters()
+    # Table I
+    assert p.plant.inertia == (0.0552, 0.0552, 0.1104)
+    # Table II / III initial inertia guesses and rates
+    assert p.mrac_fsf.initial_inertia == (0.04, 0.04, 0.8)
+    assert p.mrac_fsf.gamma == (5.0, 5.0, 10.0)
+    assert p.mrac_of.a0 == (4.0, 4.0, 1.0)
+    assert p.mrac_of.gamma1 == p.mrac_of.gamma2 == (10.0, 10.0, 10.0)
+    assert p.simulation.rate_hz == 2000.0
+    # Table IV
+    assert p.mrac_dr.cutoff_hz == 45.0
+    assert p.mrac_dr.gamma_d == ((5.0, 5.0),) * 3
+    assert p.mrac_dr.disturbance.torque_nm == 1.0 and p.mrac_dr.disturbance.time_s == 30.0
+    assert p.source == "paper.toml"
+
+
+def test_loader_imports_no_sympy_or_numpy():
+    code = (
+        "import sys; from design.parameters import load_parameters; load_parameters();"
+        "print('sympy' in sys.modules, 'numpy' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
+
+
+def test_overlay_keeps_other_values(tmp_path):
+    f = tmp_path / "mine.toml"
+    f.write_text("[plant]\ninertia = [0.06, 0.06, 0.12]\n[proportional]\npo_pct = 20.0\n")
+    p = load_parameters(f)
+    assert p.plant.inertia == (0.06, 0.06, 0.12)
+    assert p.proportional.po_pct == 20.0
+    assert p.proportional.ts_s == load_parameters().proportional.ts_s
+    assert p.source == str(f)
+
+
+def test_copy_of_shipped_file_loads_identically(tmp_path):
+    f = tmp_path / "copy.toml"
+    f.write_text(paper_parameters_path().read_text())
+    a, b = load_parameters(f), load_parameters()
+    assert a.to_dict() == b.to_dict()
+
+
+BAD = [
+    ({"plant": {"inertia": [-0.05, 0.05, 0.1]}}, "plant.inertia[0]: must be > 0, got -0.05"),
+    ({"proportional": {"po_pcnt": 10}}, "proportional.po_pcnt: unknown key (did you mean 'po_pct'?)"),
+    ({"proportional": {"po_pct": 120}}, "proportional.po_pct: must be in (0, 100), got 120"),
+    ({"proportional": {"po_pct": 0}}, "proportional.po_pct: must be in (0, 100), got 0"),
+    ({"mrac_fsf": {"gamma": [5, 5, -1]}}, "mrac_fsf.gamma[2]: must be > 0, got -1"),
+    ({"mrac_fsf": {"gamma": [5, 5]}}, "mrac_fsf.gamma: expected 3 values, got 2"),
+    ({"mrac_fsf": {"gamma": "five"}}, "mrac_fsf.gamma: expected a list of 3 values, got str"),
+    ({"mrac_fsf": {"q": [[1, 2], [0, 1]]}}, "mrac_fsf.q: must be symmetric"),
+    ({"mrac_fsf": {"q": [[1, 2], [2, 1]]}}, "mrac_fsf.q: must be positive definite"),
+    ({"mrac_fsf": {"psi": "true"}}, "mrac_fsf.psi: must be one of 'estimate', 'absorbed', got 'true'"),
+    ({"istr": {"forgetting": 1.5}}, "istr.forgetting: must be <= 1, got 1.5"),
+    ({"istr": {"forgetting": 0}}, "istr.forgetting: must be > 0, got 0"),
+    ({"istr": {"h_s": -0.5}}, "istr.h_s: must be > 0, got -0.5"),
+    ({"istr": {"zeta": 1.2}}, "istr.zeta: must be in (0, 1), got 1.2"),
+    ({"istr": {"theta0": [[1, 2, 3, 4]] * 2}}, "istr.theta0: expected 3 values, got 2"),
+    ({"istr": {"p0": True}}, "istr.p0: expected a number, got bool True"),
+    ({"reference": {"start_high": 1}}, "reference.start_high: expected true or false, got 1"),
+    ({"mrac_dr": {"disturbance": {"axis": "pich"}}}, "mrac_dr.disturbance.axis: must be one of"),
+    ({"mrac_dr": {"gamma_d": [[5, 5], [5, 5], [5, 0]]}}, "mrac_dr.gamma_d[2][1]: must be > 0, got 0"),
+    ({"simulation": {"seed": 1.5}}, "simulation.seed: expected an integer"),
+    ({"simulation": {"istr_plant_dt_s": 0.3}}, "simulation.istr_plant_dt_s: must divide istr.h_s"),
+    ({"mrac_of": {"wiring": "simulink"}}, "mrac_of.wiring: must be one of 'paper', 'authors'"),
+    ({"typo_section": {}}, "typo_section: unknown key"),
+    ({"plant": 3}, "plant: expected a table, got int"),
+]
+
+
+@pytest.mark.parametrize("data, message", BAD, ids=[m.split(":")[0] for _, m in BAD])
+def test_each_mistake_has_its_message(data, message):
+    with pytest.raises(ConfigError) as info:
+        parameters_from_dict(data)
+    assert isinstance(info.value, ValueError)
+    assert any(line.startswith(message) for line in info.value.problems), info.value.problems
+
+
+def test_all_problems_reported_at_once():
+    data = {
+        "plant": {"inertia": [-0.05, 0.05, 0.1]},
+        "proportional": {"po_pcnt": 10, "po_pct": 120},
+    }
+    with pytest.raises(ConfigError) as info:
+        parameters_from_dict(data)
+    assert len(info.value.problems) == 3
+
+
+def test_not_overlay_requires_every_key():
+    with pytest.raises(ConfigError) as info:
+        parameters_from_dict({"plant": {"inertia": [1, 1, 1]}}, overlay=False)
+    assert "reference: missing" in info.value.problems
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(ConfigError, match="config: file not found"):
+        load_parameters(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant\ninertia = 1")
+    with pytest.raises(ConfigError, match="config: not valid TOML"):
+        load_parameters(bad)
+    with pytest.raises(TypeError, match="path"):
+        load_parameters(42)
+
+
+def test_values_are_finite_floats():
+    p = load_parameters()
+    for v in p.plant.inertia + p.mrac_fsf.initial_inertia:
+        assert isinstance(v, float) and math.isfinite(v)
