@@ -207,7 +207,7 @@ def _local_names(args):
 
 def _cse_prefix(taken) -> str:
     for prefix in ("x", "t", "c", "tmp", "_x"):
-        if not any(re.fullmatch(rf"{re.escape(prefix)}\d+", name) for name in taken):
+        if not any(re.fullmatch(rf"{re.escape(prefix)}_?\d+", name) for name in taken):
             return prefix
     raise CodegenError("args: cannot find a free prefix for CSE temporaries")  # pragma: no cover
 
@@ -429,7 +429,7 @@ def _header(derived_from, body: str) -> str:
 def render_module(spec: ModuleSpec) -> str:
     """Full source of a generated module (header, docstring, ``__all__``, functions)."""
     _check_doc(spec.doc, f"{spec.name}: module doc")
-    parts = ['"""' + spec.doc.strip() + '\n"""\n']
+    parts = ['"""' + "\n".join(_wrap(spec.doc, "")) + '\n"""\n']
     if spec.allow_math:
         parts.append("import math\n")
     names = [f.name for f in spec.functions]
@@ -458,9 +458,9 @@ def render_init(module_specs) -> str:
              "Modules",
              "-------"]
     for spec in module_specs:
-        first = spec.doc.strip().split("\n")[0]
+        first = spec.doc.strip().split("\n\n")[0]
         lines.append(f"{spec.name}")
-        lines.append(f"    {first}")
+        lines.extend(_wrap(first, "    "))
     body = '"""' + "\n".join(lines) + '\n"""\n\n__all__ = [\n' + "".join(
         f'    "{spec.name}",\n' for spec in module_specs) + "]\n"
     return _header([], body) + body
@@ -510,7 +510,7 @@ def _verify(name, residuals):
 # ---------------------------------------------------------------------------- plant
 @_cached
 def _plant_spec() -> ModuleSpec:
-    from derive.symbols import DISTURBANCES, INERTIAS, INPUTS, STATE
+    from derive.symbols import DISTURBANCES, INPUTS, STATE
 
     model, linear, _ = _plant_models()
     x = sp.Matrix(STATE)
@@ -753,10 +753,7 @@ def _istr_spec() -> ModuleSpec:
     # Control law R u = T uc - S y for the degree-1 structure of both designs.
     r1, s0, s1, t0, t1 = sp.symbols("r1 s0 s1 t0 t1", real=True)
     law = _difference_law(q + r1, s0 * q + s1, t0 * q + t1, q)
-    y, uc, uc1 = sp.symbols("y uc uc1", real=True)
-    law_syms = {str(sym): sym for sym in law.free_symbols}
-    y_, y1_, uc_, uc1_, u1_ = (law_syms.get(nm, sp.Symbol(nm)) for nm in
-                               ("y", "y1", "uc", "uc1", "u1"))
+    y_, y1_, uc_, uc1_, u1_ = sp.symbols("y y1 uc uc1 u1", real=True)  # as in _difference_law
 
     model_args = (("a1", a1, "Estimated a1 of A(q) = q^2 + a1 q + a2."),
                   ("a2", a2, "Estimated a2."),
@@ -1003,7 +1000,7 @@ def _mrac_of_spec() -> ModuleSpec:
                                         eps.subs(to_authors) - ma.epsilon,
                                         eta.subs(gain, 1) - m.eta,
                                         eps.subs(gain, 1) - m.epsilon])
-    if any(sp.expand(ma.u - m.u) != 0 for _ in (0,)):
+    if sp.expand(ma.u - m.u) != 0:
         raise CodegenError("mrac_of.control: the control law must not depend on the wiring")
 
     # Adaptation laws (Eq. 56-57) in terms of the signals eta, eps, phi.
@@ -1071,8 +1068,8 @@ def _mrac_of_spec() -> ModuleSpec:
         FunctionSpec(
             "regressor", filt + gain_arg, list(phi),
             doc="Regressor phi = gain (1/P) [u, s y, y, -s uc, -uc] from filter states (Eq. 54).",
-            returns="phi (5 values) = gain [wu1, wy2, wy1, -wuc2, -wuc1] (first and second "
-                    "filter states).",
+            returns="phi (5 values) = gain [w_u, w_y', w_y, -w_uc', -w_uc] (filter states "
+                    "w = wu[0], w' = wu[1], ...).",
             derived_from=("derive.mrac_output.mrac_output_feedback",),
             domain=dom,
         ),
@@ -1227,12 +1224,20 @@ MODULES = {name: _module_builder(name) for name in MODULE_SPECS}
 
 
 # ============================================================================ files
-def generated_sources() -> dict[str, str]:
-    """File name -> source for every file of ``generated/`` (including ``__init__.py``)."""
-    files = {"__init__.py": render_init([MODULE_SPECS[name]() for name in MODULE_SPECS])}
+@functools.lru_cache(maxsize=1)
+def _render_all() -> tuple:
+    files = [("__init__.py", render_init([MODULE_SPECS[name]() for name in MODULE_SPECS]))]
     for name, build in MODULES.items():
-        files[f"{name}.py"] = build()
-    return files
+        files.append((f"{name}.py", build()))
+    return tuple(files)
+
+
+def generated_sources() -> dict[str, str]:
+    """File name -> source for every file of ``generated/`` (including ``__init__.py``).
+
+    Rendered once per process (the derivations do not change while it runs).
+    """
+    return dict(_render_all())
 
 
 def _target(out) -> Path:

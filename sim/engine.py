@@ -34,7 +34,8 @@ import math
 import numbers
 import re
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from types import MappingProxyType
+from typing import Mapping
 
 import casadi as ca
 import numpy as np
@@ -68,7 +69,7 @@ DEFAULT_CHUNK_STEPS = 2000
 #: Divergence bounds applied unless overridden (keys: group ``'x'``/``'u'``/``'log'``, a signal
 #: name, or a dotted prefix such as ``'pitch'`` for ``'pitch.theta1'``).  Non-finite values are
 #: always divergence.
-DEFAULT_LIMITS: Mapping[str, float] = {"x": 1e6, "u": 1e9}
+DEFAULT_LIMITS: Mapping[str, float] = MappingProxyType({"x": 1e6, "u": 1e9})
 
 #: Above this many plant steps per control period the period function is built in MX around an
 #: inner ``mapaccum`` of the plant step (instead of unrolling every step in SX).
@@ -113,7 +114,10 @@ class DivergenceError(RuntimeError):
         self.limit = float(limit)
         self.group = group
         where = f" on axis '{axis}'" if axis else ""
-        bound = f"limit {self.limit:.3g}" if math.isfinite(self.limit) else "non-finite"
+        if math.isfinite(self.value) and math.isfinite(self.limit):
+            bound = f"limit {self.limit:.3g}"
+        else:
+            bound = "non-finite"
         super().__init__(
             f"simulation diverged at t = {self.time:.3f} s: signal '{self.signal}'{where} = "
             f"{self.value:.6g} ({bound})"
@@ -580,7 +584,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     if M <= _UNROLL_MAX:
         try:
             F = build(ca.SX, True)
-        except (RuntimeError, NotImplementedError):  # some Function not SX-evaluable
+        except (RuntimeError, NotImplementedError):  # pragma: no cover - not SX-evaluable
             F = None
     if F is None:
         F = build(ca.MX, False)
@@ -875,10 +879,11 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         period += k
 
     Y = Y[:N + 1]
+    Y.setflags(write=False)             # x, u, log are read-only column views of one block
     nx, nu = p.nx, p.nu
     return Trajectory(
-        t=_readonly(t), x=_readonly(Y[:, :nx]), u=_readonly(Y[:, nx:nx + nu]),
-        log=_readonly(Y[:, nx + nu:]), reference=_readonly(R), disturbance=_readonly(D),
+        t=_readonly(t), x=Y[:, :nx], u=Y[:, nx:nx + nu], log=Y[:, nx + nu:],
+        reference=_readonly(R), disturbance=_readonly(D),
         state_names=p.state_names, input_names=p.input_names, log_names=c.log_names,
         reference_names=c.reference_names, disturbance_names=p.disturbance_names,
         plant_name=p.name, controller_name=c.name, plant_dt=dt, control_dt=c.dt,

@@ -1,0 +1,448 @@
+"""Scenario metrics: the numbers behind every Section V claim, per scenario and axis.
+
+:func:`scenario_metrics` turns one :class:`sim.scenarios.SimResult` into
+``{axis: {metric: float}}`` using the generic functions of :mod:`sim.metrics`.  Every metric is
+a plain float; ``nan`` means *not measurable* (run too short for the window, signal absent,
+not applicable to the scenario) and ``inf`` means *measurable but never settled / recovered
+within its window*.  Angles are reported in degrees, torques in N m, times in s.
+
+Windows are derived from the signals themselves, so any parameter set works:
+
+* **Reference edges** are read off ``u_c`` (one column per axis): an edge is a sample where
+  ``u_c`` changes; its *step* is the jump (``-10 deg`` for the paper's +5 -> -5 deg switch).
+  The *half period* ``H`` is the median spacing of the edges (the first edge time when there is
+  only one, since the square wave starts at ``t = 0``); the *period* is ``P = 2 H``.
+* **The step-response switch** is the *last downward edge that has at least ``H`` of run after
+  it* (paper, 60 s run: the +5 -> -5 deg switch at ``t = 50`` s).  Its time is recorded as
+  ``switch_time_s``; with no such edge (a run shorter than ``1.5 P``) every step metric is nan.
+* **The tracking window** is the last full period ``[T - P, T]`` (paper: 40-60 s), or the whole
+  run when ``T < P`` (recorded as ``rms_window_start_s``).
+* **The disturbance time** ``t_d`` is the first sample where any disturbance torque is nonzero
+  (paper Section V-E: 30 s); the recovery window is ``[t_d, min(t_d + H, T)]``.
+
+Sampled-data scenarios (STR: ``dt_control > dt_plant``) compare ``y`` with the discrete
+reference model only at the sampling instants (``result.sample_mask``); ``y`` itself is still
+measured continuously for overshoot, settling and the intersample ripple.
+
+Metric definitions (per axis)
+-----------------------------
+reference_step_deg
+    ``max u_c - min u_c``: the square wave's step ``A`` (10 deg in the paper).
+switch_time_s, step_deg
+    Time and signed size of the step-response switch (see above).
+overshoot_pct, settling_time_s
+    :func:`sim.metrics.step_response_metrics` of ``y`` on ``[t_s, t_s + H]`` with the levels
+    of ``u_c`` before and after the switch: largest excursion beyond the new level relative to
+    the step (the 10 deg jump) and the 2 % settling time (Eq. 11); ``inf`` = not settled
+    within the half period.  ``settled`` is 1.0/0.0.
+model_overshoot_pct, model_settling_time_s
+    The same on the reference-model output ``y_m`` (proportional scenario: ``y_m = u_c``).
+output_reversals, model_reversals
+    Direction reversals of ``y`` (``y_m``) on ``[t_s, t_s + H]`` larger than 2 % of the step
+    (hysteresis count: 0 = monotone, 1 = one overshoot, more = oscillation).
+rms_error_deg, rms_window_start_s
+    RMS of ``e = y - y_m`` over the tracking window (at the sampling instants for the STR).
+rms_error_first_period_deg, rms_error_first_half_deg
+    RMS of ``e`` over ``[0, P]`` and ``[0, H]`` (clipped to the run).
+max_abs_error_deg, max_error_deg, min_error_deg, error_range_deg
+    Largest ``|e|``, the signed extremes of ``e`` over the whole run and their difference.
+final_abs_error_deg
+    Largest ``|e|`` over the last second of the run (or the last 5 % when shorter; samples only
+    for the STR): the error "settled to" at the end of a half period.
+error_peak_first_deg, error_peak_last_deg, error_peak_ratio, error_peaks_decreasing
+    Peak ``|e|`` on every *full* half period that starts at an edge (the initial interval from
+    rest is excluded): the first, the last, last/first, and 1.0 when every peak is at most the
+    previous one (0.0 otherwise); nan with fewer than two such half periods.
+max_abs_input_nm
+    Largest ``|u|`` (applied torque, after the input low-pass, before the disturbance).
+input_sign_changes_per_s
+    Sign changes of ``u`` (exact zeros skipped) per second of run; about ``1/h`` for the STR's
+    alternating input (NOTES item 5), a few per period for the MRAC.
+input_reversals
+    Direction reversals of ``u`` on ``[t_s, t_s + H]`` larger than 5 % of the input jump at
+    the switch.  A double integrator needs one (accelerate, then brake); more is ringing.
+intersample_ripple_deg
+    Sampled-data scenarios only: ``max |y(t) - y(t_k)|`` (``t_k`` the last sampling instant
+    before ``t``) over the settled second half of the switch window ``[t_s + H/2, t_s + H]``;
+    nan when the controller runs at the plant rate.
+inertia_true, inertia_estimate_initial, inertia_estimate_final
+    ``result.true_values['inertia_hat']`` and the first / last sample of
+    ``result.estimates['inertia_hat']`` (MRAC FSF: theta1/bm0; STR: h^2/(2 b0_hat); OF:
+    1/b0_hat), kg m^2.
+inertia_rel_error_final, inertia_estimate_change, inertia_estimate_drift_last_period
+    ``(final - true)/true``, ``(final - initial)/initial`` and
+    ``(I_hat(T) - I_hat(T - P))/true`` (still moving at the end?).
+parameter_change_max, parameter_rel_error_final
+    STR (estimates 'a1', 'a2', 'b0', 'b1'): largest ``|theta_i(T) - theta_i(0)|`` and largest
+    ``|theta_i(T) - theta_i,true| / |theta_i,true|``.
+estimation_error_max, estimation_error_max_late
+    STR: largest ``|eps|`` (Eq. 62) at the sampling instants over the whole run and over the
+    tracking window (after the transients).
+disturbance_time_s
+    ``t_d`` (nan when the scenario has no disturbance; then all disturbance metrics are nan).
+peak_error_after_disturbance_deg, recovery_time_s
+    Peak ``|e|`` on ``[t_d, t_d + H]`` and :func:`sim.metrics.recovery_time` with the 0.2 deg
+    band on the same window (``inf`` = never back in the band before the next edge).
+peak_error_same_phase_before_deg
+    Peak ``|e|`` on ``[t_d - P, t_d - P + H]``: the same reference phase one period earlier,
+    without the disturbance (to tell its effect from the switch's).
+rms_error_before_disturbance_deg
+    RMS of ``e`` on ``[t_d - H, t_d]``.
+disturbance_true_before, disturbance_true_final, disturbance_estimate_before,
+disturbance_estimate_final, disturbance_estimate_error_final
+    ``d`` and ``result.estimates['d_hat']`` just before ``t_d`` and at the end (N m), and
+    ``d_hat(T) - d(T)``.
+input_before_disturbance_nm, input_after_disturbance_nm
+    ``u`` just before ``t_d`` and its largest-magnitude value (signed) on ``[t_d, t_d + 1 s]``.
+inertia_estimate_at_disturbance, inertia_estimate_min_after_disturbance,
+inertia_estimate_drop_pct
+    ``I_hat(t_d)``, ``min I_hat`` on ``[t_d, t_d + H]`` and the drop in % of ``I_hat(t_d)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+
+from sim import metrics as _m
+
+__all__ = [
+    "AXES",
+    "METRIC_NAMES",
+    "RECOVERY_BAND_DEG",
+    "SETTLING_BAND",
+    "reference_edges",
+    "scenario_metrics",
+]
+
+AXES = ("pitch", "roll", "yaw")
+
+#: Settling band (fraction of the step), Eq. 11's 2 % criterion.
+SETTLING_BAND = 0.02
+#: Error band (deg) that defines "recovered" after the disturbance (Section V-E).
+RECOVERY_BAND_DEG = 0.2
+#: Hysteresis of the input reversal count, fraction of the input jump at the switch.
+INPUT_REVERSAL_FRACTION = 0.05
+#: Window after the disturbance in which the input jump is looked for (s).
+INPUT_JUMP_WINDOW_S = 1.0
+
+_DEG = 180.0 / math.pi
+_NAN = math.nan
+_TOL = 1e-9
+
+#: Every metric key, in report order (each axis dict has all of them).
+METRIC_NAMES = (
+    "reference_step_deg", "switch_time_s", "step_deg", "overshoot_pct", "settling_time_s", "settled",
+    "model_overshoot_pct", "model_settling_time_s", "output_reversals", "model_reversals",
+    "rms_error_deg", "rms_window_start_s", "rms_error_first_period_deg",
+    "rms_error_first_half_deg", "max_abs_error_deg", "max_error_deg", "min_error_deg",
+    "error_range_deg", "final_abs_error_deg", "error_peak_first_deg", "error_peak_last_deg", "error_peak_ratio",
+    "error_peaks_decreasing", "max_abs_input_nm", "input_sign_changes_per_s",
+    "input_reversals", "intersample_ripple_deg",
+    "inertia_true", "inertia_estimate_initial", "inertia_estimate_final",
+    "inertia_rel_error_final", "inertia_estimate_change", "inertia_estimate_drift_last_period",
+    "parameter_change_max", "parameter_rel_error_final",
+    "estimation_error_max", "estimation_error_max_late",
+    "disturbance_time_s", "peak_error_after_disturbance_deg", "recovery_time_s",
+    "peak_error_same_phase_before_deg", "rms_error_before_disturbance_deg",
+    "disturbance_true_before", "disturbance_true_final", "disturbance_estimate_before",
+    "disturbance_estimate_final", "disturbance_estimate_error_final",
+    "input_before_disturbance_nm", "input_after_disturbance_nm",
+    "inertia_estimate_at_disturbance", "inertia_estimate_min_after_disturbance",
+    "inertia_estimate_drop_pct",
+)
+
+_STR_PARAMS = ("a1", "a2", "b0", "b1")
+_EPS_KEYS = ("eps", "epsilon", "estimation_error")
+
+
+# --------------------------------------------------------------------------------------------
+# small helpers
+# --------------------------------------------------------------------------------------------
+
+def reference_edges(t, u_c) -> list[tuple[float, int, float]]:
+    """Edges of a piecewise-constant reference: ``[(time, index, jump), ...]``.
+
+    ``index`` is the first sample at the new level and ``jump = u_c[index] - u_c[index - 1]``
+    (same unit as ``u_c``).
+    """
+    tt = np.asarray(t, dtype=float)
+    uc = np.asarray(u_c, dtype=float)
+    d = np.diff(uc)
+    idx = np.nonzero(np.abs(d) > 1e-12 * max(1.0, float(np.max(np.abs(uc), initial=0.0))))[0]
+    return [(float(tt[i + 1]), int(i + 1), float(d[i])) for i in idx]
+
+
+def _half_period(edges, t_end) -> float:
+    times = [e[0] for e in edges]
+    if len(times) >= 2:
+        return float(np.median(np.diff(times)))
+    if len(times) == 1 and times[0] > 0:
+        return float(times[0])
+    return _NAN
+
+
+def _win(t, t0, t1):
+    """Index slice of the samples in ``[t0, t1]`` (inclusive, tolerance)."""
+    i0 = int(np.searchsorted(t, t0 - _TOL, side="left"))
+    i1 = int(np.searchsorted(t, t1 + _TOL, side="right"))
+    return slice(i0, i1)
+
+
+def _enough(t, t0, t1) -> bool:
+    return t0 >= t[0] - _TOL and t1 <= t[-1] + _TOL and t1 - t0 > _TOL and \
+        _win(t, t0, t1).stop - _win(t, t0, t1).start >= 2
+
+
+def _reversals(v, hysteresis: float) -> int:
+    """Number of direction reversals of ``v`` larger than ``hysteresis`` (zigzag count)."""
+    v = np.asarray(v, dtype=float)
+    if v.size < 3 or not hysteresis > 0:
+        return 0
+    count, direction, ref = 0, 0, float(v[0])   # direction: +1 rising, -1 falling, 0 unknown
+    ext = ref
+    for x in v[1:].tolist():
+        if direction == 0:
+            if x - ref > hysteresis:
+                direction, ext = 1, x
+            elif ref - x > hysteresis:
+                direction, ext = -1, x
+        elif direction == 1:
+            if x > ext:
+                ext = x
+            elif ext - x > hysteresis:
+                count, direction, ext = count + 1, -1, x
+        else:
+            if x < ext:
+                ext = x
+            elif x - ext > hysteresis:
+                count, direction, ext = count + 1, 1, x
+    return count
+
+
+def _reversals_fast(v, hysteresis: float) -> int:
+    """Vectorised pre-filter for :func:`_reversals`: drop samples that are not local extrema."""
+    v = np.asarray(v, dtype=float)
+    if v.size < 3:
+        return 0
+    dv = np.diff(v)
+    nz = np.nonzero(dv)[0]
+    if nz.size == 0:
+        return 0
+    s = np.sign(dv[nz])
+    turn = nz[1:][s[1:] != s[:-1]]        # indices where the slope sign changes
+    keep = np.unique(np.concatenate(([0], turn, [v.size - 1])))
+    return _reversals(v[keep], hysteresis)
+
+
+def _sign_changes(u) -> int:
+    s = np.sign(np.asarray(u, dtype=float))
+    s = s[s != 0]
+    return int(np.count_nonzero(s[1:] != s[:-1])) if s.size > 1 else 0
+
+
+def _value_before(t, v, t0):
+    """``v`` at the last sample strictly before ``t0`` (nan if none)."""
+    i = int(np.searchsorted(t, t0 - _TOL, side="left")) - 1
+    return float(v[i]) if i >= 0 else _NAN
+
+
+def _interp_at(t, v, t0):
+    return float(np.interp(t0, t, v))
+
+
+def _safe(fn, *args, **kw) -> float:
+    """Call a :mod:`sim.metrics` function; nan when its window is not measurable."""
+    try:
+        return float(fn(*args, **kw))
+    except ValueError:
+        return _NAN
+
+
+def _nan_to_inf(x: float, measurable: bool) -> float:
+    return math.inf if measurable and math.isnan(x) else x
+
+
+# --------------------------------------------------------------------------------------------
+# main entry
+# --------------------------------------------------------------------------------------------
+
+def scenario_metrics(result, *, half_period_s: float | None = None) -> dict[str, dict[str, float]]:
+    """Metrics per axis of one scenario run (definitions in the module docstring).
+
+    Parameters
+    ----------
+    result : SimResult
+        A :class:`sim.scenarios.SimResult` (or any object with the same fields: ``t``, ``y``,
+        ``y_m``, ``u_c``, ``u``, ``d``, ``e``, ``estimates``, ``true_values``, ``sample_mask``,
+        ``dt_plant``, ``dt_control``).  Angles in radians.
+    half_period_s : float, optional
+        Half period of the square-wave reference; default inferred from the edges of ``u_c``.
+
+    Returns
+    -------
+    dict
+        ``{axis: {metric: float}}`` for ``axis`` in ``('pitch', 'roll', 'yaw')``; every axis
+        has every key of :data:`METRIC_NAMES` (nan = not measurable, inf = not settled).
+    """
+    t = np.asarray(result.t, dtype=float)
+    if t.ndim != 1 or t.size < 3:
+        raise ValueError(f"result: expected a time vector of at least 3 samples, got shape "
+                         f"{t.shape}")
+    T = float(t[-1])
+    mask = np.asarray(getattr(result, "sample_mask", np.ones_like(t, dtype=bool)), dtype=bool)
+    sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
+    d_all = np.asarray(result.d, dtype=float)
+    nz = np.nonzero(np.any(np.abs(d_all) > 0, axis=1))[0]
+    t_d = float(t[nz[0]]) if nz.size else _NAN
+    out = {}
+    for j, axis in enumerate(AXES):
+        out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s)
+    return out
+
+
+def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[str, float]:
+    m = {k: _NAN for k in METRIC_NAMES}
+    y = np.asarray(r.y, dtype=float)[:, j]
+    ym = np.asarray(r.y_m, dtype=float)[:, j]
+    uc = np.asarray(r.u_c, dtype=float)[:, j]
+    u = np.asarray(r.u, dtype=float)[:, j]
+    e = np.asarray(r.e, dtype=float)[:, j]
+    # error signal on which tracking is judged: samples only for the STR
+    te, ee = (t[mask], e[mask]) if sampled else (t, e)
+
+    m["reference_step_deg"] = float(np.max(uc) - np.min(uc)) * _DEG
+    edges = reference_edges(t, uc)
+    H = float(half_period_s) if half_period_s is not None else _half_period(edges, T)
+    P = 2.0 * H
+
+    # ---- step response on the last downward edge with a full half period after it
+    cand = [ed for ed in edges if ed[2] < 0 and T - ed[0] >= H - 1e-6] if math.isfinite(H) else []
+    if cand:
+        ts, i_s, jump = cand[-1]
+        t1 = ts + H
+        y0, y1 = float(uc[i_s - 1]), float(uc[i_s])
+        m["switch_time_s"] = ts
+        m["step_deg"] = jump * _DEG
+        po, st = _m.step_response_metrics(t, y, t_step=ts, y_initial=y0, y_final=y1,
+                                          t_end=t1, band=SETTLING_BAND)
+        m["overshoot_pct"], m["settling_time_s"] = po, _nan_to_inf(st, True)
+        m["settled"] = 0.0 if math.isnan(st) else 1.0
+        pom, stm = _m.step_response_metrics(t, ym, t_step=ts, y_initial=y0, y_final=y1,
+                                            t_end=t1, band=SETTLING_BAND)
+        m["model_overshoot_pct"], m["model_settling_time_s"] = pom, _nan_to_inf(stm, True)
+        w = _win(t, ts, t1)
+        hyst = SETTLING_BAND * abs(jump)
+        m["output_reversals"] = float(_reversals_fast(y[w], hyst))
+        m["model_reversals"] = float(_reversals_fast(ym[w], hyst))
+        du = abs(float(u[i_s]) - float(u[i_s - 1]))
+        m["input_reversals"] = float(_reversals_fast(u[w], INPUT_REVERSAL_FRACTION * du)) \
+            if du > 0 else 0.0
+        if sampled:
+            ws = _win(t, ts + H / 2.0, t1)
+            idx = np.nonzero(mask)[0]
+            pos = np.clip(np.searchsorted(idx, np.arange(t.size), side="right") - 1, 0, None)
+            last = idx[pos]
+            ripple = np.abs(y - y[last])
+            m["intersample_ripple_deg"] = float(np.max(ripple[ws])) * _DEG
+
+    # ---- tracking error
+    w0 = max(float(t[0]), T - P) if math.isfinite(P) and T >= P - 1e-9 else float(t[0])
+    m["rms_window_start_s"] = w0
+    m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T) * _DEG
+    if math.isfinite(P):
+        m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0], t1=min(P, T)) * _DEG
+        m["rms_error_first_half_deg"] = _safe(_m.rms, te, ee, t0=t[0], t1=min(H, T)) * _DEG
+    m["max_abs_error_deg"] = float(np.max(np.abs(ee))) * _DEG
+    m["max_error_deg"] = float(np.max(ee)) * _DEG
+    m["min_error_deg"] = float(np.min(ee)) * _DEG
+    m["error_range_deg"] = m["max_error_deg"] - m["min_error_deg"]
+    tail = min(1.0, 0.05 * (T - float(t[0])))
+    wt = _win(te, T - tail, T)
+    if wt.stop > wt.start:
+        m["final_abs_error_deg"] = float(np.max(np.abs(ee[wt]))) * _DEG
+    if math.isfinite(H):
+        peaks = []
+        for ts_i, _, _ in edges:
+            if T - ts_i >= H - 1e-6:
+                ww = _win(te, ts_i, ts_i + H)
+                if ww.stop > ww.start:
+                    peaks.append(float(np.max(np.abs(ee[ww]))) * _DEG)
+        if len(peaks) >= 2:
+            m["error_peak_first_deg"], m["error_peak_last_deg"] = peaks[0], peaks[-1]
+            m["error_peak_ratio"] = peaks[-1] / peaks[0] if peaks[0] > 0 else _NAN
+            m["error_peaks_decreasing"] = float(all(b <= a * (1 + 1e-9)
+                                                    for a, b in zip(peaks, peaks[1:])))
+
+    # ---- input
+    m["max_abs_input_nm"] = float(np.max(np.abs(u)))
+    m["input_sign_changes_per_s"] = _sign_changes(u[mask] if sampled else u) / max(T - t[0], _TOL)
+
+    # ---- estimates
+    est: Mapping[str, Any] = getattr(r, "estimates", {}) or {}
+    true: Mapping[str, Any] = getattr(r, "true_values", {}) or {}
+    ih = est.get("inertia_hat")
+    if ih is not None:
+        ih = np.asarray(ih, dtype=float)[:, j]
+        i_true = float(true["inertia_hat"][j]) if "inertia_hat" in true else _NAN
+        m["inertia_true"] = i_true
+        m["inertia_estimate_initial"] = float(ih[0])
+        m["inertia_estimate_final"] = float(ih[-1])
+        m["inertia_rel_error_final"] = (ih[-1] - i_true) / i_true
+        m["inertia_estimate_change"] = (ih[-1] - ih[0]) / ih[0] if ih[0] != 0 else _NAN
+        if math.isfinite(P) and T - P >= t[0] - 1e-9:
+            m["inertia_estimate_drift_last_period"] = (ih[-1] - _interp_at(t, ih, T - P)) / i_true
+    if all(k in est for k in _STR_PARAMS):
+        th = np.stack([np.asarray(est[k], dtype=float)[:, j] for k in _STR_PARAMS], axis=1)
+        m["parameter_change_max"] = float(np.max(np.abs(th[-1] - th[0])))
+        if all(k in true for k in _STR_PARAMS):
+            tv = np.array([float(true[k][j]) for k in _STR_PARAMS])
+            m["parameter_rel_error_final"] = float(np.max(np.abs(th[-1] - tv) / np.abs(tv)))
+    eps_key = next((k for k in _EPS_KEYS if k in est), None)
+    if eps_key is not None:
+        eps = np.asarray(est[eps_key], dtype=float)[:, j]
+        te_, eps_s = (t[mask], eps[mask]) if sampled else (t, eps)
+        m["estimation_error_max"] = float(np.max(np.abs(eps_s)))
+        wl = _win(te_, w0, T)
+        if wl.stop > wl.start:
+            m["estimation_error_max_late"] = float(np.max(np.abs(eps_s[wl])))
+
+    # ---- disturbance (Section V-E)
+    if math.isfinite(t_d) and math.isfinite(H):
+        m["disturbance_time_s"] = t_d
+        t1 = min(t_d + H, T)
+        if _enough(t, t_d, t1):
+            m["peak_error_after_disturbance_deg"] = _safe(_m.peak_abs, te, ee, t0=t_d, t1=t1) * _DEG
+            rec = _safe(_m.recovery_time, te, ee, t0=t_d, t1=t1,
+                        threshold=RECOVERY_BAND_DEG / _DEG)
+            m["recovery_time_s"] = _nan_to_inf(rec, True)
+        if _enough(t, t_d - P, t_d - P + H):
+            m["peak_error_same_phase_before_deg"] = _safe(
+                _m.peak_abs, te, ee, t0=t_d - P, t1=t_d - P + H) * _DEG
+        if _enough(t, t_d - H, t_d):
+            m["rms_error_before_disturbance_deg"] = _safe(_m.rms, te, ee, t0=t_d - H, t1=t_d) * _DEG
+        d = np.asarray(r.d, dtype=float)[:, j]
+        m["disturbance_true_before"] = _value_before(t, d, t_d)
+        m["disturbance_true_final"] = float(d[-1])
+        dh = est.get("d_hat")
+        if dh is not None:
+            dh = np.asarray(dh, dtype=float)[:, j]
+            m["disturbance_estimate_before"] = _value_before(t, dh, t_d)
+            m["disturbance_estimate_final"] = float(dh[-1])
+            m["disturbance_estimate_error_final"] = float(dh[-1] - d[-1])
+        m["input_before_disturbance_nm"] = _value_before(t, u, t_d)
+        wj = _win(t, t_d, min(t_d + INPUT_JUMP_WINDOW_S, T))
+        if wj.stop > wj.start:
+            seg = u[wj]
+            m["input_after_disturbance_nm"] = float(seg[np.argmax(np.abs(seg))])
+        if ih is not None:
+            i_d = _interp_at(t, ih, t_d)
+            m["inertia_estimate_at_disturbance"] = i_d
+            wd = _win(t, t_d, t1)
+            if wd.stop > wd.start:
+                lo = float(np.min(ih[wd]))
+                m["inertia_estimate_min_after_disturbance"] = lo
+                m["inertia_estimate_drop_pct"] = 100.0 * (i_d - lo) / i_d if i_d else _NAN
+    return m

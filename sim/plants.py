@@ -1,0 +1,121 @@
+"""Hover plants for the simulator: the nonlinear rigid body (Eq. 6) and its linearization (Eq. 10).
+
+Both are :class:`sim.engine.Plant` objects built from the emitted right-hand sides
+:func:`generated.plant.nonlinear_rhs` and :func:`generated.plant.linear_rhs`, evaluated once on
+CasADi SX symbols.  No model arithmetic is written here.
+
+Conventions (paper Section III)
+-------------------------------
+* state ``x`` in the order of Eq. 7: ``[phi, phi_dot, theta, theta_dot, psi, psi_dot]``
+  (rad, rad/s) with phi = pitch (I_x), theta = roll (I_y), psi = yaw (I_z);
+* input ``u`` (Eq. 8): torques ``[tau_x, tau_y, tau_z]`` (N m);
+* disturbance ``d`` (Eq. 9): wind torques ``[tau_wx, tau_wy, tau_wz]`` (N m), added to ``u``.
+
+The nonlinear plant keeps the gyroscopic coupling of Eq. 5-6, e.g.
+``phi'' = (I_y - I_z)/I_x theta' psi' + (tau_x + tau_wx)/I_x``; for yaw the coupling factor is
+``I_x - I_y``, which vanishes for the paper's Table I (``I_x = I_y``).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Sequence
+
+import casadi as ca
+
+from generated import plant as _gplant
+from sim.engine import Plant
+
+__all__ = [
+    "STATE_NAMES",
+    "INPUT_NAMES",
+    "DISTURBANCE_NAMES",
+    "PLANT_KINDS",
+    "nonlinear_plant",
+    "linear_plant",
+    "make_plant",
+]
+
+#: Plant state names (Eq. 7; paper symbols, so that :func:`sim.engine.signal_axis` maps them).
+STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
+#: Input torque names (Eq. 8).
+INPUT_NAMES = ("tau_x", "tau_y", "tau_z")
+#: Disturbance torque names (Eq. 9).
+DISTURBANCE_NAMES = ("tau_wx", "tau_wy", "tau_wz")
+#: Known plant kinds for :func:`make_plant`.
+PLANT_KINDS = ("nonlinear", "linear")
+
+_STATE_AXES = ("pitch", "pitch", "roll", "roll", "yaw", "yaw")
+_INPUT_AXES = ("pitch", "roll", "yaw")
+
+
+def _inertia(inertia) -> tuple[float, float, float]:
+    if isinstance(inertia, (str, bytes)) or not isinstance(inertia, Sequence):
+        raise TypeError(f"inertia: expected 3 numbers (I_x, I_y, I_z), got "
+                        f"{type(inertia).__name__}")
+    if len(inertia) != 3:
+        raise ValueError(f"inertia: expected 3 values (I_x, I_y, I_z), got {len(inertia)}")
+    out = []
+    for i, v in enumerate(inertia):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            raise TypeError(f"inertia: entry {i} must be a real number, got {v!r}")
+        v = float(v)
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"inertia: entry {i} must be finite and > 0, got {v!r}")
+        out.append(v)
+    return tuple(out)
+
+
+def _build(name: str, law, inertia) -> Plant:
+    inertia = _inertia(inertia)
+    x = ca.SX.sym("x", 6)
+    u = ca.SX.sym("u", 3)
+    d = ca.SX.sym("d", 3)
+    xdot = ca.vertcat(*law(ca.vertsplit(x), ca.vertsplit(u), ca.vertsplit(d), list(inertia)))
+    rhs = ca.Function(f"{name}_rhs", [x, u, d], [ca.densify(xdot)], ["x", "u", "d"], ["xdot"])
+    return Plant(name=name, rhs=rhs, state_names=STATE_NAMES, input_names=INPUT_NAMES,
+                 disturbance_names=DISTURBANCE_NAMES, state_axes=_STATE_AXES,
+                 input_axes=_INPUT_AXES)
+
+
+def nonlinear_plant(inertia) -> Plant:
+    """Nonlinear hover dynamics (Eq. 6, gyroscopic coupling, wind torques).
+
+    Parameters
+    ----------
+    inertia : sequence of 3 floats
+        ``(I_x, I_y, I_z)`` in kg m^2 (> 0), e.g. Table I ``(0.0552, 0.0552, 0.1104)``.
+
+    Returns
+    -------
+    sim.engine.Plant
+        ``x' = f(x, u, d)`` with ``x`` in Eq. 7 order, ``u = tau`` (Eq. 8), ``d = tau_w``
+        (Eq. 9); name ``'nonlinear'``.
+    """
+    return _build("nonlinear", _gplant.nonlinear_rhs, inertia)
+
+
+def linear_plant(inertia) -> Plant:
+    """Hover linearization ``x' = A x + B u + D d`` (Eq. 10): three decoupled double integrators.
+
+    Parameters
+    ----------
+    inertia : sequence of 3 floats
+        ``(I_x, I_y, I_z)`` in kg m^2 (> 0).
+
+    Returns
+    -------
+    sim.engine.Plant
+        Name ``'linear'``; same signal names as :func:`nonlinear_plant`.
+    """
+    return _build("linear", _gplant.linear_rhs, inertia)
+
+
+def make_plant(kind: str, inertia) -> Plant:
+    """:func:`nonlinear_plant` or :func:`linear_plant` by name (``'nonlinear'``/``'linear'``)."""
+    if kind == "nonlinear":
+        return nonlinear_plant(inertia)
+    if kind == "linear":
+        return linear_plant(inertia)
+    raise ValueError(f"plant: must be one of {PLANT_KINDS}, got {kind!r}")

@@ -1,0 +1,972 @@
+"""The paper's claims (Sections V and VI), measured and judged: the ``CLAIMS`` table and report.md.
+
+Each :class:`Claim` quotes (or closely paraphrases) one statement of the paper, names the figure
+it rests on, and carries two functions:
+
+``measure(metrics) -> dict[str, float]``
+    The measured values, computed only from the metrics of :func:`sim.evaluate.scenario_metrics`
+    arranged as ``{scenario: {axis: {metric: float}}}`` (so the table can be judged on synthetic
+    metrics in tests, and re-judged from ``metrics.json``).
+``rule(values) -> verdict``
+    One of :data:`VERDICTS`: ``'reproduced'``, ``'partly'``, ``'not reproduced'``.  The rule is
+    stated in words in ``criterion``; its thresholds are module constants (interpretations,
+    chosen before looking at the results, relative to the reference step ``A`` = 10 deg).
+
+:func:`assess` adds a fourth status, ``'not measurable'``, when a needed value is nan (a run too
+short for the window, a missing or diverged scenario); the rule is then not called.  When the
+verdict is not ``'reproduced'`` the claim's ``reason`` says why: an erratum of the paper
+(``NOTES item N``, see ``hover-design errata``) or ``interpretation`` (our reading of a vague
+statement, or a modelling choice the paper leaves open).
+
+:func:`render_report` writes the markdown report: header (parameter source, run settings),
+a metrics table per scenario, the claims table and links to the figures.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+__all__ = [
+    "REPRODUCED",
+    "PARTLY",
+    "NOT_REPRODUCED",
+    "NOT_MEASURABLE",
+    "VERDICTS",
+    "Claim",
+    "Assessment",
+    "CLAIMS",
+    "SUPPLEMENTARY_SCENARIOS",
+    "assess",
+    "assess_all",
+    "render_report",
+    "format_value",
+]
+
+REPRODUCED = "reproduced"
+PARTLY = "partly"
+NOT_REPRODUCED = "not reproduced"
+NOT_MEASURABLE = "not measurable"
+#: The verdicts a rule may return.
+VERDICTS = (REPRODUCED, PARTLY, NOT_REPRODUCED)
+
+# Thresholds (fractions of the reference step A = |u_c jump|, 10 deg in the paper).
+#: "tracks almost perfectly": RMS of e over the last period <= 2 % of A (0.2 deg).
+GOOD_TRACKING = 0.02
+#: "similar behaviour": RMS of e <= 10 % of A (1 deg).
+FAIR_TRACKING = 0.10
+#: "settles to zero error": |e| over the last second <= 1 % of A (0.1 deg).
+ZERO_ERROR = 0.01
+#: An estimate "converges to its true value": relative error <= 5 %.
+CONVERGED = 0.05
+#: An estimate "does not change": relative change <= 1 %.
+UNCHANGED = 0.01
+#: A quantitative match "~x": within 25 % (reproduced) or a factor of 2 (partly).
+CLOSE, ROUGH = 0.25, 1.0
+#: "Visible" overshoot (percent of the step).
+VISIBLE_PO = 1.0
+#: STR parameters "not updated": largest absolute change <= 1e-3.
+FROZEN = 1e-3
+
+#: Scenario variants run in addition to the six SCENARIOS for some claims
+#: (id -> (base scenario, {section: {key: value}} overrides)).
+SUPPLEMENTARY_SCENARIOS: dict[str, tuple[str, dict]] = {
+    "mrac_of_authors": ("mrac_of", {"mrac_of": {"wiring": "authors"}}),
+}
+
+Metrics = Mapping[str, Mapping[str, Mapping[str, float]]]
+Values = dict[str, float]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One statement of the paper with its measurement and verdict rule.
+
+    Attributes
+    ----------
+    id : str
+        ``'V-A.1'`` ... (section and running number).
+    section : str
+        Paper section (``'V-A'`` ... ``'VI'``).
+    scenario : str
+        Scenario id(s) the claim is measured on (``'+'``-joined when several).
+    figure : str
+        The paper's figure(s), e.g. ``'Figs. 4-6'`` (``'text'`` when none).
+    paper : str
+        The paper's words (short quote, or paraphrase in brackets).
+    criterion : str
+        The verdict rule in words.
+    measure : callable
+        ``metrics -> {name: float}``.
+    rule : callable
+        ``{name: float} -> verdict`` (one of :data:`VERDICTS`).
+    reason : str
+        Why the claim is not (fully) reproduced when that happens: ``NOTES item N`` (an
+        erratum, see ``hover-design errata``) or ``interpretation: ...``.
+    unit : str
+        Unit of the measured values, for display.
+    """
+
+    id: str
+    section: str
+    scenario: str
+    figure: str
+    paper: str
+    criterion: str
+    measure: Callable[[Metrics], Values]
+    rule: Callable[[Values], str]
+    reason: str
+    unit: str = ""
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """A judged claim: measured values, verdict and (when not reproduced) the reason."""
+
+    claim: Claim
+    measured: Values
+    verdict: str
+    reason: str
+
+    def to_dict(self) -> dict:
+        c = self.claim
+        return {"id": c.id, "section": c.section, "scenario": c.scenario, "figure": c.figure,
+                "paper": c.paper, "criterion": c.criterion, "unit": c.unit,
+                "measured": {k: _json_float(v) for k, v in self.measured.items()},
+                "verdict": self.verdict, "reason": self.reason}
+
+
+def _json_float(v):
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+
+
+# --------------------------------------------------------------------------------------------
+# measurement helpers
+# --------------------------------------------------------------------------------------------
+
+def _g(metrics: Metrics, scenario: str, axis: str, key: str) -> float:
+    try:
+        v = metrics[scenario][axis][key]
+    except (KeyError, TypeError):
+        return math.nan
+    return math.nan if v is None else float(v)
+
+
+def _per_axis(scenario: str, key: str, axes=("pitch", "roll", "yaw")):
+    return lambda m: {a: _g(m, scenario, a, key) for a in axes}
+
+
+def _step(m: Metrics, scenario: str) -> float:
+    """Reference step A (deg) of a scenario (pitch axis; all axes share the reference)."""
+    return _g(m, scenario, "pitch", "reference_step_deg")
+
+
+def _near(value: float, target: float) -> str:
+    """reproduced within CLOSE, partly within ROUGH (relative), else not reproduced."""
+    rel = abs(abs(value) - target) / abs(target)
+    return REPRODUCED if rel <= CLOSE else PARTLY if rel <= ROUGH else NOT_REPRODUCED
+
+
+def _all_some(flags: Sequence[bool]) -> str:
+    flags = list(flags)
+    return REPRODUCED if all(flags) else PARTLY if any(flags) else NOT_REPRODUCED
+
+
+def _tracking(values: Sequence[float], step: float) -> str:
+    if all(v <= GOOD_TRACKING * step for v in values):
+        return REPRODUCED
+    if all(v <= FAIR_TRACKING * step for v in values):
+        return PARTLY
+    return NOT_REPRODUCED
+
+
+def _measure(*pairs):
+    """Build a measure from ``(label, scenario, axis, key)`` tuples."""
+    def fn(m):
+        return {label: _g(m, sc, ax, key) for label, sc, ax, key in pairs}
+    return fn
+
+
+def _with_step(scenario: str, inner):
+    def fn(m):
+        out = inner(m)
+        out["A"] = _step(m, scenario)
+        return out
+    return fn
+
+
+def _scen_axes(scenarios, axes, key):
+    return _measure(*[(f"{s}.{a}", s, a, key) for s in scenarios for a in axes])
+
+
+# --------------------------------------------------------------------------------------------
+# verdict rules (one function per claim where a lambda would be unreadable)
+# --------------------------------------------------------------------------------------------
+
+def _rule_overshoot_all(v):
+    po = [v[a] for a in ("pitch", "roll", "yaw")]
+    if all(p > VISIBLE_PO for p in po):
+        return REPRODUCED
+    if all(p > 0 for p in po):
+        return PARTLY
+    return NOT_REPRODUCED
+
+
+def _rule_error_pm_step(v):
+    A = v["A"]
+    ok = [abs(v[f"{a}.max"] - A) <= 0.1 * A and abs(v[f"{a}.min"] + A) <= 0.1 * A
+          for a in ("pitch", "roll", "yaw")]
+    return _all_some(ok)
+
+
+def _rule_no_ringing(v):
+    return _all_some([v[a] <= 1 for a in ("pitch", "roll", "yaw")])
+
+
+def _rule_requirements_missed(v):
+    missed = [v[f"{a}.po"] > 20.0 or v[f"{a}.ts"] > 1.05 for a in ("pitch", "roll", "yaw")]
+    return REPRODUCED if any(missed) else NOT_REPRODUCED
+
+
+def _rule_not_converged(v):
+    # claim: estimates do NOT converge
+    return _all_some([v[a] > CONVERGED for a in ("pitch", "roll", "yaw")])
+
+
+def _rule_frozen(v):
+    return _all_some([v[a] <= FROZEN for a in ("pitch", "roll", "yaw")])
+
+
+def _rule_eps_tiny(v):
+    e = v["pitch"]
+    return REPRODUCED if e < 1e-11 else PARTLY if e < 1e-6 else NOT_REPRODUCED
+
+
+def _rule_no_tracking_nonlinear(v):
+    A = v["A"]
+    worst = max(v[a] for a in ("pitch", "roll", "yaw"))
+    if worst > FAIR_TRACKING * A:
+        return REPRODUCED
+    if worst > GOOD_TRACKING * A:
+        return PARTLY
+    return NOT_REPRODUCED
+
+
+def _rule_istr_tracking_no_convergence(v):
+    A = v["A"]
+    track = all(v[f"{a}.rms"] <= GOOD_TRACKING * A for a in ("pitch", "roll", "yaw"))
+    noconv = any(v[f"{a}.param_err"] > CONVERGED for a in ("pitch", "roll", "yaw"))
+    if track and noconv:
+        return REPRODUCED
+    return PARTLY if track else NOT_REPRODUCED
+
+
+def _rule_eps_negligible(v):
+    late = v["pitch.late"] < 1e-6
+    whole = v["pitch.all"] < 1e-6
+    return REPRODUCED if late and whole else PARTLY if late else NOT_REPRODUCED
+
+
+def _rule_symmetry(v):
+    def close(a, b, tol):
+        return abs(a - b) <= tol * max(abs(a), abs(b), 1e-12)
+    ok = [close(v["pitch.rms"], v["roll.rms"], 0.05),
+          close(v["pitch.I"], v["roll.I"], 0.01)]
+    return _all_some(ok)
+
+
+def _rule_start_bad_end_good(v):
+    A = v["A"]
+    good_end = v["last"] <= GOOD_TRACKING * A
+    improved = v["first"] > 2.0 * v["last"]
+    return REPRODUCED if good_end and improved else PARTLY if (good_end or improved) else \
+        NOT_REPRODUCED
+
+
+def _rule_yaw_zero_but_unlike_model(v):
+    A = v["A"]
+    zero = v["final"] <= ZERO_ERROR * A
+    unlike = v["rms"] > GOOD_TRACKING * A
+    return REPRODUCED if zero and unlike else PARTLY if zero or unlike else NOT_REPRODUCED
+
+
+def _rule_pitch_to_zero_yaw_fluct(v):
+    A = v["A"]
+    ok = [v["pitch.last_peak"] <= GOOD_TRACKING * A,
+          v["yaw.peak_ratio"] < 1.0,
+          v["yaw.last_peak"] > v["pitch.last_peak"]]
+    return _all_some(ok)
+
+
+def _rule_richer(first: str, second: str):
+    def rule(v):
+        return REPRODUCED if v[first] > v[second] else NOT_REPRODUCED
+    return rule
+
+
+def _rule_converged(v):
+    rel = abs(v["rel_err"])
+    if rel <= CONVERGED:
+        return REPRODUCED
+    if rel <= 4 * CONVERGED and abs(v["final"] - v["true"]) < abs(v["initial"] - v["true"]):
+        return PARTLY
+    return NOT_REPRODUCED
+
+
+def _rule_slow_wrong(v):
+    wrong = abs(v["rel_err"]) > CONVERGED
+    settled = abs(v["drift"]) <= 0.01
+    return REPRODUCED if wrong and settled else PARTLY if wrong else NOT_REPRODUCED
+
+
+def _rule_similar_and_settles(v):
+    A = v["A"]
+    return _all_some([v["rms"] <= FAIR_TRACKING * A, v["settled"] == 1.0])
+
+
+def _rule_underdamped_more(v):
+    return _all_some([v["po"] > v["model_po"], v["rev"] > v["model_rev"]])
+
+
+def _rule_not_settled_in_half(v):
+    A = v["A"]
+    return _all_some([v[f"{a}.final"] > ZERO_ERROR * A for a in ("pitch", "yaw")])
+
+
+def _rule_shrinking(v):
+    mono = [v[f"{a}.decreasing"] == 1.0 for a in ("pitch", "yaw")]
+    overall = [v[f"{a}.ratio"] < 1.0 for a in ("pitch", "yaw")]
+    if all(mono):
+        return REPRODUCED
+    return PARTLY if all(overall) or any(mono) else NOT_REPRODUCED
+
+
+def _rule_inertia_unchanged(v):
+    return _all_some([abs(v[f"{a}.change"]) <= UNCHANGED and abs(v[f"{a}.rel_err"]) > CONVERGED
+                      for a in ("pitch", "yaw")])
+
+
+def _rule_yaw_unaffected(v):
+    diff = abs(v["after"] - v["before"])
+    if diff <= max(0.10 * v["before"], 0.05):
+        return REPRODUCED
+    return PARTLY if diff <= max(0.5 * v["before"], 0.25) else NOT_REPRODUCED
+
+
+def _rule_perfect_before_after(v):
+    A = v["A"]
+    vals = [v[k] for k in v if k != "A"]
+    return _tracking(vals, A)
+
+
+def _rule_recovery_4s(v):
+    return _near(v["pitch"], 4.0) if math.isfinite(v["pitch"]) else NOT_REPRODUCED
+
+
+def _rule_first_half_fluct(v):
+    more_than_fsf = v["dr"] > 1.2 * v["fsf"]
+    more_than_later = v["dr"] > 2.0 * v["dr_before"]
+    return REPRODUCED if more_than_fsf else PARTLY if more_than_later else NOT_REPRODUCED
+
+
+def _rule_12deg(v):
+    return _near(v["pitch"], 12.0)
+
+
+def _rule_same_as(tol_rel: float, tol_abs: float):
+    def rule(v):
+        pairs = [(v[k], v[k.replace(".dr", ".fsf")]) for k in v if k.endswith(".dr")]
+        ok = [abs(a - b) <= max(tol_rel * max(abs(a), abs(b)), tol_abs) for a, b in pairs]
+        return _all_some(ok)
+    return rule
+
+
+def _rule_accurate_d(v):
+    scale = max(abs(v["d_final"]), 1e-12)
+    before = abs(v["dhat_before"] - v["d_before"]) <= CONVERGED * scale
+    final = abs(v["dhat_final"] - v["d_final"]) <= CONVERGED * scale
+    return REPRODUCED if before and final else PARTLY if before or final else NOT_REPRODUCED
+
+
+def _rule_yaw_dhat_zero(v):
+    return REPRODUCED if abs(v["yaw"]) <= 0.01 else PARTLY if abs(v["yaw"]) <= 0.1 else \
+        NOT_REPRODUCED
+
+
+def _rule_jump_08(v):
+    return _near(v["pitch"], 0.8)
+
+
+def _rule_drop_and_back(v):
+    drop = v["drop_pct"] > 5.0
+    back = abs(v["final"] - v["at_d"]) <= 0.10 * abs(v["at_d"])
+    return REPRODUCED if drop and back else PARTLY if drop else NOT_REPRODUCED
+
+
+def _rule_overshoot_20deg(v):
+    A = v["A"]
+    po = all(v[f"{a}.po"] > 0 for a in ("pitch", "roll", "yaw"))
+    rng = all(abs(v[f"{a}.range"] - 2 * A) <= 0.1 * 2 * A for a in ("pitch", "roll", "yaw"))
+    return REPRODUCED if po and rng else PARTLY if po or rng else NOT_REPRODUCED
+
+
+def _rule_mrac_tracking(v):
+    return _tracking([v[k] for k in v if k != "A"], v["A"])
+
+
+def _rule_error_to_zero(v):
+    A = v["A"]
+    flags = [v[k] <= ZERO_ERROR * A for k in v if k != "A"]
+    if all(flags):
+        return REPRODUCED
+    return PARTLY if sum(flags) >= len(flags) / 2 else NOT_REPRODUCED
+
+
+def _rule_pe_dependent(v):
+    conv = [abs(x) <= CONVERGED for x in v.values()]
+    if any(conv) and not all(conv):
+        return REPRODUCED
+    return PARTLY if not any(conv) else NOT_REPRODUCED
+
+
+def _rule_leq_4s(v):
+    r = v["pitch"]
+    return REPRODUCED if r <= 4.0 else PARTLY if r <= 8.0 else NOT_REPRODUCED
+
+
+# --------------------------------------------------------------------------------------------
+# the table
+# --------------------------------------------------------------------------------------------
+
+_AX3 = ("pitch", "roll", "yaw")
+_PY = ("pitch", "yaw")
+_MRAC = ("mrac_fsf", "mrac_of", "mrac_dr")
+
+CLAIMS: tuple[Claim, ...] = (
+    # ---------------------------------------------------------------- V-A proportional
+    Claim("V-A.1", "V-A", "proportional", "Figs. 4-6",
+          "the response is not ideal since there is an overshoot for all responses",
+          f"overshoot of y on the 10 deg switch > {VISIBLE_PO} % on every axis: reproduced; "
+          "> 0 on every axis but barely visible on some: partly; none on an axis: not",
+          _per_axis("proportional", "overshoot_pct"), _rule_overshoot_all,
+          "NOTES items 2-3: gains designed for PO 10 % on the nominal inertias, applied to the "
+          "'wrong' plant inertias 0.0235/0.0494/0.6121; the smaller pitch inertia makes that "
+          "loop heavily damped, so its overshoot is tiny", "%"),
+    Claim("V-A.2", "V-A", "proportional", "Figs. 7-9",
+          "the error is oscillating between 10 and -10 due to the overshoot present",
+          "max e within 10 % of +A and min e within 10 % of -A on every axis (e = y - u_c "
+          "jumps by the full step A at every edge, whatever the overshoot)",
+          _with_step("proportional", _measure(
+              *[(f"{a}.{k}", "proportional", a, f"{k}_error_deg")
+                for a in _AX3 for k in ("max", "min")])),
+          _rule_error_pm_step,
+          "interpretation: the +-10 deg peaks are the reference edges (e = y - u_c), not the "
+          "overshoot", "deg"),
+    Claim("V-A.3", "V-A", "proportional", "Figs. 10-12",
+          "the inputs to the decoupled plants ... there is no ringing in the signal",
+          "at most one direction reversal of u (> 5 % of its jump) after the switch on every "
+          "axis (one is the braking of a double integrator); more is ringing",
+          _per_axis("proportional", "input_reversals"), _rule_no_ringing,
+          "NOTES item 3: on the mismatched plant a lightly damped loop (yaw: I_z = 0.6121 vs "
+          "0.110 designed) rings, and u = N u_c - K x rings with it", "reversals"),
+    Claim("V-A.4", "V-A", "proportional", "Figs. 4-6",
+          "the performance of the proportional controller does not meet the requirements "
+          "(PO <= 20 %, Ts = 1 s of Section IV-A)",
+          "some axis with overshoot > 20 % or 2 % settling time > 1.05 s",
+          _measure(*[(f"{a}.{k}", "proportional", a, key) for a in _AX3
+                     for k, key in (("po", "overshoot_pct"), ("ts", "settling_time_s"))]),
+          _rule_requirements_missed,
+          "NOTES item 3: with the plant inertias the gains were designed on, the loops would "
+          "meet the specification", ""),
+    # ---------------------------------------------------------------- V-B ISTR
+    Claim("V-B.1", "V-B", "istr_linear", "Fig. 13",
+          "the pitch, roll, and yaw are tracking the reference model almost perfectly",
+          f"RMS of e = y - y_m at the sampling instants over the last period <= "
+          f"{GOOD_TRACKING:.0%} of A on every axis (<= {FAIR_TRACKING:.0%}: partly)",
+          _with_step("istr_linear", _per_axis("istr_linear", "rms_error_deg")),
+          lambda v: _tracking([v[a] for a in _AX3], v["A"]),
+          "NOTES item 5: the q = -1 cancellation hides an alternating input and intersample "
+          "ripple; RLS transients (NOTES item 7) perturb the first periods", "deg"),
+    Claim("V-B.2", "V-B", "istr_linear", "Fig. 14",
+          "the parameter estimates of the pitch, roll, and yaw don't converge to their true "
+          "values",
+          f"largest relative error of [a1, a2, b0, b1] at the end > {CONVERGED:.0%} on every "
+          "axis (on some: partly)",
+          _per_axis("istr_linear", "parameter_rel_error_final"), _rule_not_converged,
+          "NOTES item 7: the frozen estimates come from the authors' Simulink algebraic loop; "
+          "a correct RLS on the sampled double integrator (an exact ARX model) identifies it",
+          ""),
+    Claim("V-B.3", "V-B", "istr_linear", "Fig. 14",
+          "the parameters are not updated with time",
+          f"largest |theta_i(T) - theta_i(0)| <= {FROZEN:g} on every axis",
+          _per_axis("istr_linear", "parameter_change_max"), _rule_frozen,
+          "NOTES item 7: the authors' plant output is built from the current estimates "
+          "(algebraic loop forcing eps = 0); a correct RLS updates", ""),
+    Claim("V-B.4", "V-B", "istr_linear", "Fig. 15",
+          "the magnitude of the pitch estimation error is in the order 10^-13",
+          "largest |eps| (Eq. 62) of the pitch at the samples of the last period < 1e-11: "
+          "reproduced; < 1e-6: partly",
+          _per_axis("istr_linear", "estimation_error_max_late", ("pitch",)), _rule_eps_tiny,
+          "NOTES item 7: in the authors' model eps is zero by construction; with a correct "
+          "RLS eps is O(1) until the parameters are identified, then at rounding level", ""),
+    Claim("V-B.5", "V-B", "istr_nonlinear", "text",
+          "the ISTR models are also tested on the non-linear models ... no command signal "
+          "tracking was achievable",
+          f"RMS of e at the samples > {FAIR_TRACKING:.0%} of A on some axis (or divergence): "
+          f"reproduced; > {GOOD_TRACKING:.0%}: partly; all axes track: not reproduced",
+          _with_step("istr_nonlinear", _per_axis("istr_nonlinear", "rms_error_deg")),
+          _rule_no_tracking_nonlinear,
+          "interpretation: at +-5 deg the gyroscopic coupling of Eq. 6 is small and the "
+          "decoupled STR still tracks; the paper's failure is not explained by the model of "
+          "Section III", "deg"),
+    # ---------------------------------------------------------------- V-C MRAC FSF
+    Claim("V-C.0", "V-C", "mrac_fsf", "Figs. 16-19",
+          "there exists a symmetry between the pitch and the roll, giving the same behavior "
+          "and results",
+          "roll RMS error within 5 % and final inertia estimate within 1 % of the pitch's",
+          _measure(("pitch.rms", "mrac_fsf", "pitch", "rms_error_deg"),
+                   ("roll.rms", "mrac_fsf", "roll", "rms_error_deg"),
+                   ("pitch.I", "mrac_fsf", "pitch", "inertia_estimate_final"),
+                   ("roll.I", "mrac_fsf", "roll", "inertia_estimate_final")),
+          _rule_symmetry,
+          "interpretation: the nonlinear coupling terms of Eq. 6 differ between pitch "
+          "((I_y - I_z)/I_x) and roll ((I_z - I_x)/I_y)", ""),
+    Claim("V-C.1", "V-C", "mrac_fsf", "Fig. 16",
+          "the pitch starts with a non-perfect model following, but ends up tracking the "
+          "reference model almost perfectly",
+          f"pitch RMS of e over the last period <= {GOOD_TRACKING:.0%} of A and the first "
+          "period's RMS > 2x the last's",
+          _with_step("mrac_fsf", _measure(
+              ("first", "mrac_fsf", "pitch", "rms_error_first_period_deg"),
+              ("last", "mrac_fsf", "pitch", "rms_error_deg"))),
+          _rule_start_bad_end_good, "interpretation", "deg"),
+    Claim("V-C.2", "V-C", "mrac_fsf", "Fig. 16",
+          "the yaw, however, is stable and settles to a zero error, but doesn't perform like "
+          "the reference model",
+          f"yaw |e| over the last second <= {ZERO_ERROR:.0%} of A and its RMS over the last "
+          f"period > {GOOD_TRACKING:.0%} of A",
+          _with_step("mrac_fsf", _measure(
+              ("final", "mrac_fsf", "yaw", "final_abs_error_deg"),
+              ("rms", "mrac_fsf", "yaw", "rms_error_deg"))),
+          _rule_yaw_zero_but_unlike_model,
+          "interpretation: with I_z(0) = 0.8 (7x the true 0.1104) the yaw estimate's error "
+          "sets how far y departs from y_m", "deg"),
+    Claim("V-C.3", "V-C", "mrac_fsf", "Fig. 17",
+          "the output tracking error e -> 0 for the pitch, but keeps fluctuating for the yaw "
+          "with a narrower and smaller error margin",
+          f"pitch peak |e| in the last half period <= {GOOD_TRACKING:.0%} of A; yaw peaks "
+          "shrink (last/first < 1) but stay above the pitch's",
+          _with_step("mrac_fsf", _measure(
+              ("pitch.last_peak", "mrac_fsf", "pitch", "error_peak_last_deg"),
+              ("yaw.last_peak", "mrac_fsf", "yaw", "error_peak_last_deg"),
+              ("yaw.peak_ratio", "mrac_fsf", "yaw", "error_peak_ratio"))),
+          _rule_pitch_to_zero_yaw_fluct, "interpretation", "deg"),
+    Claim("V-C.4", "V-C", "mrac_fsf", "Fig. 18",
+          "the control input for the pitch shows variability and richness in the signal, "
+          "while the yaw is a simple signal",
+          "more direction reversals of u after the switch on pitch than on yaw "
+          "(interpretation of 'richness')",
+          _measure(("pitch", "mrac_fsf", "pitch", "input_reversals"),
+                   ("yaw", "mrac_fsf", "yaw", "input_reversals")),
+          _rule_richer("pitch", "yaw"),
+          "interpretation: 'richness' is not defined in the paper; the reversal count is a "
+          "proxy", "reversals"),
+    Claim("V-C.5", "V-C", "mrac_fsf", "Fig. 19",
+          "the parameter estimate of I_x converges to its real value as t -> infinity",
+          f"|I_x_hat(T) - I_x| / I_x <= {CONVERGED:.0%} (<= {4 * CONVERGED:.0%} and closer "
+          "than at t = 0: partly)",
+          _measure(("rel_err", "mrac_fsf", "pitch", "inertia_rel_error_final"),
+                   ("final", "mrac_fsf", "pitch", "inertia_estimate_final"),
+                   ("initial", "mrac_fsf", "pitch", "inertia_estimate_initial"),
+                   ("true", "mrac_fsf", "pitch", "inertia_true")),
+          _rule_converged,
+          "interpretation: the convergence rate depends on Gamma, on the Psi variant (NOTES "
+          "item 8) and on the excitation of 60 s of square wave", ""),
+    Claim("V-C.6", "V-C", "mrac_fsf", "Fig. 19",
+          "[the yaw estimate] converge[s] slowly to a wrong final value, as expected from the "
+          "PE conditions",
+          f"|I_z_hat(T) - I_z| / I_z > {CONVERGED:.0%} and the estimate moved by <= 1 % of I_z "
+          "over the last period (still moving: partly)",
+          _measure(("rel_err", "mrac_fsf", "yaw", "inertia_rel_error_final"),
+                   ("drift", "mrac_fsf", "yaw", "inertia_estimate_drift_last_period")),
+          _rule_slow_wrong,
+          "interpretation: with a square-wave reference the yaw estimate may still converge "
+          "to the true value, only slowly", ""),
+    # ---------------------------------------------------------------- V-D MRAC OF
+    Claim("V-D.1", "V-D", "mrac_of", "Fig. 20",
+          "the pitch angle has a similar behavior to the reference model, and attempts to "
+          "settle to the desired angle during the 10 s",
+          f"pitch RMS of e over the last period <= {FAIR_TRACKING:.0%} of A and y settles "
+          "(2 %) within the half period",
+          _with_step("mrac_of", _measure(("rms", "mrac_of", "pitch", "rms_error_deg"),
+                                         ("settled", "mrac_of", "pitch", "settled"))),
+          _rule_similar_and_settles,
+          "NOTES item 9: the regressor wiring (Eq. 53 vs the authors' wn^2 factor) changes the "
+          "adaptation", "deg"),
+    Claim("V-D.2", "V-D", "mrac_of", "Fig. 20",
+          "the yaw angle exhibits a second order underdamped response, but with more "
+          "oscillations and less damping than the reference model",
+          "yaw overshoot > model overshoot and more output reversals than the model's on the "
+          "switch",
+          _measure(("po", "mrac_of", "yaw", "overshoot_pct"),
+                   ("model_po", "mrac_of", "yaw", "model_overshoot_pct"),
+                   ("rev", "mrac_of", "yaw", "output_reversals"),
+                   ("model_rev", "mrac_of", "yaw", "model_reversals")),
+          _rule_underdamped_more,
+          "NOTES item 9 / interpretation: the yaw behaviour depends on the wiring and on "
+          "a0 = 1 (Table III)", "%, reversals"),
+    Claim("V-D.3", "V-D", "mrac_of", "Fig. 21",
+          "the error between the actual and the reference outputs fluctuates and doesn't "
+          "settle completely to 0 during the half-period",
+          f"|e| over the last second > {ZERO_ERROR:.0%} of A on pitch and yaw",
+          _with_step("mrac_of", _measure(
+              ("pitch.final", "mrac_of", "pitch", "final_abs_error_deg"),
+              ("yaw.final", "mrac_of", "yaw", "final_abs_error_deg"))),
+          _rule_not_settled_in_half, "NOTES item 9 / interpretation", "deg"),
+    Claim("V-D.4", "V-D", "mrac_of", "Fig. 21",
+          "a shrinking error between both outputs y and y_m at each half-period of u_c",
+          "peak |e| of every full half period <= the previous one on pitch and yaw "
+          "(only overall, last < first: partly)",
+          _measure(("pitch.decreasing", "mrac_of", "pitch", "error_peaks_decreasing"),
+                   ("yaw.decreasing", "mrac_of", "yaw", "error_peaks_decreasing"),
+                   ("pitch.ratio", "mrac_of", "pitch", "error_peak_ratio"),
+                   ("yaw.ratio", "mrac_of", "yaw", "error_peak_ratio")),
+          _rule_shrinking, "NOTES item 9 / interpretation", ""),
+    Claim("V-D.5", "V-D", "mrac_of", "Fig. 22",
+          "both control inputs show a slightly rich signal with that of the yaw being a "
+          "greater candidate at satisfying the PE conditions",
+          "more direction reversals of u after the switch on yaw than on pitch "
+          "(interpretation of 'richness')",
+          _measure(("pitch", "mrac_of", "pitch", "input_reversals"),
+                   ("yaw", "mrac_of", "yaw", "input_reversals")),
+          _rule_richer("yaw", "pitch"),
+          "interpretation: 'richness' is not defined in the paper; the reversal count is a "
+          "proxy", "reversals"),
+    Claim("V-D.6", "V-D", "mrac_of", "Fig. 23",
+          "no change in the parameter estimates of the moments of inertia, and no convergence "
+          "to their true values",
+          f"|I_hat(T) - I_hat(0)| / I_hat(0) <= {UNCHANGED:.0%} and relative error > "
+          f"{CONVERGED:.0%} on pitch and yaw (Eq. 53 wiring)",
+          _measure(*[(f"{a}.{k}", "mrac_of", a, key) for a in _PY
+                     for k, key in (("change", "inertia_estimate_change"),
+                                    ("rel_err", "inertia_rel_error_final"))]),
+          _rule_inertia_unchanged,
+          "NOTES item 9: the paper's Eq. 53-57 adapt b0_hat; compare V-D.6a with the authors' "
+          "wiring", ""),
+    Claim("V-D.6a", "V-D", "mrac_of_authors", "Fig. 23",
+          "no change in the parameter estimates of the moments of inertia, and no convergence "
+          "to their true values [checked with the authors' wiring]",
+          f"as V-D.6, on the supplementary run with mrac_of.wiring = 'authors' (NOTES item 9)",
+          _measure(*[(f"{a}.{k}", "mrac_of_authors", a, key) for a in _PY
+                     for k, key in (("change", "inertia_estimate_change"),
+                                    ("rel_err", "inertia_rel_error_final"))]),
+          _rule_inertia_unchanged, "NOTES item 9", ""),
+    # ---------------------------------------------------------------- V-E MRAC DR
+    Claim("V-E.1", "V-E", "mrac_dr", "Fig. 24",
+          "[the disturbance] does not take effect on the yaw angle",
+          "yaw peak |e| in the half period after t_d within 10 % (or 0.05 deg) of the same "
+          "phase one period earlier",
+          _measure(("after", "mrac_dr", "yaw", "peak_error_after_disturbance_deg"),
+                   ("before", "mrac_dr", "yaw", "peak_error_same_phase_before_deg")),
+          _rule_yaw_unaffected,
+          "interpretation: the pitch disturbance reaches yaw only through the gyroscopic "
+          "coupling of Eq. 6", "deg"),
+    Claim("V-E.2", "V-E", "mrac_dr", "Fig. 24",
+          "both the pitch and yaw controllers exhibit perfect model reference tracking before "
+          "and after the injection of the disturbance",
+          f"RMS of e on the half period before t_d and over the last period <= "
+          f"{GOOD_TRACKING:.0%} of A on pitch and yaw",
+          _with_step("mrac_dr", _measure(*[(f"{a}.{k}", "mrac_dr", a, key) for a in _PY
+                                           for k, key in (("before", "rms_error_before_disturbance_deg"),
+                                                          ("after", "rms_error_deg"))])),
+          _rule_perfect_before_after, "interpretation (yaw: see V-C.2)", "deg"),
+    Claim("V-E.3", "V-E", "mrac_dr", "Figs. 24-25",
+          "the result is a 4s duration to recover back from the disturbance",
+          f"pitch time from t_d until |e| stays below 0.2 deg within {CLOSE:.0%} of 4 s "
+          "(factor 2: partly)",
+          _per_axis("mrac_dr", "recovery_time_s", ("pitch",)), _rule_recovery_4s,
+          "NOTES item 10: the recovery speed depends on the reading of gamma_d = [5 5] "
+          "(vector form d_hat' = gamma_d . e vs B^T P e) and on the 0.2 deg band", "s"),
+    Claim("V-E.4", "V-E", "mrac_dr+mrac_fsf", "Fig. 24",
+          "fluctuations of y around the reference y_m can be seen in the first half-period "
+          "... due to the initial attempt of the adaptation law to estimate the disturbance",
+          "pitch RMS of e on the first half period > 1.2x that of the MRAC without the "
+          "disturbance estimator (only > 2x its own undisturbed half period: partly)",
+          _measure(("dr", "mrac_dr", "pitch", "rms_error_first_half_deg"),
+                   ("fsf", "mrac_fsf", "pitch", "rms_error_first_half_deg"),
+                   ("dr_before", "mrac_dr", "pitch", "rms_error_before_disturbance_deg")),
+          _rule_first_half_fluct, "NOTES item 10 / interpretation", "deg"),
+    Claim("V-E.5", "V-E", "mrac_dr", "Fig. 25",
+          "the disturbance is followed by an initial error between y and y_m of 12 deg "
+          "followed by a convergence to 0 in 4s",
+          f"pitch peak |e| after t_d within {CLOSE:.0%} of 12 deg (factor 2: partly)",
+          _per_axis("mrac_dr", "peak_error_after_disturbance_deg", ("pitch",)), _rule_12deg,
+          "NOTES item 10: the peak depends on how fast d_hat integrates (gamma_d reading) "
+          "and on the input low-pass", "deg"),
+    Claim("V-E.6", "V-E", "mrac_dr+mrac_fsf", "Fig. 25",
+          "the yaw angle error e being almost the same as for the previous MRAC controllers",
+          "yaw RMS of e (first and last period) within 10 % (or 0.01 deg) of the full-state "
+          "MRAC's",
+          _measure(("first.dr", "mrac_dr", "yaw", "rms_error_first_period_deg"),
+                   ("first.fsf", "mrac_fsf", "yaw", "rms_error_first_period_deg"),
+                   ("last.dr", "mrac_dr", "yaw", "rms_error_deg"),
+                   ("last.fsf", "mrac_fsf", "yaw", "rms_error_deg")),
+          _rule_same_as(0.10, 0.01),
+          "interpretation: the yaw disturbance estimator (gamma_d = [5 5]) acts on the yaw "
+          "error too", "deg"),
+    Claim("V-E.7", "V-E", "mrac_dr", "Fig. 26",
+          "an accurate disturbance estimation initially when d = 0 N.m and later when "
+          "d = 1 N.m",
+          f"|d_hat - d| <= {CONVERGED:.0%} of |d| just before t_d and at the end (one of "
+          "them: partly)",
+          _measure(("d_before", "mrac_dr", "pitch", "disturbance_true_before"),
+                   ("dhat_before", "mrac_dr", "pitch", "disturbance_estimate_before"),
+                   ("d_final", "mrac_dr", "pitch", "disturbance_true_final"),
+                   ("dhat_final", "mrac_dr", "pitch", "disturbance_estimate_final")),
+          _rule_accurate_d,
+          "NOTES item 10: d_hat also absorbs the model-following error of the adapting "
+          "inertia estimate", "N m"),
+    Claim("V-E.8", "V-E", "mrac_dr", "Fig. 26",
+          "[yaw] d_hat is proportional to the error e, exhibiting a similar pattern and "
+          "shrinking to 0 as t -> infinity",
+          "|yaw d_hat(T)| <= 0.01 N m (<= 0.1: partly)",
+          _per_axis("mrac_dr", "disturbance_estimate_final", ("yaw",)), _rule_yaw_dhat_zero,
+          "NOTES item 10 / interpretation: d_hat integrates e (Eq. 58), it is not "
+          "proportional to it", "N m"),
+    Claim("V-E.9", "V-E", "mrac_dr+mrac_fsf", "Fig. 27",
+          "the control input of the yaw angle ... is the same as for previous MRAC "
+          "controllers",
+          "yaw max |u| within 10 % (or 0.001 N m) of the full-state MRAC's",
+          _measure(("yaw.dr", "mrac_dr", "yaw", "max_abs_input_nm"),
+                   ("yaw.fsf", "mrac_fsf", "yaw", "max_abs_input_nm")),
+          _rule_same_as(0.10, 0.001), "interpretation", "N m"),
+    Claim("V-E.10", "V-E", "mrac_dr", "Fig. 27",
+          "the pitch control input u exhibits ... a sharp jump to 0.8 N.m at T = 30s",
+          f"largest |u| of the pitch in the first second after t_d within {CLOSE:.0%} of "
+          "0.8 N m (factor 2: partly); the sign is shown",
+          _per_axis("mrac_dr", "input_after_disturbance_nm", ("pitch",)), _rule_jump_08,
+          "interpretation: to cancel +1 N m the applied torque must tend to -1 N m; the "
+          "transient peak depends on the low-pass and on gamma_d (NOTES item 10)", "N m"),
+    Claim("V-E.11", "V-E", "mrac_dr", "Fig. 28",
+          "[the pitch estimate] suddenly drops with the injection of d, and attempts to "
+          "converge back afterwards to its previous estimated value",
+          "I_x_hat drops by > 5 % in the half period after t_d and ends within 10 % of "
+          "its value at t_d (drop only: partly)",
+          _measure(("drop_pct", "mrac_dr", "pitch", "inertia_estimate_drop_pct"),
+                   ("at_d", "mrac_dr", "pitch", "inertia_estimate_at_disturbance"),
+                   ("final", "mrac_dr", "pitch", "inertia_estimate_final")),
+          _rule_drop_and_back, "interpretation / NOTES item 10", ""),
+    Claim("V-E.12", "V-E", "mrac_dr+mrac_fsf", "Fig. 28",
+          "a similar behavior of the yaw parameter estimate as for other MRAC controllers",
+          "yaw I_z_hat(T) within 5 % (or 1e-4) of the full-state MRAC's",
+          _measure(("yaw.dr", "mrac_dr", "yaw", "inertia_estimate_final"),
+                   ("yaw.fsf", "mrac_fsf", "yaw", "inertia_estimate_final")),
+          _rule_same_as(0.05, 1e-4), "interpretation", "kg m^2"),
+    # ---------------------------------------------------------------- VI conclusion
+    Claim("VI.1", "VI", "proportional", "Figs. 4-9",
+          "the proportional controller exhibited an overshoot in its response with an "
+          "oscillating error in a 20 degree range",
+          "overshoot > 0 on every axis and max e - min e within 10 % of 2A",
+          _with_step("proportional", _measure(
+              *[(f"{a}.po", "proportional", a, "overshoot_pct") for a in _AX3],
+              *[(f"{a}.range", "proportional", a, "error_range_deg") for a in _AX3])),
+          _rule_overshoot_20deg, "see V-A.1, V-A.2", "%, deg"),
+    Claim("VI.2", "VI", "istr_linear", "Figs. 13-14",
+          "the ISTR controller provided signal tracking without guarantying parameter "
+          "convergence to their true values",
+          f"RMS of e at the samples <= {GOOD_TRACKING:.0%} of A on every axis and some axis' "
+          f"parameters off by > {CONVERGED:.0%} (tracking only: partly)",
+          _with_step("istr_linear", _measure(
+              *[(f"{a}.rms", "istr_linear", a, "rms_error_deg") for a in _AX3],
+              *[(f"{a}.param_err", "istr_linear", a, "parameter_rel_error_final")
+                for a in _AX3])),
+          _rule_istr_tracking_no_convergence, "NOTES item 7 (see V-B.2)", ""),
+    Claim("VI.3", "VI", "istr_linear", "Fig. 15",
+          "the built-in integrator in the quadcopter's model ... limits the updating of the "
+          "parameters by rendering the estimation error negligible",
+          "pitch |eps| < 1e-6 over the whole run (only after the transients: partly)",
+          _measure(("pitch.all", "istr_linear", "pitch", "estimation_error_max"),
+                   ("pitch.late", "istr_linear", "pitch", "estimation_error_max_late")),
+          _rule_eps_negligible, "NOTES item 7", ""),
+    Claim("VI.4", "VI", "mrac_fsf+mrac_of", "Figs. 16, 20",
+          "two MRAC Full State and Output Feedback controllers ... showed a good performance "
+          "in tracking the reference model for all the degrees of freedom",
+          f"RMS of e over the last period <= {GOOD_TRACKING:.0%} of A on every axis of both "
+          f"(<= {FAIR_TRACKING:.0%}: partly)",
+          _with_step("mrac_fsf", _scen_axes(("mrac_fsf", "mrac_of"), _AX3, "rms_error_deg")),
+          _rule_mrac_tracking, "see V-C.2, V-D.2 (NOTES item 9)", "deg"),
+    Claim("VI.5", "VI", "+".join(_MRAC), "Figs. 17, 21, 25",
+          "Error convergence to zero was always met",
+          f"|e| over the last second <= {ZERO_ERROR:.0%} of A on every axis of the three MRAC "
+          "scenarios (at least half: partly)",
+          _with_step("mrac_fsf", _scen_axes(_MRAC, _AX3, "final_abs_error_deg")),
+          _rule_error_to_zero, "see V-D.3 (NOTES item 9)", "deg"),
+    Claim("VI.6", "VI", "+".join(_MRAC), "Figs. 19, 23, 28",
+          "parameter convergence was not guaranteed and depended on the PE conditions of the "
+          "control input u",
+          f"among the MRAC inertia estimates (pitch, yaw) some converge (<= {CONVERGED:.0%}) "
+          "and some do not: reproduced; none converges: partly; all converge: not",
+          _scen_axes(_MRAC, _PY, "inertia_rel_error_final"), _rule_pe_dependent,
+          "interpretation: PE is not measured here; the verdict only checks that convergence "
+          "differs between estimates", ""),
+    Claim("VI.7", "VI", "mrac_dr", "Figs. 24-25",
+          "a modified MRAC with disturbance estimation and rejection ... proved to overcome "
+          "wind disturbances effectively in a duration <= 4s",
+          "pitch recovery time (|e| < 0.2 deg for good) <= 4 s (<= 8 s: partly)",
+          _per_axis("mrac_dr", "recovery_time_s", ("pitch",)), _rule_leq_4s,
+          "NOTES item 10 (see V-E.3)", "s"),
+)
+
+
+# --------------------------------------------------------------------------------------------
+# assessment
+# --------------------------------------------------------------------------------------------
+
+def assess(claim: Claim, metrics: Metrics) -> Assessment:
+    """Measure and judge one claim; ``'not measurable'`` when a needed value is nan."""
+    values = claim.measure(metrics)
+    if any(isinstance(v, float) and math.isnan(v) for v in values.values()):
+        missing = sorted({s for s in claim.scenario.split("+") if s not in metrics})
+        why = (f"scenario(s) {', '.join(missing)} not run or diverged" if missing
+               else "a needed window lies outside the run (too short) or the signal is absent")
+        return Assessment(claim, values, NOT_MEASURABLE, why)
+    verdict = claim.rule(values)
+    if verdict not in VERDICTS:  # a bug in the table, not user input
+        raise RuntimeError(f"claim {claim.id}: rule returned {verdict!r}")
+    return Assessment(claim, values, verdict, "" if verdict == REPRODUCED else claim.reason)
+
+
+def assess_all(metrics: Metrics, claims: Sequence[Claim] = CLAIMS) -> tuple[Assessment, ...]:
+    """:func:`assess` every claim of ``claims`` (default: :data:`CLAIMS`)."""
+    return tuple(assess(c, metrics) for c in claims)
+
+
+# --------------------------------------------------------------------------------------------
+# report.md
+# --------------------------------------------------------------------------------------------
+
+def format_value(v) -> str:
+    """Compact display of a metric value (nan -> 'n/a', inf -> 'not settled')."""
+    if v is None:
+        return "n/a"
+    v = float(v)
+    if math.isnan(v):
+        return "n/a"
+    if math.isinf(v):
+        return "not settled" if v > 0 else "-inf"
+    if v == 0:
+        return "0"
+    a = abs(v)
+    if a >= 1e4 or a < 1e-3:
+        return f"{v:.3g}"
+    if a >= 100:
+        return f"{v:.1f}"
+    return f"{v:.4g}"
+
+
+def _md(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _measured_text(a: Assessment) -> str:
+    parts = [f"{k} = {format_value(v)}" for k, v in a.measured.items()]
+    unit = f" ({a.claim.unit})" if a.claim.unit else ""
+    return "; ".join(parts) + unit
+
+
+def _rel(path, base: Path) -> str:
+    try:
+        return Path(os.path.relpath(Path(path), base)).as_posix()
+    except ValueError:
+        return Path(path).as_posix()
+
+
+def render_report(*, metrics: Metrics, assessments: Sequence[Assessment],
+                  header: Mapping[str, str], scenarios: Mapping[str, Mapping[str, object]],
+                  figures: Mapping[str, Sequence[Path]] | None = None,
+                  diverged: Mapping[str, str] | None = None,
+                  out_dir: Path | None = None, metric_order: Sequence[str] | None = None) -> str:
+    """The markdown report.
+
+    Parameters
+    ----------
+    metrics : dict
+        ``{scenario: {axis: {metric: float}}}``.
+    assessments : sequence of Assessment
+    header : dict
+        Label -> value lines of the header (parameter source, durations, rates ...).
+    scenarios : dict
+        Scenario id -> ``{'description': str, 'plant': str, 'figures': str}`` (display only).
+    figures : dict, optional
+        Scenario id -> PNG paths (linked relative to ``out_dir``).
+    diverged : dict, optional
+        Scenario id -> divergence message.
+    out_dir : Path, optional
+        Directory the report is written to (for relative links).
+    metric_order : sequence of str, optional
+        Row order of the metric tables (default: insertion order).
+    """
+    base = Path(out_dir) if out_dir is not None else Path(".")
+    figures = figures or {}
+    diverged = diverged or {}
+    lines = ["# Adaptive control of the Quanser 3 DOF Hover: reproduction report", ""]
+    lines += ["Claims of Sections V and VI of Daoud, Haddad and Khalife, measured on our "
+              "simulations (`hover-sim paper`).", ""]
+    for k, v in header.items():
+        lines.append(f"- **{k}**: {v}")
+    lines.append("")
+    counts = {}
+    for a in assessments:
+        counts[a.verdict] = counts.get(a.verdict, 0) + 1
+    summary = ", ".join(f"{counts[v]} {v}" for v in (*VERDICTS, NOT_MEASURABLE) if v in counts)
+    lines += [f"**Verdicts**: {summary} (of {len(assessments)} claims).", ""]
+
+    # claims table
+    lines += ["## Claims", "",
+              "Thresholds are fractions of the reference step A (10 deg); they are "
+              "interpretations, fixed in `sim/report.py`. Reasons cite `NOTES item N` "
+              "(see `hover-design errata`).", "",
+              "| id | scenario | figure | paper | measured | criterion | verdict | reason |",
+              "|---|---|---|---|---|---|---|---|"]
+    for a in assessments:
+        c = a.claim
+        lines.append(f"| {c.id} | {_md(c.scenario)} | {_md(c.figure)} | {_md(c.paper)} | "
+                     f"{_md(_measured_text(a))} | {_md(c.criterion)} | **{a.verdict}** | "
+                     f"{_md(a.reason)} |")
+    lines.append("")
+
+    # scenarios
+    lines += ["## Scenarios", ""]
+    for name, info in scenarios.items():
+        lines += [f"### {name}", ""]
+        if info.get("description"):
+            lines += [str(info["description"]), ""]
+        meta = [f"plant: {info['plant']}" if info.get("plant") else "",
+                f"paper figures: {info['figures']}" if info.get("figures") else "",
+                f"simulation: {info['sim_seconds']:.2f} s" if info.get("sim_seconds") else ""]
+        meta = [m for m in meta if m]
+        if meta:
+            lines += ["- " + "; ".join(meta), ""]
+        if name in diverged:
+            lines += [f"**Diverged**: {diverged[name]} (no metrics, no figures).", ""]
+            continue
+        sm = metrics.get(name)
+        if sm:
+            axes = list(sm)
+            keys = list(metric_order) if metric_order else list(next(iter(sm.values())))
+            lines += ["| metric | " + " | ".join(axes) + " |",
+                      "|---|" + "---|" * len(axes)]
+            for k in keys:
+                vals = [sm[a].get(k, math.nan) for a in axes]
+                if all(v is None or (isinstance(v, float) and math.isnan(v)) for v in vals):
+                    continue
+                lines.append(f"| {k} | " + " | ".join(format_value(v) for v in vals) + " |")
+            lines.append("")
+        figs = figures.get(name, ())
+        if figs:
+            lines += ["Figures: " + ", ".join(f"[{Path(p).name}]({_rel(p, base)})"
+                                               for p in figs), ""]
+    return "\n".join(lines).rstrip() + "\n"
