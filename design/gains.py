@@ -708,16 +708,15 @@ def _proportional(params: ParameterSet) -> dict:
     return out
 
 
-def _formula(expr, var) -> str:
-    """A polynomial in ``var`` with symbolic coefficients, one together()-ed coefficient per power."""
+def _formula(expr, var, subs) -> str:
+    """A polynomial in ``var`` with symbolic coefficients, ``subs`` put into each coefficient."""
     import sympy as sp
 
-    poly = sp.Poly(sp.expand(expr), var)
+    poly = sp.Poly(sp.expand(sp.sympify(expr)), var)
     n = poly.degree()
     terms = []
     for k, c in enumerate(poly.all_coeffs()):
-        c = sp.together(c)
-        c = c.xreplace({f: sp.Integer(int(f)) for f in c.atoms(sp.Float) if f == int(f)})
+        c = sp.together(c.xreplace(subs))
         if c == 0:
             continue
         p = n - k
@@ -748,7 +747,7 @@ def _istr(params: ParameterSet) -> dict:
                 bm0: dref.bm0.xreplace(ref_subs), ao: _exact(p.observer_pole)}
     # formulas of the current estimates: reference model and observer numeric, a1..b1 symbolic
     ref_floats = {k: sp.Float(_num(v), 6) for k, v in ref_vals.items()}
-    formulas = {key: _formula(sp.sympify(getattr(d, key)).xreplace(ref_floats), q)
+    formulas = {key: _formula(getattr(d, key), q, ref_floats)
                 for key in ("R", "S", "T", "A0", "Bm", "Bplus", "Bminus")}
     out = {}
     for i, name in enumerate(AXES):
