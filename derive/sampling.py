@@ -94,7 +94,11 @@ def _all_real(expr: sp.Expr) -> bool:
 
 
 def _tidy(expr: sp.Expr, *, real: bool = True) -> sp.Expr:
-    """Cheap normal form for exp-polynomial coefficients (no full ``simplify``)."""
+    """Cheap normal form for exp-polynomial coefficients (no full ``simplify``).
+
+    With ``real`` the complex exponentials of conjugate eigenvalues ``a +/- j b`` (explicit
+    real and imaginary parts) are rewritten as ``exp(a h) cos(b h)``, ``exp(a h) sin(b h)``.
+    """
     expr = sp.expand(sp.powsimp(sp.expand(expr), combine="exp"))
     if real and expr.has(sp.I) and _all_real(expr):
         expr = sp.expand(sp.expand_complex(expr))
@@ -102,21 +106,68 @@ def _tidy(expr: sp.Expr, *, real: bool = True) -> sp.Expr:
     return sp.factor_terms(expr)
 
 
-def _residue_inverse_laplace(N: sp.Matrix, poly: sp.Poly, tau: sp.Expr) -> sp.Matrix:
-    """``L^-1{N(z)/poly(z)}(tau)`` for a polynomial matrix ``N`` and monic ``poly``.
+def _finish(expr: sp.Expr, real_ok: bool, algebraic: dict) -> sp.Expr:
+    """Tidy a coefficient; with ``CRootOf`` eigenvalues only substitute them (expanding
+    expressions in algebraic numbers is slow and does not shorten them)."""
+    if algebraic:
+        return sp.factor_terms(expr).xreplace(algebraic)
+    return _tidy(expr, real=real_ok)
 
-    Sum over the roots ``r`` (multiplicity ``m``) of
-    ``1/(m-1)! d^{m-1}/dz^{m-1} [N(z) e^{z tau} (z - r)^m / poly(z)]`` at ``z = r``.
+
+def _explicit_complex(root: sp.Expr) -> bool:
+    """True when ``root`` is ``a + I b`` with ``a``, ``b`` free of ``I`` and of ``RootOf``."""
+    if root.has(sp.CRootOf):
+        return False
+    expanded = sp.expand(root)
+    real_part = expanded.subs(sp.I, 0)
+    imag_part = sp.expand((expanded - real_part) / sp.I)
+    return not real_part.has(sp.I) and not imag_part.has(sp.I)
+
+
+def _eigenvalues(char: sp.Poly):
+    """Roots of the characteristic polynomial with multiplicities, in closed form.
+
+    Returns ``(roots, algebraic)``: ``roots`` maps each root to its multiplicity and
+    ``algebraic`` maps placeholder symbols to exact ``CRootOf`` numbers. Rational
+    coefficients: factor over Q; linear and quadratic factors give rationals and square
+    roots; the roots of an irreducible factor of degree >= 3 are kept as placeholder symbols
+    during the derivation and replaced by ``CRootOf`` at the end (avoids Cardano's casus
+    irreducibilis radicals and slow arithmetic on ``CRootOf``). Otherwise ``sympy.roots``.
     """
-    roots = sp.roots(poly, _z)
-    if sum(roots.values()) != poly.degree():
+    algebraic: dict = {}
+    if char.domain.is_QQ or char.domain.is_ZZ:
+        roots: dict = {}
+        _, factors = char.factor_list()
+        for factor, mult in factors:
+            if factor.degree() <= 2:
+                found = sp.roots(factor, _z)
+            else:
+                found = {}
+                for index in range(factor.degree()):
+                    placeholder = sp.Dummy(f"lambda{index}")
+                    algebraic[placeholder] = sp.CRootOf(factor.as_expr(), index)
+                    found[placeholder] = 1
+            for r, m in found.items():
+                roots[r] = roots.get(r, 0) + m * mult
+    else:
+        roots = sp.roots(char, _z)
+    if sum(roots.values()) != char.degree():
         raise DeriveError(
             "A: the eigenvalues have no closed form (sympy.roots failed); "
             "use a numeric discretization instead"
         )
+    return roots, algebraic
+
+
+def _residue_inverse_laplace(N: sp.Matrix, roots: dict, lc: sp.Expr, tau: sp.Expr) -> sp.Matrix:
+    """``L^-1{N(z)/p(z)}(tau)`` for a polynomial matrix ``N``, ``p = lc prod (z - r)^m``.
+
+    Sum over the roots ``r`` (multiplicity ``m``) of
+    ``1/(m-1)! d^{m-1}/dz^{m-1} [N(z) e^{z tau} (z - r)^m / p(z)]`` at ``z = r``.
+    """
     out = sp.zeros(*N.shape)
     for r, m in roots.items():
-        other = poly.LC()
+        other = lc
         for r2, m2 in roots.items():
             if r2 != r:
                 other *= (_z - r2) ** m2
@@ -128,14 +179,19 @@ def _residue_inverse_laplace(N: sp.Matrix, poly: sp.Poly, tau: sp.Expr) -> sp.Ma
 
 
 def _zoh_raw(A: sp.Matrix, B: sp.Matrix, h: sp.Expr):
-    """Phi and Gamma in exponential form (complex exponentials kept), plus the eigenvalues."""
+    """Phi and Gamma in exponential form, the eigenvalues and whether a real form is safe."""
     n = A.rows
     M = _z * sp.eye(n) - A
     char = sp.Poly(M.det(method="berkowitz"), _z)
     adj = M.adjugate(method="berkowitz")
-    Phi = _residue_inverse_laplace(adj, char, h)
-    Gamma = _residue_inverse_laplace(adj * B, char * sp.Poly(_z, _z), h)
-    return Phi, Gamma, sp.roots(char, _z)
+    roots, algebraic = _eigenvalues(char)
+    lc = char.LC()
+    Phi = _residue_inverse_laplace(adj, roots, lc, h)
+    with_zero = dict(roots)
+    with_zero[sp.S.Zero] = with_zero.get(sp.S.Zero, 0) + 1
+    Gamma = _residue_inverse_laplace(adj * B, with_zero, lc, h)
+    real_ok = not algebraic and all(_explicit_complex(r) for r in roots)
+    return Phi, Gamma, roots, real_ok, algebraic
 
 
 def zoh(A, B, h) -> ZOHDiscretization:
@@ -166,10 +222,12 @@ def zoh(A, B, h) -> ZOHDiscretization:
     A = check_matrix("A", A, square=True)
     B = check_matrix("B", B, rows=A.rows)
     h = check_positive("h", h)
-    Phi, Gamma, _ = _zoh_raw(A, B, h)
-    return ZOHDiscretization(
-        A=A, B=B, h=h, Phi=Phi.applyfunc(_tidy), Gamma=Gamma.applyfunc(_tidy)
-    )
+    Phi, Gamma, _, real_ok, algebraic = _zoh_raw(A, B, h)
+
+    def tidy(e):
+        return _finish(e, real_ok, algebraic)
+
+    return ZOHDiscretization(A=A, B=B, h=h, Phi=Phi.applyfunc(tidy), Gamma=Gamma.applyfunc(tidy))
 
 
 def _strip_leading_zeros(coeffs: list) -> list:
@@ -212,7 +270,7 @@ def pulse_transfer_function(A, B, C, D=None, *, h) -> PulseTransferFunction:
     C = check_matrix("C", C, rows=1, cols=n)
     D = sp.zeros(1, 1) if D is None else check_matrix("D", D, rows=1, cols=1)
     h = check_positive("h", h)
-    Phi, Gamma, roots = _zoh_raw(A, B, h)
+    Phi, Gamma, roots, real_ok, algebraic = _zoh_raw(A, B, h)
     # Denominator straight from the sampled eigenvalues: exact and free of products of
     # trigonometric terms that would need trigsimp.
     den_expr = sp.Integer(1)
@@ -228,8 +286,8 @@ def pulse_transfer_function(A, B, C, D=None, *, h) -> PulseTransferFunction:
         if k > 0:
             M_k = Phi * M_k + den_raw[k] * sp.eye(n)
         num_raw.append((C * M_k * Gamma)[0, 0] + D[0, 0] * den_raw[k + 1])
-    den = [_tidy(c) for c in den_raw]
-    num = _strip_leading_zeros([_tidy(c) for c in num_raw])
+    den = [_finish(c, real_ok, algebraic) for c in den_raw]
+    num = _strip_leading_zeros([_finish(c, real_ok, algebraic) for c in num_raw])
     numerator = tuple(num)
     denominator = tuple(den)
     expr = sp.Add(*[c * q**k for c, k in zip(num, range(len(num) - 1, -1, -1))]) / sp.Add(

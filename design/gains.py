@@ -3,8 +3,8 @@
 Every number here is a ``derive`` result with the parameter set's values substituted: each
 variant is derived *once* symbolically (inertia, specifications and reference-model
 coefficients as symbols; cached per process with :func:`functools.lru_cache`), then the
-numbers of each axis are substituted exactly (decimal inputs become rationals) and evaluated
-(``evalf``, then ``float``). Nothing is re-derived by hand.
+numbers of each axis are substituted (decimal inputs as exact rationals, PO/Ts-derived values
+as 20-digit floats) and evaluated (``evalf``, then ``float``). Nothing is re-derived by hand.
 
 Variants (paper sections) and where their numbers come from:
 
@@ -17,11 +17,12 @@ Variants (paper sections) and where their numbers come from:
     and :func:`derive.diophantine.minimum_degree_pole_placement` at the nominal (Table I)
     inertia; R, S, T also as formulas of the current estimates ``a1, a2, b0, b1``.
 ``mrac_fsf`` (IV-C, Eq. 30-43)
-    :func:`derive.specs.continuous_reference_model`, :func:`derive.mrac.lyapunov_closed_form`
-    (Eq. 41) and :func:`derive.mrac.mrac_full_state` (Eq. 36).
+    :func:`derive.specs.continuous_reference_model` and :func:`derive.mrac.mrac_full_state`
+    with the parameter set's ``Q``: ideal parameters (Eq. 36) and the Lyapunov ``P`` (Eq. 41,
+    :func:`derive.mrac.lyapunov_closed_form`).
 ``mrac_of`` (IV-D, Eq. 44-57)
-    :func:`derive.diophantine.continuous_output_feedback_design` (Eq. 50) and
-    :func:`derive.mrac_output.mrac_output_feedback` (regressor gain of the wiring).
+    :func:`derive.diophantine.continuous_output_feedback_design` (Eq. 48-50) at the nominal
+    inertia (``b0 = 1/I``) and at the initial guess (``theta0``); filter ``P = A0 Am`` (Eq. 51).
 ``mrac_dr`` (IV-E, Eq. 58-59)
     :func:`derive.disturbance.input_lowpass` and :func:`derive.disturbance.disturbance_rejection`.
 
@@ -126,9 +127,7 @@ class ProportionalGains(_Entry):
 
     def plant_tf(self, *, inertia: float | None = None):
         """``1/(I s^2)`` (Eq. 44) as ``control.TransferFunction`` (default ``plant_inertia``)."""
-        import control
-
-        return control.ss2tf(self.plant_ss(inertia=inertia))
+        return _ss2tf(self.plant_ss(inertia=inertia))
 
     def reference_tf(self):
         """The specified closed loop ``wn^2 / (s^2 + 2 zeta wn s + wn^2)`` (Eq. 11-12)."""
@@ -148,7 +147,7 @@ class ProportionalGains(_Entry):
         A, B, C = _axis_plant_matrices(self.axis, self.plant_inertia if inertia is None else inertia)
         A, B, C = np.array(A), np.array(B), np.array(C)
         K = np.array([self.K])
-        return control.ss2tf(control.ss(A - B @ K, B * self.N, C, [[0.0]]))
+        return _ss2tf(control.ss(A - B @ K, B * self.N, C, [[0.0]]))
 
 
 @dataclass(frozen=True)
@@ -278,15 +277,13 @@ class MRACFullStateGains(_Entry):
 
     def plant_tf(self, *, inertia: float | None = None):
         """``1/(I s^2)`` (default: the true inertia)."""
-        import control
-
-        return control.ss2tf(self.plant_ss(inertia=inertia))
+        return _ss2tf(self.plant_ss(inertia=inertia))
 
     def reference_tf(self):
         """``bm0 / (s^2 + am1 s + am2)`` from the state-space model of Eq. 32."""
         import control
 
-        return control.ss2tf(control.ss(self.Am, [[b] for b in self.Bm], [[1.0, 0.0]], [[0.0]]))
+        return _ss2tf(control.ss(self.Am, [[b] for b in self.Bm], [[1.0, 0.0]], [[0.0]]))
 
     def closed_loop_tf(self, *, theta=None):
         """``u_c -> x1`` with ``u = theta1 u_c - theta2 x1 - theta3 x2`` (Eq. 33-35).
@@ -298,8 +295,8 @@ class MRACFullStateGains(_Entry):
         import numpy as np
 
         th = np.asarray(self.theta_ideal if theta is None else theta, dtype=float)
-        A, B, C = (np.array(m) for m in (self.A, self.B, self.C))
-        return control.ss2tf(control.ss(A - B @ th[None, 1:], B * th[0], C, [[0.0]]))
+        A, B, C = np.array(self.A), np.array(self.B)[:, None], np.array(self.C)[None, :]
+        return _ss2tf(control.ss(A - B @ th[None, 1:], B * th[0], C, [[0.0]]))
 
 
 @dataclass(frozen=True)
@@ -354,9 +351,7 @@ class MRACOutputGains(_Entry):
 
     def plant_tf(self, *, inertia: float | None = None):
         """``G(s) = b0 / s^2`` (Eq. 44-45; default: the nominal inertia)."""
-        import control
-
-        return control.ss2tf(self.plant_ss(inertia=inertia))
+        return _ss2tf(self.plant_ss(inertia=inertia))
 
     def reference_tf(self):
         """``Gm(s) = Bm / Am = wn^2 / (s^2 + 2 zeta wn s + wn^2)`` (Eq. 46)."""
@@ -452,12 +447,29 @@ class DesignTables:
 
 
 # ============================================================================ numeric helpers
+def _ss2tf(sys):
+    """SISO ``control.ss2tf`` with round-off coefficients (|c| < 1e-12 max|c|) removed."""
+    import warnings
+
+    import control
+    import numpy as np
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tf = control.ss2tf(sys)
+    num = np.asarray(tf.num[0][0], dtype=float)
+    den = np.asarray(tf.den[0][0], dtype=float)
+    num = np.where(np.abs(num) < 1e-12 * np.abs(num).max(), 0.0, num)
+    num = np.trim_zeros(num, "f")
+    return control.tf(list(num) if num.size else [0.0], list(den), sys.dt)
+
+
 def _exact(value):
     """A parameter value as an exact SymPy number (a decimal float becomes its rational)."""
     import sympy as sp
 
     if isinstance(value, bool):
-        raise TypeError(f"value: expected a number, got bool")
+        raise TypeError("value: expected a number, got bool")
     if isinstance(value, int):
         return sp.Integer(value)
     if isinstance(value, float):
@@ -543,13 +555,10 @@ def _axes():
 
 @lru_cache(maxsize=64)
 def _axis_plant_matrices(axis: str, inertia: float):
-    """Numeric ``(A, B, C)`` of an axis (Eq. 13/15/17) at ``inertia``, as nested lists."""
+    """Numeric ``(A, B, C)`` of an axis (Eq. 13/15/17) at ``inertia``, as nested tuples."""
     ax = _axes()[axis]
     subs = {ax.inertia: inertia}
-    A = [list(r) for r in _matrix(ax.A, subs)]
-    B = [list(r) for r in _matrix(ax.B, subs)]
-    C = [list(r) for r in _matrix(ax.C, subs)]
-    return A, B, C
+    return _matrix(ax.A, subs), _matrix(ax.B, subs), _matrix(ax.C, subs)
 
 
 @lru_cache(maxsize=1)
@@ -632,18 +641,22 @@ def _istr_symbolic(design: str):
     return (a1, a2, b0, b1, am1, am2, bm0, ao), d
 
 
-@lru_cache(maxsize=1)
-def _mrac_fsf_symbolic():
-    """Full-state MRAC with symbolic inertia, reference model and Q (Eq. 32, 36, 41)."""
+@lru_cache(maxsize=4)
+def _mrac_fsf_symbolic(Q: tuple = ((1, 0), (0, 1))):
+    """Full-state MRAC with symbolic inertia and reference model for a given ``Q`` (Eq. 32-43).
+
+    ``Q`` (the parameter set's Lyapunov weight, exact) enters the derivation as numbers: the
+    Lyapunov solution ``P`` of Eq. 41 is then a closed form in ``a_m1, a_m2`` only.
+    """
     import sympy as sp
     from derive.mrac import mrac_full_state
     from derive.specs import continuous_reference_model
 
     Z, W, I = sp.symbols("zeta omega_n I", positive=True)
-    q11, q12, q22 = sp.symbols("q11 q12 q22", real=True)
     ref = continuous_reference_model(Z, W)
-    m = mrac_full_state(inertia=I, Q=sp.Matrix([[q11, q12], [q12, q22]]))
-    return (Z, W, I, q11, q12, q22), ref, m
+    Qm = sp.Matrix([[_exact(v) for v in row] for row in Q])
+    m = mrac_full_state(inertia=I, Q=Qm)
+    return (Z, W, I), ref, m
 
 
 @lru_cache(maxsize=1)
@@ -788,15 +801,12 @@ def _istr(params: ParameterSet) -> dict:
 
 
 def _mrac_fsf(params: ParameterSet) -> dict:
-    import sympy as sp
-
     p = params.mrac_fsf
-    (Z, W, I, q11, q12, q22), ref, m = _mrac_fsf_symbolic()
+    (Z, W, I), ref, m = _mrac_fsf_symbolic(tuple(map(tuple, p.q)))
     zeta_e, wn_e, _ = _spec(p.po_pct, p.ts_s)
     zw = {Z: zeta_e, W: wn_e}
-    (Q11, Q12), (_, Q22) = p.q
     model = {m.bm0: ref.bm0.xreplace(zw), m.am1: ref.am1.xreplace(zw), m.am2: ref.am2.xreplace(zw)}
-    Psubs = {**model, q11: _exact(Q11), q12: _exact(Q12), q22: _exact(Q22)}
+    Psubs = model
     out = {}
     for i, name in enumerate(AXES):
         A, B, C = _axis_plant_matrices(name, params.plant.inertia[i])
@@ -897,7 +907,6 @@ def _mrac_dr(params: ParameterSet, fsf: dict) -> dict:
     return out
 
 
-@lru_cache(maxsize=8)
 def design_all(params: ParameterSet) -> DesignTables:
     """Design every controller variant for every axis from a validated parameter set.
 
@@ -910,6 +919,7 @@ def design_all(params: ParameterSet) -> DesignTables:
     -------
     DesignTables
         ``proportional``, ``istr``, ``mrac_fsf``, ``mrac_of``, ``mrac_dr``: dicts axis -> entry.
+        Cached per parameter set (entries are immutable).
 
     Raises
     ------
@@ -918,6 +928,11 @@ def design_all(params: ParameterSet) -> DesignTables:
     """
     if not isinstance(params, ParameterSet):
         raise TypeError(f"params: expected a ParameterSet, got {type(params).__name__}")
+    return _design_all(params)
+
+
+@lru_cache(maxsize=8)
+def _design_all(params: ParameterSet) -> DesignTables:
     fsf = _mrac_fsf(params)
     return DesignTables(
         proportional=_proportional(params),

@@ -166,8 +166,9 @@ class ContinuousSetup:
     Attributes
     ----------
     plant : sim.engine.Plant
-        Joint plant, state ``[x (plant); z (controller)]``, input the reference ``u_c`` (3),
-        disturbance as the original plant.
+        Joint plant, state ``[x (plant); z (controller)]`` (controller states named
+        ``'<axis>.state.<name>'``), input the reference ``u_c`` (3), disturbance as the
+        original plant.
     controller : sim.engine.Controller
         Pass-through (no state): ``u = u_c``; logs the torques ``'<axis>.u'`` and the law's
         logs computed from the joint state.
@@ -207,6 +208,12 @@ def _choice(name: str, value, options, default):
         value = default
     if not isinstance(value, str) or value not in options:
         raise ValueError(f"{name}: must be one of {', '.join(map(repr, options))}, got {value!r}")
+    return value
+
+
+def _check_bool(name: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise TypeError(f"{name}: expected bool, got {type(value).__name__}")
     return value
 
 
@@ -255,7 +262,7 @@ def _control_dt(params: ParameterSet) -> float:
 
 
 # ============================================================================ law -> Controller
-def _axis_rhs_function(law: AxisLaw, i: int) -> ca.Function:
+def _axis_rhs_function(law: AxisLaw) -> ca.Function:
     """``f(z, w = [angle, rate, uc, u], d = []) -> zdot`` for :func:`sim.engine.rk4_step`."""
     z = ca.SX.sym("z", law.nz)
     w = ca.SX.sym("w", 4)
@@ -297,7 +304,7 @@ def sampled_controller(law: ControlLaw, *, dt: float | None = None,
         ui = ax.output(_split(zi), m, ref[i])
         u.append(ui)
         if ax.nz:
-            f = _axis_rhs_function(ax, i)
+            f = _axis_rhs_function(ax)
             z_next.append(rk4_step(f, zi, ca.vertcat(m[0], m[1], ref[i], ui), ca.SX(0, 1), dt))
         for key, val in ax.logs(_split(zi), m, ref[i]).items():
             log_names.append(f"{ax.axis}.{key}")
@@ -368,7 +375,8 @@ def continuous_loop(law: ControlLaw, plant: Plant, *, dt: float | None = None) -
     state_axes = tuple(plant.state_axes or (None,) * nx) + tuple(
         a.axis for a in law.axes for _ in a.state_names)
     joint = Plant(name=f"{plant.name}_{law.name}", rhs=rhs,
-                  state_names=plant.state_names + law.state_names,
+                  state_names=plant.state_names + tuple(
+                      f"{a.axis}.state.{n}" for a in law.axes for n in a.state_names),
                   input_names=tuple(f"{a}.u_c" for a in AXES),
                   disturbance_names=plant.disturbance_names, state_axes=state_axes,
                   input_axes=AXES)
@@ -503,8 +511,7 @@ def mrac_fsf_law(params: ParameterSet, *, psi: str | None = None, adapt: bool = 
     """
     params = _check_params(params)
     psi = _choice("psi", psi, PSI_MODES, params.mrac_fsf.psi)
-    if not isinstance(adapt, bool):
-        raise TypeError(f"adapt: expected bool, got {type(adapt).__name__}")
+    _check_bool("adapt", adapt)
     rows = (None,) * 3 if theta0 is None else _triples("theta0", theta0, 3)
     bm0, am1, am2, p = _fsf_design(params)
     axes = []
@@ -533,7 +540,7 @@ def mrac_fsf(params: ParameterSet, *, psi: str | None = None, adapt: bool = True
     """Sampled (2 kHz) full-state MRAC, see :func:`mrac_fsf_law` for the options."""
     params = _check_params(params)
     theta0 = None if theta0 is None else _triples("theta0", theta0, 3)
-    return _mrac_fsf_spec(params, psi, adapt, theta0).controller
+    return _mrac_fsf_spec(params, psi, _check_bool("adapt", adapt), theta0).controller
 
 
 # ============================================================================ MRAC output feedback
@@ -635,8 +642,6 @@ def _mrac_dr_spec(params, form, psi, adapt, theta0) -> ControllerSpec:
     m, dr = params.mrac_fsf, params.mrac_dr
     form = _choice("form", form, _DR_FORMS, dr.form)
     psi = _choice("psi", psi, PSI_MODES, m.psi)
-    if not isinstance(adapt, bool):
-        raise TypeError(f"adapt: expected bool, got {type(adapt).__name__}")
     rows = (None,) * 3 if theta0 is None else theta0
     dt = _control_dt(params)
     alpha = float(_gspecs.lowpass_alpha(dr.cutoff_hz, dt))
@@ -717,7 +722,7 @@ def mrac_dr(params: ParameterSet, *, form: str | None = None, psi: str | None = 
     """
     params = _check_params(params)
     theta0 = None if theta0 is None else _triples("theta0", theta0, 3)
-    return _mrac_dr_spec(params, form, psi, adapt, theta0).controller
+    return _mrac_dr_spec(params, form, psi, _check_bool("adapt", adapt), theta0).controller
 
 
 # ============================================================================ indirect STR
@@ -846,8 +851,10 @@ def controller_spec(kind: str, params: ParameterSet, **options) -> ControllerSpe
     bad = sorted(set(options) - set(allowed[kind]))
     if bad:
         raise TypeError(f"options: {kind!r} takes {allowed[kind] or 'no options'}, got {bad}")
-    if "theta0" in options and options["theta0"] is not None:
+    if options.get("theta0") is not None:
         options["theta0"] = _triples("theta0", options["theta0"], 3)
+    if "adapt" in options:
+        _check_bool("adapt", options["adapt"])
     if kind == "proportional":
         return _proportional_spec(params)
     if kind == "istr":

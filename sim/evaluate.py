@@ -15,6 +15,8 @@ Windows are derived from the signals themselves, so any parameter set works:
 * **The step-response switch** is the *last downward edge that has at least ``H`` of run after
   it* (paper, 60 s run: the +5 -> -5 deg switch at ``t = 50`` s).  Its time is recorded as
   ``switch_time_s``; with no such edge (a run shorter than ``1.5 P``) every step metric is nan.
+* Half-period windows are half-open, ``[t0, t0 + H)`` (they stop half a plant step before the
+  next edge, whose sample already belongs to the next phase).
 * **The tracking window** is the last full period ``[T - P, T]`` (paper: 40-60 s), or the whole
   run when ``T < P`` (recorded as ``rms_window_start_s``).
 * **The disturbance time** ``t_d`` is the first sample where any disturbance torque is nonzero
@@ -48,7 +50,9 @@ max_abs_error_deg, max_error_deg, min_error_deg, error_range_deg
     Largest ``|e|``, the signed extremes of ``e`` over the whole run and their difference.
 final_abs_error_deg
     Largest ``|e|`` over the last second of the run (or the last 5 % when shorter; samples only
-    for the STR): the error "settled to" at the end of a half period.
+    for the STR): the error "settled to" at the end of a half period.  An edge in that second
+    (the paper's runs end on one, at 60 s) ends the window, and every whole-run or end-of-run
+    window, half a plant step before it: its sample belongs to a phase the run does not show.
 error_peak_first_deg, error_peak_last_deg, error_peak_ratio, error_peaks_decreasing
     Peak ``|e|`` on every *full* half period that starts at an edge (the initial interval from
     rest is excluded): the first, the last, last/first, and 1.0 when every peak is at most the
@@ -317,12 +321,15 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     edges = reference_edges(t, uc)
     H = float(half_period_s) if half_period_s is not None else _half_period(edges, T)
     P = 2.0 * H
+    # half-open windows [t0, t0 + H): stop half a plant step before the next edge
+    half = 0.5 * float(r.dt_plant)
+    Hm = H - half
 
     # ---- step response on the last downward edge with a full half period after it
     cand = [ed for ed in edges if ed[2] < 0 and T - ed[0] >= H - 1e-6] if math.isfinite(H) else []
     if cand:
         ts, i_s, jump = cand[-1]
-        t1 = ts + H
+        t1 = ts + Hm
         y0, y1 = float(uc[i_s - 1]), float(uc[i_s])
         m["switch_time_s"] = ts
         m["step_deg"] = jump * _DEG
@@ -349,25 +356,32 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
             m["intersample_ripple_deg"] = float(np.max(ripple[ws])) * _DEG
 
     # ---- tracking error
+    # an edge in the last second (the paper: at t = T = 60 s) starts a phase the run does not
+    # show: the end-of-run windows stop half a plant step before it
+    tail = min(1.0, 0.05 * (T - float(t[0])))
+    late_edges = [ed[0] for ed in edges if ed[0] > T - tail - _TOL]
+    T_eff = min(late_edges) - half if late_edges else T
     w0 = max(float(t[0]), T - P) if math.isfinite(P) and T >= P - 1e-9 else float(t[0])
     m["rms_window_start_s"] = w0
-    m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T) * _DEG
+    m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T_eff) * _DEG
     if math.isfinite(P):
-        m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0], t1=min(P, T)) * _DEG
-        m["rms_error_first_half_deg"] = _safe(_m.rms, te, ee, t0=t[0], t1=min(H, T)) * _DEG
-    m["max_abs_error_deg"] = float(np.max(np.abs(ee))) * _DEG
-    m["max_error_deg"] = float(np.max(ee)) * _DEG
-    m["min_error_deg"] = float(np.min(ee)) * _DEG
+        m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0],
+                                                t1=min(P - half, T_eff)) * _DEG
+        m["rms_error_first_half_deg"] = _safe(_m.rms, te, ee, t0=t[0],
+                                              t1=min(Hm, T_eff)) * _DEG
+    seen = ee[te <= T_eff + _TOL]
+    m["max_abs_error_deg"] = float(np.max(np.abs(seen))) * _DEG
+    m["max_error_deg"] = float(np.max(seen)) * _DEG
+    m["min_error_deg"] = float(np.min(seen)) * _DEG
     m["error_range_deg"] = m["max_error_deg"] - m["min_error_deg"]
-    tail = min(1.0, 0.05 * (T - float(t[0])))
-    wt = _win(te, T - tail, T)
+    wt = _win(te, T - tail, T_eff)
     if wt.stop > wt.start:
         m["final_abs_error_deg"] = float(np.max(np.abs(ee[wt]))) * _DEG
     if math.isfinite(H):
         peaks = []
         for ts_i, _, _ in edges:
             if T - ts_i >= H - 1e-6:
-                ww = _win(te, ts_i, ts_i + H)
+                ww = _win(te, ts_i, ts_i + Hm)
                 if ww.stop > ww.start:
                     peaks.append(float(np.max(np.abs(ee[ww]))) * _DEG)
         if len(peaks) >= 2:
@@ -412,17 +426,18 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     # ---- disturbance (Section V-E)
     if math.isfinite(t_d) and math.isfinite(H):
         m["disturbance_time_s"] = t_d
-        t1 = min(t_d + H, T)
+        t1 = min(t_d + Hm, T)
         if _enough(t, t_d, t1):
             m["peak_error_after_disturbance_deg"] = _safe(_m.peak_abs, te, ee, t0=t_d, t1=t1) * _DEG
             rec = _safe(_m.recovery_time, te, ee, t0=t_d, t1=t1,
                         threshold=RECOVERY_BAND_DEG / _DEG)
             m["recovery_time_s"] = _nan_to_inf(rec, True)
-        if _enough(t, t_d - P, t_d - P + H):
+        if _enough(t, t_d - P, t_d - P + Hm):
             m["peak_error_same_phase_before_deg"] = _safe(
-                _m.peak_abs, te, ee, t0=t_d - P, t1=t_d - P + H) * _DEG
-        if _enough(t, t_d - H, t_d):
-            m["rms_error_before_disturbance_deg"] = _safe(_m.rms, te, ee, t0=t_d - H, t1=t_d) * _DEG
+                _m.peak_abs, te, ee, t0=t_d - P, t1=t_d - P + Hm) * _DEG
+        if _enough(t, t_d - H, t_d - half):
+            m["rms_error_before_disturbance_deg"] = _safe(_m.rms, te, ee, t0=t_d - H,
+                                                          t1=t_d - half) * _DEG
         d = np.asarray(r.d, dtype=float)[:, j]
         m["disturbance_true_before"] = _value_before(t, d, t_d)
         m["disturbance_true_final"] = float(d[-1])

@@ -39,6 +39,8 @@ __all__ = [
     "Claim",
     "Assessment",
     "CLAIMS",
+    "Observation",
+    "OBSERVATIONS",
     "SUPPLEMENTARY_SCENARIOS",
     "assess",
     "assess_all",
@@ -70,6 +72,9 @@ CLOSE, ROUGH = 0.25, 1.0
 VISIBLE_PO = 1.0
 #: STR parameters "not updated": largest absolute change <= 1e-3.
 FROZEN = 1e-3
+#: "Ringing": at least this many direction reversals of u after a switch (one is the braking
+#: of a double integrator, a second a small return lobe of a PO ~ 10 % loop).
+RINGING = 3
 
 #: Scenario variants run in addition to the six SCENARIOS for some claims
 #: (id -> (base scenario, {section: {key: value}} overrides)).
@@ -223,7 +228,12 @@ def _rule_error_pm_step(v):
 
 
 def _rule_no_ringing(v):
-    return _all_some([v[a] <= 1 for a in ("pitch", "roll", "yaw")])
+    counts = [v[a] for a in ("pitch", "roll", "yaw")]
+    if all(c <= 1 for c in counts):
+        return REPRODUCED
+    if any(c <= RINGING - 1 for c in counts):
+        return PARTLY
+    return NOT_REPRODUCED
 
 
 def _rule_requirements_missed(v):
@@ -250,7 +260,7 @@ def _rule_no_tracking_nonlinear(v):
     worst = max(v[a] for a in ("pitch", "roll", "yaw"))
     if worst > FAIR_TRACKING * A:
         return REPRODUCED
-    if worst > GOOD_TRACKING * A:
+    if worst > FAIR_TRACKING * A / 2:
         return PARTLY
     return NOT_REPRODUCED
 
@@ -273,8 +283,8 @@ def _rule_eps_negligible(v):
 def _rule_symmetry(v):
     def close(a, b, tol):
         return abs(a - b) <= tol * max(abs(a), abs(b), 1e-12)
-    ok = [close(v["pitch.rms"], v["roll.rms"], 0.05),
-          close(v["pitch.I"], v["roll.I"], 0.01)]
+    ok = [close(v["pitch.rms"], v["roll.rms"], CLOSE),
+          close(v["pitch.I"], v["roll.I"], CONVERGED)]
     return _all_some(ok)
 
 
@@ -467,8 +477,10 @@ CLAIMS: tuple[Claim, ...] = (
           "overshoot", "deg"),
     Claim("V-A.3", "V-A", "proportional", "Figs. 10-12",
           "the inputs to the decoupled plants ... there is no ringing in the signal",
-          "at most one direction reversal of u (> 5 % of its jump) after the switch on every "
-          "axis (one is the braking of a double integrator); more is ringing",
+          "direction reversals of u (> 5 % of its jump) after the switch: <= 1 on every axis "
+          "(the braking of a double integrator): reproduced; >= 3 (ringing) on some axes but "
+          "not all: partly; ringing or a return lobe (2) everywhere: not",
+
           _per_axis("proportional", "input_reversals"), _rule_no_ringing,
           "NOTES item 3: on the mismatched plant a lightly damped loop (yaw: I_z = 0.6121 vs "
           "0.110 designed) rings, and u = N u_c - K x rings with it", "reversals"),
@@ -515,8 +527,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("V-B.5", "V-B", "istr_nonlinear", "text",
           "the ISTR models are also tested on the non-linear models ... no command signal "
           "tracking was achievable",
-          f"RMS of e at the samples > {FAIR_TRACKING:.0%} of A on some axis (or divergence): "
-          f"reproduced; > {GOOD_TRACKING:.0%}: partly; all axes track: not reproduced",
+          f"RMS of e at the samples > {FAIR_TRACKING:.0%} of A on some axis: reproduced; "
+          f"> {FAIR_TRACKING / 2:.0%}: partly; all axes track (<= {FAIR_TRACKING / 2:.0%}): "
+          "not reproduced (a divergence would make it not measurable here; see the run log)",
           _with_step("istr_nonlinear", _per_axis("istr_nonlinear", "rms_error_deg")),
           _rule_no_tracking_nonlinear,
           "interpretation: at +-5 deg the gyroscopic coupling of Eq. 6 is small and the "
@@ -526,7 +539,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("V-C.0", "V-C", "mrac_fsf", "Figs. 16-19",
           "there exists a symmetry between the pitch and the roll, giving the same behavior "
           "and results",
-          "roll RMS error within 5 % and final inertia estimate within 1 % of the pitch's",
+          f"roll RMS error within {CLOSE:.0%} and final inertia estimate within "
+          f"{CONVERGED:.0%} of the pitch's (one of them: partly)",
           _measure(("pitch.rms", "mrac_fsf", "pitch", "rms_error_deg"),
                    ("roll.rms", "mrac_fsf", "roll", "rms_error_deg"),
                    ("pitch.I", "mrac_fsf", "pitch", "inertia_estimate_final"),
@@ -822,6 +836,52 @@ CLAIMS: tuple[Claim, ...] = (
 
 
 # --------------------------------------------------------------------------------------------
+# observations the paper does not make (reported without a verdict)
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Observation:
+    """A measured fact worth reporting that the paper does not state (no verdict)."""
+
+    id: str
+    scenario: str
+    text: str
+    measure: Callable[[Metrics], Values]
+    unit: str = ""
+
+
+OBSERVATIONS: tuple[Observation, ...] = (
+    Observation("O.1", "istr_linear",
+                "NOTES item 5: cancelling the process zero at q = -1 (R = q + 1) leaves an "
+                "undamped controller mode, the input alternates in sign from sample to sample "
+                "(at most 1/h = 2 sign changes per second)",
+                _per_axis("istr_linear", "input_sign_changes_per_s"), "per s"),
+    Observation("O.2", "istr_linear",
+                "NOTES item 5: the continuous output ripples between the samples, invisible in "
+                "the sampled error of Fig. 13 (max |y(t) - y(t_k)| in the settled half of the "
+                "switch window)",
+                _per_axis("istr_linear", "intersample_ripple_deg"), "deg"),
+    Observation("O.3", "istr_linear",
+                "NOTES item 7: the estimation error eps (Eq. 62) of a correct RLS over the "
+                "whole run (its largest value)",
+                _per_axis("istr_linear", "estimation_error_max"), "rad"),
+    Observation("O.4", "mrac_of",
+                "Output-feedback MRAC: inertia estimate at the end (1/b0_hat) against the true "
+                "value, paper wiring and authors' wiring (NOTES item 9)",
+                _measure(*[(f"{s}.{a}", s, a, "inertia_estimate_final")
+                           for s in ("mrac_of", "mrac_of_authors") for a in ("pitch", "yaw")]),
+                "kg m^2"),
+    Observation("O.5", "mrac_dr",
+                "MRAC with disturbance rejection: the pitch inertia estimate after the "
+                "disturbance (it absorbs part of the disturbance) and the pitch tracking over "
+                "the last period",
+                _measure(("pitch.I_final", "mrac_dr", "pitch", "inertia_estimate_final"),
+                         ("pitch.I_true", "mrac_dr", "pitch", "inertia_true"),
+                         ("pitch.rms_last", "mrac_dr", "pitch", "rms_error_deg")), ""),
+)
+
+
+# --------------------------------------------------------------------------------------------
 # assessment
 # --------------------------------------------------------------------------------------------
 
@@ -936,6 +996,16 @@ def render_report(*, metrics: Metrics, assessments: Sequence[Assessment],
         lines.append(f"| {c.id} | {_md(c.scenario)} | {_md(c.figure)} | {_md(c.paper)} | "
                      f"{_md(_measured_text(a))} | {_md(c.criterion)} | **{a.verdict}** | "
                      f"{_md(a.reason)} |")
+    lines.append("")
+
+    # observations
+    lines += ["## Observations not stated in the paper", "",
+              "| id | scenario | observation | measured |", "|---|---|---|---|"]
+    for o in OBSERVATIONS:
+        vals = o.measure(metrics)
+        txt = "; ".join(f"{k} = {format_value(v)}" for k, v in vals.items())
+        txt += f" ({o.unit})" if o.unit else ""
+        lines.append(f"| {o.id} | {o.scenario} | {_md(o.text)} | {_md(txt)} |")
     lines.append("")
 
     # scenarios

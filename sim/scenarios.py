@@ -19,14 +19,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
 from design.parameters import AXES, ParameterSet, load_parameters
-from sim import signals
+from sim import controllers, signals
 from sim.controllers import ControllerSpec, controller_spec
-from sim.engine import ClosedLoop, Trajectory, build_closed_loop, simulate
+from sim.engine import ClosedLoop, Controller, Trajectory, build_closed_loop, simulate
 from sim.plants import PLANT_KINDS, make_plant
 
 __all__ = [
@@ -53,7 +53,8 @@ class Scenario:
     plant : str
         Default plant, ``'nonlinear'`` or ``'linear'``.
     controller : str
-        Controller kind (:data:`sim.controllers.CONTROLLER_KINDS`).
+        Controller kind (:data:`sim.controllers.CONTROLLER_KINDS`); :attr:`builder` is the
+        matching builder function of :mod:`sim.controllers`.
     """
 
     name: str
@@ -65,6 +66,11 @@ class Scenario:
     def build(self, params: ParameterSet) -> ControllerSpec:
         """The controller (with true values and plant step) for ``params``."""
         return controller_spec(self.controller, params)
+
+    @property
+    def builder(self) -> Callable[[ParameterSet], Controller]:
+        """The controller builder of :mod:`sim.controllers` (e.g. :func:`~sim.controllers.istr`)."""
+        return getattr(controllers, self.controller)
 
 
 #: The six scenarios of Section V.

@@ -1,0 +1,173 @@
+"""``hover-sim``: simulate the paper's scenarios, measure them and reproduce Section V.
+
+Commands
+--------
+``run SCENARIO [--config F] [--duration S] [--plant nonlinear|linear] [--out DIR] [--no-figures]``
+    Simulate one scenario; print its metrics as JSON on stdout
+    (``{"scenarios": {SCENARIO: {axis: {metric: value}}}, "diverged": {}}``, null = not
+    measurable) and write the paper's figures, ``trajectory.npz`` / ``trajectory.csv`` and
+    ``metrics.json`` in DIR (default ``out/<SCENARIO>``).
+``paper [--config F] [--out DIR] [--no-figures] [--quiet]``
+    Run every scenario, write ``metrics.json``, ``claims.json``, ``report.md``, the figures and
+    trajectories in DIR (default ``out``); one progress line per scenario on stderr.
+``list``
+    The scenario ids with their descriptions.
+
+Exit codes: 0 success; 2 bad usage or bad configuration (one line per problem on stderr, never
+a traceback); 3 a simulation diverged (one line: time, signal, axis).  ``import sim`` and
+``hover-sim --help`` load neither SymPy nor CasADi.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Sequence
+
+__all__ = ["SCENARIO_IDS", "build_parser", "main", "main_entry"]
+
+#: The ids of :data:`sim.scenarios.SCENARIOS` (listed here so that ``--help`` stays fast; a
+#: test checks they agree).
+SCENARIO_IDS = ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf", "mrac_of", "mrac_dr")
+PLANTS = ("nonlinear", "linear")
+EXIT_USAGE = 2
+EXIT_DIVERGED = 3
+
+
+def _duration(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``hover-sim`` (one sub-parser per command)."""
+    parser = argparse.ArgumentParser(
+        prog="hover-sim",
+        description="Simulate the adaptive controllers of the Quanser 3 DOF Hover and reproduce "
+                    "Section V of the paper (figures, metrics, claim-by-claim report).",
+        epilog="Exit codes: 0 ok, 2 bad usage/configuration, 3 simulation diverged.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    def add_config(sp):
+        sp.add_argument("--config", metavar="FILE",
+                        help="parameter set (TOML) overlaid on the paper's; default: the paper's")
+
+    p = sub.add_parser("run", help="simulate one scenario, print its metrics as JSON",
+                       description="Simulate one scenario; metrics JSON on stdout, figures and "
+                                   "trajectories (.npz, .csv) in --out.")
+    p.add_argument("scenario", metavar="SCENARIO", choices=SCENARIO_IDS,
+                   help="one of: " + ", ".join(SCENARIO_IDS))
+    add_config(p)
+    p.add_argument("--duration", type=_duration, metavar="S",
+                   help="simulated time in s (default: simulation.duration_s of the config)")
+    p.add_argument("--plant", choices=PLANTS, help="plant model (default: the scenario's)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: out/<SCENARIO>)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+
+    p = sub.add_parser("paper", help="run every scenario and write the reproduction report",
+                       description="Run every scenario; write metrics.json, claims.json, "
+                                   "report.md, figures and trajectories in --out.")
+    add_config(p)
+    p.add_argument("--out", metavar="DIR", default="out", help="output directory (default: out)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+    sub.add_parser("list", help="list the scenarios", description="List the scenario ids.")
+    return parser
+
+
+def _load(config):
+    from design.parameters import load_parameters
+
+    return load_parameters(config)
+
+
+def _cmd_run(args) -> int:
+    from sim.paper import metrics_to_json, run_one
+
+    params = _load(args.config)
+    out = Path(args.out) if args.out else Path("out") / args.scenario
+    outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
+                         plant=args.plant, figures=not args.no_figures)
+    if outcome.diverged:
+        print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
+        return EXIT_DIVERGED
+    text = metrics_to_json({args.scenario: outcome.metrics}, diverged={})
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(text)
+    sys.stdout.write(text)
+    return 0
+
+
+def _cmd_paper(args) -> int:
+    from sim.paper import run_paper
+
+    params = _load(args.config)
+
+    def progress(line):
+        print(line, file=sys.stderr, flush=True)
+
+    result = run_paper(params, out=Path(args.out), progress=None if args.quiet else progress,
+                       figures=not args.no_figures)
+    for name, msg in result.diverged.items():
+        print(f"hover-sim: {name}: {msg}", file=sys.stderr)
+    print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "
+          f"({result.timings['total_s']:.1f} s)")
+    return EXIT_DIVERGED if result.diverged else 0
+
+
+def _cmd_list(args) -> int:
+    from sim.scenarios import SCENARIOS
+
+    for name, spec in SCENARIOS.items():
+        print(f"{name:<16} {getattr(spec, 'description', '')}")
+    return 0
+
+
+_COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+    except SystemExit as exc:  # argparse: --help (0) or usage error (2)
+        return int(exc.code or 0)
+    from design.parameters import ConfigError
+    from sim.engine import DivergenceError
+
+    try:
+        return _COMMANDS[args.command](args)
+    except ConfigError as exc:
+        for line in exc.problems:
+            print(f"hover-sim: {line}", file=sys.stderr)
+        return EXIT_USAGE
+    except DivergenceError as exc:
+        axis = f" on axis {exc.axis}" if exc.axis else ""
+        print(f"hover-sim: simulation diverged at t = {exc.time:.3f} s: signal "
+              f"'{exc.signal}'{axis} = {exc.value:.6g}", file=sys.stderr)
+        return EXIT_DIVERGED
+    except (ValueError, TypeError) as exc:  # bad --duration for the time step, etc.
+        print(f"hover-sim: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # unwritable --out
+        print(f"hover-sim: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def main_entry() -> None:
+    """Console-script entry point (``hover-sim``)."""
+    try:
+        code = main()
+    except BrokenPipeError:  # `hover-sim run ... | head`
+        code = 0
+    except KeyboardInterrupt:
+        code = 130
+    sys.exit(code)

@@ -1,0 +1,622 @@
+"""Reproduce Section V: run every scenario, measure, plot the paper's figures, judge the claims.
+
+:func:`run_paper` runs all :data:`sim.scenarios.SCENARIOS` (plus the supplementary variants of
+:data:`sim.report.SUPPLEMENTARY_SCENARIOS`) with one parameter set and writes, under ``out``::
+
+    metrics.json                 {"scenarios": {id: {axis: {metric: value}}}, "diverged": {...}}
+                                 (nan / inf -> null; see sim.evaluate for the definitions)
+    claims.json                  the judged claims of Sections V-VI (sim.report.CLAIMS)
+    report.md                    header, claims table, metrics per scenario, figure links
+    <scenario>/figNN_*.png       the paper's figures (Fig. 4-28) for that scenario
+    <scenario>/trajectory.npz    full-rate trajectory, SI units (rad, rad/s, N m)
+    <scenario>/trajectory.csv    the same decimated to ``csv_rate_hz`` (degrees, N m)
+
+:func:`run_one` does the same for one scenario (the ``hover-sim run`` command).  A scenario that
+diverges (:class:`sim.engine.DivergenceError`) is recorded with its message and gets neither
+metrics nor figures: nothing is ever plotted from a diverged run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from sim.evaluate import METRIC_NAMES, scenario_metrics
+from sim.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report)
+
+__all__ = [
+    "FIGURES",
+    "ScenarioOutcome",
+    "PaperResult",
+    "run_paper",
+    "run_one",
+    "scenario_figures",
+    "write_trajectories",
+    "metrics_to_json",
+    "variant_parameters",
+]
+
+AXES = ("pitch", "roll", "yaw")
+_DEG = 180.0 / math.pi
+_LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
+_INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
+#: Largest number of points per plotted line (min/max envelope decimation keeps every extreme).
+MAX_PLOT_POINTS = 12000
+
+# (figure number, kind, axes); kinds: tracking, error, input, inertia, str_estimates, eps, dhat
+_P3 = [(4, "tracking", ("pitch",)), (5, "tracking", ("roll",)), (6, "tracking", ("yaw",)),
+       (7, "error", ("pitch",)), (8, "error", ("roll",)), (9, "error", ("yaw",)),
+       (10, "input", ("pitch",)), (11, "input", ("roll",)), (12, "input", ("yaw",))]
+_STR = [(13, "tracking", AXES), (14, "str_estimates", AXES), (15, "eps", ("pitch",)),
+        (None, "input", AXES)]
+_PY = ("pitch", "yaw")
+
+
+def _mrac_figs(first: int, *, dhat: bool = False):
+    figs = [(first, "tracking", _PY), (first + 1, "error", _PY)]
+    if dhat:
+        figs.append((first + 2, "dhat", _PY))
+        first += 1
+    figs += [(first + 2, "input", _PY), (first + 3, "inertia", _PY)]
+    return figs
+
+
+#: Scenario id -> (controller title, figure list) mirroring the paper's Figs. 4-28.
+FIGURES: dict[str, tuple[str, list]] = {
+    "proportional": ("Proportional controller", _P3),
+    "istr_linear": ("ISTR, linear plant", _STR),
+    "istr_nonlinear": ("ISTR, nonlinear plant (paper: text only, no figure)", _STR),
+    "mrac_fsf": ("MRAC full state feedback", _mrac_figs(16)),
+    "mrac_of": ("MRAC output feedback", _mrac_figs(20)),
+    "mrac_of_authors": ("MRAC output feedback, authors' wiring (NOTES item 9)", _mrac_figs(20)),
+    "mrac_dr": ("MRAC with disturbance rejection", _mrac_figs(24, dhat=True)),
+}
+_KIND_TEXT = {"tracking": "reference u_c, model y_m and output y",
+              "error": "tracking error", "input": "control input u",
+              "inertia": "inertia estimate and true value",
+              "str_estimates": "parameter estimates and true values",
+              "eps": "estimation error (Eq. 62)", "dhat": "disturbance estimate and true d"}
+
+
+# --------------------------------------------------------------------------------------------
+# results
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ScenarioOutcome:
+    """One scenario of a paper run.
+
+    Attributes
+    ----------
+    name : str
+        Scenario id (a :data:`SCENARIOS` key or a supplementary variant).
+    plant : str
+        'nonlinear' or 'linear'.
+    metrics : dict or None
+        ``{axis: {metric: float}}``; None when the run diverged.
+    diverged : str or None
+        The :class:`DivergenceError` message (time, signal, axis) when it diverged.
+    figures, trajectories : tuple of Path
+    sim_seconds, metrics_seconds, figure_seconds, trajectory_seconds : float
+        Wall-clock times of the simulation (including CasADi construction), the metrics, the
+        figures and the trajectory files.
+    """
+
+    name: str
+    plant: str
+    metrics: dict | None
+    diverged: str | None
+    figures: tuple[Path, ...] = ()
+    trajectories: tuple[Path, ...] = ()
+    sim_seconds: float = 0.0
+    metrics_seconds: float = 0.0
+    figure_seconds: float = 0.0
+    trajectory_seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class PaperResult:
+    """Everything :func:`run_paper` produced.
+
+    Attributes
+    ----------
+    out : Path
+    outcomes : tuple of ScenarioOutcome
+    metrics : dict
+        ``{scenario: {axis: {metric: float}}}`` of the scenarios that did not diverge.
+    assessments : tuple of sim.report.Assessment
+    metrics_path, claims_path, report_path : Path
+    timings : dict
+        ``simulation_s``, ``metrics_s``, ``figures_s``, ``trajectories_s``, ``total_s``.
+    """
+
+    out: Path
+    outcomes: tuple[ScenarioOutcome, ...]
+    metrics: dict
+    assessments: tuple[Assessment, ...]
+    metrics_path: Path
+    claims_path: Path
+    report_path: Path
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def diverged(self) -> dict[str, str]:
+        return {o.name: o.diverged for o in self.outcomes if o.diverged}
+
+
+# --------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------
+
+def _json_value(v):
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, Mapping):
+        return {str(k): _json_value(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_value(x) for x in v]
+    return v
+
+
+def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = None,
+                    extra: Mapping | None = None) -> str:
+    """``{"scenarios": {id: {axis: {metric: value}}}, "diverged": {...}}`` as JSON text.
+
+    Non-finite values (nan = not measurable, inf = not settled) become ``null``.
+    """
+    doc = {"scenarios": _json_value(metrics), "diverged": dict(diverged or {})}
+    if extra:
+        doc.update(_json_value(dict(extra)))
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def variant_parameters(params, overrides: Mapping[str, Mapping[str, object]]):
+    """``params`` with some keys replaced (validated again), e.g. ``{'mrac_of': {'wiring':
+    'authors'}}``."""
+    from design.parameters import parameters_from_dict
+
+    data = params.to_dict()
+    for section, values in overrides.items():
+        data[section] = {**data[section], **values}
+    label = ", ".join(f"{s}.{k} = {v!r}" for s, kv in overrides.items() for k, v in kv.items())
+    return parameters_from_dict(data, source=f"{params.source} with {label}", overlay=False)
+
+
+def _plot_indices(n: int, arrays: Sequence[np.ndarray], max_points: int = MAX_PLOT_POINTS):
+    """Sample indices that keep every bucket's min and max of every array (and the ends)."""
+    if n <= max_points:
+        return slice(None)
+    n_buckets = max(1, max_points // (2 * max(1, len(arrays))))
+    size = -(-n // n_buckets)
+    m = n // size * size
+    keep = [np.arange(0, n, size), np.array([n - 1])]
+    for a in arrays:
+        a = np.asarray(a, dtype=float)
+        if a.ndim == 1:
+            a = a[:, None]
+        for col in a.T:
+            body = col[:m].reshape(-1, size)
+            base = np.arange(body.shape[0]) * size
+            keep += [base + np.argmin(body, axis=1), base + np.argmax(body, axis=1)]
+            if m < n:
+                tail = col[m:]
+                keep += [np.array([m + int(np.argmin(tail)), m + int(np.argmax(tail))])]
+    return np.unique(np.concatenate(keep))
+
+
+def _title(scenario: str, num, kind: str, axes) -> str:
+    ctrl = FIGURES.get(scenario, (scenario, None))[0]
+    fig = f"Fig. {num}" if num is not None else "Supplement (not in the paper)"
+    where = ", ".join(axes) if len(axes) < 3 else "pitch, roll, yaw"
+    return f"{fig} — {ctrl}: {_KIND_TEXT[kind]} ({where})"
+
+
+def _fname(num, kind: str, axes) -> str:
+    tag = "all" if len(axes) == 3 else "_".join(axes)
+    prefix = f"fig{num:02d}" if num is not None else "supp"
+    return f"{prefix}_{tag}_{kind}.png"
+
+
+def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None, steps=None) -> Path:
+    """Small local helper (same look as :mod:`sim.figures`): ``panels`` is a list of lists of
+    ``(label, t, array, style_dict)``."""
+    from matplotlib.figure import Figure  # lazy
+
+    fig = Figure(figsize=(8.0, 1.2 + 2.4 * len(panels)), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for i, (ax, lines) in enumerate(zip(axes, panels)):
+        for label, tl, arr, style in lines:
+            ax.plot(tl, arr, label=label, **style)
+        if logy and logy[i]:
+            ax.set_yscale("log")
+        ax.set_ylabel(ylabels[i])
+        ax.grid(True, alpha=0.4)
+        ax.legend(loc="best", fontsize="small")
+        ax.set_xlim(t[0], t[-1])
+    axes[-1].set_xlabel("Time (s)")
+    fig.suptitle(title)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# figures
+# --------------------------------------------------------------------------------------------
+
+def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple[Path, ...]:
+    """Draw the paper's figures of one scenario into ``out_dir`` (PNG); returns the paths.
+
+    ``name`` selects the figure list of :data:`FIGURES` (default ``result.scenario``).  Angles
+    in degrees, torques in N m; each title carries the paper's figure number.  Long records are
+    decimated for drawing with a min/max envelope per bucket, so no extreme is lost.
+    """
+    from sim import figures as F
+
+    name = name or result.scenario
+    specs = FIGURES.get(name, FIGURES.get(result.scenario, (name, [])))[1]
+    out_dir = Path(out_dir)
+    t_full = np.asarray(result.t)
+    ix = {j: i for i, j in enumerate(AXES)}
+    sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
+    mask = np.asarray(result.sample_mask, dtype=bool)
+    est = result.estimates
+    true = result.true_values
+    paths = []
+    for num, kind, axes in specs:
+        cols = [ix[a] for a in axes]
+        labels = [_LABEL[a] for a in axes]
+        path = out_dir / _fname(num, kind, axes)
+        title = _title(name, num, kind, axes)
+        if kind == "tracking":
+            y, uc, ym = (np.asarray(a)[:, cols] for a in (result.y, result.u_c, result.y_m))
+            sel = _plot_indices(t_full.size, [y, uc, ym])
+            show_model = name != "proportional"
+            paths.append(F.plot_tracking(path, t_full[sel], u_c=uc[sel], y=y[sel],
+                                         y_m=ym[sel] if show_model else None, title=title,
+                                         axis_labels=labels))
+        elif kind == "error":
+            if sampled:   # the STR error is defined at the sampling instants only
+                tt, e = t_full[mask], np.asarray(result.e)[mask][:, cols]
+            else:
+                tt, e = t_full, np.asarray(result.e)[:, cols]
+            sel = _plot_indices(tt.size, [e])
+            lab = "$e = y - u_c$" if name == "proportional" else "$e = y - y_m$"
+            paths.append(F.plot_error(path, tt[sel], e=e[sel], title=title, axis_labels=labels,
+                                      label=lab))
+        elif kind == "input":
+            u = np.asarray(result.u)[:, cols]
+            sel = _plot_indices(t_full.size, [u])
+            paths.append(F.plot_input(path, t_full[sel], u=u[sel], title=title,
+                                      axis_labels=labels))
+        elif kind == "inertia":
+            ih = np.asarray(est["inertia_hat"])
+            sel = _plot_indices(t_full.size, [ih[:, cols]])
+            series = {_INERTIA[a]: ih[sel, ix[a]] for a in axes}
+            tv = {_INERTIA[a]: float(true["inertia_hat"][ix[a]]) for a in axes
+                  if "inertia_hat" in true}
+            paths.append(F.plot_estimates(path, t_full[sel], estimates=series, true_values=tv,
+                                          title=title,
+                                          ylabels=[f"{_INERTIA[a]} (kg m$^2$)" for a in axes]))
+        elif kind == "str_estimates":
+            keys = ("a1", "a2", "b0", "b1")
+            tt = t_full[mask] if sampled else t_full
+            series, tv, groups = {}, {}, []
+            for a in axes:
+                g = []
+                for k in keys:
+                    lab = f"{a} {k}"
+                    arr = np.asarray(est[k])[:, ix[a]]
+                    series[lab] = arr[mask] if sampled else arr
+                    if k in true:
+                        tv[lab] = float(true[k][ix[a]])
+                    g.append(lab)
+                groups.append(g)
+            paths.append(F.plot_estimates(path, tt, estimates=series, true_values=tv,
+                                          title=title, groups=groups,
+                                          ylabels=[f"{_LABEL[a]} parameters" for a in axes]))
+        elif kind == "eps":
+            eps = np.asarray(est["eps"])[:, cols[0]]
+            tt, ee = (t_full[mask], eps[mask]) if sampled else (t_full, eps)
+            nz = np.abs(ee) > 0   # exact zeros (e.g. the first sample) cannot be drawn on a log axis
+            panels = [[("$\\epsilon$ (rad)", tt, ee, {"color": "tab:red", "marker": ".", "ms": 3,
+                                                       "lw": 0.8})],
+                      [("$|\\epsilon|$ (rad, zeros omitted)", tt[nz], np.abs(ee[nz]),
+                        {"color": "tab:purple", "marker": ".", "ms": 3, "lw": 0.8})]]
+            paths.append(_plot_lines(path, tt, panels, title=title,
+                                     ylabels=[f"{labels[0]} $\\epsilon$ (rad)",
+                                              "$|\\epsilon|$ (log)"], logy=[False, True]))
+        elif kind == "dhat":
+            dh = np.asarray(est["d_hat"])[:, cols]
+            d = np.asarray(result.d)[:, cols]
+            sel = _plot_indices(t_full.size, [dh, d])
+            ts_ = t_full[sel]
+            panels = [[("$\\hat d$ (estimate)", ts_, dh[sel, k], {"color": "tab:blue", "lw": 1.4}),
+                       ("$d$ (true)", ts_, d[sel, k], {"color": "tab:blue", "ls": "--",
+                                                      "lw": 1.1, "drawstyle": "steps-post"})]
+                      for k in range(len(cols))]
+            paths.append(_plot_lines(path, t_full[sel], panels, title=title,
+                                     ylabels=[f"{lab} (N m)" for lab in labels]))
+        else:  # pragma: no cover - table error
+            raise RuntimeError(f"unknown figure kind {kind!r}")
+    return tuple(paths)
+
+
+# --------------------------------------------------------------------------------------------
+# trajectories
+# --------------------------------------------------------------------------------------------
+
+def write_trajectories(result, out_dir: Path, *, stem: str = "trajectory",
+                       csv_rate_hz: float = 100.0) -> tuple[Path, Path]:
+    """Write ``<stem>.npz`` (full rate, SI: rad, rad/s, N m) and ``<stem>.csv`` (decimated to
+    at most ``csv_rate_hz`` rows per second, angles in degrees, torques in N m).
+
+    NPZ keys: ``t, x, y, y_m, u_c, u, d, e, sample_mask`` (arrays as in SimResult),
+    ``est_<name>`` and ``true_<name>`` for the estimates, and ``scenario, plant, dt_plant,
+    dt_control, params_source``.  CSV columns: ``t_s`` then ``<axis>_<signal>_<unit>``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(result.t)
+    arrays = {"t": t, "x": result.x, "y": result.y, "y_m": result.y_m, "u_c": result.u_c,
+              "u": result.u, "d": result.d, "e": result.e,
+              "sample_mask": np.asarray(result.sample_mask, dtype=bool)}
+    for k, v in result.estimates.items():
+        arrays[f"est_{k}"] = np.asarray(v)
+    for k, v in result.true_values.items():
+        arrays[f"true_{k}"] = np.asarray(v, dtype=float)
+    meta = {"scenario": str(result.scenario), "plant": str(result.plant),
+            "dt_plant": float(result.dt_plant), "dt_control": float(result.dt_control),
+            "params_source": str(getattr(result, "params_source", ""))}
+    npz = out_dir / f"{stem}.npz"
+    np.savez(npz, **arrays, **{k: np.asarray(v) for k, v in meta.items()})
+
+    stride = max(1, int(round(1.0 / (csv_rate_hz * float(result.dt_plant)))))
+    rows = np.unique(np.concatenate([np.arange(0, t.size, stride), [t.size - 1]]))
+    cols, names = [t[rows]], ["t_s"]
+    for key, scale, unit in (("y", _DEG, "deg"), ("y_m", _DEG, "deg"), ("u_c", _DEG, "deg"),
+                             ("e", _DEG, "deg"), ("u", 1.0, "nm"), ("d", 1.0, "nm")):
+        a = np.asarray(getattr(result, key))
+        for j, ax in enumerate(AXES):
+            cols.append(a[rows, j] * scale)
+            names.append(f"{ax}_{key}_{unit}")
+    x = np.asarray(result.x)
+    for j, ax in enumerate(AXES):
+        cols.append(x[rows, 2 * j + 1] * _DEG)
+        names.append(f"{ax}_rate_degps")
+    for k, v in result.estimates.items():
+        a = np.asarray(v)
+        for j, ax in enumerate(AXES):
+            cols.append(a[rows, j])
+            names.append(f"{ax}_{k}")
+    cols.append(np.asarray(result.sample_mask, dtype=float)[rows])
+    names.append("sample")
+    csv = out_dir / f"{stem}.csv"
+    np.savetxt(csv, np.column_stack(cols), delimiter=",", header=",".join(names), comments="",
+               fmt="%.10g")
+    return npz, csv
+
+
+# --------------------------------------------------------------------------------------------
+# one scenario, all scenarios
+# --------------------------------------------------------------------------------------------
+
+def _scenario_info(name: str) -> dict:
+    from sim.scenarios import SCENARIOS
+
+    spec = SCENARIOS.get(name)
+    if spec is None:
+        return {}
+    figs = getattr(spec, "figures", None) or getattr(spec, "paper_figures", None)
+    if isinstance(figs, (tuple, list)):
+        figs = ", ".join(str(f) for f in figs)
+    return {"description": getattr(spec, "description", ""), "figures": figs or "",
+            "plant": getattr(spec, "plant", None) or getattr(spec, "default_plant", "")}
+
+
+def _render(name: str, result, out: Path, figures: bool, trajectories: bool):
+    """Figures and trajectory files of one result (runs in a worker process or inline)."""
+    t0 = time.perf_counter()
+    figs = scenario_figures(result, Path(out), name=name) if figures else ()
+    t1 = time.perf_counter()
+    trajs = write_trajectories(result, Path(out)) if trajectories else ()
+    t2 = time.perf_counter()
+    return tuple(figs), tuple(trajs), t1 - t0, t2 - t1
+
+
+def _simulate(name: str, params, *, duration, plant, base):
+    """``(result or None, metrics or None, divergence text or None, sim_s, metrics_s)``."""
+    from sim.engine import DivergenceError
+    from sim.scenarios import run_scenario
+
+    t0 = time.perf_counter()
+    try:
+        result = run_scenario(base or name, params, duration=duration, plant=plant)
+    except DivergenceError as exc:
+        return None, None, _divergence_text(exc), time.perf_counter() - t0, 0.0
+    t1 = time.perf_counter()
+    metrics = scenario_metrics(result)
+    return result, metrics, None, t1 - t0, time.perf_counter() - t1
+
+
+def run_one(name: str, params, *, out: Path | None, duration: float | None = None,
+            plant: str | None = None, figures: bool = True, trajectories: bool = True,
+            base: str | None = None) -> tuple[ScenarioOutcome, object | None]:
+    """Run one scenario: simulate, measure, plot, save; returns ``(outcome, SimResult|None)``.
+
+    ``base`` names the :data:`SCENARIOS` entry to run when ``name`` is a variant id.  A
+    :class:`DivergenceError` is caught and recorded (``outcome.diverged``); nothing is plotted.
+    """
+    result, metrics, div, ts, tm = _simulate(name, params, duration=duration, plant=plant,
+                                             base=base)
+    if result is None:
+        kind = plant or _scenario_info(base or name).get("plant", "")
+        return ScenarioOutcome(name=name, plant=str(kind), metrics=None, diverged=div,
+                               sim_seconds=ts), None
+    figs, trajs, tf, tt = ((), (), 0.0, 0.0) if out is None else \
+        _render(name, result, Path(out), figures, trajectories)
+    return (ScenarioOutcome(name=name, plant=str(result.plant), metrics=metrics, diverged=None,
+                            figures=figs, trajectories=trajs, sim_seconds=ts,
+                            metrics_seconds=tm, figure_seconds=tf, trajectory_seconds=tt),
+            result)
+
+
+def _divergence_text(exc) -> str:
+    axis = f" on axis {exc.axis}" if getattr(exc, "axis", None) else ""
+    return (f"diverged at t = {exc.time:.3f} s: signal '{exc.signal}'{axis} = "
+            f"{exc.value:.6g}")
+
+
+def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,
+              figures: bool = True, trajectories: bool = True, supplementary: bool = True,
+              scenarios: Sequence[str] | None = None, workers: int | None = None) -> PaperResult:
+    """Run every scenario of Section V with ``params`` and write the reproduction under ``out``.
+
+    The simulations run one after the other in this process; the figures and trajectory files
+    of each finished scenario are drawn by ``workers`` worker processes meanwhile (matplotlib
+    is the slow part).
+
+    Parameters
+    ----------
+    params : design.parameters.ParameterSet
+    out : Path
+        Output directory (created).
+    progress : callable, optional
+        Receives one line per scenario (with its elapsed times); None = silent.
+    figures, trajectories : bool
+        Draw the figures / write the trajectory files (default True).
+    supplementary : bool
+        Also run :data:`sim.report.SUPPLEMENTARY_SCENARIOS` (e.g. the authors' OF wiring).
+    scenarios : sequence of str, optional
+        Subset of :data:`SCENARIOS` (default all, in registry order).
+    workers : int, optional
+        Worker processes for figures and files (default ``min(2, cpu_count)``; 0 = inline).
+
+    Returns
+    -------
+    PaperResult
+    """
+    from sim.scenarios import SCENARIOS
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda _line: None)
+    names = list(SCENARIOS) if scenarios is None else list(scenarios)
+    for n in names:
+        if n not in SCENARIOS:
+            raise ValueError(f"scenarios: unknown scenario {n!r}; known: {', '.join(SCENARIOS)}")
+    jobs = [(n, None, params) for n in names]
+    if supplementary:
+        for vid, (base, overrides) in SUPPLEMENTARY_SCENARIOS.items():
+            if base in names:
+                jobs.append((vid, base, variant_parameters(params, overrides)))
+    if workers is None:
+        workers = min(2, os.cpu_count() or 1)
+    render = figures or trajectories
+    pool = None
+    if render and workers > 0:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        # fork where available (no re-import of the caller's __main__), else spawn
+        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+    t_start = time.perf_counter()
+    pending, partial = {}, {}
+    try:
+        for k, (name, base, p) in enumerate(jobs, 1):
+            result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=None,
+                                                     base=base)
+            kind = str(result.plant) if result is not None else str(
+                _scenario_info(base or name).get("plant", ""))
+            partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
+                                 sim_seconds=ts, metrics_seconds=tm)
+            if result is not None and render:
+                if pool is not None:
+                    pending[name] = pool.submit(_render, name, result, out / name, figures,
+                                                trajectories)
+                else:
+                    pending[name] = _render(name, result, out / name, figures, trajectories)
+            status = div if div else f"sim {ts:5.2f} s, metrics {tm:4.2f} s"
+            say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
+                f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
+        t_sims = time.perf_counter()
+        outcomes = []
+        for name, info in partial.items():
+            job = pending.get(name)
+            if job is not None:
+                figs, trajs, tf, tt = job.result() if pool is not None else job
+                info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
+                            trajectory_seconds=tt)
+            outcomes.append(ScenarioOutcome(**info))
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    if render:
+        n_fig = sum(len(o.figures) for o in outcomes)
+        say(f"figures and files: {n_fig} PNGs, {sum(len(o.trajectories) for o in outcomes)} "
+            f"trajectory files ({workers or 'no'} worker process(es), "
+            f"{time.perf_counter() - t_sims:4.1f} s after the last simulation; elapsed "
+            f"{time.perf_counter() - t_start:5.1f} s)")
+    metrics = {o.name: o.metrics for o in outcomes if o.metrics is not None}
+    diverged = {o.name: o.diverged for o in outcomes if o.diverged}
+    assessments = assess_all(metrics)
+    timings = {"simulation_s": sum(o.sim_seconds for o in outcomes),
+               "metrics_s": sum(o.metrics_seconds for o in outcomes),
+               "figures_s": sum(o.figure_seconds for o in outcomes),
+               "trajectories_s": sum(o.trajectory_seconds for o in outcomes),
+               "workers": workers if render else 0}
+    timings["total_s"] = time.perf_counter() - t_start
+
+    metrics_path = out / "metrics.json"
+    metrics_path.write_text(metrics_to_json(metrics, diverged=diverged))
+    claims_path = out / "claims.json"
+    claims_path.write_text(json.dumps({"claims": [a.to_dict() for a in assessments]},
+                                      indent=2, allow_nan=False) + "\n")
+    sim = params.simulation
+    header = {
+        "Parameter set": f"`{params.source}`",
+        "Run": (f"duration {sim.duration_s:g} s, controller/plant rate {sim.rate_hz:g} Hz "
+                f"(STR: h = {params.istr.h_s:g} s, plant step {sim.istr_plant_dt_s:g} s), "
+                f"noise {sim.noise_std_deg:g} deg, reference +-{params.reference.amplitude_deg:g}"
+                f" deg square wave, period {params.reference.period_s:g} s"),
+        "Variants": (f"STR design '{params.istr.design}', MRAC Psi '{params.mrac_fsf.psi}', "
+                     f"OF wiring '{params.mrac_of.wiring}', DR form '{params.mrac_dr.form}'"),
+        "Supplementary runs": ", ".join(f"{v} = {b} with {o}" for v, (b, o)
+                                        in SUPPLEMENTARY_SCENARIOS.items()) if supplementary
+        else "none",
+        "Timing": (f"simulations {timings['simulation_s']:.2f} s, figures "
+                   f"{timings['figures_s']:.2f} s and files {timings['trajectories_s']:.2f} s "
+                   f"(CPU time in {timings['workers']} worker process(es)), wall-clock total "
+                   f"{timings['total_s']:.2f} s"),
+        "Files": "`metrics.json` (null = not measurable / not settled), `claims.json`, "
+                 "`<scenario>/trajectory.npz|csv`",
+    }
+    infos = {}
+    for o in outcomes:
+        info = dict(_scenario_info(o.name) or _scenario_info(
+            SUPPLEMENTARY_SCENARIOS.get(o.name, (o.name,))[0]))
+        if o.name in SUPPLEMENTARY_SCENARIOS:
+            b, ov = SUPPLEMENTARY_SCENARIOS[o.name]
+            info["description"] = f"Supplementary: {b} with {ov}. " + str(info.get("description", ""))
+        info["plant"] = o.plant
+        info["sim_seconds"] = o.sim_seconds
+        infos[o.name] = info
+    report = render_report(metrics=metrics, assessments=assessments, header=header,
+                           scenarios=infos, figures={o.name: o.figures for o in outcomes},
+                           diverged=diverged, out_dir=out, metric_order=METRIC_NAMES)
+    report_path = out / "report.md"
+    report_path.write_text(report)
+    timings["total_s"] = time.perf_counter() - t_start
+    return PaperResult(out=out, outcomes=tuple(outcomes), metrics=metrics,
+                       assessments=assessments, metrics_path=metrics_path,
+                       claims_path=claims_path, report_path=report_path, timings=timings)

@@ -1,0 +1,243 @@
+"""Tests of the ``hover-sim`` command line (sim.cli) and the paper run (sim.paper).
+
+Through ``main(argv)``: ``--help``, ``run`` (JSON on stdout, NPZ/CSV/PNG on disk), bad
+configuration (exit 2, one line per problem), divergence (exit 3, one line), ``paper`` on a
+short run (metrics.json, report.md, figures).  The import hygiene (no SymPy behind ``import
+sim`` and ``hover-sim --help``) is checked in fresh subprocesses.  The full 60 s paper run is
+``@pytest.mark.slow``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim import cli
+from sim.evaluate import METRIC_NAMES
+from sim.report import CLAIMS, NOT_MEASURABLE, SUPPLEMENTARY_SCENARIOS, VERDICTS
+from sim.scenarios import SCENARIOS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run_py(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+
+
+# --------------------------------------------------------------------------------------------
+# parser
+# --------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv", [["--help"], ["run", "--help"], ["paper", "--help"],
+                                  ["list", "--help"]])
+def test_help_returns_zero(argv, capsys):
+    assert cli.main(argv) == 0
+    assert "usage: hover-sim" in capsys.readouterr().out
+
+
+def test_scenario_ids_match_the_registry():
+    assert tuple(SCENARIOS) == cli.SCENARIO_IDS
+
+
+@pytest.mark.parametrize("argv", [["run", "nope"], ["run"], ["frobnicate"],
+                                  ["run", "mrac_fsf", "--duration", "-1"],
+                                  ["run", "mrac_fsf", "--duration", "abc"],
+                                  ["run", "mrac_fsf", "--plant", "wobbly"]])
+def test_usage_errors_exit_2_without_traceback(argv, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "error:" in err
+
+
+def test_list(capsys):
+    assert cli.main(["list"]) == 0
+    out = capsys.readouterr().out
+    for name in SCENARIOS:
+        assert name in out
+
+
+# --------------------------------------------------------------------------------------------
+# run
+# --------------------------------------------------------------------------------------------
+
+def test_run_writes_json_npz_csv_png(tmp_path, capsys):
+    out = tmp_path / "fsf"
+    assert cli.main(["run", "mrac_fsf", "--duration", "2", "--out", str(out)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    m = doc["scenarios"]["mrac_fsf"]
+    assert set(m) == {"pitch", "roll", "yaw"}
+    assert set(m["pitch"]) == set(METRIC_NAMES)
+    assert m["pitch"]["switch_time_s"] is None                  # no switch in 2 s: null
+    assert m["pitch"]["inertia_estimate_initial"] == pytest.approx(0.04)
+    assert m["pitch"]["inertia_true"] == pytest.approx(0.0552)
+    assert json.loads((out / "metrics.json").read_text()) == doc
+    npz = np.load(out / "trajectory.npz")
+    assert npz["t"][-1] == pytest.approx(2.0) and npz["y"].shape == (npz["t"].size, 3)
+    assert "est_inertia_hat" in npz.files and str(npz["scenario"]) == "mrac_fsf"
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "t_s" and "pitch_y_deg" in header and "yaw_inertia_hat" in header
+    csv = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert csv[-1, 0] == pytest.approx(2.0)
+    # the CSV is in degrees: the command column is +5 deg
+    assert csv[0, header.index("pitch_u_c_deg")] == pytest.approx(5.0)
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == ["fig16_pitch_yaw_tracking.png", "fig17_pitch_yaw_error.png",
+                    "fig18_pitch_yaw_input.png", "fig19_pitch_yaw_inertia.png"]
+    assert all((out / p).stat().st_size > 10_000 for p in pngs)
+
+
+def test_run_linear_plant_override(tmp_path, capsys):
+    assert cli.main(["run", "proportional", "--duration", "1", "--plant", "linear", "--out",
+                     str(tmp_path), "--no-figures"]) == 0
+    json.loads(capsys.readouterr().out)
+    npz = np.load(tmp_path / "trajectory.npz")
+    assert str(npz["plant"]) == "linear"
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_bad_config_exits_2_with_one_line_per_problem(tmp_path, capsys):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[mrac_fsf]\ngamma = [5.0, -1.0, 10.0]\n[simulation]\nrate_hz = 0\n"
+                   "[istr]\nzeta = 2.0\nbogus = 1\n")
+    assert cli.main(["run", "mrac_fsf", "--config", str(cfg), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "Traceback" not in "\n".join(err)
+    assert "hover-sim: mrac_fsf.gamma[1]: must be > 0, got -1" in err
+    assert any(line.startswith("hover-sim: simulation.rate_hz:") for line in err)
+    assert any(line.startswith("hover-sim: istr.zeta:") for line in err)
+    assert any(line.startswith("hover-sim: istr.bogus: unknown key") for line in err)
+    assert len(err) == 4
+    assert cli.main(["paper", "--config", str(tmp_path / "missing.toml"),
+                     "--out", str(tmp_path)]) == 2
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_duration_not_a_multiple_of_the_step_exits_2(tmp_path, capsys):
+    assert cli.main(["run", "mrac_fsf", "--duration", "0.00033", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hover-sim: duration:") and "Traceback" not in err
+
+
+def test_divergence_exits_3_with_one_line(tmp_path, capsys):
+    cfg = tmp_path / "tight.toml"
+    cfg.write_text("[simulation]\nmax_angle_deg = 1.0\n")   # the 5 deg command exceeds it
+    assert cli.main(["run", "mrac_fsf", "--config", str(cfg), "--duration", "3",
+                     "--out", str(tmp_path / "o")]) == 3
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1
+    m = re.search(r"diverged at t = ([0-9.]+) s: signal '(\w+)' on axis (pitch|roll|yaw)", lines[0])
+    assert m, lines[0]
+    assert 0 < float(m.group(1)) < 3 and m.group(2) in ("phi", "theta", "psi")
+    assert not (tmp_path / "o").exists() or not list((tmp_path / "o").glob("*.png"))
+
+
+# --------------------------------------------------------------------------------------------
+# import hygiene (fresh interpreters)
+# --------------------------------------------------------------------------------------------
+
+def test_import_sim_and_help_do_not_load_sympy():
+    code = ("import sys, sim, sim.cli\n"
+            "rc = sim.cli.main(['--help'])\n"
+            "rc2 = sim.cli.main(['run', '--help'])\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('sympy', 'derive', 'matplotlib', 'casadi'))\n"
+            "print(rc, rc2, bad)\n")
+    p = _run_py(code)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "0 0 []"
+
+
+def test_python_m_sim_help():
+    p = subprocess.run([sys.executable, "-m", "sim", "--help"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 0 and "usage: hover-sim" in p.stdout
+
+
+def test_run_does_not_load_sympy(tmp_path):
+    code = ("import sys, sim.cli\n"
+            f"rc = sim.cli.main(['run', 'proportional', '--duration', '0.5', '--no-figures', "
+            f"'--out', {str(tmp_path)!r}])\n"
+            "print('RC', rc, [m for m in sys.modules if m.split('.')[0] in ('sympy', "
+            "'derive')])\n")
+    p = _run_py(code)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "RC 0 []"
+
+
+# --------------------------------------------------------------------------------------------
+# paper
+# --------------------------------------------------------------------------------------------
+
+def _check_paper_outputs(out: Path, *, source: str):
+    doc = json.loads((out / "metrics.json").read_text())
+    expected = set(SCENARIOS) | set(SUPPLEMENTARY_SCENARIOS)
+    assert set(doc["scenarios"]) | set(doc["diverged"]) == expected
+    for name, axes in doc["scenarios"].items():
+        assert set(axes) == {"pitch", "roll", "yaw"}
+        for vals in axes.values():
+            assert set(vals) == set(METRIC_NAMES)
+            assert all(v is None or math.isfinite(v) for v in vals.values())
+    for name in doc["scenarios"]:
+        assert list((out / name).glob("fig*.png")), name
+        assert (out / name / "trajectory.npz").exists()
+        assert (out / name / "trajectory.csv").exists()
+    report = (out / "report.md").read_text()
+    assert "## Claims" in report and f"`{source}`" in report
+    for c in CLAIMS:
+        assert f"| {c.id} |" in report
+    claims = json.loads((out / "claims.json").read_text())["claims"]
+    assert [c["id"] for c in claims] == [c.id for c in CLAIMS]
+    assert all(c["verdict"] in VERDICTS + (NOT_MEASURABLE,) for c in claims)
+    return doc, claims
+
+
+def test_paper_short_run(tmp_path, capsys):
+    cfg = tmp_path / "short.toml"
+    cfg.write_text("[simulation]\nduration_s = 12.0\n")
+    out = tmp_path / "paper"
+    assert cli.main(["paper", "--config", str(cfg), "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    progress = [ln for ln in captured.err.splitlines() if ln.startswith("[")]
+    assert len(progress) == len(SCENARIOS) + len(SUPPLEMENTARY_SCENARIOS)
+    assert all("elapsed" in ln for ln in progress)
+    assert "report.md" in captured.out
+    doc, claims = _check_paper_outputs(out, source=str(cfg))
+    # 12 s: no full half period after a downward edge, no disturbance yet -> null metrics
+    pitch = doc["scenarios"]["mrac_dr"]["pitch"]
+    assert pitch["switch_time_s"] is None and pitch["recovery_time_s"] is None
+    assert pitch["rms_window_start_s"] == 0.0
+    by_id = {c["id"]: c for c in claims}
+    assert by_id["V-E.3"]["verdict"] == NOT_MEASURABLE
+    assert by_id["V-A.2"]["verdict"] in VERDICTS       # +-10 deg is seen at the 10 s edge
+
+
+@pytest.mark.slow
+def test_paper_full_run(tmp_path):
+    from design.parameters import load_parameters
+    from sim.paper import run_paper
+
+    res = run_paper(load_parameters(), out=tmp_path, progress=None)
+    assert not res.diverged
+    doc, claims = _check_paper_outputs(tmp_path, source="paper.toml")
+    assert all(c["verdict"] != NOT_MEASURABLE for c in claims), \
+        [c["id"] for c in claims if c["verdict"] == NOT_MEASURABLE]
+    prop = doc["scenarios"]["proportional"]
+    for axis in ("pitch", "roll", "yaw"):
+        assert prop[axis]["switch_time_s"] == pytest.approx(50.0)
+        assert prop[axis]["max_error_deg"] == pytest.approx(10.0, abs=0.05)
+        assert prop[axis]["min_error_deg"] == pytest.approx(-10.0, abs=0.05)
+    dr = doc["scenarios"]["mrac_dr"]["pitch"]
+    assert dr["disturbance_time_s"] == pytest.approx(30.0)
+    assert dr["disturbance_true_final"] == pytest.approx(1.0)
+    n_png = sum(len(list((tmp_path / s).glob("*.png"))) for s in doc["scenarios"])
+    assert n_png >= 9 + 4 + 4 + 4 + 4 + 5
