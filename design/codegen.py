@@ -880,11 +880,26 @@ def _mrac_fsf_spec() -> ModuleSpec:
         raise CodegenError(f"mrac_fsf.inertia_estimate: no unique inertia from {m.theta_ideal[0]}")
     i_hat = sol[0][m.inertia]
 
+    from derive.specs import continuous_reference_model
+
+    zeta_s, wn_s = _sym("zeta", positive=True), _sym("wn", positive=True)
+    crm = continuous_reference_model(zeta_s, wn_s)
+
     model_rhs = m.Am * m.xm + m.Bm * uc
     ref_args = (("bm0", m.bm0, "Reference-model gain."),
                 ("am1", m.am1, "Reference model Am = [[0, 1], [-am2, -am1]]."),
                 ("am2", m.am2, ""))
     funcs = (
+        FunctionSpec(
+            "reference_model_coefficients", (("zeta", zeta_s, "Damping ratio, 0 < zeta < 1."),
+                                             ("wn", wn_s, "Natural frequency (rad/s).")),
+            [crm.bm0, crm.am1, crm.am2],
+            doc="Coefficients of G_m(s) = bm0 / (s^2 + am1 s + am2) = wn^2 / (s^2 + 2 zeta wn s "
+                "+ wn^2) (Eq. 32, 46).",
+            returns="(bm0, am1, am2).",
+            derived_from=("derive.specs.continuous_reference_model",),
+            domain={"zeta": (0.1, 0.9)},
+        ),
         FunctionSpec(
             "reference_model_rhs", (("xm", tuple(m.xm), "Reference-model state."),
                                     ("uc", uc, "Command (rad).")) + ref_args,

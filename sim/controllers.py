@@ -247,14 +247,10 @@ def _initial_axis_state(params: ParameterSet, i: int) -> tuple[float, float]:
 def continuous_reference_model(zeta: float, wn: float) -> tuple[float, float, float]:
     """``(bm0, am1, am2)`` of ``Gm = bm0 / (s^2 + am1 s + am2)`` (Eq. 32, 46) as floats.
 
-    Read off the emitted companion form :func:`generated.mrac_of.reference_model_rhs` (Eq. 46,
-    ``wn^2 / (s^2 + 2 zeta wn s + wn^2)``) evaluated on unit vectors:
-    ``rhs([1, 0], 0) = (0, -am2)``, ``rhs([0, 1], 0) = (1, -am1)``, ``rhs([0, 0], 1) = (0, bm0)``.
+    From the emitted :func:`generated.mrac_fsf.reference_model_coefficients`
+    (``wn^2 / (s^2 + 2 zeta wn s + wn^2)``).
     """
-    _, m_am2 = _gof.reference_model_rhs((1.0, 0.0), 0.0, zeta, wn)
-    _, m_am1 = _gof.reference_model_rhs((0.0, 1.0), 0.0, zeta, wn)
-    _, bm0 = _gof.reference_model_rhs((0.0, 0.0), 1.0, zeta, wn)
-    return float(bm0), float(-m_am1), float(-m_am2)
+    return tuple(float(v) for v in _gfsf.reference_model_coefficients(zeta, wn))
 
 
 def _control_dt(params: ParameterSet) -> float:
