@@ -149,10 +149,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for line in exc.problems:
             print(f"hover-sim: {line}", file=sys.stderr)
         return EXIT_USAGE
-    except DivergenceError as exc:
-        axis = f" on axis {exc.axis}" if exc.axis else ""
-        print(f"hover-sim: simulation diverged at t = {exc.time:.3f} s: signal "
-              f"'{exc.signal}'{axis} = {exc.value:.6g}", file=sys.stderr)
+    except DivergenceError as exc:  # normally caught per scenario in sim.paper
+        from sim.paper import _divergence_text
+
+        print(f"hover-sim: simulation {_divergence_text(exc)}", file=sys.stderr)
         return EXIT_DIVERGED
     except (ValueError, TypeError) as exc:  # bad --duration for the time step, etc.
         print(f"hover-sim: {exc}", file=sys.stderr)

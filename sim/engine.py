@@ -31,7 +31,6 @@ degrees: convert when plotting, see :mod:`sim.figures`).
 from __future__ import annotations
 
 import math
-import numbers
 import re
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -39,6 +38,9 @@ from typing import Mapping
 
 import casadi as ca
 import numpy as np
+
+from sim._checks import real as _real
+from sim._checks import integer as _integer
 
 __all__ = [
     "AXES",
@@ -133,23 +135,8 @@ def _rebuild_divergence(time, signal, axis, value, limit, group):
                            group=group)
 
 
-def _real(name: str, value, *, positive=False, finite=True) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
-    v = float(value)
-    if math.isnan(v) or (finite and not math.isfinite(v)):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    if positive and not v > 0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
-    return v
 
 
-def _int(name: str, value, *, minimum=1) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name}: expected an integer, got {type(value).__name__}")
-    if value < minimum:
-        raise ValueError(f"{name}: must be >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _names(name: str, value, size: int | None = None) -> tuple[str, ...]:
@@ -384,7 +371,7 @@ def rk4_step(rhs: ca.Function, x, u, d, dt, *, n_sub: int = 1):
     if not isinstance(rhs, ca.Function):
         raise TypeError(f"rhs: expected a casadi.Function, got {type(rhs).__name__}")
     dt = _real("dt", dt, positive=True)
-    n_sub = _int("n_sub", n_sub)
+    n_sub = _integer("n_sub", n_sub)
     h = dt / n_sub
     for _ in range(n_sub):
         k1 = rhs(x, u, d)
@@ -475,7 +462,7 @@ class ClosedLoop:
 
         ``C(s0, W[nw x n_periods M]) -> (S[ns x n_periods], Y[n_out x n_periods M])``.
         """
-        n_periods = _int("n_periods", n_periods)
+        n_periods = _integer("n_periods", n_periods)
         fn = self._chunks.get(n_periods)
         if fn is None:
             fn = self.period_function.mapaccum(f"{self.period_function.name()}_x{n_periods}",
@@ -526,7 +513,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     if not isinstance(controller, Controller):
         raise TypeError(f"controller: expected a Controller, got {type(controller).__name__}")
     plant_dt = _real("plant_dt", plant_dt, positive=True)
-    n_sub = _int("n_sub", n_sub)
+    n_sub = _integer("n_sub", n_sub)
     ratio = controller.dt / plant_dt
     M = int(round(ratio))
     if M < 1 or abs(ratio - M) > 1e-9 * max(1.0, ratio):
@@ -848,7 +835,7 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     if chunk_periods is None:
         K = max(1, -(-DEFAULT_CHUNK_STEPS // M))
     else:
-        K = _int("chunk_periods", chunk_periods)
+        K = _integer("chunk_periods", chunk_periods)
     lim, groups = _limit_vector(limits, loop)
     lim_cmp = np.where(np.isfinite(lim), lim, np.finfo(float).max)
 

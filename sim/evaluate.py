@@ -14,13 +14,13 @@ Windows are derived from the signals themselves, so any parameter set works:
   only one, since the square wave starts at ``t = 0``); the *period* is ``P = 2 H``.
 * **The step-response switch** is the *last downward edge that has at least ``H`` of run after
   it* (paper, 60 s run: the +5 -> -5 deg switch at ``t = 50`` s).  Its time is recorded as
-  ``switch_time_s``; with no such edge (a run shorter than ``1.5 P``) every step metric is nan.
+  ``switch_time_s``; with no such edge (a run shorter than ``P``) every step metric is nan.
 * Half-period windows are half-open, ``[t0, t0 + H)`` (they stop half a plant step before the
   next edge, whose sample already belongs to the next phase).
 * **The tracking window** is the last full period ``[T - P, T]`` (paper: 40-60 s), or the whole
   run when ``T < P`` (recorded as ``rms_window_start_s``).
 * **The disturbance time** ``t_d`` is the first sample where any disturbance torque is nonzero
-  (paper Section V-E: 30 s); the recovery window is ``[t_d, min(t_d + H, T)]``.
+  (paper Section V-E: 30 s); the recovery window is ``[t_d, min(t_d + H, T))``.
 
 Sampled-data scenarios (STR: ``dt_control > dt_plant``) compare ``y`` with the discrete
 reference model only at the sampling instants (``result.sample_mask``); ``y`` itself is still
@@ -80,8 +80,9 @@ parameter_change_max, parameter_rel_error_final
     STR (estimates 'a1', 'a2', 'b0', 'b1'): largest ``|theta_i(T) - theta_i(0)|`` and largest
     ``|theta_i(T) - theta_i,true| / |theta_i,true|``.
 estimation_error_max, estimation_error_max_late
-    STR: largest ``|eps|`` (Eq. 62) at the sampling instants over the whole run and over the
-    tracking window (after the transients).
+    Largest ``|eps|`` of the controller's ``'eps'`` log over the whole run and over the
+    tracking window (after the transients): STR, the RLS error of Eq. 62 at the sampling
+    instants; output-feedback MRAC, the augmented error of Eq. 55.
 disturbance_time_s
     ``t_d`` (nan when the scenario has no disturbance; then all disturbance metrics are nan).
 peak_error_after_disturbance_deg, recovery_time_s

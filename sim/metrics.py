@@ -11,10 +11,11 @@ crossing time is reported it is linearly interpolated between the two samples th
 from __future__ import annotations
 
 import math
-import numbers
 from typing import NamedTuple
 
 import numpy as np
+
+from sim._checks import real as _real
 
 __all__ = [
     "StepMetrics",
@@ -35,15 +36,6 @@ class StepMetrics(NamedTuple):
     settling_time_s: float
 
 
-def _real(name, value, *, positive=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    if positive and not v > 0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
-    return v
 
 
 def _series(t, y, yname="y"):

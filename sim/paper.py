@@ -22,7 +22,7 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -213,11 +213,21 @@ def _plot_indices(n: int, arrays: Sequence[np.ndarray], max_points: int = MAX_PL
     return np.unique(np.concatenate(keep))
 
 
-def _title(scenario: str, num, kind: str, axes) -> str:
-    ctrl = FIGURES.get(scenario, (scenario, None))[0]
-    fig = f"Fig. {num}" if num is not None else "Supplement (not in the paper)"
+#: Scenarios whose figures copy a paper figure's layout without being that figure.
+_AS_FIGURE = ("istr_nonlinear", "mrac_of_authors")
+
+
+def _title(scenario: str, num, kind: str, axes, note: str = "") -> str:
+    ctrl = FIGURES.get(scenario, (scenario, None))[0] + note
+    if num is None:
+        fig = "Supplement (not in the paper)"
+    else:
+        fig = f"As Fig. {num}" if scenario in _AS_FIGURE else f"Fig. {num}"
     where = ", ".join(axes) if len(axes) < 3 else "pitch, roll, yaw"
-    return f"{fig} — {ctrl}: {_KIND_TEXT[kind]} ({where})"
+    what = _KIND_TEXT[kind]
+    if scenario == "proportional" and kind == "tracking":
+        what = "reference u_c and output y"
+    return f"{fig} — {ctrl}: {what} ({where})"
 
 
 def _fname(num, kind: str, axes) -> str:
@@ -271,12 +281,16 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     mask = np.asarray(result.sample_mask, dtype=bool)
     est = result.estimates
     true = result.true_values
+    from sim.scenarios import SCENARIOS
+
+    default_plant = getattr(SCENARIOS.get(result.scenario), "plant", result.plant)
+    note = f" [{result.plant} plant]" if result.plant != default_plant else ""
     paths = []
     for num, kind, axes in specs:
         cols = [ix[a] for a in axes]
         labels = [_LABEL[a] for a in axes]
         path = out_dir / _fname(num, kind, axes)
-        title = _title(name, num, kind, axes)
+        title = _title(name, num, kind, axes, note)
         if kind == "tracking":
             y, uc, ym = (np.asarray(a)[:, cols] for a in (result.y, result.u_c, result.y_m))
             sel = _plot_indices(t_full.size, [y, uc, ym])
@@ -471,9 +485,12 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
 
 
 def _divergence_text(exc) -> str:
+    """One line: time, signal, axis, value (and the bound when one applied)."""
     axis = f" on axis {exc.axis}" if getattr(exc, "axis", None) else ""
+    limit = getattr(exc, "limit", math.inf)
+    bound = f" (limit {limit:.6g})" if math.isfinite(limit) else " (non-finite)"
     return (f"diverged at t = {exc.time:.3f} s: signal '{exc.signal}'{axis} = "
-            f"{exc.value:.6g}")
+            f"{exc.value:.6g}{bound}")
 
 
 def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,

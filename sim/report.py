@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -462,9 +462,10 @@ CLAIMS: tuple[Claim, ...] = (
           f"overshoot of y on the 10 deg switch > {VISIBLE_PO} % on every axis: reproduced; "
           "> 0 on every axis but barely visible on some: partly; none on an axis: not",
           _per_axis("proportional", "overshoot_pct"), _rule_overshoot_all,
-          "NOTES items 2-3: gains designed for PO 10 % on the nominal inertias, applied to the "
-          "'wrong' plant inertias 0.0235/0.0494/0.6121; the smaller pitch inertia makes that "
-          "loop heavily damped, so its overshoot is tiny", "%"),
+          "NOTES items 2-3: each loop's damping follows from gains designed for PO 10 % on the "
+          "nominal inertias applied to the 'wrong' plant inertias 0.0235/0.0494/0.6121 (and "
+          "from the gyroscopic coupling of Eq. 6, large with these inertias); an over-damped "
+          "axis shows no overshoot", "%"),
     Claim("V-A.2", "V-A", "proportional", "Figs. 7-9",
           "the error is oscillating between 10 and -10 due to the overshoot present",
           "max e within 10 % of +A and min e within 10 % of -A on every axis (e = y - u_c "
@@ -509,7 +510,8 @@ CLAIMS: tuple[Claim, ...] = (
           "axis (on some: partly)",
           _per_axis("istr_linear", "parameter_rel_error_final"), _rule_not_converged,
           "NOTES item 7: the frozen estimates come from the authors' Simulink algebraic loop; "
-          "a correct RLS on the sampled double integrator (an exact ARX model) identifies it",
+          "a correct RLS on the sampled double integrator (an exact ARX model) updates and "
+          "approaches the true values",
           ""),
     Claim("V-B.3", "V-B", "istr_linear", "Fig. 14",
           "the parameters are not updated with time",
@@ -523,7 +525,8 @@ CLAIMS: tuple[Claim, ...] = (
           "reproduced; < 1e-6: partly",
           _per_axis("istr_linear", "estimation_error_max_late", ("pitch",)), _rule_eps_tiny,
           "NOTES item 7: in the authors' model eps is zero by construction; with a correct "
-          "RLS eps is O(1) until the parameters are identified, then at rounding level", ""),
+          "RLS on the real plant eps reflects the remaining parameter error and shrinks only "
+          "as the estimates converge", ""),
     Claim("V-B.5", "V-B", "istr_nonlinear", "text",
           "the ISTR models are also tested on the non-linear models ... no command signal "
           "tracking was achievable",
@@ -532,9 +535,9 @@ CLAIMS: tuple[Claim, ...] = (
           "not reproduced (a divergence would make it not measurable here; see the run log)",
           _with_step("istr_nonlinear", _per_axis("istr_nonlinear", "rms_error_deg")),
           _rule_no_tracking_nonlinear,
-          "interpretation: at +-5 deg the gyroscopic coupling of Eq. 6 is small and the "
-          "decoupled STR still tracks; the paper's failure is not explained by the model of "
-          "Section III", "deg"),
+          "interpretation: the only nonlinearity of Eq. 6 is the gyroscopic coupling, small "
+          "at +-5 deg; nothing in the model of Section III keeps the decoupled STR from "
+          "tracking", "deg"),
     # ---------------------------------------------------------------- V-C MRAC FSF
     Claim("V-C.0", "V-C", "mrac_fsf", "Figs. 16-19",
           "there exists a symmetry between the pitch and the roll, giving the same behavior "
@@ -696,7 +699,9 @@ CLAIMS: tuple[Claim, ...] = (
           _with_step("mrac_dr", _measure(*[(f"{a}.{k}", "mrac_dr", a, key) for a in _PY
                                            for k, key in (("before", "rms_error_before_disturbance_deg"),
                                                           ("after", "rms_error_deg"))])),
-          _rule_perfect_before_after, "interpretation (yaw: see V-C.2)", "deg"),
+          _rule_perfect_before_after,
+          "interpretation: the pitch inertia estimate reacts to the step (see V-E.11, O.5) "
+          "and the yaw estimate stays far from its true value (see V-C.2)", "deg"),
     Claim("V-E.3", "V-E", "mrac_dr", "Figs. 24-25",
           "the result is a 4s duration to recover back from the disturbance",
           f"pitch time from t_d until |e| stays below 0.2 deg within {CLOSE:.0%} of 4 s "
@@ -772,7 +777,9 @@ CLAIMS: tuple[Claim, ...] = (
           _measure(("drop_pct", "mrac_dr", "pitch", "inertia_estimate_drop_pct"),
                    ("at_d", "mrac_dr", "pitch", "inertia_estimate_at_disturbance"),
                    ("final", "mrac_dr", "pitch", "inertia_estimate_final")),
-          _rule_drop_and_back, "interpretation / NOTES item 10", ""),
+          _rule_drop_and_back,
+          "interpretation / NOTES items 8, 10: how theta reacts to the step depends on the Psi "
+          "variant and on the d_hat law; O.5 shows what the estimate does here", ""),
     Claim("V-E.12", "V-E", "mrac_dr+mrac_fsf", "Fig. 28",
           "a similar behavior of the yaw parameter estimate as for other MRAC controllers",
           "yaw I_z_hat(T) within 5 % (or 1e-4) of the full-state MRAC's",
@@ -872,9 +879,9 @@ OBSERVATIONS: tuple[Observation, ...] = (
                            for s in ("mrac_of", "mrac_of_authors") for a in ("pitch", "yaw")]),
                 "kg m^2"),
     Observation("O.5", "mrac_dr",
-                "MRAC with disturbance rejection: the pitch inertia estimate after the "
-                "disturbance (it absorbs part of the disturbance) and the pitch tracking over "
-                "the last period",
+                "MRAC with disturbance rejection: the pitch inertia estimate at the end of the "
+                "run (20 s after the disturbance) against its true value, and the pitch "
+                "tracking over the last period",
                 _measure(("pitch.I_final", "mrac_dr", "pitch", "inertia_estimate_final"),
                          ("pitch.I_true", "mrac_dr", "pitch", "inertia_true"),
                          ("pitch.rms_last", "mrac_dr", "pitch", "rms_error_deg")), ""),

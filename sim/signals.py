@@ -13,9 +13,10 @@ a step turns on, exactly at the grid sample nearest to the nominal edge time.
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
+
+from sim._checks import real as _real
 
 __all__ = ["square_wave", "step", "time_grid", "step_count"]
 
@@ -23,15 +24,6 @@ __all__ = ["square_wave", "step", "time_grid", "step_count"]
 _EDGE_TOL = 1e-9
 
 
-def _real(name, value, *, positive=False):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    if positive and not v > 0:
-        raise ValueError(f"{name}: must be > 0, got {value!r}")
-    return v
 
 
 def _times(t):

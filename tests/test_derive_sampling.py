@@ -209,6 +209,8 @@ def plants(draw):
     n = draw(st.integers(1, 3))
     poles = draw(st.lists(st.integers(-8, 2).map(lambda v: sp.Rational(v, 2)), min_size=n, max_size=n))
     num_c = draw(st.lists(st.integers(-4, 4), min_size=1, max_size=n))
+    while len(num_c) > 1 and num_c[0] == 0:  # no leading zeros (scipy warns on them)
+        num_c = num_c[1:]
     if all(c == 0 for c in num_c):
         num_c[-1] = 1
     hv = sp.Rational(draw(st.integers(1, 40)), 40)
