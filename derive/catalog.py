@@ -72,7 +72,6 @@ def derivations() -> tuple[LabelledResult, ...]:
     from derive.rigid_body import rigid_body_model
     from derive.sampling import pulse_transfer_function
     from derive.specs import (
-        continuous_reference_model,
         discrete_reference_model,
         second_order_from_specs,
     )

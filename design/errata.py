@@ -687,7 +687,6 @@ def _e_eq36(params):
     loc = {"I": m.inertia, "bm0": m.bm0, "am1": m.am1, "am2": m.am2}
     printed = [sp.sympify(e, locals=loc) for e in _P("eq36")]
     ok = all(sp.simplify(a - b) == 0 for a, b in zip(printed, m.theta_ideal))
-    I_true = params.plant.inertia
     return dict(
         notes_item=None, where=_where("eq36"),
         summary=("Solving A_c(theta) = A_m, B_c(theta) = B_m gives theta0 = "

@@ -659,7 +659,7 @@ def _mrac_dr_spec(params, form, psi, adapt, theta0) -> ControllerSpec:
         theta, xm, d_hat, uf = _split(zi[0:3]), _split(zi[3:5]), zi[5], zi[6]
 
         def rhs_fn(zc, w, d, th_xm_rhs=th_xm_rhs, inertia_used=inertia_used, gd=gd):
-            th, x_m, dh = _split(zc[0:3]), _split(zc[3:5]), zc[5]
+            th, x_m = _split(zc[0:3]), _split(zc[3:5])
             mm, ucc = (w[0], w[1]), w[2]
             e = [mm[0] - x_m[0], mm[1] - x_m[1]]
             if form == "vector":

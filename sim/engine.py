@@ -520,7 +520,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
         raise ValueError(f"plant_dt: controller.dt / plant_dt must be a positive integer, got "
                          f"{controller.dt!r} / {plant_dt!r} = {ratio!r}")
     nx, nu, nd = plant.nx, plant.nu, plant.nd
-    nz, nm, nr, nl = controller.nz, controller.nm, controller.nr, controller.nl
+    nz, nm, nr = controller.nz, controller.nm, controller.nr
     if controller.nu != nu:
         raise ValueError(f"controller: step returns u with {controller.nu} entries, plant "
                          f"'{plant.name}' has {nu} inputs")

@@ -12,7 +12,6 @@ a step turns on, exactly at the grid sample nearest to the nominal edge time.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
