@@ -531,11 +531,12 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     for n in names:
         if n not in SCENARIOS:
             raise ValueError(f"scenarios: unknown scenario {n!r}; known: {', '.join(SCENARIOS)}")
-    jobs = [(n, None, params) for n in names]
+    jobs = [(n, None, params, None, figures) for n in names]
     if supplementary:
-        for vid, (base, overrides) in SUPPLEMENTARY_SCENARIOS.items():
-            if base in names:
-                jobs.append((vid, base, variant_parameters(params, overrides)))
+        for vid, sup in SUPPLEMENTARY_SCENARIOS.items():
+            if sup.base in names:
+                p = variant_parameters(params, sup.overrides) if sup.overrides else params
+                jobs.append((vid, sup.base, p, sup.plant, figures and sup.figures))
     if workers is None:
         workers = min(2, os.cpu_count() or 1)
     render = figures or trajectories
@@ -550,19 +551,19 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     t_start = time.perf_counter()
     pending, partial = {}, {}
     try:
-        for k, (name, base, p) in enumerate(jobs, 1):
-            result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=None,
+        for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
+            result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
                                                      base=base)
             kind = str(result.plant) if result is not None else str(
                 _scenario_info(base or name).get("plant", ""))
             partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
                                  sim_seconds=ts, metrics_seconds=tm)
-            if result is not None and render:
+            if result is not None and (figs_on or trajectories):
                 if pool is not None:
-                    pending[name] = pool.submit(_render, name, result, out / name, figures,
+                    pending[name] = pool.submit(_render, name, result, out / name, figs_on,
                                                 trajectories)
                 else:
-                    pending[name] = _render(name, result, out / name, figures, trajectories)
+                    pending[name] = _render(name, result, out / name, figs_on, trajectories)
             status = div if div else f"sim {ts:5.2f} s, metrics {tm:4.2f} s"
             say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
                 f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
@@ -608,7 +609,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 f" deg square wave, period {params.reference.period_s:g} s"),
         "Variants": (f"STR design '{params.istr.design}', MRAC Psi '{params.mrac_fsf.psi}', "
                      f"OF wiring '{params.mrac_of.wiring}', DR form '{params.mrac_dr.form}'"),
-        "Supplementary runs": ", ".join(f"{v} = {b} with {o}" for v, (b, o)
+        "Supplementary runs": "; ".join(f"{v} = {sup.describe()} ({sup.purpose})" for v, sup
                                         in SUPPLEMENTARY_SCENARIOS.items()) if supplementary
         else "none",
         "Timing": (f"simulations {timings['simulation_s']:.2f} s, figures "
@@ -620,11 +621,11 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     }
     infos = {}
     for o in outcomes:
-        info = dict(_scenario_info(o.name) or _scenario_info(
-            SUPPLEMENTARY_SCENARIOS.get(o.name, (o.name,))[0]))
-        if o.name in SUPPLEMENTARY_SCENARIOS:
-            b, ov = SUPPLEMENTARY_SCENARIOS[o.name]
-            info["description"] = f"Supplementary: {b} with {ov}. " + str(info.get("description", ""))
+        sup = SUPPLEMENTARY_SCENARIOS.get(o.name)
+        info = dict(_scenario_info(sup.base if sup else o.name))
+        if sup:
+            info["description"] = (f"Supplementary: {sup.describe()} ({sup.purpose}). "
+                                   + str(info.get("description", "")))
         info["plant"] = o.plant
         info["sim_seconds"] = o.sim_seconds
         infos[o.name] = info

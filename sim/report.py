@@ -42,6 +42,7 @@ __all__ = [
     "Observation",
     "OBSERVATIONS",
     "SUPPLEMENTARY_SCENARIOS",
+    "Supplementary",
     "assess",
     "assess_all",
     "render_report",
@@ -76,10 +77,46 @@ FROZEN = 1e-3
 #: of a double integrator, a second a small return lobe of a PO ~ 10 % loop).
 RINGING = 3
 
-#: Scenario variants run in addition to the six SCENARIOS for some claims
-#: (id -> (base scenario, {section: {key: value}} overrides)).
-SUPPLEMENTARY_SCENARIOS: dict[str, tuple[str, dict]] = {
-    "mrac_of_authors": ("mrac_of", {"mrac_of": {"wiring": "authors"}}),
+@dataclass(frozen=True)
+class Supplementary:
+    """A scenario variant run in addition to the six SCENARIOS, for some claims.
+
+    Attributes
+    ----------
+    base : str
+        The :data:`sim.scenarios.SCENARIOS` entry it runs.
+    overrides : dict
+        ``{section: {key: value}}`` replacing parameter-set keys (validated again).
+    plant : str or None
+        Plant override ('linear' / 'nonlinear'), None = the scenario's.
+    figures : bool
+        Whether ``hover-sim paper`` draws its figures.
+    purpose : str
+        What it checks (shown in the report).
+    """
+
+    base: str
+    overrides: dict
+    plant: str | None = None
+    figures: bool = True
+    purpose: str = ""
+
+    def describe(self) -> str:
+        parts = [f"{s}.{k} = {v!r}" for s, kv in self.overrides.items() for k, v in kv.items()]
+        if self.plant:
+            parts.append(f"{self.plant} plant")
+        return f"{self.base} with " + ", ".join(parts)
+
+
+#: Scenario variants run by ``hover-sim paper`` in addition to the six SCENARIOS.
+SUPPLEMENTARY_SCENARIOS: dict[str, Supplementary] = {
+    "mrac_of_authors": Supplementary(
+        "mrac_of", {"mrac_of": {"wiring": "authors"}},
+        purpose="V-D.6a: the authors' output-feedback wiring (NOTES item 9)"),
+    "proportional_linear": Supplementary(
+        "proportional", {}, plant="linear", figures=False,
+        purpose="O.6: the proportional loops without the gyroscopic coupling of Eq. 6 (the "
+                "paper does not say which plant Section V-A used)"),
 }
 
 Metrics = Mapping[str, Mapping[str, Mapping[str, float]]]
@@ -885,6 +922,14 @@ OBSERVATIONS: tuple[Observation, ...] = (
                 _measure(("pitch.I_final", "mrac_dr", "pitch", "inertia_estimate_final"),
                          ("pitch.I_true", "mrac_dr", "pitch", "inertia_true"),
                          ("pitch.rms_last", "mrac_dr", "pitch", "rms_error_deg")), ""),
+    Observation("O.6", "proportional+proportional_linear",
+                "Proportional controller: overshoot on the 10 deg switch on the nonlinear plant "
+                "(Figs. 4-6) and on the linearized plant; with the mismatched inertias the "
+                "gyroscopic coupling factors of Eq. 6 (e.g. (I_y - I_z)/I_x for pitch) are "
+                "large, and all axes switch at once",
+                _measure(*[(f"{s}.{a}", s, a, "overshoot_pct")
+                           for s in ("proportional", "proportional_linear")
+                           for a in ("pitch", "roll", "yaw")]), "%"),
 )
 
 

@@ -188,7 +188,8 @@ def _check_paper_outputs(out: Path, *, source: str):
             assert set(vals) == set(METRIC_NAMES)
             assert all(v is None or math.isfinite(v) for v in vals.values())
     for name in doc["scenarios"]:
-        assert list((out / name).glob("fig*.png")), name
+        sup = SUPPLEMENTARY_SCENARIOS.get(name)
+        assert bool(list((out / name).glob("fig*.png"))) == (sup is None or sup.figures), name
         assert (out / name / "trajectory.npz").exists()
         assert (out / name / "trajectory.csv").exists()
     report = (out / "report.md").read_text()
