@@ -39,6 +39,7 @@ __all__ = [
     "run_one",
     "scenario_figures",
     "write_trajectories",
+    "NPZ_RATE_HZ",
     "metrics_to_json",
     "variant_parameters",
 ]
@@ -367,12 +368,29 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
 
 # --------------------------------------------------------------------------------------------
 # trajectories
+
+#: Default row rate of the saved ``.npz`` trajectories (Hz); ``None`` = every plant step.
+NPZ_RATE_HZ = 1000.0
+
 # --------------------------------------------------------------------------------------------
 
+def _decimation(n: int, dt: float, rate_hz: float | None) -> np.ndarray:
+    """Row indices keeping at most ``rate_hz`` rows per second (all rows when ``None``)."""
+    if rate_hz is None:
+        return np.arange(n)
+    stride = max(1, int(round(1.0 / (rate_hz * dt))))
+    return np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
+
+
 def write_trajectories(result, out_dir: Path, *, stem: str = "trajectory",
-                       csv_rate_hz: float = 100.0) -> tuple[Path, Path]:
-    """Write ``<stem>.npz`` (full rate, SI: rad, rad/s, N m) and ``<stem>.csv`` (decimated to
-    at most ``csv_rate_hz`` rows per second, angles in degrees, torques in N m).
+                       csv_rate_hz: float = 100.0,
+                       npz_rate_hz: float | None = NPZ_RATE_HZ) -> tuple[Path, Path]:
+    """Write ``<stem>.npz`` (SI: rad, rad/s, N m) and ``<stem>.csv`` (decimated to at most
+    ``csv_rate_hz`` rows per second, angles in degrees, torques in N m).
+
+    The NPZ keeps at most ``npz_rate_hz`` rows per second (default 1 kHz: every plant step of
+    the STR runs, every other one of the 2 kHz runs, about 20 MB per scenario instead of 50);
+    ``npz_rate_hz=None`` keeps every plant step. The last sample is always kept.
 
     NPZ keys: ``t, x, y, y_m, u_c, u, d, e, sample_mask`` (arrays as in SimResult),
     ``est_<name>`` and ``true_<name>`` for the estimates, and ``scenario, plant, dt_plant,
@@ -381,11 +399,12 @@ def write_trajectories(result, out_dir: Path, *, stem: str = "trajectory",
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t = np.asarray(result.t)
-    arrays = {"t": t, "x": result.x, "y": result.y, "y_m": result.y_m, "u_c": result.u_c,
-              "u": result.u, "d": result.d, "e": result.e,
-              "sample_mask": np.asarray(result.sample_mask, dtype=bool)}
+    keep = _decimation(t.size, float(result.dt_plant), npz_rate_hz)
+    arrays = {"t": t[keep], "x": result.x[keep], "y": result.y[keep], "y_m": result.y_m[keep],
+              "u_c": result.u_c[keep], "u": result.u[keep], "d": result.d[keep],
+              "e": result.e[keep], "sample_mask": np.asarray(result.sample_mask, dtype=bool)[keep]}
     for k, v in result.estimates.items():
-        arrays[f"est_{k}"] = np.asarray(v)
+        arrays[f"est_{k}"] = np.asarray(v)[keep]
     for k, v in result.true_values.items():
         arrays[f"true_{k}"] = np.asarray(v, dtype=float)
     meta = {"scenario": str(result.scenario), "plant": str(result.plant),
@@ -394,8 +413,7 @@ def write_trajectories(result, out_dir: Path, *, stem: str = "trajectory",
     npz = out_dir / f"{stem}.npz"
     np.savez(npz, **arrays, **{k: np.asarray(v) for k, v in meta.items()})
 
-    stride = max(1, int(round(1.0 / (csv_rate_hz * float(result.dt_plant)))))
-    rows = np.unique(np.concatenate([np.arange(0, t.size, stride), [t.size - 1]]))
+    rows = _decimation(t.size, float(result.dt_plant), csv_rate_hz)
     cols, names = [t[rows]], ["t_s"]
     for key, scale, unit in (("y", _DEG, "deg"), ("y_m", _DEG, "deg"), ("u_c", _DEG, "deg"),
                              ("e", _DEG, "deg"), ("u", 1.0, "nm"), ("d", 1.0, "nm")):
