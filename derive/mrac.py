@@ -29,6 +29,7 @@ contains the unknown ``1/I`` (Eq. 39), which an implementation replaces by an es
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import sympy as sp
 
@@ -75,6 +76,21 @@ def _routh_hurwitz(coeffs) -> bool:
                for j in range(len(upper) - 1)] + [sp.S.Zero]
         upper, lower = lower, new
     return bool(lower[0] > 0)
+
+
+def _unique_linear_solution(eqs, unknowns) -> dict | None:
+    """Unique solution ``{unknown: value}`` of a linear system, or None (none or infinitely many).
+
+    :func:`sympy.linsolve` (Gaussian elimination over the coefficient field) is an order of
+    magnitude cheaper than :func:`sympy.solve` for these small linear systems.
+    """
+    sol = sp.linsolve(list(eqs), list(unknowns))
+    if not isinstance(sol, sp.FiniteSet) or len(sol) != 1:
+        return None
+    (values,) = sol.args
+    if any(v.has(*unknowns) for v in values):
+        return None  # a free parameter: the system is singular
+    return dict(zip(unknowns, values))
 
 
 def _check_symmetric(name: str, mat: sp.Matrix) -> None:
@@ -167,19 +183,25 @@ def lyapunov_closed_form(Am, Q) -> sp.Matrix:
     R = Am.T * P + P * Am + Q
     eqs = [sp.expand(R[i, j]) for i in range(n) for j in range(i, n)]
     syms = list(unknowns.values())
-    sol = sp.solve(eqs, syms, dict=True)
-    if len(sol) != 1 or any(v not in sol[0] for v in syms):
+    sol = _unique_linear_solution(eqs, syms)
+    if sol is None:
         raise DeriveError(
             "Am: Lyapunov equation is singular (eigenvalues with lambda_i + lambda_j = 0), "
             f"no unique P for Am = {Am.tolist()}"
         )
-    sol = sol[0]
     return P.applyfunc(lambda x: sp.factor(sp.cancel(sol[x])))
 
 
 @dataclass(frozen=True)
 class MRACFullState:
     """Full-state MRAC of one axis (paper Eq. 30-43).  Fields are a contract (see SPEC).
+
+    The design results are dataclass fields, computed by :func:`mrac_full_state`.  The
+    verification-only results (residuals, ``Vdot`` and its variants, the printed Eq. 37) are
+    read-only attributes computed on first access and cached on the instance
+    (:func:`functools.cached_property`), so that designs which only need ``theta_ideal``,
+    ``P`` or ``theta_dot`` do not pay for the symbolic checks.  They are not dataclass fields
+    (not in ``dataclasses.fields``, ``repr`` or ``==``).
 
     Attributes
     ----------
@@ -207,22 +229,28 @@ class MRACFullState:
         ``e'`` from the closed loop: ``(Ac x + Bc uc) - (Am xm + Bm uc)`` (Eq. 37, first line).
     Psi : sympy.Matrix
         2x3 regressor (Eq. 39), Jacobian of ``error_rhs`` with respect to ``theta``.
-    error_equation_residual : sympy.Matrix
+    error_equation_residual : sympy.Matrix (lazy)
         ``error_rhs - (Am e + Psi (theta - theta_ideal))``, expanded: zeros (Eq. 38).
-    Q, P : sympy.Matrix
-        Lyapunov weight and solution of ``Am^T P + P Am = -Q`` (Eq. 41).
-    lyapunov_residual : sympy.Matrix
-        ``Am^T P + P Am + Q`` cancelled: zeros.
+    Q : sympy.Matrix
+        Lyapunov weight of Eq. 41.
+    P : sympy.Matrix
+        By default the closed-form solution of ``Am^T P + P Am = -Q`` (Eq. 41,
+        :func:`lyapunov_closed_form`); the ``P`` given to :func:`mrac_full_state` otherwise
+        (e.g. symbols, so that ``theta_dot`` and ``V`` are expressed in them).
+    lyapunov_residual : sympy.Matrix (lazy)
+        ``Am^T P + P Am + Q`` cancelled: zeros for the closed-form ``P``; for a user ``P``
+        the condition that makes it a solution of Eq. 41.
     Gamma : sympy.Matrix
         3x3 adaptation gain.
     V : Expr
         Lyapunov function (Eq. 40) in ``e_sym`` and ``theta_tilde``.
-    Vdot : Expr
+    Vdot : Expr (lazy)
         Eq. 42 form: ``-1/2 e^T Q e + theta~^T (Gamma^-1 theta~' + Psi^T P e)``.
     theta_dot : sympy.Matrix
         Adaptation law (Eq. 43): ``-Gamma Psi^T P e`` with ``e = x - xm``.
-    Vdot_closed : Expr
-        ``Vdot`` with ``theta~' = theta_dot``; equals ``-1/2 e^T Q e`` (verified).
+    Vdot_closed : Expr (lazy)
+        ``dV/dt`` with ``theta~' = theta_dot``; equals ``-1/2 e^T Q e`` (verified) when ``P``
+        solves Eq. 41.
 
     Added fields (beyond the SPEC)
     ------------------------------
@@ -230,13 +258,15 @@ class MRACFullState:
         2x1 error symbols ``e_1, e_2`` used in ``V``/``Vdot``.
     theta_tilde, theta_tilde_dot : sympy.Matrix
         3x1 symbols for ``theta~`` and its time derivative.
-    Vdot_chain_rule : Expr
+    Vdot_chain_rule : Expr (lazy)
         ``dV/dt`` obtained by the chain rule along ``e' = Am e + Psi theta~`` (Eq. 38).
-    Vdot_residual : Expr
-        ``Vdot_chain_rule - Vdot`` cancelled: 0 (Eq. 42 is right).
-    Vdot_closed_residual : Expr
-        ``Vdot_closed + 1/2 e^T Q e`` cancelled: 0.
-    eq37_printed_residual : sympy.Matrix
+    Vdot_residual : Expr (lazy)
+        ``Vdot_chain_rule - Vdot`` cancelled: 0 (Eq. 42 is right) for the closed-form ``P``;
+        ``1/2 e^T lyapunov_residual e`` for a user ``P``.
+    Vdot_closed_residual : Expr (lazy)
+        ``Vdot_closed + 1/2 e^T Q e`` cancelled: 0 for the closed-form ``P``;
+        ``1/2 e^T lyapunov_residual e`` for a user ``P``.
+    eq37_printed_residual : sympy.Matrix (lazy)
         ``error_rhs`` minus Eq. 37's third line *as printed* (last term times ``u``):
         ``[0, theta~1/I (uc - u)]``, non-zero -- the erratum of NOTES item 8.
     """
@@ -260,23 +290,73 @@ class MRACFullState:
     e: sp.Matrix
     error_rhs: sp.Matrix
     Psi: sp.Matrix
-    error_equation_residual: sp.Matrix
     Q: sp.Matrix
     P: sp.Matrix
-    lyapunov_residual: sp.Matrix
     Gamma: sp.Matrix
     V: sp.Expr
-    Vdot: sp.Expr
     theta_dot: sp.Matrix
-    Vdot_closed: sp.Expr
     # --- added (not in SPEC) ---
     e_sym: sp.Matrix
     theta_tilde: sp.Matrix
     theta_tilde_dot: sp.Matrix
-    Vdot_chain_rule: sp.Expr
-    Vdot_residual: sp.Expr
-    Vdot_closed_residual: sp.Expr
-    eq37_printed_residual: sp.Matrix
+
+    # ------------------------------------------------------------------ verification (lazy)
+    @cached_property
+    def error_equation_residual(self) -> sp.Matrix:
+        """``error_rhs - (Am e + Psi (theta - theta_ideal))``, expanded: zeros (Eq. 38)."""
+        tt = self.theta - self.theta_ideal
+        return (self.error_rhs - (self.Am * self.e + self.Psi * tt)).applyfunc(sp.expand)
+
+    @cached_property
+    def eq37_printed_residual(self) -> sp.Matrix:
+        """``error_rhs`` minus Eq. 37 as printed (last term times ``u``, NOTES item 8)."""
+        tt = self.theta - self.theta_ideal
+        I = self.inertia
+        printed = (self.Am * self.e
+                   + sp.Matrix([[0, 0], [-tt[1] / I, -tt[2] / I]]) * self.x
+                   + sp.Matrix([0, tt[0] / I]) * self.u)
+        return (self.error_rhs - printed).applyfunc(lambda v: sp.factor(sp.expand(v)))
+
+    @cached_property
+    def lyapunov_residual(self) -> sp.Matrix:
+        """``Am^T P + P Am + Q`` cancelled (Eq. 41)."""
+        return (self.Am.T * self.P + self.P * self.Am + self.Q).applyfunc(sp.cancel)
+
+    @cached_property
+    def _half_eQe(self) -> sp.Expr:
+        return sp.Rational(1, 2) * (self.e_sym.T * self.Q * self.e_sym)[0, 0]
+
+    @cached_property
+    def Vdot_chain_rule(self) -> sp.Expr:
+        """``dV/dt`` by the chain rule along ``e' = Am e + Psi theta~`` (Eq. 38)."""
+        e_sym, tt, ttd = self.e_sym, self.theta_tilde, self.theta_tilde_dot
+        e_dot = self.Am * e_sym + self.Psi * tt  # Eq. 38
+        return sum(sp.diff(self.V, e_sym[i]) * e_dot[i] for i in range(e_sym.rows)) + sum(
+            sp.diff(self.V, tt[k]) * ttd[k] for k in range(tt.rows))
+
+    @cached_property
+    def Vdot(self) -> sp.Expr:
+        """Eq. 42: ``-1/2 e^T Q e + theta~^T (Gamma^-1 theta~' + Psi^T P e)``."""
+        e_sym, tt, ttd = self.e_sym, self.theta_tilde, self.theta_tilde_dot
+        return -self._half_eQe + (tt.T * (self.Gamma.inv() * ttd
+                                          + self.Psi.T * self.P * e_sym))[0, 0]
+
+    @cached_property
+    def Vdot_residual(self) -> sp.Expr:
+        """``Vdot_chain_rule - Vdot`` cancelled (0: Eq. 42 is right)."""
+        return sp.cancel(sp.expand(self.Vdot_chain_rule - self.Vdot))
+
+    @cached_property
+    def Vdot_closed(self) -> sp.Expr:
+        """``dV/dt`` with the adaptation law (Eq. 43) substituted for ``theta~'``."""
+        theta_dot_e = -self.Gamma * self.Psi.T * self.P * self.e_sym
+        return sp.cancel(sp.expand(self.Vdot_chain_rule.xreplace(
+            dict(zip(self.theta_tilde_dot, theta_dot_e)))))
+
+    @cached_property
+    def Vdot_closed_residual(self) -> sp.Expr:
+        """``Vdot_closed + 1/2 e^T Q e`` cancelled (0: ``V' = -1/2 e^T Q e``)."""
+        return sp.cancel(self.Vdot_closed + self._half_eQe)
 
 
 def _gamma_matrix(Gamma) -> sp.Matrix:
@@ -304,8 +384,17 @@ def _q_matrix(Q) -> sp.Matrix:
     return Qm
 
 
+def _p_matrix(P) -> sp.Matrix:
+    Pm = check_matrix("P", P, square=True)
+    if Pm.shape != (2, 2):
+        raise ShapeError(f"P: must be a 2x2 matrix, got shape {Pm.shape}")
+    _check_symmetric("P", Pm)
+    _check_positive_definite_if_numeric("P", Pm)
+    return Pm
+
+
 def mrac_full_state(*, inertia=I_x, bm0=None, am1=None, am2=None, Q=None,
-                    Gamma=None) -> MRACFullState:
+                    Gamma=None, P=None) -> MRACFullState:
     """Derive the full-state Lyapunov MRAC of one axis (paper Eq. 30-43).
 
     Parameters
@@ -322,10 +411,24 @@ def mrac_full_state(*, inertia=I_x, bm0=None, am1=None, am2=None, Q=None,
     Gamma : 3x3 matrix-like or positive scalar, optional
         Adaptation gain; default ``diag(gamma_1, gamma_2, gamma_3)`` (positive symbols).  A
         scalar ``g`` means ``g I`` (Table II: 5 for pitch/roll, 10 for yaw).
+    P : 2x2 matrix-like, optional
+        Symmetric matrix used for ``P`` in ``V`` (Eq. 40) and ``theta_dot`` (Eq. 43), e.g.
+        symbols ``[[p11, p12], [p12, p22]]`` so that the laws take ``P`` as a parameter.
+        Default: the closed-form solution of ``Am^T P + P Am = -Q`` (Eq. 41).  A numeric
+        ``P`` must be positive definite; that it solves Eq. 41 is *not* required (see
+        ``lyapunov_residual``).
 
     Returns
     -------
     MRACFullState
+
+    Raises
+    ------
+    SpecificationError
+        A numeric ``inertia``, ``bm0``, ``am1`` or ``am2`` not > 0.
+    DeriveError
+        ``Q``, ``Gamma`` or ``P`` not symmetric, not positive definite (numeric) or of the
+        wrong shape (:class:`ShapeError`).
     """
     inertia = check_positive("inertia", inertia)
     bm0 = sp.Symbol("b_m0", positive=True) if bm0 is None else check_positive("bm0", bm0)
@@ -333,6 +436,7 @@ def mrac_full_state(*, inertia=I_x, bm0=None, am1=None, am2=None, Q=None,
     am2 = sp.Symbol("a_m2", positive=True) if am2 is None else check_positive("am2", am2)
     Qm = _q_matrix(Q)
     G = _gamma_matrix(Gamma)
+    Pm = None if P is None else _p_matrix(P)
 
     x1, x2 = sp.symbols("x_1 x_2", real=True)
     xm1, xm2 = sp.symbols("x_m1 x_m2", real=True)
@@ -353,62 +457,37 @@ def mrac_full_state(*, inertia=I_x, bm0=None, am1=None, am2=None, Q=None,
     Ac = closed_rhs.jacobian(x)
     Bc = closed_rhs.jacobian(sp.Matrix([uc]))
 
-    # Ideal parameters (Eq. 36): solve Ac(theta) = Am, Bc(theta) = Bm.
+    # Ideal parameters (Eq. 36): solve the linear system Ac(theta) = Am, Bc(theta) = Bm.
     eqs = [sp.expand(v) for v in list(Ac - Am) + list(Bc - Bm)]
     eqs = [eq for eq in eqs if eq != 0]
-    sol = sp.solve(eqs, list(th), dict=True)
-    if len(sol) != 1 or any(t_ not in sol[0] for t_ in th):
+    sol = _unique_linear_solution(eqs, list(th))
+    if sol is None:
         raise DeriveError(  # pragma: no cover - cannot happen for the double integrator
-            f"inertia: perfect model following has no unique solution, got {sol}"
+            "inertia: perfect model following (Eq. 36) has no unique solution"
         )
-    theta_ideal = th.subs(sol[0])
+    theta_ideal = th.xreplace(sol)
 
-    # Error equation (Eq. 37-39).
+    # Error equation (Eq. 37-39); its residuals are lazy attributes of the result.
     e = x - xm
     model_rhs = Am * xm + Bm * uc
     error_rhs = (closed_rhs - model_rhs).applyfunc(sp.expand)
     Psi = error_rhs.jacobian(th)
-    theta_tilde_expr = th - theta_ideal
-    error_equation_residual = (error_rhs - (Am * e + Psi * theta_tilde_expr)).applyfunc(sp.expand)
 
-    # Eq. 37 as printed (last term times u instead of uc): residual is not zero.
-    tt_expr = theta_tilde_expr
-    printed = (Am * e + sp.Matrix([[0, 0], [-tt_expr[1] / inertia, -tt_expr[2] / inertia]]) * x
-               + sp.Matrix([0, tt_expr[0] / inertia]) * u)
-    eq37_printed_residual = (error_rhs - printed).applyfunc(lambda v: sp.factor(sp.expand(v)))
+    # Lyapunov equation (Eq. 41), unless P is given.
+    if Pm is None:
+        Pm = lyapunov_closed_form(Am, Qm)
 
-    # Lyapunov equation (Eq. 41).
-    P = lyapunov_closed_form(Am, Qm)
-    lyapunov_residual = (Am.T * P + P * Am + Qm).applyfunc(sp.cancel)
-
-    # Lyapunov function (Eq. 40) and its derivative by the chain rule (Eq. 42).
+    # Lyapunov function (Eq. 40) and adaptation law (Eq. 43); V' (Eq. 42) is lazy.
     e_sym = sp.Matrix(sp.symbols("e_1 e_2", real=True))
     tt = sp.Matrix(sp.symbols("theta_tilde_1:4", real=True))
     ttd = sp.Matrix(sp.symbols("theta_tilde_dot_1:4", real=True))
-    Ginv = G.inv()
-    V = (sp.Rational(1, 2) * (e_sym.T * P * e_sym)[0, 0]
-         + sp.Rational(1, 2) * (tt.T * Ginv * tt)[0, 0])
-    e_dot = Am * e_sym + Psi * tt  # Eq. 38
-    Vdot_chain = sum(sp.diff(V, e_sym[i]) * e_dot[i] for i in range(2)) + sum(
-        sp.diff(V, tt[k]) * ttd[k] for k in range(3)
-    )
-    half_eQe = sp.Rational(1, 2) * (e_sym.T * Qm * e_sym)[0, 0]
-    Vdot = -half_eQe + (tt.T * (Ginv * ttd + Psi.T * P * e_sym))[0, 0]
-    Vdot_residual = sp.cancel(sp.expand(Vdot_chain - Vdot))
-
-    # Adaptation law (Eq. 43) and the closed Lyapunov derivative.
-    theta_dot = -G * Psi.T * (P * e)
-    theta_dot_e = -G * Psi.T * P * e_sym
-    Vdot_closed = sp.cancel(sp.expand(Vdot_chain.xreplace(dict(zip(ttd, theta_dot_e)))))
-    Vdot_closed_residual = sp.cancel(Vdot_closed + half_eQe)
+    V = (sp.Rational(1, 2) * (e_sym.T * Pm * e_sym)[0, 0]
+         + sp.Rational(1, 2) * (tt.T * G.inv() * tt)[0, 0])
+    theta_dot = -G * Psi.T * (Pm * e)
 
     return MRACFullState(
         inertia=inertia, bm0=bm0, am1=am1, am2=am2, x=x, xm=xm, uc=uc, theta=th,
         A=A, B=B, Am=Am, Bm=Bm, u=u, Ac=Ac, Bc=Bc, theta_ideal=theta_ideal, e=e,
-        error_rhs=error_rhs, Psi=Psi, error_equation_residual=error_equation_residual,
-        Q=Qm, P=P, lyapunov_residual=lyapunov_residual, Gamma=G, V=V, Vdot=Vdot,
-        theta_dot=theta_dot, Vdot_closed=Vdot_closed,
-        e_sym=e_sym, theta_tilde=tt, theta_tilde_dot=ttd, Vdot_chain_rule=Vdot_chain,
-        Vdot_residual=Vdot_residual, Vdot_closed_residual=Vdot_closed_residual,
-        eq37_printed_residual=eq37_printed_residual,
+        error_rhs=error_rhs, Psi=Psi, Q=Qm, P=Pm, Gamma=G, V=V, theta_dot=theta_dot,
+        e_sym=e_sym, theta_tilde=tt, theta_tilde_dot=ttd,
     )
