@@ -42,6 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     def add_config(sp):
         sp.add_argument("--config", metavar="FILE", help="parameter set (TOML); default: the paper's")
+        sp.add_argument("--set", metavar="KEY=VALUE", action="append", dest="overrides",
+                        help="override one parameter, e.g. --set istr.design=nocancel (repeatable)")
 
     p = sub.add_parser("gains", help="gain tables for every controller variant and axis")
     add_config(p)
@@ -64,10 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load(config):
+def _load(args):
     from design.parameters import load_parameters
 
-    return load_parameters(config)
+    return load_parameters(args.config, overrides=args.overrides)
 
 
 def _cmd_derive(args) -> int:
@@ -80,7 +82,7 @@ def _cmd_derive(args) -> int:
 def _cmd_gains(args) -> int:
     from design.gains import design_all, render_gains
 
-    tables = design_all(_load(args.config))
+    tables = design_all(_load(args))
     print(render_gains(tables, variant=args.variant, axis=args.axis, fmt=args.format))
     return 0
 
@@ -88,7 +90,7 @@ def _cmd_gains(args) -> int:
 def _cmd_polynomials(args) -> int:
     from design.gains import design_all, render_polynomials
 
-    tables = design_all(_load(args.config))
+    tables = design_all(_load(args))
     print(render_polynomials(tables, variant=args.variant, axis=args.axis))
     return 0
 
@@ -96,7 +98,7 @@ def _cmd_polynomials(args) -> int:
 def _cmd_errata(args) -> int:
     from design.errata import compute_errata, render_errata
 
-    print(render_errata(compute_errata(_load(args.config)), fmt=args.format))
+    print(render_errata(compute_errata(_load(args)), fmt=args.format))
     return 0
 
 

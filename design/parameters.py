@@ -36,6 +36,7 @@ __all__ = [
     "load_parameters",
     "paper_parameters_path",
     "parameters_from_dict",
+    "parse_overrides",
 ]
 
 AXES = ("pitch", "roll", "yaw")
@@ -468,13 +469,55 @@ def _cross_checks(v: dict, problems: list) -> None:
         problems.append(f"simulation.duration_s: must be >= one control period {dt}, got {sim['duration_s']}")
 
 
-def load_parameters(path: str | Path | None = None) -> ParameterSet:
+def parse_overrides(items) -> dict:
+    """Turn ``["istr.design=nocancel", "plant.inertia=[0.06, 0.06, 0.12]"]`` into a nested dict.
+
+    Each item is ``KEY.PATH=VALUE``; VALUE is read as a TOML value (numbers, booleans, arrays,
+    quoted strings) and taken as a bare string when it is not one (``nocancel``).
+
+    Raises
+    ------
+    ConfigError
+        For items without ``=`` or with an empty key (all such items at once).
+    """
+    out: dict = {}
+    problems = []
+    for item in items or ():
+        if not isinstance(item, str) or "=" not in item:
+            problems.append(f"--set {item!r}: expected KEY=VALUE, e.g. istr.design=nocancel")
+            continue
+        key, _, text = item.partition("=")
+        path = [k.strip() for k in key.strip().split(".")]
+        if not all(path):
+            problems.append(f"--set {item!r}: empty key")
+            continue
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        node = out
+        for k in path[:-1]:
+            node = node.setdefault(k, {})
+            if not isinstance(node, dict):
+                problems.append(f"--set {item!r}: {k} is set to a value and a table")
+                break
+        else:
+            node[path[-1]] = value
+    if problems:
+        raise ConfigError(problems)
+    return out
+
+
+def load_parameters(path: str | Path | None = None, *, overrides=None) -> ParameterSet:
     """Load and validate a parameter set.
 
     Parameters
     ----------
     path : str or Path, optional
         A TOML file; keys it omits keep the paper's values. ``None`` loads the paper's set.
+    overrides : sequence of str, optional
+        ``KEY.PATH=VALUE`` items applied on top of the file (see :func:`parse_overrides`),
+        validated like the file's keys (the CLIs' ``--set``).
 
     Returns
     -------
@@ -485,11 +528,17 @@ def load_parameters(path: str | Path | None = None) -> ParameterSet:
     ConfigError
         One line per problem, each naming its key path.
     """
+    extra = parse_overrides(overrides)
+    sets = "".join(f" --set {item}" for item in overrides or ())
     if path is None:
         data = _read_toml(paper_parameters_path(), "paper.toml")
-        return parameters_from_dict(data, source="paper.toml", overlay=False)
+        if not extra:
+            return parameters_from_dict(data, source="paper.toml", overlay=False)
+        return parameters_from_dict(_merge(data, extra), source="paper.toml" + sets,
+                                    overlay=False)
     if not isinstance(path, (str, Path)):
         raise TypeError(f"path: expected a file path, got {type(path).__name__}")
     p = Path(path)
-    data = _read_toml(p, "config")
-    return parameters_from_dict(data, source=str(p), overlay=True)
+    data = _merge(_read_toml(p, "config"), extra)
+    source = str(p) + sets
+    return parameters_from_dict(data, source=source, overlay=True)

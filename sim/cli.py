@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     def add_config(sp):
         sp.add_argument("--config", metavar="FILE",
                         help="parameter set (TOML) overlaid on the paper's; default: the paper's")
+        sp.add_argument("--set", metavar="KEY=VALUE", action="append", dest="overrides",
+                        help="override one parameter, e.g. --set istr.design=nocancel (repeatable)")
 
     p = sub.add_parser("run", help="simulate one scenario, print its metrics as JSON",
                        description="Simulate one scenario; metrics JSON on stdout, figures and "
@@ -82,16 +84,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load(config):
+def _load(args):
     from design.parameters import load_parameters
 
-    return load_parameters(config)
+    return load_parameters(args.config, overrides=args.overrides)
 
 
 def _cmd_run(args) -> int:
     from sim.paper import metrics_to_json, run_one
 
-    params = _load(args.config)
+    params = _load(args)
     out = Path(args.out) if args.out else Path("out") / args.scenario
     outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
                          plant=args.plant, figures=not args.no_figures)
@@ -108,7 +110,7 @@ def _cmd_run(args) -> int:
 def _cmd_paper(args) -> int:
     from sim.paper import run_paper
 
-    params = _load(args.config)
+    params = _load(args)
 
     def progress(line):
         print(line, file=sys.stderr, flush=True)

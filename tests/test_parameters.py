@@ -124,3 +124,42 @@ def test_values_are_finite_floats():
     p = load_parameters()
     for v in p.plant.inertia + p.mrac_fsf.initial_inertia:
         assert isinstance(v, float) and math.isfinite(v)
+
+
+def test_overrides_apply_and_validate(tmp_path):
+    from design.parameters import parse_overrides
+
+    assert parse_overrides(["istr.design=nocancel", "plant.inertia=[0.06, 0.06, 0.12]",
+                            "reference.start_high=false"]) == {
+        "istr": {"design": "nocancel"},
+        "plant": {"inertia": [0.06, 0.06, 0.12]},
+        "reference": {"start_high": False},
+    }
+    p = load_parameters(overrides=["istr.design=nocancel", "mrac_fsf.gamma=[1, 2, 3]"])
+    assert p.istr.design == "nocancel" and p.mrac_fsf.gamma == (1.0, 2.0, 3.0)
+    assert p.source == "paper.toml --set istr.design=nocancel --set mrac_fsf.gamma=[1, 2, 3]"
+    f = tmp_path / "mine.toml"
+    f.write_text("[istr]\nh_s = 0.25\n")
+    q = load_parameters(f, overrides=["istr.omega=2"])
+    assert (q.istr.h_s, q.istr.omega) == (0.25, 2.0)
+    with pytest.raises(ConfigError) as info:
+        load_parameters(overrides=["istr.desgn=cancel", "plant.inertia=[-1, 1, 1]"])
+    assert info.value.problems == [
+        "istr.desgn: unknown key (did you mean 'design'?)",
+        "plant.inertia[0]: must be > 0, got -1",
+    ]
+    with pytest.raises(ConfigError, match="expected KEY=VALUE"):
+        load_parameters(overrides=["nonsense"])
+
+
+def test_cli_set_option(capsys):
+    from design.cli import main
+
+    assert main(["gains", "--variant", "istr", "--axis", "pitch", "--format", "json",
+                 "--set", "istr.design=nocancel"]) == 0
+    import json
+
+    entry = json.loads(capsys.readouterr().out)["istr"]["pitch"]
+    assert entry["design"] == "nocancel"
+    assert main(["gains", "--set", "proportional.po_pct=120"]) == 2
+    assert "proportional.po_pct: must be in (0, 100), got 120" in capsys.readouterr().err
