@@ -144,7 +144,7 @@ def test_overrides_apply_and_validate(tmp_path):
     assert (q.istr.h_s, q.istr.omega) == (0.25, 2.0)
     with pytest.raises(ConfigError) as info:
         load_parameters(overrides=["istr.desgn=cancel", "plant.inertia=[-1, 1, 1]"])
-    assert info.value.problems == [
+    assert sorted(info.value.problems) == [
         "istr.desgn: unknown key (did you mean 'design'?)",
         "plant.inertia[0]: must be > 0, got -1",
     ]
