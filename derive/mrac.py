@@ -189,7 +189,8 @@ def lyapunov_closed_form(Am, Q) -> sp.Matrix:
             "Am: Lyapunov equation is singular (eigenvalues with lambda_i + lambda_j = 0), "
             f"no unique P for Am = {Am.tolist()}"
         )
-    return P.applyfunc(lambda x: sp.factor(sp.cancel(sol[x])))
+    tidy = {p: sp.factor(sp.cancel(v)) for p, v in sol.items()}  # each entry once
+    return P.xreplace(tidy)
 
 
 @dataclass(frozen=True)
@@ -481,9 +482,11 @@ def mrac_full_state(*, inertia=I_x, bm0=None, am1=None, am2=None, Q=None,
     e_sym = sp.Matrix(sp.symbols("e_1 e_2", real=True))
     tt = sp.Matrix(sp.symbols("theta_tilde_1:4", real=True))
     ttd = sp.Matrix(sp.symbols("theta_tilde_dot_1:4", real=True))
+    Ginv = (sp.diag(*[1 / G[i, i] for i in range(G.rows)]) if G.is_diagonal()
+            else G.inv())
     V = (sp.Rational(1, 2) * (e_sym.T * Pm * e_sym)[0, 0]
-         + sp.Rational(1, 2) * (tt.T * G.inv() * tt)[0, 0])
-    theta_dot = -G * Psi.T * (Pm * e)
+         + sp.Rational(1, 2) * (tt.T * Ginv * tt)[0, 0])
+    theta_dot = -G * Psi.T * Pm * e  # left to right, as printed in Eq. 43
 
     return MRACFullState(
         inertia=inertia, bm0=bm0, am1=am1, am2=am2, x=x, xm=xm, uc=uc, theta=th,

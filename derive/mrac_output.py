@@ -31,8 +31,9 @@ and the gradient laws ``b0_hat' = -gamma1 eta eps`` (Eq. 56) and ``theta' = +gam
 ``gamma2``), so their signs are right.
 
 ``wiring="authors"`` (NOTES item 9) multiplies ``phi`` and ``(1/P1) u`` in ``eta`` by
-``regressor_gain = wn^2``.  The control law still uses the unscaled ``P1 phi`` (so
-``theta -> theta0`` realizes ``R, S, T``), and the error identity becomes
+``regressor_gain = wn^2`` (any other gain, e.g. a symbol, can be passed as ``regressor_gain``).
+The control law still uses the unscaled ``P1 phi`` (so ``theta -> theta0`` realizes
+``R, S, T``), and the error identity becomes
 ``eps = -(b0/g) theta~^T phi + (b0_hat - b0/g) eta``: ``b0_hat`` then estimates ``b0 / wn^2``,
 so ``1 / b0_hat`` tends to ``wn^2 I``, not ``I``.
 """
@@ -40,6 +41,7 @@ so ``1 / b0_hat`` tends to ``wn^2 I``, not ``I``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import sympy as sp
 
@@ -59,6 +61,12 @@ _WIRINGS = ("paper", "authors")
 @dataclass(frozen=True)
 class MRACOutputFeedback:
     """Output-feedback MRAC of one axis (paper Eq. 44-57).  Fields are a contract (SPEC).
+
+    The design results are dataclass fields.  The Laplace-domain verifications
+    (``error_identity_residual``, ``closed_loop``, ``model_matching_residual``,
+    ``e_identity_residual``, ``epsilon_identity_residual``) are read-only attributes computed
+    on first access and cached on the instance (:func:`functools.cached_property`); they are
+    not dataclass fields (not in ``dataclasses.fields``, ``repr`` or ``==``).
 
     Attributes
     ----------
@@ -95,14 +103,16 @@ class MRACOutputFeedback:
     epsilon : Expr
         Eq. 55: ``e_f + b0_hat eta``.
     b0_hat_dot : Expr
-        Eq. 56: ``-gamma1 eta eps``.
+        Eq. 56: ``-gamma1 eta eps`` in the filter states (``b0_hat_dot_law`` with ``eta`` and
+        ``epsilon`` substituted).
     theta_dot : sympy.Matrix
-        Eq. 57: ``gamma2 phi eps``.
+        Eq. 57: ``gamma2 phi eps`` in the filter states (``theta_dot_law`` substituted).
     gamma1, gamma2 : Symbol
         Adaptation gains.
     regressor_gain : Expr
-        ``g = 1`` (``wiring="paper"``, Eq. 53) or ``wn^2`` (``"authors"``, NOTES item 9).
-    error_identity_residual : Expr
+        ``g = 1`` (``wiring="paper"``, Eq. 53), ``wn^2`` (``"authors"``, NOTES item 9) or
+        the ``regressor_gain`` argument.
+    error_identity_residual : Expr (lazy)
         Model matching with constant ``theta = theta_ideal``: the transfer function from
         ``u_c`` to ``y`` of plant + Eq. 54 (filters in the Laplace domain) minus
         ``wn^2 / Am``, cancelled: 0.
@@ -110,7 +120,7 @@ class MRACOutputFeedback:
     Added fields (beyond the SPEC)
     ------------------------------
     wiring : str
-        ``"paper"`` or ``"authors"``.
+        ``"paper"``, ``"authors"`` or ``"custom"`` (``regressor_gain`` given).
     design : OutputFeedbackDesign
         The Diophantine design used for ``theta_ideal``.
     filter_rhs : sympy.Matrix
@@ -119,14 +129,22 @@ class MRACOutputFeedback:
         ``g (1/P1) u = g (w_u' + a0 w_u)``, the signal used in ``eta``.
     b0_hat_ideal : Expr
         Value of ``b0_hat`` for which ``eps`` vanishes at ``theta = theta0``: ``b0 / g``.
-    closed_loop : Expr
+    eta_sym, eps_sym : Symbol
+        The signals ``eta`` (Eq. 53) and ``eps`` (Eq. 55) as symbols (``eta``, ``epsilon``).
+    phi_sym : sympy.Matrix
+        5x1 symbols ``phi_0 .. phi_4`` for the regressor signal ``phi``.
+    b0_hat_dot_law : Expr
+        Eq. 56 written in the signals: ``-gamma1 eta_sym eps_sym``.
+    theta_dot_law : sympy.Matrix
+        Eq. 57 written in the signals: ``gamma2 phi_sym eps_sym``.
+    closed_loop : Expr (lazy)
         Transfer function ``u_c -> y`` at ``theta = theta_ideal`` (equals ``wn^2 / Am``).
-    model_matching_residual : Expr
+    model_matching_residual : Expr (lazy)
         Same as ``error_identity_residual``.
-    e_identity_residual : Expr
+    e_identity_residual : Expr (lazy)
         ``(Y - Ym) - (b0/g) (g (1/P1) U + theta0^T Phi)`` in the Laplace domain for an
         arbitrary open-loop input ``U`` and command ``Uc``, cancelled: 0.
-    epsilon_identity_residual : Expr
+    epsilon_identity_residual : Expr (lazy)
         ``eps - (-(b0/g) theta~^T phi + (b0_hat - b0/g) eta)`` with ``e_f`` replaced by the
         error identity, expanded: 0.
     """
@@ -161,17 +179,69 @@ class MRACOutputFeedback:
     gamma1: sp.Symbol
     gamma2: sp.Symbol
     regressor_gain: sp.Expr
-    error_identity_residual: sp.Expr
     # --- added (not in SPEC) ---
     wiring: str
     design: object
     filter_rhs: sp.Matrix
     inverse_P1_u: sp.Expr
     b0_hat_ideal: sp.Expr
-    closed_loop: sp.Expr
-    model_matching_residual: sp.Expr
-    e_identity_residual: sp.Expr
-    epsilon_identity_residual: sp.Expr
+    eta_sym: sp.Symbol
+    eps_sym: sp.Symbol
+    phi_sym: sp.Matrix
+    b0_hat_dot_law: sp.Expr
+    theta_dot_law: sp.Matrix
+
+    # ------------------------------------------ verification in the Laplace domain (lazy)
+    @cached_property
+    def _laplace(self):
+        """``(U, Y, Uc)``, the signal map (zero initial conditions), the plant ``Y = b0 U/s^2``."""
+        U, Y, Uc = sp.symbols("U Y U_c")
+        lap = {}
+        for w, V in ((self.w_u, U), (self.w_y, Y), (self.w_uc, Uc)):
+            for k in range(3):
+                lap[w[k]] = s**k * V / self.P_poly
+        lap.update({self.u_sym: U, self.y_sym: Y, self.uc_sym: Uc})
+        return (U, Y, Uc), lap, {Y: self.b0 * U / s**2}
+
+    @cached_property
+    def closed_loop(self) -> sp.Expr:
+        """Transfer function ``u_c -> y`` of plant + Eq. 54 at ``theta = theta_ideal``."""
+        (U, _, Uc), lap, plant = self._laplace
+        u_ideal = self.u.xreplace(dict(zip(self.theta, self.theta_ideal))).xreplace(
+            lap).xreplace(plant)
+        num = sp.expand(sp.numer(sp.together(U - u_ideal)))
+        cU, cUc = num.coeff(U), num.coeff(Uc)
+        return sp.factor(sp.cancel(self.b0 / s**2 * (-cUc / cU)))
+
+    @cached_property
+    def error_identity_residual(self) -> sp.Expr:
+        """``closed_loop - wn^2 / Am``, cancelled: 0 (Eq. 47-50 realized by Eq. 54)."""
+        return sp.cancel(self.closed_loop - self.wn**2 / self.P1)
+
+    @property
+    def model_matching_residual(self) -> sp.Expr:
+        """Same as ``error_identity_residual``."""
+        return self.error_identity_residual
+
+    @cached_property
+    def _e_model(self) -> sp.Expr:
+        """``(b0/g) (g (1/P1) u + theta0^T phi)``: the tracking error by the error identity."""
+        return self.b0_hat_ideal * (self.inverse_P1_u + (self.phi.T * self.theta_ideal)[0, 0])
+
+    @cached_property
+    def e_identity_residual(self) -> sp.Expr:
+        """Error identity for an arbitrary open-loop input, Laplace domain: residual 0."""
+        (U, Y, Uc), lap, plant = self._laplace
+        e_lap = (Y - self.wn**2 / self.P1 * Uc).xreplace(plant)
+        return sp.cancel(e_lap - self._e_model.xreplace(lap).xreplace(plant))
+
+    @cached_property
+    def epsilon_identity_residual(self) -> sp.Expr:
+        """``eps + (b0/g) theta~^T phi - (b0_hat - b0/g) eta`` given the error identity: 0."""
+        eps_sub = self._e_model + self.b0_hat * self.eta
+        eps_claim = (-self.b0_hat_ideal * ((self.theta - self.theta_ideal).T * self.phi)[0, 0]
+                     + (self.b0_hat - self.b0_hat_ideal) * self.eta)
+        return sp.expand(eps_sub - eps_claim)
 
 
 def _derivative(w: sp.Matrix, v, coeffs, k: int) -> sp.Expr:
@@ -189,8 +259,8 @@ def _apply(poly_coeffs, w: sp.Matrix, v, filter_coeffs, j: int) -> sp.Expr:
                          for i, c in enumerate(poly_coeffs)))
 
 
-def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None,
-                         wiring="paper") -> MRACOutputFeedback:
+def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None, wiring="paper",
+                         regressor_gain=None) -> MRACOutputFeedback:
     """Derive the output-feedback MRAC with augmented error of one axis (Eq. 44-57).
 
     Parameters
@@ -205,20 +275,43 @@ def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None,
     b0 : Expr or number, optional
         Plant gain ``1/I`` (> 0).  Default symbol ``b_0``.
     wiring : {"paper", "authors"}
-        ``"paper"``: Eq. 53 as printed (``phi`` with ``1/P``).  ``"authors"``: ``phi`` and
-        ``(1/P1) u`` multiplied by ``wn^2`` (NOTES item 9); then ``b0_hat -> b0 / wn^2``.
+        ``"paper"``: Eq. 53 as printed (``phi`` with ``1/P``, ``regressor_gain = 1``).
+        ``"authors"``: ``phi`` and ``(1/P1) u`` multiplied by ``regressor_gain = wn^2``
+        (NOTES item 9); then ``b0_hat -> b0 / wn^2``.
+    regressor_gain : Expr or number, optional
+        Any other gain ``g`` on ``phi`` and ``(1/P1) u`` (> 0 when numeric), e.g. a symbol so
+        that one derivation covers both wirings (``g = 1`` is the paper's, ``g = wn^2`` the
+        authors').  Only with the default ``wiring``; the result's ``wiring`` is then
+        ``"custom"``.
 
     Returns
     -------
     MRACOutputFeedback
+
+    Raises
+    ------
+    DeriveError
+        ``wiring`` unknown, ``regressor_gain`` combined with ``wiring="authors"``, or a numeric
+        ``regressor_gain`` not > 0.
+    SpecificationError
+        A numeric ``a0``, ``zeta``, ``wn`` or ``b0`` outside its domain.
     """
     if not isinstance(wiring, str) or wiring not in _WIRINGS:
         raise DeriveError(f"wiring: must be one of {_WIRINGS}, got {wiring!r}")
+    if regressor_gain is not None and wiring != "paper":
+        raise DeriveError(
+            f"regressor_gain: give either wiring={wiring!r} or a regressor_gain, not both"
+        )
     a0 = sp.Symbol("a_0", positive=True) if a0 is None else check_positive("a0", a0)
     zeta = (sp.Symbol("zeta", positive=True) if zeta is None
             else check_open_interval("zeta", zeta, 0, 1))
     wn = sp.Symbol("omega_n", positive=True) if wn is None else check_positive("wn", wn)
     b0 = sp.Symbol("b_0", positive=True) if b0 is None else check_positive("b0", b0)
+    if regressor_gain is None:
+        g = sp.S.One if wiring == "paper" else wn**2
+    else:
+        g = check_positive("regressor_gain", regressor_gain, error=DeriveError)
+        wiring = "custom"
 
     design = continuous_output_feedback_design(b0=b0, zeta=zeta, wn=wn, a0=a0)
     theta_ideal = sp.Matrix([design.r1_prime, design.s0, design.s1, design.t0, design.t1])
@@ -239,7 +332,8 @@ def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None,
     theta = sp.Matrix(sp.symbols("r1p_hat s0_hat s1_hat t0_hat t1_hat", real=True))
     b0_hat = sp.Symbol("b0_hat", real=True)
     gamma1, gamma2 = sp.symbols("gamma_1 gamma_2", positive=True)
-    g = sp.S.One if wiring == "paper" else wn**2
+    eta_sym, eps_sym = sp.symbols("eta epsilon", real=True)
+    phi_sym = sp.Matrix(sp.symbols("phi_0:5", real=True))
 
     filter_rhs = sp.Matrix.vstack(filter_A * w_u + filter_B * u_sym,
                                   filter_A * w_y + filter_B * y_sym,
@@ -264,40 +358,16 @@ def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None,
         raise DeriveError("wiring: control law (Eq. 54) is not solvable for u")
     u = sp.expand(-lhs.xreplace({u_sym: 0}) / a_u)
 
-    # Augmented error and adaptation laws (Eq. 52-57).
+    # Augmented error (Eq. 52-55) and the gradient laws (Eq. 56-57), written in the signals
+    # eta, eps, phi and (substituted) in the filter states.
     eta = -(inverse_P1_u + (phi.T * theta)[0, 0])
     e_f = y_sym - ym_sym
     epsilon = e_f + b0_hat * eta
-    b0_hat_dot = -gamma1 * eta * epsilon
-    theta_dot = gamma2 * phi * epsilon
-    b0_hat_ideal = b0 / g
-
-    # ---- verification in the Laplace domain (zero initial conditions) ----
-    U, Y, Uc = sp.symbols("U Y U_c")
-    lap = {}
-    for w, V in ((w_u, U), (w_y, Y), (w_uc, Uc)):
-        for k in range(3):
-            lap[w[k]] = s**k * V / P_poly
-    lap.update({u_sym: U, y_sym: Y, uc_sym: Uc})
-    plant = {Y: b0 * U / s**2}
-
-    # Model matching with theta = theta_ideal (Eq. 47-50 realized by Eq. 54).
-    u_ideal = u.xreplace(dict(zip(theta, theta_ideal))).xreplace(lap).xreplace(plant)
-    num = sp.expand(sp.numer(sp.together(U - u_ideal)))
-    cU, cUc = num.coeff(U), num.coeff(Uc)
-    closed_loop = sp.factor(sp.cancel(b0 / s**2 * (-cUc / cU)))
-    error_identity_residual = sp.cancel(closed_loop - wn**2 / P1)
-
-    # Error identity e = (b0/g) (g (1/P1) u + theta0^T phi) for any open-loop u.
-    e_model = b0_hat_ideal * (inverse_P1_u + (phi.T * theta_ideal)[0, 0])
-    e_lap = (Y - wn**2 / P1 * Uc).xreplace(plant)
-    e_identity_residual = sp.cancel(e_lap - e_model.xreplace(lap).xreplace(plant))
-
-    # eps = -(b0/g) theta~^T phi + (b0_hat - b0/g) eta.
-    eps_sub = e_model + b0_hat * eta
-    eps_claim = (-(b0_hat_ideal) * ((theta - theta_ideal).T * phi)[0, 0]
-                 + (b0_hat - b0_hat_ideal) * eta)
-    epsilon_identity_residual = sp.expand(eps_sub - eps_claim)
+    b0_hat_dot_law = -gamma1 * eta_sym * eps_sym
+    theta_dot_law = gamma2 * phi_sym * eps_sym
+    signals = {eta_sym: eta, eps_sym: epsilon, **dict(zip(phi_sym, phi))}
+    b0_hat_dot = b0_hat_dot_law.xreplace(signals)
+    theta_dot = theta_dot_law.xreplace(signals)
 
     return MRACOutputFeedback(
         a0=a0, zeta=zeta, wn=wn, b0=b0, P_poly=P_poly, P1=P1, P2=P2,
@@ -306,10 +376,7 @@ def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None,
         b0_hat=b0_hat, theta_ideal=theta_ideal, phi=phi, P1_phi=P1_phi, u=u, eta=eta,
         e_f=e_f, epsilon=epsilon, b0_hat_dot=b0_hat_dot, theta_dot=theta_dot,
         gamma1=gamma1, gamma2=gamma2, regressor_gain=g,
-        error_identity_residual=error_identity_residual,
         wiring=wiring, design=design, filter_rhs=filter_rhs, inverse_P1_u=inverse_P1_u,
-        b0_hat_ideal=b0_hat_ideal, closed_loop=closed_loop,
-        model_matching_residual=error_identity_residual,
-        e_identity_residual=e_identity_residual,
-        epsilon_identity_residual=epsilon_identity_residual,
+        b0_hat_ideal=b0 / g, eta_sym=eta_sym, eps_sym=eps_sym, phi_sym=phi_sym,
+        b0_hat_dot_law=b0_hat_dot_law, theta_dot_law=theta_dot_law,
     )

@@ -19,6 +19,7 @@ __all__ = [
     "damping_from_overshoot",
     "overshoot_from_damping",
     "natural_frequency_from_settling",
+    "poles_from_damping",
     "SecondOrderSpec",
     "second_order_from_specs",
     "ContinuousReferenceModel",
@@ -111,6 +112,39 @@ def natural_frequency_from_settling(zeta, ts_s) -> sp.Expr:
     return 4 / (zeta * ts)
 
 
+def _poles(zeta: sp.Expr, wn: sp.Expr) -> tuple:
+    sigma = zeta * wn
+    omega_d = wn * _damped_factor(zeta)
+    return (-sigma + sp.I * omega_d, -sigma - sp.I * omega_d)
+
+
+def poles_from_damping(zeta, wn) -> tuple:
+    """Poles of ``s^2 + 2 zeta wn s + wn^2`` for an underdamped pair (Eq. 12).
+
+    Parameters
+    ----------
+    zeta : number or sympy.Expr
+        Damping ratio; numeric values must be in (0, 1) (complex-conjugate poles).
+    wn : number or sympy.Expr
+        Natural frequency (rad/s); numeric values must be > 0.
+
+    Returns
+    -------
+    tuple of two sympy.Expr
+        ``(-zeta wn + j wn sqrt(1 - zeta^2), -zeta wn - j wn sqrt(1 - zeta^2))``: the pole
+        with the positive imaginary part first.  For ``zeta = 0.5``, ``wn = 2``:
+        ``-1 +/- j sqrt(3)``.
+
+    Raises
+    ------
+    SpecificationError
+        ``zeta`` numeric and outside (0, 1), or ``wn`` numeric and not > 0.
+    """
+    zeta = check_open_interval("zeta", zeta, 0, 1)
+    wn = check_positive("wn", wn)
+    return _poles(zeta, wn)
+
+
 @dataclass(frozen=True)
 class SecondOrderSpec:
     """A second-order closed loop from PO and Ts (Eq. 11-12).
@@ -122,7 +156,8 @@ class SecondOrderSpec:
     zeta, wn : sympy.Expr
         Damping ratio and natural frequency (rad/s).
     poles : tuple of two sympy.Expr
-        ``-zeta wn + j wn sqrt(1 - zeta^2)`` then ``-zeta wn - j wn sqrt(1 - zeta^2)`` (Eq. 12).
+        ``-zeta wn + j wn sqrt(1 - zeta^2)`` then ``-zeta wn - j wn sqrt(1 - zeta^2)`` (Eq. 12,
+        :func:`poles_from_damping`).
     characteristic : sympy.Expr
         ``s^2 + 2 zeta wn s + wn^2``.
     """
@@ -160,10 +195,8 @@ def second_order_from_specs(po_pct, ts_s) -> SecondOrderSpec:
     ts = check_positive("ts_s", ts_s)
     zeta = damping_from_overshoot(po)
     wn = 4 / (zeta * ts)
-    sigma = sp.cancel(zeta * wn)
-    omega_d = wn * _damped_factor(zeta)
-    poles = (-sigma + sp.I * omega_d, -sigma - sp.I * omega_d)
-    characteristic = s**2 + 2 * sigma * s + wn**2
+    poles = _poles(zeta, wn)  # Eq. 12 (poles_from_damping without re-validating)
+    characteristic = s**2 + 2 * zeta * wn * s + wn**2
     return SecondOrderSpec(
         po_pct=po, ts_s=ts, zeta=zeta, wn=wn, poles=poles, characteristic=characteristic
     )
@@ -290,7 +323,10 @@ def discrete_reference_model(omega, zeta, h) -> DiscreteReferenceModel:
     omega = check_positive("omega", omega)
     zeta = check_open_interval("zeta", zeta, 0, 1)
     h = check_positive("h", h)
-    am1 = -2 * sp.exp(-zeta * omega * h) * sp.cos(omega * h * sp.sqrt(1 - zeta**2))
+    wd_h = omega * h * sp.sqrt(1 - zeta**2)
+    # With symbols, cos's automatic evaluation only asks (at great cost: the sign of 1 - zeta^2
+    # by real-root isolation) whether the argument is real, and cannot simplify anything.
+    am1 = -2 * sp.exp(-zeta * omega * h) * sp.cos(wd_h, evaluate=wd_h.is_number)
     am2 = sp.exp(-2 * zeta * omega * h)
     bm0 = 1 + am1 + am2
     Am = q**2 + am1 * q + am2

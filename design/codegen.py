@@ -556,20 +556,17 @@ def _plant_spec() -> ModuleSpec:
 @_cached
 def _specs_spec() -> ModuleSpec:
     from derive.disturbance import input_lowpass
-    from derive.placement import axis_state_feedback
-    from derive.specs import discrete_reference_model, second_order_from_specs
+    from derive.specs import discrete_reference_model, poles_from_damping, second_order_from_specs
 
-    _, _, axes = _plant_models()
     po, ts = _sym("po_pct", positive=True), _sym("ts_s", positive=True)
     so = second_order_from_specs(po, ts)
 
     zeta, wn = _sym("zeta", positive=True), _sym("wn", positive=True)
-    fb = axis_state_feedback(axes["pitch"], zeta=zeta, wn=wn)
-    p_plus, p_minus = fb.poles
-    re_part = sp.expand((p_plus + p_minus) / 2)
-    im_part = sp.expand((p_plus - p_minus) / (2 * sp.I))
+    poles = poles_from_damping(zeta, wn)  # Eq. 12: re + j im, re - j im
+    re_part = sp.expand((poles[0] + poles[1]) / 2)
+    im_part = sp.expand((poles[0] - poles[1]) / (2 * sp.I))
     if re_part.has(sp.I) or im_part.has(sp.I):
-        raise CodegenError(f"poles: cannot split {fb.poles} into real and imaginary parts")
+        raise CodegenError(f"poles: cannot split {poles} into real and imaginary parts")
 
     omega, zd, hh = _sym("omega", positive=True), _sym("zeta", positive=True), _sym(
         "h", positive=True)
@@ -596,7 +593,7 @@ def _specs_spec() -> ModuleSpec:
             [re_part, im_part],
             doc="Closed-loop poles re +/- j im of s^2 + 2 zeta wn s + wn^2 (Eq. 12).",
             returns="(re, im) with re = -zeta wn and im = wn sqrt(1 - zeta^2).",
-            derived_from=("derive.placement.axis_state_feedback",),
+            derived_from=("derive.specs.poles_from_damping",),
             domain={"zeta": (0.1, 0.95), "wn": (0.5, 10.0)},
         ),
         FunctionSpec(
@@ -845,33 +842,29 @@ def _istr_spec() -> ModuleSpec:
 # ---------------------------------------------------------------------------- mrac_fsf
 @_cached
 def _mrac_fsf_spec() -> ModuleSpec:
-    from derive.mrac import mrac_full_state, psi_regressor
+    from derive.mrac import lyapunov_closed_form, mrac_full_state, psi_regressor
 
+    # Q and P as symbols: the laws take the Lyapunov matrix as a parameter (Eq. 40, 43) and
+    # the closed form of Eq. 41 is emitted separately (lyapunov).
     q11, q12, q22 = sp.symbols("q11 q12 q22", real=True)
-    m = mrac_full_state(Q=sp.Matrix([[q11, q12], [q12, q22]]))
     p11, p12, p22 = sp.symbols("p11 p12 p22", real=True)
-    P_sym = sp.Matrix([[p11, p12], [p12, p22]])
+    m = mrac_full_state(Q=sp.Matrix([[q11, q12], [q12, q22]]),
+                        P=sp.Matrix([[p11, p12], [p12, p22]]))
+    P_closed = lyapunov_closed_form(m.Am, m.Q)
     gammas = tuple(m.Gamma[i, i] for i in range(3))
-    if any(m.Gamma[i, j] != 0 for i in range(3) for j in range(3) if i != j):
+    if not m.Gamma.is_diagonal():
         raise CodegenError("mrac_fsf: Gamma must be diagonal")
     inertia_used = _sym("inertia_used", positive=True)
     x1, x2 = m.x
     uc = m.uc
 
-    # Eq. 43 with Psi (Eq. 39) evaluated with the inertia in use and P as arguments.
-    psi_used = psi_regressor(x1, x2, uc, inertia_used)
-    theta_dot = -m.Gamma * psi_used.T * P_sym * m.e
+    # Eq. 43 with Psi (Eq. 39) evaluated with the inertia in use (the unknown I enters the law
+    # through Psi only): Psi must then be psi_regressor(x1, x2, uc, inertia_used).
+    in_use = {m.inertia: inertia_used}
     _verify("mrac_fsf.adaptation_rhs",
-            list(theta_dot.subs({inertia_used: m.inertia}).subs(
-                {p11: m.P[0, 0], p12: m.P[0, 1], p22: m.P[1, 1]}) - m.theta_dot))
-
-    # Eq. 40 with P as an argument: replace the e^T P e block of the derived V.
+            list(m.Psi.xreplace(in_use) - psi_regressor(x1, x2, uc, inertia_used)))
+    theta_dot = m.theta_dot.xreplace(in_use)
     e_sym = m.e_sym
-    V = m.V - sp.Rational(1, 2) * (e_sym.T * m.P * e_sym)[0, 0] + sp.Rational(1, 2) * (
-        e_sym.T * P_sym * e_sym)[0, 0]
-    V = sp.expand(V)
-    _verify("mrac_fsf.lyapunov_function",
-            [V.subs({p11: m.P[0, 0], p12: m.P[0, 1], p22: m.P[1, 1]}) - m.V])
 
     # Eq. 36 inverted for the inertia estimate.
     theta1 = _sym("theta1", real=True)
@@ -914,7 +907,7 @@ def _mrac_fsf_spec() -> ModuleSpec:
                          ("q11", q11, "Q = [[q11, q12], [q12, q22]], symmetric positive "
                                       "definite."),
                          ("q12", q12, ""), ("q22", q22, "")),
-            [m.P[0, 0], m.P[0, 1], m.P[1, 1]],
+            [P_closed[0, 0], P_closed[0, 1], P_closed[1, 1]],
             doc="Closed-form solution P of Am^T P + P Am = -Q (Eq. 41).",
             returns="(p11, p12, p22) of the symmetric P.",
             derived_from=("derive.mrac.mrac_full_state", "derive.mrac.lyapunov_closed_form"),
@@ -970,7 +963,7 @@ def _mrac_fsf_spec() -> ModuleSpec:
                                                                       "theta0."),
                                   ("p", (p11, p12, p22), "Lyapunov matrix (p11, p12, p22)."),
                                   ("gamma", gammas, "Diagonal of Gamma.")),
-            V,
+            sp.expand(m.V),
             doc="Lyapunov function V = 1/2 e^T P e + 1/2 theta~^T Gamma^-1 theta~ (Eq. 40).",
             returns="V.",
             derived_from=("derive.mrac.mrac_full_state",),
@@ -985,48 +978,18 @@ def _mrac_fsf_spec() -> ModuleSpec:
 
 
 # ---------------------------------------------------------------------------- mrac_of
-def _factor_out(expr, factors, allowed, where):
-    """``c`` with ``expr = c * prod(factors)``; ``c`` may only contain ``allowed`` symbols."""
-    coef = sp.cancel(sp.expand(expr) / sp.expand(sp.Mul(*factors)))
-    if not coef.free_symbols <= set(allowed):
-        raise CodegenError(f"{where}: {expr} is not a multiple of {factors}")
-    return coef
-
-
 @_cached
 def _mrac_of_spec() -> ModuleSpec:
     from derive.mrac_output import mrac_output_feedback
     from derive.specs import continuous_reference_model
     from derive.symbols import s
 
-    m = mrac_output_feedback(wiring="paper")
-    ma = mrac_output_feedback(wiring="authors")
-    if m.regressor_gain != 1:
-        raise CodegenError("mrac_of: the paper wiring must have regressor gain 1")
+    # The regressor gain g as an argument (g = 1: Eq. 53 as printed; g = wn^2: the authors'
+    # wiring, NOTES item 9): one derivation covers both.
     gain = _sym("gain", positive=True)
-
-    # Regressor gain g as an argument: phi and (1/P1) u scale with g (NOTES item 9).
-    phi = (gain * m.phi).applyfunc(sp.expand)
-    eta = sp.expand(gain * m.eta)
-    eps = m.e_f + m.b0_hat * eta
-    to_authors = {gain: ma.regressor_gain}
-    _verify("mrac_of.regressor", list(phi.subs(to_authors) - ma.phi))
-    _verify("mrac_of.augmented_error", [eta.subs(to_authors) - ma.eta,
-                                        eps.subs(to_authors) - ma.epsilon,
-                                        eta.subs(gain, 1) - m.eta,
-                                        eps.subs(gain, 1) - m.epsilon])
-    if sp.expand(ma.u - m.u) != 0:
-        raise CodegenError("mrac_of.control: the control law must not depend on the wiring")
-
-    # Adaptation laws (Eq. 56-57) in terms of the signals eta, eps, phi.
-    eta_s, eps_s = sp.symbols("eta eps", real=True)
-    phi_s = sp.Matrix(sp.symbols("phi_0:5", real=True))
-    gains = {m.gamma1, m.gamma2}
-    c_b0 = _factor_out(m.b0_hat_dot, [m.eta, m.epsilon], gains, "mrac_of.b0_hat_dot")
-    c_th = [_factor_out(m.theta_dot[i], [m.phi[i], m.epsilon], gains, "mrac_of.theta_dot")
-            for i in range(m.phi.rows)]
-    b0_hat_dot = c_b0 * eta_s * eps_s
-    theta_dot = [c_th[i] * phi_s[i] * eps_s for i in range(len(c_th))]
+    m = mrac_output_feedback(regressor_gain=gain)
+    if m.u.has(gain):
+        raise CodegenError("mrac_of.control: the control law must not depend on the regressor gain")
 
     P_coeffs = sp.Poly(m.P_poly, s).all_coeffs()
     if len(P_coeffs) != 4 or P_coeffs[0] != 1:
@@ -1081,7 +1044,7 @@ def _mrac_of_spec() -> ModuleSpec:
             domain=dom,
         ),
         FunctionSpec(
-            "regressor", filt + gain_arg, list(phi),
+            "regressor", filt + gain_arg, list(m.phi),
             doc="Regressor phi = gain (1/P) [u, s y, y, -s uc, -uc] from filter states (Eq. 54).",
             returns="phi (5 values) = gain [w_u, w_y', w_y, -w_uc', -w_uc] (filter states "
                     "w = wu[0], w' = wu[1], ...).",
@@ -1106,7 +1069,7 @@ def _mrac_of_spec() -> ModuleSpec:
             + (("y", m.y_sym, "Current output y."),
                ("ym", m.ym_sym, "Reference-model output ym."),
                ("a0", m.a0, "Observer root, A0 = s + a0.")) + gain_arg,
-            [eta, eps],
+            [m.eta, m.epsilon],
             doc="Augmented error (Eq. 52-55).\n\neta = -gain ((1/P1) u + phi^T theta) with "
                 "(1/P1) u = A0 (1/P) u = w_u' + a0 w_u; eps = (y - ym) + b0_hat eta.",
             returns="(eta, eps).",
@@ -1116,12 +1079,12 @@ def _mrac_of_spec() -> ModuleSpec:
         FunctionSpec(
             "adaptation_rhs", th + (("b0_hat", m.b0_hat, "Estimate of the plant gain (not used "
                                                          "by the law)."),
-                                    ("phi", tuple(phi_s), "Regressor (see regressor)."),
-                                    ("eta", eta_s, "Error augmentation (Eq. 53)."),
-                                    ("eps", eps_s, "Augmented error (Eq. 55)."),
+                                    ("phi", tuple(m.phi_sym), "Regressor (see regressor)."),
+                                    ("eta", m.eta_sym, "Error augmentation (Eq. 53)."),
+                                    ("eps", m.eps_sym, "Augmented error (Eq. 55)."),
                                     ("gamma1", m.gamma1, "Adaptation gain of b0_hat."),
                                     ("gamma2", m.gamma2, "Adaptation gain of theta.")),
-            [b0_hat_dot] + theta_dot,
+            [m.b0_hat_dot_law] + list(m.theta_dot_law),
             doc="Gradient adaptation laws b0_hat' = -gamma1 eta eps, theta' = gamma2 phi eps "
                 "(Eq. 56-57).",
             returns="(b0_hat', theta'[0], ..., theta'[4]): 6 values.",

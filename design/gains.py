@@ -484,6 +484,9 @@ def _num(expr, subs=None) -> float:
     e = sp.sympify(expr)
     if subs:
         e = e.xreplace({k: _exact(v) if isinstance(v, (int, float)) else v for k, v in subs.items()})
+    if e.is_Rational:  # exact rational: no evalf needed
+        r = float(e)
+        return 0.0 if r == 0 else r
     if e.free_symbols:
         raise RuntimeError(f"internal: unresolved symbols {sorted(map(str, e.free_symbols))} in {e}")
     v = complex(sp.N(e, 20))
@@ -493,15 +496,37 @@ def _num(expr, subs=None) -> float:
     return 0.0 if r == 0 else r
 
 
+@lru_cache(maxsize=256)
+def _symbolic_coeffs(expr, var) -> tuple:
+    """Descending coefficients of ``expr`` as a polynomial in ``var`` (symbolic, cached).
+
+    The derive results are polynomials whose coefficients are symbolic; extracting them once
+    and substituting numbers into each coefficient is much cheaper than building a ``Poly``
+    of every substituted (numeric, often transcendental) expression.
+    """
+    import sympy as sp
+
+    return tuple(sp.Poly(sp.expand(expr), var).all_coeffs())
+
+
 def _coeffs(expr, var, subs=None, *, length: int | None = None) -> tuple:
-    """Descending coefficients of a polynomial ``expr`` in ``var`` after substitution."""
+    """Descending coefficients of a polynomial ``expr`` in ``var`` after substitution.
+
+    Leading coefficients that vanish at the substituted values are dropped (the degree of the
+    substituted polynomial), then ``length`` pads with leading zeros.
+    """
     import sympy as sp
 
     e = sp.sympify(expr)
-    if subs:
-        e = e.xreplace({k: _exact(v) if isinstance(v, (int, float)) else v for k, v in subs.items()})
-    poly = sp.Poly(sp.expand(e), var)
-    cs = [_num(c) for c in poly.all_coeffs()]
+    try:
+        cs = [_num(c, subs) for c in _symbolic_coeffs(e, var)]
+    except sp.PolynomialError:  # polynomial only after substitution: substitute first
+        if subs:
+            e = e.xreplace({k: _exact(v) if isinstance(v, (int, float)) else v
+                            for k, v in subs.items()})
+        cs = [_num(c) for c in sp.Poly(sp.expand(e), var).all_coeffs()]
+    while len(cs) > 1 and cs[0] == 0.0:
+        cs = cs[1:]
     if length is not None:
         if len(cs) > length:
             raise RuntimeError(f"internal: {expr} has degree above {length - 1}")
@@ -571,8 +596,9 @@ def _spec_symbols():
     return PO, TS, second_order_from_specs(PO, TS)
 
 
+@lru_cache(maxsize=16)
 def _spec(po_pct: float, ts_s: float):
-    """``(zeta, wn, poles)`` for numeric PO, Ts, evaluated to 20-digit SymPy Floats."""
+    """``(zeta, wn, poles)`` for numeric PO, Ts, evaluated to 20-digit SymPy Floats (cached)."""
     import sympy as sp
 
     PO, TS, spec = _spec_symbols()

@@ -2,10 +2,10 @@
 # Command: hover-design generate (design/codegen.py).
 # Derive functions used:
 #   derive.specs.second_order_from_specs
-#   derive.placement.axis_state_feedback
+#   derive.specs.poles_from_damping
 #   derive.specs.discrete_reference_model
 #   derive.disturbance.input_lowpass
-# inputs sha256: ed6554d54bb3d5bc30f290c2551eb88e69f772a645d1b6d2a3a3664d38ebee0b
+# inputs sha256: ccd13c27415d6bc56fdcec899fae36a771d34d3c04b42782117e245add413016
 """Design-time specification helpers (floats only, uses math): Eq. 11-12, 22-23 and the input
 low-pass pole.
 """
@@ -68,7 +68,7 @@ def poles(zeta, wn):
 
     Notes
     -----
-    Derived with ``derive.placement.axis_state_feedback``. Design-time helper: floats only (uses
+    Derived with ``derive.specs.poles_from_damping``. Design-time helper: floats only (uses
     ``math``).
     """
     return (

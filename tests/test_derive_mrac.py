@@ -249,6 +249,81 @@ def test_simulated_lyapunov_function_never_increases():
     assert V[-1] < 0.9 * V[0]
 
 
+# --------------------------------------------------------------------------- symbolic P
+@pytest.fixture(scope="module")
+def p_syms():
+    return sp.symbols("p11 p12 p22", real=True)
+
+
+@pytest.fixture(scope="module")
+def with_p(p_syms):
+    p11, p12, p22 = p_syms
+    return mrac_full_state(P=sp.Matrix([[p11, p12], [p12, p22]]))
+
+
+def test_symbolic_P_theta_dot_and_V(with_p, p_syms, sym):
+    p11, p12, p22 = p_syms
+    P = sp.Matrix([[p11, p12], [p12, p22]])
+    assert with_p.P == P
+    expected = -with_p.Gamma * with_p.Psi.T * P * with_p.e
+    assert (with_p.theta_dot - expected).applyfunc(sp.expand) == sp.zeros(3, 1)
+    e, tt = with_p.e_sym, with_p.theta_tilde
+    V = (e.T * P * e)[0] / 2 + (tt.T * with_p.Gamma.inv() * tt)[0] / 2
+    assert sp.expand(with_p.V - V) == 0
+    # substituting the closed-form P of Eq. 41 gives the default derivation
+    closed = {p11: sym.P[0, 0], p12: sym.P[0, 1], p22: sym.P[1, 1]}
+    residual = (with_p.theta_dot.xreplace(closed) - sym.theta_dot).applyfunc(sp.expand)
+    assert residual == sp.zeros(3, 1)
+    assert sp.cancel(with_p.V.xreplace(closed) - sym.V) == 0
+    assert with_p.theta_ideal == sym.theta_ideal
+
+
+def test_symbolic_P_residuals_vanish_on_the_lyapunov_solution(with_p, p_syms, sym):
+    p11, p12, p22 = p_syms
+    L = with_p.lyapunov_residual
+    assert L != sp.zeros(2, 2)
+    closed = {p11: sym.P[0, 0], p12: sym.P[0, 1], p22: sym.P[1, 1]}
+    assert L.xreplace(closed).applyfunc(sp.cancel) == sp.zeros(2, 2)
+    # Eq. 42 holds up to 1/2 e^T (Am^T P + P Am + Q) e, i.e. whenever P solves Eq. 41
+    e = with_p.e_sym
+    half_eLe = (e.T * L * e)[0] / 2
+    assert sp.cancel(with_p.Vdot_residual - half_eLe) == 0
+    assert sp.cancel(with_p.Vdot_closed_residual - half_eLe) == 0
+
+
+def test_numeric_P_vs_scipy_solution():
+    am1, am2 = sp.Rational(3), sp.Rational(2)
+    ref = scipy.linalg.solve_continuous_lyapunov(companion(3.0, 2.0).T, -np.eye(2))
+    P = sp.Matrix((ref + ref.T) / 2).applyfunc(lambda v: sp.Float(v, 30))
+    m = mrac_full_state(am1=am1, am2=am2, P=P)
+    assert max(abs(float(v)) for v in m.lyapunov_residual) < 1e-12
+    assert abs(float(m.Vdot_residual.subs({m.e_sym[0]: 1, m.e_sym[1]: -2}))) < 1e-12
+
+
+def test_verification_fields_are_lazy_and_cached():
+    import dataclasses
+
+    m = mrac_full_state()
+    names = {f.name for f in dataclasses.fields(m)}
+    lazy = ("error_equation_residual", "lyapunov_residual", "Vdot", "Vdot_closed",
+            "Vdot_chain_rule", "Vdot_residual", "Vdot_closed_residual", "eq37_printed_residual")
+    assert not names & set(lazy)
+    assert all(name not in vars(m) for name in lazy)  # nothing computed yet
+    assert m.Vdot_residual == 0
+    assert "Vdot_residual" in vars(m) and m.Vdot_residual is m.Vdot_residual
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        m.Vdot = 0
+
+
+def test_bad_P():
+    with pytest.raises(ValueError, match=r"^P: must be symmetric"):
+        mrac_full_state(P=[[1, 2], [0, 1]])
+    with pytest.raises(ValueError, match=r"^P:"):
+        mrac_full_state(P=sp.eye(3))
+    with pytest.raises(ValueError, match=r"^P: must be positive definite"):
+        mrac_full_state(P=[[1, 0], [0, -1]])
+
+
 # --------------------------------------------------------------------------- bad inputs
 @pytest.mark.parametrize("Am", [
     [[0, 1], [2, -1]],          # saddle

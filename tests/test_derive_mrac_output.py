@@ -276,8 +276,69 @@ def test_authors_wiring_table3_numbers():
     assert inv_b0_hat > 3 * I_TRUE  # about 0.17 kg m^2 against the true 0.0552
 
 
+# --------------------------------------------------------------------------- laws in signals
+def test_adaptation_laws_in_signal_symbols_eq56_57(paper):
+    """b0_hat_dot_law / theta_dot_law are Eq. 56-57 in eta, eps, phi; substituted = the fields."""
+    eta, eps, phi = paper.eta_sym, paper.eps_sym, paper.phi_sym
+    assert phi.shape == (5, 1)
+    assert sp.expand(paper.b0_hat_dot_law + paper.gamma1 * eta * eps) == 0
+    assert (paper.theta_dot_law - paper.gamma2 * phi * eps).applyfunc(sp.expand) == sp.zeros(5, 1)
+    assert paper.b0_hat_dot_law.free_symbols == {paper.gamma1, eta, eps}
+    signals = {eta: paper.eta, eps: paper.epsilon, **dict(zip(phi, paper.phi))}
+    # oracle: the laws written out from the module's eta, epsilon and phi fields
+    assert sp.expand(paper.b0_hat_dot_law.xreplace(signals)
+                     + paper.gamma1 * paper.eta * paper.epsilon) == 0
+    assert (paper.theta_dot_law.xreplace(signals) - paper.gamma2 * paper.phi * paper.epsilon
+            ).applyfunc(sp.expand) == sp.zeros(5, 1)
+    assert sp.expand(paper.b0_hat_dot_law.xreplace(signals) - paper.b0_hat_dot) == 0
+    # the signal symbols do not clash with any filter-state or estimate symbol
+    used = set(paper.w_u) | set(paper.w_y) | set(paper.w_uc) | set(paper.theta) | {paper.b0_hat}
+    assert not ({eta, eps} | set(phi)) & used
+
+
+def test_symbolic_regressor_gain_covers_both_wirings(paper, authors):
+    g = sp.Symbol("g", positive=True)
+    m = mrac_output_feedback(regressor_gain=g)
+    assert m.regressor_gain == g and m.wiring == "custom"
+    assert (m.phi - g * paper.phi).applyfunc(sp.expand) == sp.zeros(5, 1)
+    assert sp.expand(m.u - paper.u) == 0  # the control law never depends on g
+    for other in (paper, authors):
+        sub = {g: other.regressor_gain}
+        assert (m.phi.xreplace(sub) - other.phi).applyfunc(sp.expand) == sp.zeros(5, 1)
+        assert sp.expand(m.eta.xreplace(sub) - other.eta) == 0
+        assert sp.expand(m.epsilon.xreplace(sub) - other.epsilon) == 0
+        assert sp.expand(m.b0_hat_dot.xreplace(sub) - other.b0_hat_dot) == 0
+        assert sp.cancel(m.b0_hat_ideal.xreplace(sub) - other.b0_hat_ideal) == 0
+    # the identities hold for any g (b0_hat -> b0/g)
+    assert sp.cancel(m.b0_hat_ideal - m.b0 / g) == 0
+    assert m.e_identity_residual == 0
+    assert m.epsilon_identity_residual == 0
+    assert m.error_identity_residual == 0
+
+
+def test_numeric_regressor_gain_equals_authors_at_wn_squared():
+    p = table3_pitch()
+    m = mrac_output_feedback(regressor_gain=p["wn"] ** 2, **p)
+    a = mrac_output_feedback(wiring="authors", **p)
+    assert sp.expand(m.eta - a.eta) == 0
+    assert float(1 / m.b0_hat_ideal) == pytest.approx(float(1 / a.b0_hat_ideal), rel=1e-14)
+
+
+def test_verification_results_are_lazy_and_cached(paper):
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(paper)}
+    assert "error_identity_residual" not in names and "closed_loop" not in names
+    assert paper.closed_loop is paper.closed_loop  # computed once
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        paper.closed_loop = 0
+
+
 # --------------------------------------------------------------------------- bad inputs
 @pytest.mark.parametrize("kwargs, name", [
+    (dict(regressor_gain=0), "regressor_gain"),
+    (dict(regressor_gain=-2.0), "regressor_gain"),
+    (dict(regressor_gain=2, wiring="authors"), "regressor_gain"),
     (dict(a0=-4), "a0"),
     (dict(a0=0), "a0"),
     (dict(wn=0), "wn"),

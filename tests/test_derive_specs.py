@@ -220,3 +220,40 @@ def test_symbolic_arguments_pass_through():
     w, z, hh = sp.symbols("omega zeta h", positive=True)
     ref = discrete_reference_model(w, z, hh)
     assert ref.am2 == sp.exp(-2 * z * w * hh)
+
+
+# --------------------------------------------------------------------------- Eq. 12 helper
+def test_poles_from_damping_symbolic_residual_and_order():
+    from derive.specs import poles_from_damping
+
+    zeta, wn = sp.symbols("zeta omega_n", positive=True)
+    p_plus, p_minus = poles_from_damping(zeta, wn)
+    residual = sp.expand((s - p_plus) * (s - p_minus) - (s**2 + 2 * zeta * wn * s + wn**2))
+    assert residual == 0
+    assert sp.expand(p_plus + p_minus + 2 * zeta * wn) == 0
+    assert sp.expand((p_plus - p_minus) / (2 * sp.I) - wn * sp.sqrt(1 - zeta**2)) == 0
+    # second_order_from_specs reports the same poles (Eq. 11 then Eq. 12)
+    spec = second_order_from_specs(20, 1)
+    assert poles_from_damping(spec.zeta, spec.wn) == spec.poles
+
+
+@pytest.mark.parametrize("zeta, wn", [(0.1, 0.5), (0.4559, 8.7729), (0.7, 1.0), (0.95, 12.0)])
+def test_poles_from_damping_vs_numpy_roots(zeta, wn):
+    from derive.specs import poles_from_damping
+
+    got = sorted((complex(p) for p in poles_from_damping(sp.Float(zeta), sp.Float(wn))),
+                 key=lambda z: -z.imag)
+    ref = sorted(np.roots([1.0, 2 * zeta * wn, wn**2]), key=lambda z: -z.imag)
+    np.testing.assert_allclose(got, ref, rtol=1e-12)
+    assert got[0].imag > 0
+
+
+def test_poles_from_damping_exact_and_bad_inputs():
+    from derive.specs import poles_from_damping
+
+    assert poles_from_damping(sp.Rational(1, 2), 2) == (-1 + sp.sqrt(3) * sp.I,
+                                                          -1 - sp.sqrt(3) * sp.I)
+    with pytest.raises(SpecificationError, match=r"^zeta: must be in \(0, 1\)"):
+        poles_from_damping(1, 2)
+    with pytest.raises(SpecificationError, match=r"^wn: must be > 0"):
+        poles_from_damping(0.5, 0)
