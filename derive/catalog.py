@@ -167,14 +167,19 @@ def derivations() -> tuple[LabelledResult, ...]:
     add("50", "Output-feedback RST (A R1 + b0 S = A0 A_m)",
         sp.Matrix(sp.symbols("r_1 s_0 s_1 t_0 t_1")), sp.Matrix([of.r1, of.s0, of.s1, of.t0, of.t1]))
     mo = mrac_output_feedback(a0=a0, zeta=zeta, wn=wn, b0=b0s)
-    add("51", "SPR filter choice Q = P = A0 A_m", sp.Symbol("P"), mo.P_poly)
+    add("51", "SPR filter choice Q = P = P2 P1 = A0 A_m", sp.Symbol("P"),
+        sp.Mul(mo.P2, mo.P1, evaluate=False))
     add("52", "Filtered error (Q/P = 1)", sp.Symbol("e_f"), mo.e_f)
-    add("53", "Error augmentation", sp.Symbol("eta"), mo.eta,
-        note="phi = (1/P)[u, s y, y, -s u_c, -u_c] realized by 1/P filters w_u, w_y, w_uc")
-    add("54", "Control law u = -theta^T (P1 phi)", sp.Symbol("u"), mo.u)
-    add("55", "Augmented error", sp.Symbol("epsilon"), mo.epsilon)
-    add("56", "Gain adaptation", sp.Symbol("b0_hat'"), mo.b0_hat_dot)
-    add("57", "Parameter adaptation", sp.Symbol("theta'"), mo.theta_dot)
+    add("54", "Regressor phi = (1/P)[u, s y, y, -s u_c, -u_c] in the states of the 1/P filters",
+        mo.phi_sym, mo.phi,
+        note="w' = filter_A w + [0, 0, v] for v in (u, y, u_c); w_v0 = v/P, w_v1 = s v/P, ...")
+    add("53", "Error augmentation eta = -((1/P1) u + phi^T theta), (1/P1) u = A0 (u/P)",
+        mo.eta_sym, -(mo.inverse_P1_u + (mo.phi_sym.T * mo.theta)[0, 0]))
+    add("54", "Control law u = -theta^T (P1 phi), explicit in filter states and y, u_c",
+        sp.Symbol("u"), mo.u, note="theta = [r1', s0, s1, t0, t1] with r1' = r1 - a0")
+    add("55", "Augmented error", mo.eps_sym, mo.e_f + mo.b0_hat * mo.eta_sym)
+    add("56", "Gain adaptation", sp.Symbol("b0_hat'"), mo.b0_hat_dot_law)
+    add("57", "Parameter adaptation", sp.Symbol("theta'"), mo.theta_dot_law)
 
     # ---- Section IV-E: disturbance rejection
     dr = disturbance_rejection(form="vector", inertia=S.I_x)

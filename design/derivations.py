@@ -29,29 +29,32 @@ def render_derivations(*, latex: bool = False) -> str:
                 f"{sp.latex(r.lhs)} = {sp.latex(r.rhs)}\n\\end{{equation}}"
             )
             continue
-        lhs = sp.pretty(r.lhs, use_unicode=True, wrap_line=False)
-        rhs = sp.pretty(r.rhs, use_unicode=True, wrap_line=False)
-        body = _side_by_side(lhs, " = ", rhs)
+        body = _side_by_side(_pretty(r.lhs), " = ", _pretty(r.rhs))
         head = f"Eq. {r.eq}  {r.title}"
         note = f"\n    note: {r.note}" if r.note else ""
         blocks.append(head + "\n" + textwrap.indent(body, "    ") + note)
     return "\n\n".join(blocks)
 
 
-def _side_by_side(left: str, sep: str, right: str) -> str:
-    """Join two pretty-printed blocks horizontally, vertically centred."""
-    lrows, rrows = left.split("\n"), right.split("\n")
+def _pretty(expr):
+    """``(lines, baseline)`` of SymPy's Unicode pretty form (no line wrapping)."""
+    from sympy.printing.pretty.pretty import PrettyPrinter
+
+    form = PrettyPrinter({"use_unicode": True, "wrap_line": False})._print(expr)
+    return str(form).split("\n"), form.baseline
+
+
+def _side_by_side(left, sep: str, right) -> str:
+    """Join two pretty-printed blocks horizontally, aligned on their baselines."""
+    (lrows, lbase), (rrows, rbase) = left, right
+    base = max(lbase, rbase)
+    lrows = [""] * (base - lbase) + lrows
+    rrows = [""] * (base - rbase) + rrows
     n = max(len(lrows), len(rrows))
+    lrows += [""] * (n - len(lrows))
+    rrows += [""] * (n - len(rrows))
     lw = max(len(x) for x in lrows)
-
-    mid = (n - 1) // 2
-
-    def pad(rows):
-        top = max(0, min(mid - (len(rows) - 1) // 2, n - len(rows)))
-        return [""] * top + rows + [""] * (n - len(rows) - top)
-
-    lrows, rrows = pad(lrows), pad(rrows)
     return "\n".join(
-        f"{lr.ljust(lw)}{sep if i == mid else ' ' * len(sep)}{rr}".rstrip()
+        f"{lr.ljust(lw)}{sep if i == base else ' ' * len(sep)}{rr}".rstrip()
         for i, (lr, rr) in enumerate(zip(lrows, rrows))
     )
