@@ -61,7 +61,14 @@ def _mat(*rows) -> sp.Matrix:
 
 @lru_cache(maxsize=1)
 def derivations() -> tuple[LabelledResult, ...]:
-    """All labelled results, in equation order (cached: derived once per process)."""
+    """All labelled results, in equation order (cached: derived once per process).
+
+    Returns
+    -------
+    tuple of LabelledResult
+        ``lhs = rhs`` pairs with the paper's equation number ``eq`` (e.g. ``"21"``), as
+        printed by ``hover-design derive``.
+    """
     from derive.diophantine import continuous_output_feedback_design, minimum_degree_pole_placement
     from derive.disturbance import disturbance_rejection
     from derive.estimation import regressor

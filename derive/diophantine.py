@@ -93,14 +93,49 @@ def _normal(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
     return _from_coeffs(_coeffs_ascending(expr, var, d + 1), var)
 
 
+def _checked_degrees(A: sp.Expr, B: sp.Expr, C: sp.Expr, c_name: str, var: sp.Symbol):
+    """Degrees of the process ``A``, ``B`` and of ``C`` (``Ac`` or ``Am``), checked.
+
+    DegreeError when ``A`` is constant or ``B``/``C`` is the zero polynomial.
+    """
+    dA, dB, dC = _degree(A, var), _degree(B, var), _degree(C, var)
+    if dA < 1:
+        raise DegreeError(f"A: must have degree >= 1 in {var}, got {A}")
+    if dB < 0:
+        raise DegreeError("B: must be a nonzero polynomial")
+    if dC < 0:
+        raise DegreeError(f"{c_name}: must be a nonzero polynomial")
+    return dA, dB, dC
+
+
 def _leading_coeff(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
     return sp.Poly(sp.expand(expr), var).LC()
 
 
 def _is_zero(expr: sp.Expr) -> bool:
+    """Whether ``expr`` is identically zero (cheap exact tests first, ``simplify`` last).
+
+    ``expand`` then ``cancel`` decide every rational function: a numerator that is a nonzero
+    polynomial with rational coefficients in independent symbols is not identically zero.
+    Anything else (radicals, functions, floats, algebraic coefficients) falls back to
+    ``simplify``, as before.
+    """
     expr = sp.expand(expr)
     if expr == 0:
         return True
+    if expr.is_Rational:
+        return False
+    num = sp.fraction(sp.cancel(sp.together(expr)))[0]
+    if num == 0:
+        return True
+    gens = sorted(num.free_symbols, key=sp.default_sort_key)
+    if gens:
+        try:
+            poly = sp.Poly(num, *gens)
+        except sp.PolynomialError:
+            poly = None
+        if poly is not None and (poly.domain.is_ZZ or poly.domain.is_QQ) and not poly.is_zero:
+            return False
     return sp.simplify(expr) == 0
 
 
@@ -170,13 +205,7 @@ def solve_diophantine(A, B, Ac, *, var=q, deg_R=None, deg_S=None) -> tuple[sp.Ex
     A = check_polynomial("A", A, var)
     B = check_polynomial("B", B, var)
     Ac = check_polynomial("Ac", Ac, var)
-    dA, dB, dAc = _degree(A, var), _degree(B, var), _degree(Ac, var)
-    if dA < 1:
-        raise DegreeError(f"A: must have degree >= 1 in {var}, got {A}")
-    if dB < 0:
-        raise DegreeError("B: must be a nonzero polynomial")
-    if dAc < 0:
-        raise DegreeError("Ac: must be a nonzero polynomial")
+    dA, dB, dAc = _checked_degrees(A, B, Ac, "Ac", var)
     user_R, user_S = deg_R is not None, deg_S is not None
     dS = dA - 1 if deg_S is None else check_nonnegative_int("deg_S", deg_S)
     if deg_R is None:
@@ -434,13 +463,7 @@ def minimum_degree_pole_placement(
         Bm = _normal(check_polynomial("Bm", Bm, var), var)
     if continuous is None:
         continuous = var == s
-    dA, dB, dAm = _degree(A, var), _degree(B, var), _degree(Am, var)
-    if dA < 1:
-        raise DegreeError(f"A: must have degree >= 1 in {var}, got {A}")
-    if dB < 0:
-        raise DegreeError("B: must be a nonzero polynomial")
-    if dAm < 0:
-        raise DegreeError("Am: must be a nonzero polynomial")
+    dA, dB, dAm = _checked_degrees(A, B, Am, "Am", var)
     if dB > dA:
         raise CausalityError(
             f"B: deg B = {dB} exceeds deg A = {dA}; the process B/A must be proper"
@@ -581,6 +604,13 @@ def continuous_output_feedback_design(*, b0, zeta, wn, a0) -> OutputFeedbackDesi
         ``r1 = 2 zeta wn + a0``, ``s0 = (2 zeta wn a0 + wn**2)/b0``,
         ``s1 = a0 wn**2 / b0``, ``t0 = wn**2 / b0``, ``t1 = a0 wn**2 / b0`` (Eq. 50),
         where ``t0`` gives the closed loop ``b0 T / (A R1 + b0 S) = wn**2 / Am``.
+
+    Raises
+    ------
+    SpecificationError
+        ``b0`` numeric and zero, or ``zeta``, ``wn``, ``a0`` numeric and not > 0.
+    TypeError
+        A non-numeric, non-SymPy argument (message names it).
     """
     b0 = check_number_or_symbol("b0", b0)
     if b0.is_number and b0 == 0:

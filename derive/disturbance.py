@@ -118,6 +118,20 @@ def disturbance_rejection(*, form="vector", inertia=I_x, gamma_d=None,
     Returns
     -------
     DisturbanceRejection
+        Sign convention: ``u_d = u - d_hat`` (Eq. 59), so ``d_hat`` estimates the disturbance
+        torque that *adds* to the plant input.
+
+    Raises
+    ------
+    DeriveError
+        Unknown ``form``; ``P`` given with ``form="vector"``; ``gamma_d`` of the wrong length
+        or kind; ``P`` not symmetric.
+    SpecificationError
+        A numeric ``inertia`` or gain that is not > 0.
+    ShapeError
+        ``P`` not 2x2.
+    TypeError
+        A non-numeric, non-SymPy argument (message names it).
     """
     if not isinstance(form, str) or form not in _FORMS:
         raise DeriveError(f"form: must be one of {_FORMS}, got {form!r}")
@@ -215,7 +229,7 @@ class LowPassFilter:
 
 
 def input_lowpass(*, cutoff_hz, h) -> LowPassFilter:
-    """First-order low-pass ``wc/(s + wc)`` on the applied input, discretized by ZOH.
+    """First-order low-pass ``wc/(s + wc)`` on the applied input, discretized by ZOH (Section V-E).
 
     Parameters
     ----------
@@ -227,6 +241,13 @@ def input_lowpass(*, cutoff_hz, h) -> LowPassFilter:
     Returns
     -------
     LowPassFilter
+
+    Raises
+    ------
+    SpecificationError
+        A numeric ``cutoff_hz`` or ``h`` that is not > 0.
+    TypeError
+        A non-numeric, non-SymPy argument.
     """
     fc = check_positive("cutoff_hz", cutoff_hz)
     hh = check_positive("h", h)

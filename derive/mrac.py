@@ -126,6 +126,13 @@ def psi_regressor(x1, x2, uc, inertia) -> sp.Matrix:
     -------
     sympy.Matrix
         2x3 matrix ``[[0, 0, 0], [uc/I, -x1/I, -x2/I]]`` so that ``e' = Am e + Psi theta~``.
+
+    Raises
+    ------
+    SpecificationError
+        A numeric ``inertia`` that is not > 0.
+    TypeError
+        A non-numeric, non-SymPy argument.
     """
     x1 = check_number_or_symbol("x1", x1)
     x2 = check_number_or_symbol("x2", x2)

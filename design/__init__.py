@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["parameters", "gains", "errata", "codegen", "cli"]
+__all__ = ["parameters", "gains", "errata", "codegen", "derivations", "cli"]
 
 
 def __getattr__(name: str):

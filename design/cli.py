@@ -23,10 +23,10 @@ import argparse
 import sys
 from typing import Sequence
 
-__all__ = ["main", "main_entry", "build_parser"]
+from design.gains import VARIANTS
+from design.parameters import AXES
 
-VARIANTS = ("proportional", "istr", "mrac_fsf", "mrac_of", "mrac_dr")
-AXES = ("pitch", "roll", "yaw")
+__all__ = ["main", "main_entry", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:

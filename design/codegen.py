@@ -410,7 +410,18 @@ class ModuleSpec:
 
 
 def render_function(spec: FunctionSpec, *, allow_math: bool = False) -> str:
-    """Source of one :class:`FunctionSpec` (see :func:`emit_function`)."""
+    """Source of one :class:`FunctionSpec` (see :func:`emit_function`).
+
+    Parameters
+    ----------
+    spec : FunctionSpec
+    allow_math : bool, optional
+        Allow ``math`` calls in the printed code (only ``generated/specs.py``).
+
+    Returns
+    -------
+    str
+    """
     return emit_function(spec.name, list(spec.args), spec.outputs, doc=spec.doc,
                          returns=spec.returns, derived_from=spec.derived_from,
                          allow_math=allow_math)
@@ -427,7 +438,22 @@ def _header(derived_from, body: str) -> str:
 
 
 def render_module(spec: ModuleSpec) -> str:
-    """Full source of a generated module (header, docstring, ``__all__``, functions)."""
+    """Full source of a generated module (header, docstring, ``__all__``, functions).
+
+    Parameters
+    ----------
+    spec : ModuleSpec
+
+    Returns
+    -------
+    str
+        Header comment (with the sha256 of everything below it), then the module body.
+
+    Raises
+    ------
+    CodegenError
+        Duplicate function names, or a function that cannot be emitted.
+    """
     _check_doc(spec.doc, f"{spec.name}: module doc")
     parts = ['"""' + "\n".join(_wrap(spec.doc, "")) + '\n"""\n']
     if spec.allow_math:
@@ -448,7 +474,17 @@ def render_module(spec: ModuleSpec) -> str:
 
 
 def render_init(module_specs) -> str:
-    """Source of ``generated/__init__.py``: docstring listing the modules, and ``__all__``."""
+    """Source of ``generated/__init__.py``: docstring listing the modules, and ``__all__``.
+
+    Parameters
+    ----------
+    module_specs : sequence of ModuleSpec
+        In the order of ``__all__``.
+
+    Returns
+    -------
+    str
+    """
     lines = ["Control and model laws emitted from the symbolic derivations of hover-adaptive.",
              "",
              "Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.",
@@ -868,10 +904,14 @@ def _mrac_fsf_spec() -> ModuleSpec:
 
     # Eq. 36 inverted for the inertia estimate.
     theta1 = _sym("theta1", real=True)
-    sol = sp.solve(sp.Eq(m.theta_ideal[0], theta1), m.inertia, dict=True)
-    if len(sol) != 1:
+    # theta1 = I bm0 is linear in I: invert it exactly (no ``solve``/``simplify``).
+    try:
+        lin = sp.Poly(m.theta_ideal[0] - theta1, m.inertia)
+    except sp.PolynomialError:
+        lin = None
+    if lin is None or lin.degree() != 1:
         raise CodegenError(f"mrac_fsf.inertia_estimate: no unique inertia from {m.theta_ideal[0]}")
-    i_hat = sol[0][m.inertia]
+    i_hat = -lin.coeff_monomial(1) / lin.coeff_monomial(m.inertia)
 
     from derive.specs import continuous_reference_model
 
@@ -1214,6 +1254,11 @@ def generated_sources() -> dict[str, str]:
     """File name -> source for every file of ``generated/`` (including ``__init__.py``).
 
     Rendered once per process (the derivations do not change while it runs).
+
+    Returns
+    -------
+    dict of str to str
+        ``"__init__.py"`` first, then one ``"<module>.py"`` per :data:`MODULES` entry.
     """
     return dict(_render_all())
 
@@ -1248,6 +1293,11 @@ def write_generated(*, out=None) -> list[Path]:
     Each file is written atomically (temporary file + rename). Extra ``.py`` files in ``out``
     that carry the generated header (modules no longer emitted) are removed.
 
+    Parameters
+    ----------
+    out : str or Path, optional
+        Target directory (created if missing); default the ``generated`` package.
+
     Returns
     -------
     list of Path
@@ -1272,6 +1322,16 @@ def check_generated(*, out=None) -> list[str]:
 
     A file is reported when it is missing, when its bytes differ (stale or hand-edited), or
     when it is an extra ``.py`` file in ``out``. An empty list means up to date.
+
+    Parameters
+    ----------
+    out : str or Path, optional
+        Directory to compare; default the ``generated`` package.
+
+    Returns
+    -------
+    list of str
+        File names, sorted.
     """
     target = _target(out)
     sources = generated_sources()

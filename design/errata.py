@@ -206,6 +206,14 @@ def _roots(coeffs) -> list[complex]:
                   key=lambda z: (z.real, -z.imag))
 
 
+def _printed_matches(printed: dict, keys, result, loc: dict) -> dict[str, bool]:
+    """``{key: printed formula == result.key}`` (SymPy strings parsed with ``loc``; simplify)."""
+    import sympy as sp
+
+    return {k: sp.simplify(sp.sympify(printed[k], locals=loc) - getattr(result, k)) == 0
+            for k in keys}
+
+
 # ============================================================================ the errata
 def _e_po_formula(params):
     import sympy as sp
@@ -467,8 +475,7 @@ def _e_eq26_27(params):
     (a1, a2, b0, b1, am1, am2, bm0, ao), d = _istr_cancel()
     loc = {"a1": a1, "a2": a2, "b0": b0, "b1": b1, "am1": am1, "am2": am2, "bm0": bm0, "q": q}
     v = _P("eq27")
-    checks = {k: sp.simplify(sp.sympify(v[k], locals=loc) - getattr(d, k)) == 0
-              for k in ("R", "S", "T", "Bm_prime")}
+    checks = _printed_matches(v, ("R", "S", "T", "Bm_prime"), d, loc)
     subs = _nominal_istr_subs(params, 0)
     R_nom = sp.expand(d.R.xreplace(subs))
     checks["R_nominal"] = sp.expand(R_nom - sp.sympify(v["R_nominal"], locals=loc)) == 0
@@ -585,7 +592,8 @@ def _e_rls_frozen(params):
     rls = rls_update(n=4)
     theta0 = [_exact(v) for v in p.theta0[0]]
     base = {**dict(zip(rls.theta, theta0)), **dict(zip(rls.phi, phi)), rls.lam: _exact(p.forgetting)}
-    for (i, j), sym in zip([(i, j) for i in range(4) for j in range(i, 4)], rls.P_entries):
+    upper = [(r, c) for r in range(4) for c in range(r, 4)]  # P_entries order (row-major)
+    for (i, j), sym in zip(upper, rls.P_entries):
         base[sym] = _exact(p.p0) if i == j else sp.Integer(0)
     true_subs = {**base, rls.y: ys[2]}
     eps = _num(rls.epsilon, true_subs)
@@ -617,7 +625,7 @@ def _e_eq62(params):
     beta = sp.MatrixSymbol("beta", 4, 1)
     theta = sp.MatrixSymbol("theta", 4, 1)
     try:
-        (beta.T * theta.T).shape
+        _ = beta.T * theta.T  # as printed: raises ShapeError (1x4 times 1x4)
         printed_ok = True
     except sp.matrices.exceptions.ShapeError:
         printed_ok = False
@@ -747,13 +755,12 @@ def _e_eq42(params):
 
 
 def _e_eq50(params):
-    import sympy as sp
     from design.gains import _mrac_of_symbolic
 
     (Z, W, B0, A0), d = _mrac_of_symbolic()
     loc = {"zeta": Z, "wn": W, "b0": B0, "a0": A0}
     v = _P("eq50")
-    checks = {k: sp.simplify(sp.sympify(v[k], locals=loc) - getattr(d, k)) == 0 for k in v}
+    checks = _printed_matches(v, v, d, loc)
     ok = all(checks.values())
     return dict(
         notes_item=None, where=_where("eq50"),
@@ -821,7 +828,7 @@ def _e_gamma_d(params):
     Pn = m.P.xreplace(model)
     Am = ref.Am.xreplace(zw)
     worst, directions, laws = [], [], []
-    for i, name in enumerate(AXES):
+    for i in range(len(AXES)):
         dist = disturbance_rejection(form="vector", inertia=_exact(params.plant.inertia[i]),
                                      gamma_d=[_exact(g) for g in p.gamma_d[i]])
         laws.append(str(dist.d_hat_dot))

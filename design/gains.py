@@ -88,9 +88,42 @@ class _Entry:
         }
 
 
+class _AxisPlant:
+    """Shared behaviour of the continuous-time entries: the axis plant ``1/(I s^2)``.
+
+    ``_PLANT_INERTIA`` names the field holding the default inertia of :meth:`plant_ss` and
+    :meth:`plant_tf` (the scenario plant's for ``ProportionalGains``, the true/nominal one for
+    the MRAC entries).
+    """
+
+    _PLANT_INERTIA = "inertia"
+
+    def _plant_matrices(self, inertia: float | None):
+        inertia = getattr(self, self._PLANT_INERTIA) if inertia is None else inertia
+        return _axis_plant_matrices(self.axis, inertia)  # type: ignore[attr-defined]
+
+    def plant_ss(self, *, inertia: float | None = None):
+        """Continuous plant ``x' = A x + B u``, ``y = C x`` (Eq. 13/15/17, 31), ``control.ss``.
+
+        ``x = [angle, rate]``, ``u`` the axis torque. ``inertia`` defaults to the entry's plant
+        inertia (``plant_inertia`` for :class:`ProportionalGains`, ``inertia`` otherwise).
+        """
+        import control
+
+        A, B, C = self._plant_matrices(inertia)
+        return control.ss(A, B, C, [[0.0]])
+
+    def plant_tf(self, *, inertia: float | None = None):
+        """``G(s) = b0 / s^2 = 1/(I s^2)`` (Eq. 44-45) as ``control.TransferFunction``.
+
+        ``inertia`` has the default of :meth:`plant_ss`.
+        """
+        return _ss2tf(self.plant_ss(inertia=inertia))
+
+
 # ============================================================================ entries
 @dataclass(frozen=True)
-class ProportionalGains(_Entry):
+class ProportionalGains(_Entry, _AxisPlant):
     """Proportional (state-feedback) controller of one axis (Section IV-A, Eq. 11-19).
 
     ``u = N u_c - K x`` with ``x = [angle, rate]``. ``K`` places the poles of the *design*
@@ -115,19 +148,7 @@ class ProportionalGains(_Entry):
     C: tuple = _f("vector", hidden=True)
     inputs: dict = _f("mapping", hidden=True)
 
-    def plant_ss(self, *, inertia: float | None = None):
-        """Continuous plant ``x' = A x + B u``, ``y = C x`` (Eq. 13/15/17) as ``control.StateSpace``.
-
-        ``inertia`` defaults to the scenario plant's ``plant_inertia``.
-        """
-        import control
-
-        A, B, C = _axis_plant_matrices(self.axis, self.plant_inertia if inertia is None else inertia)
-        return control.ss(A, B, C, [[0.0]])
-
-    def plant_tf(self, *, inertia: float | None = None):
-        """``1/(I s^2)`` (Eq. 44) as ``control.TransferFunction`` (default ``plant_inertia``)."""
-        return _ss2tf(self.plant_ss(inertia=inertia))
+    _PLANT_INERTIA = "plant_inertia"
 
     def reference_tf(self):
         """The specified closed loop ``wn^2 / (s^2 + 2 zeta wn s + wn^2)`` (Eq. 11-12)."""
@@ -141,13 +162,7 @@ class ProportionalGains(_Entry):
         Default: the scenario plant (``plant_inertia``, Section V-A); pass
         ``inertia=self.inertia`` for the design loop, whose poles are ``poles``.
         """
-        import control
-        import numpy as np
-
-        A, B, C = _axis_plant_matrices(self.axis, self.plant_inertia if inertia is None else inertia)
-        A, B, C = np.array(A), np.array(B), np.array(C)
-        K = np.array([self.K])
-        return _ss2tf(control.ss(A - B @ K, B * self.N, C, [[0.0]]))
+        return _state_feedback_tf(*self._plant_matrices(inertia), K=self.K, N=self.N)
 
 
 @dataclass(frozen=True)
@@ -218,25 +233,15 @@ class ISTRGains(_Entry):
     def closed_loop_tf(self):
         """``u_c -> y``: ``B T / (A R + B S)`` without cancelling (its poles include ``B+``'s
         roots: ``q = -1`` for the cancelling design)."""
-        import control
-        import numpy as np
-
-        num = np.polymul(self.B, self.T)
-        den = np.polyadd(np.polymul(self.A, self.R), np.polymul(self.B, self.S))
-        return control.tf(list(num), list(den), self.h)
+        return _rst_loop_tf(self.B, self.T, A=self.A, B=self.B, R=self.R, S=self.S, dt=self.h)
 
     def control_tf(self):
         """``u_c -> u``: ``A T / (A R + B S)`` (shows the controller pole of ``R``)."""
-        import control
-        import numpy as np
-
-        num = np.polymul(self.A, self.T)
-        den = np.polyadd(np.polymul(self.A, self.R), np.polymul(self.B, self.S))
-        return control.tf(list(num), list(den), self.h)
+        return _rst_loop_tf(self.A, self.T, A=self.A, B=self.B, R=self.R, S=self.S, dt=self.h)
 
 
 @dataclass(frozen=True)
-class MRACFullStateGains(_Entry):
+class MRACFullStateGains(_Entry, _AxisPlant):
     """Full-state MRAC of one axis (Section IV-C, Table II; Eq. 32, 36, 41, 43).
 
     Reference model ``xm' = Am xm + Bm u_c`` from ``po_pct``, ``ts_s``; ``P`` solves
@@ -268,17 +273,6 @@ class MRACFullStateGains(_Entry):
     C: tuple = _f("vector", hidden=True)
     inputs: dict = _f("mapping", hidden=True)
 
-    def plant_ss(self, *, inertia: float | None = None):
-        """Plant of Eq. 31 (default: the true inertia)."""
-        import control
-
-        A, B, C = _axis_plant_matrices(self.axis, self.inertia if inertia is None else inertia)
-        return control.ss(A, B, C, [[0.0]])
-
-    def plant_tf(self, *, inertia: float | None = None):
-        """``1/(I s^2)`` (default: the true inertia)."""
-        return _ss2tf(self.plant_ss(inertia=inertia))
-
     def reference_tf(self):
         """``bm0 / (s^2 + am1 s + am2)`` from the state-space model of Eq. 32."""
         import control
@@ -291,16 +285,14 @@ class MRACFullStateGains(_Entry):
         ``theta`` defaults to ``theta_ideal`` (then it equals :meth:`reference_tf`); pass
         ``self.theta0`` for the loop at the start of adaptation.
         """
-        import control
         import numpy as np
 
         th = np.asarray(self.theta_ideal if theta is None else theta, dtype=float)
-        A, B, C = np.array(self.A), np.array(self.B)[:, None], np.array(self.C)[None, :]
-        return _ss2tf(control.ss(A - B @ th[None, 1:], B * th[0], C, [[0.0]]))
+        return _state_feedback_tf(self.A, self.B, self.C, K=th[1:], N=th[0])
 
 
 @dataclass(frozen=True)
-class MRACOutputGains(_Entry):
+class MRACOutputGains(_Entry, _AxisPlant):
     """Output-feedback MRAC of one axis (Section IV-D, Table III; Eq. 44-57).
 
     Ideal RST controller (Eq. 48-50) at the nominal inertia (``b0 = 1/I``):
@@ -342,17 +334,6 @@ class MRACOutputGains(_Entry):
     P: tuple = _f("poly", var="s")
     inputs: dict = _f("mapping", hidden=True)
 
-    def plant_ss(self, *, inertia: float | None = None):
-        """Plant of the axis (default: the nominal inertia)."""
-        import control
-
-        A, B, C = _axis_plant_matrices(self.axis, self.inertia if inertia is None else inertia)
-        return control.ss(A, B, C, [[0.0]])
-
-    def plant_tf(self, *, inertia: float | None = None):
-        """``G(s) = b0 / s^2`` (Eq. 44-45; default: the nominal inertia)."""
-        return _ss2tf(self.plant_ss(inertia=inertia))
-
     def reference_tf(self):
         """``Gm(s) = Bm / Am = wn^2 / (s^2 + 2 zeta wn s + wn^2)`` (Eq. 46)."""
         import control
@@ -362,13 +343,8 @@ class MRACOutputGains(_Entry):
     def closed_loop_tf(self, *, inertia: float | None = None):
         """``u_c -> y``: ``b T / (A R + b S)`` for a plant ``b / s^2``, ``b = 1/inertia``
         (default nominal: then the poles are the roots of ``A0 Am`` and ``A0`` cancels)."""
-        import control
-        import numpy as np
-
         b = self.b0 if inertia is None else 1.0 / inertia
-        num = b * np.asarray(self.T)
-        den = np.polyadd(np.polymul(self.A, self.R), b * np.asarray(self.S))
-        return control.tf(list(num), list(den))
+        return _rst_loop_tf((b,), self.T, A=self.A, B=(b,), R=self.R, S=self.S)
 
 
 @dataclass(frozen=True)
@@ -464,6 +440,35 @@ def _ss2tf(sys):
     return control.tf(list(num) if num.size else [0.0], list(den), sys.dt)
 
 
+def _state_feedback_tf(A, B, C, *, K, N):
+    """``u_c -> y`` of ``x' = A x + B u``, ``y = C x`` with ``u = N u_c - K x`` (Eq. 19, 33-35).
+
+    ``A`` nested rows, ``B`` a column (nested or flat), ``C`` and ``K`` rows (nested or flat).
+    """
+    import control
+    import numpy as np
+
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float).reshape(-1, 1)
+    C = np.asarray(C, dtype=float).reshape(1, -1)
+    K = np.asarray(K, dtype=float).reshape(1, -1)
+    return _ss2tf(control.ss(A - B @ K, B * N, C, [[0.0]]))
+
+
+def _rst_loop_tf(num_factor, T, *, A, B, R, S, dt=None):
+    """``num_factor T / (A R + B S)`` of the loop ``A y = B u``, ``R u = T u_c - S y`` (Eq. 24, 47).
+
+    ``num_factor = B`` gives ``u_c -> y``, ``A`` gives ``u_c -> u``; polynomials are descending
+    coefficient sequences; ``dt`` the sampling period (None: continuous time).
+    """
+    import control
+    import numpy as np
+
+    num = np.polymul(num_factor, T)
+    den = np.polyadd(np.polymul(A, R), np.polymul(B, S))
+    return control.tf(list(num), list(den), *(() if dt is None else (dt,)))
+
+
 def _exact(value):
     """A parameter value as an exact SymPy number (a decimal float becomes its rational)."""
     import sympy as sp
@@ -477,13 +482,18 @@ def _exact(value):
     return sp.sympify(value)
 
 
+def _exact_subs(subs: dict) -> dict:
+    """``subs`` with its Python numbers made exact (:func:`_exact`); SymPy values kept."""
+    return {k: _exact(v) if isinstance(v, (int, float)) else v for k, v in subs.items()}
+
+
 def _num(expr, subs=None) -> float:
     """Substitute ``subs`` (symbol -> number) into a derive result and evaluate to a float."""
     import sympy as sp
 
     e = sp.sympify(expr)
     if subs:
-        e = e.xreplace({k: _exact(v) if isinstance(v, (int, float)) else v for k, v in subs.items()})
+        e = e.xreplace(_exact_subs(subs))
     if e.is_Rational:  # exact rational: no evalf needed
         r = float(e)
         return 0.0 if r == 0 else r
@@ -522,8 +532,7 @@ def _coeffs(expr, var, subs=None, *, length: int | None = None) -> tuple:
         cs = [_num(c, subs) for c in _symbolic_coeffs(e, var)]
     except sp.PolynomialError:  # polynomial only after substitution: substitute first
         if subs:
-            e = e.xreplace({k: _exact(v) if isinstance(v, (int, float)) else v
-                            for k, v in subs.items()})
+            e = e.xreplace(_exact_subs(subs))
         cs = [_num(c) for c in sp.Poly(sp.expand(e), var).all_coeffs()]
     while len(cs) > 1 and cs[0] == 0.0:
         cs = cs[1:]
@@ -540,6 +549,11 @@ def _matrix(mat, subs=None) -> tuple:
 
 def _column(mat, subs=None) -> tuple:
     return tuple(_num(v, subs) for v in mat)
+
+
+def _plant_fields(A, B, C) -> dict:
+    """``A`` (rows), ``B`` and ``C`` (flat) of :func:`_axis_plant_matrices` as entry fields."""
+    return {"A": tuple(map(tuple, A)), "B": tuple(r[0] for r in B), "C": tuple(C[0])}
 
 
 def _pole_pairs(values) -> tuple:
@@ -707,10 +721,16 @@ def _mrac_dr_symbolic(form: str):
 
 
 # ============================================================================ per-variant design
-def _inputs(section: str, params: ParameterSet, index: int, *, per_axis=(), shared=()) -> dict:
-    """The parameter-set values an entry came from, keyed by their TOML key path."""
+def _inputs(section: str, params: ParameterSet, index: int, *, per_axis=(), shared=(),
+            plant_inertia: bool = False) -> dict:
+    """The parameter-set values an entry came from, keyed by their TOML key path.
+
+    ``plant_inertia`` puts ``plant.inertia[index]`` first (the entry uses the true inertia).
+    """
     sec = getattr(params, section)
     out = {}
+    if plant_inertia:
+        out[f"plant.inertia[{index}]"] = params.plant.inertia[index]
     for key in per_axis:
         out[f"{section}.{key}[{index}]"] = _jsonable(getattr(sec, key)[index])
     for key in shared:
@@ -740,7 +760,7 @@ def _proportional(params: ParameterSet) -> dict:
             plant_inertia=p.plant_inertia[i], zeta=_num(zeta_e), wn=_num(wn_e),
             poles=tuple((_num(sp.re(pl)), _num(sp.im(pl))) for pl in poles_e),
             K=K, N=N, plant_poles=_numeric_roots(closed.charpoly(x).all_coeffs()),
-            A=tuple(map(tuple, A)), B=tuple(r[0] for r in B), C=tuple(C[0]),
+            **_plant_fields(A, B, C),
             inputs=_inputs("proportional", params, i, per_axis=("design_inertia", "plant_inertia"),
                            shared=("po_pct", "ts_s")),
         )
@@ -816,12 +836,9 @@ def _istr(params: ParameterSet) -> dict:
             formulas=formulas,
             Phi=_matrix(disc.Phi, plant_subs), Gamma=_column(disc.Gamma, plant_subs),
             C=tuple(_num(c) for c in ax.C),
-            inputs={
-                f"plant.inertia[{i}]": params.plant.inertia[i],
-                **_inputs("istr", params, i, per_axis=("theta0",),
-                          shared=("h_s", "omega", "zeta", "design", "observer_pole",
-                                  "forgetting", "p0")),
-            },
+            inputs=_inputs("istr", params, i, per_axis=("theta0",),
+                           shared=("h_s", "omega", "zeta", "design", "observer_pole",
+                                   "forgetting", "p0"), plant_inertia=True),
         )
     return out
 
@@ -832,7 +849,6 @@ def _mrac_fsf(params: ParameterSet) -> dict:
     zeta_e, wn_e, _ = _spec(p.po_pct, p.ts_s)
     zw = {Z: zeta_e, W: wn_e}
     model = {m.bm0: ref.bm0.xreplace(zw), m.am1: ref.am1.xreplace(zw), m.am2: ref.am2.xreplace(zw)}
-    Psubs = model
     out = {}
     for i, name in enumerate(AXES):
         A, B, C = _axis_plant_matrices(name, params.plant.inertia[i])
@@ -841,17 +857,14 @@ def _mrac_fsf(params: ParameterSet) -> dict:
             axis=name, po_pct=p.po_pct, ts_s=p.ts_s, zeta=_num(zeta_e), wn=_num(wn_e),
             bm0=_num(ref.bm0, zw), am1=_num(ref.am1, zw), am2=_num(ref.am2, zw),
             Am=_matrix(ref.Am, zw), Bm=_column(ref.Bm, zw), Q=tuple(map(tuple, p.q)),
-            P=_matrix(m.P, Psubs), gamma=g,
+            P=_matrix(m.P, model), gamma=g,
             Gamma=tuple(tuple(g if r == c else 0.0 for c in range(3)) for r in range(3)),
             psi=p.psi, inertia=params.plant.inertia[i], initial_inertia=p.initial_inertia[i],
             theta0=_column(m.theta_ideal, {**model, I: _exact(p.initial_inertia[i])}),
             theta_ideal=_column(m.theta_ideal, {**model, I: _exact(params.plant.inertia[i])}),
-            A=tuple(map(tuple, A)), B=tuple(r[0] for r in B), C=tuple(C[0]),
-            inputs={
-                f"plant.inertia[{i}]": params.plant.inertia[i],
-                **_inputs("mrac_fsf", params, i, per_axis=("initial_inertia", "gamma"),
-                          shared=("po_pct", "ts_s", "q", "psi")),
-            },
+            **_plant_fields(A, B, C),
+            inputs=_inputs("mrac_fsf", params, i, per_axis=("initial_inertia", "gamma"),
+                           shared=("po_pct", "ts_s", "q", "psi"), plant_inertia=True),
         )
     return out
 
@@ -887,11 +900,8 @@ def _mrac_of(params: ParameterSet) -> dict:
             Am=Am, Bm=(Am[-1],), A0=_coeffs(d.A0, s, nom), R=_coeffs(d.R, s, nom),
             S=_coeffs(d.S, s, nom, length=2), T=_coeffs(d.T, s, nom, length=2),
             P=_coeffs(d.A0 * d.Am, s, nom),  # filter polynomial P = A0 Am (Eq. 51)
-            inputs={
-                f"plant.inertia[{i}]": params.plant.inertia[i],
-                **_inputs("mrac_of", params, i, per_axis=("initial_inertia", "a0", "gamma1", "gamma2"),
-                          shared=("po_pct", "ts_s", "wiring")),
-            },
+            inputs=_inputs("mrac_of", params, i, per_axis=("initial_inertia", "a0", "gamma1", "gamma2"),
+                           shared=("po_pct", "ts_s", "wiring"), plant_inertia=True),
         )
     return out
 
@@ -973,16 +983,30 @@ def _design_all(params: ParameterSet) -> DesignTables:
 # ============================================================================ rendering
 def _g(x) -> str:
     """A number with 5 significant digits (integers without a decimal point)."""
-    if isinstance(x, bool):
-        return str(x)
-    if isinstance(x, int):
+    if isinstance(x, int):  # includes bool
         return str(x)
     s = f"{float(x):.5g}"
     return "0" if s in ("-0", "0") else s
 
 
 def format_polynomial(coeffs, var: str = "q", *, latex: bool = False) -> str:
-    """Descending coefficients as a readable polynomial, e.g. ``(1, 1) -> "q + 1"``."""
+    """Descending coefficients as a readable polynomial, e.g. ``(1, 1) -> "q + 1"``.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        Coefficients in *descending* powers of ``var`` (the entries' convention).
+    var : str, optional
+        Name of the variable (``"q"`` for the STR, ``"s"`` for the MRAC).
+    latex : bool, optional
+        Powers as ``q^{2}`` instead of ``q^2``.
+
+    Returns
+    -------
+    str
+        Zero terms omitted, 5 significant digits, unit coefficients dropped; ``"0"`` for the
+        zero polynomial.
+    """
     cs = [float(c) for c in coeffs]
     n = len(cs) - 1
     terms = []
@@ -1006,14 +1030,17 @@ def format_polynomial(coeffs, var: str = "q", *, latex: bool = False) -> str:
     return out
 
 
+def _pole_texts(poles) -> list[str]:
+    """``(real, imag)`` pairs as ``"re"`` or ``"re +/- |im|j"`` strings."""
+    return [_g(re_) if im_ == 0 else f"{_g(re_)} {'+' if im_ > 0 else '-'} {_g(abs(im_))}j"
+            for re_, im_ in poles]
+
+
 def _text_value(value, kind: str, var: str | None) -> str:
     if kind == "poly":
         return format_polynomial(value, var or "q")
     if kind == "poles":
-        parts = []
-        for re_, im_ in value:
-            parts.append(_g(re_) if im_ == 0 else f"{_g(re_)} {'+' if im_ > 0 else '-'} {_g(abs(im_))}j")
-        return ", ".join(parts)
+        return ", ".join(_pole_texts(value))
     if kind == "vector":
         return "[" + ", ".join(_g(v) for v in value) + "]"
     if kind == "matrix":
@@ -1052,10 +1079,7 @@ def _latex_value(value, kind: str, var: str | None) -> str:
     if kind == "poly":
         return "$" + format_polynomial(value, var or "q", latex=True) + "$"
     if kind == "poles":
-        parts = []
-        for re_, im_ in value:
-            parts.append(_g(re_) if im_ == 0 else f"{_g(re_)} {'+' if im_ > 0 else '-'} {_g(abs(im_))}j")
-        return "$" + ",\\ ".join(parts) + "$"
+        return "$" + ",\\ ".join(_pole_texts(value)) + "$"
     if kind == "vector":
         return r"$\begin{bmatrix} " + " & ".join(_g(v) for v in value) + r" \end{bmatrix}$"
     if kind == "matrix":
@@ -1073,6 +1097,11 @@ _TITLES = {
     "mrac_of": "MRAC, output feedback (Section IV-D, Table III, Eq. 44-57)",
     "mrac_dr": "MRAC with disturbance rejection (Section IV-E, Table IV, Eq. 58-59)",
 }
+
+
+def _check_tables(tables) -> None:
+    if not isinstance(tables, DesignTables):
+        raise TypeError(f"tables: expected DesignTables, got {type(tables).__name__}")
 
 
 def _visible_fields(cls):
@@ -1104,8 +1133,7 @@ def render_gains(tables: DesignTables, *, variant: str | None = None, axis: str 
     ValueError
         Unknown ``variant``, ``axis`` or ``fmt`` (the message names the argument).
     """
-    if not isinstance(tables, DesignTables):
-        raise TypeError(f"tables: expected DesignTables, got {type(tables).__name__}")
+    _check_tables(tables)
     if fmt not in ("table", "json", "latex"):
         raise ValueError(f"fmt: must be one of 'table', 'json', 'latex', got {fmt!r}")
     variants, axes = _selection(variant, axis)
@@ -1161,8 +1189,7 @@ def render_polynomials(tables: DesignTables, *, variant: str | None = None,
     str
         Lines such as ``R(q) = q + 1``; for the STR also the formulas of the estimates.
     """
-    if not isinstance(tables, DesignTables):
-        raise TypeError(f"tables: expected DesignTables, got {type(tables).__name__}")
+    _check_tables(tables)
     if variant is not None and variant not in ("istr", "mrac_of"):
         raise ValueError(f"variant: must be 'istr' or 'mrac_of', got {variant!r}")
     _, axes = _selection(None, axis)

@@ -181,7 +181,7 @@ def _to_plain(obj):
 
 # --------------------------------------------------------------------------- validators
 # A validator takes (path, value, problems) and returns the converted value (or None on error).
-Validator = Callable[[str, Any, list], Any]
+_Validator = Callable[[str, Any, list], Any]
 
 
 def _fmt(value) -> str:
@@ -190,7 +190,7 @@ def _fmt(value) -> str:
     return repr(value)
 
 
-def _real(*, gt=None, ge=None, lt=None, le=None, open_interval=None) -> Validator:
+def _real(*, gt=None, ge=None, lt=None, le=None, open_interval=None) -> _Validator:
     def check(path, value, problems):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             problems.append(f"{path}: expected a number, got {type(value).__name__} {value!r}")
@@ -221,7 +221,7 @@ def _real(*, gt=None, ge=None, lt=None, le=None, open_interval=None) -> Validato
     return check
 
 
-def _integer(*, ge=None) -> Validator:
+def _integer(*, ge=None) -> _Validator:
     def check(path, value, problems):
         if isinstance(value, bool) or not isinstance(value, int):
             problems.append(f"{path}: expected an integer, got {type(value).__name__} {value!r}")
@@ -241,7 +241,7 @@ def _boolean(path, value, problems):
     return value
 
 
-def _choice(*options: str) -> Validator:
+def _choice(*options: str) -> _Validator:
     def check(path, value, problems):
         if value not in options:
             opts = ", ".join(repr(o) for o in options)
@@ -252,7 +252,7 @@ def _choice(*options: str) -> Validator:
     return check
 
 
-def _vector(n: int, item: Validator) -> Validator:
+def _vector(n: int, item: _Validator) -> _Validator:
     def check(path, value, problems):
         if not isinstance(value, list):
             problems.append(f"{path}: expected a list of {n} values, got {type(value).__name__}")
@@ -436,8 +436,14 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     overlay : bool, optional
         If True (default) keys missing from ``data`` keep the shipped paper values.
 
+    Returns
+    -------
+    ParameterSet
+
     Raises
     ------
+    TypeError
+        ``data`` is not a dict.
     ConfigError
         Listing every problem (unknown keys, wrong types or shapes, values out of range).
     """
@@ -474,6 +480,16 @@ def parse_overrides(items) -> dict:
 
     Each item is ``KEY.PATH=VALUE``; VALUE is read as a TOML value (numbers, booleans, arrays,
     quoted strings) and taken as a bare string when it is not one (``nocancel``).
+
+    Parameters
+    ----------
+    items : iterable of str or None
+        The ``--set`` items, in order (a later item overrides an earlier one).
+
+    Returns
+    -------
+    dict
+        Nested ``{section: {key: value}}``, for :func:`parameters_from_dict` (not validated).
 
     Raises
     ------

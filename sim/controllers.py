@@ -111,6 +111,7 @@ class AxisLaw:
 
     @property
     def nz(self) -> int:
+        """Number of states of this axis law."""
         return len(self.state_names)
 
 
@@ -125,14 +126,17 @@ class ControlLaw:
 
     @property
     def nz(self) -> int:
+        """Number of states of the three axis laws together."""
         return sum(a.nz for a in self.axes)
 
     @property
     def z0(self) -> np.ndarray:
+        """Initial state: the axes' ``z0`` concatenated (pitch, roll, yaw)."""
         return np.array([v for a in self.axes for v in a.z0], dtype=float)
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """State names ``'<axis>.<name>'``, in the order of :attr:`z0`."""
         return tuple(f"{a.axis}.{n}" for a in self.axes for n in a.state_names)
 
 

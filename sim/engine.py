@@ -250,14 +250,17 @@ class Plant:
 
     @property
     def nx(self) -> int:
+        """Number of plant states."""
         return len(self.state_names)
 
     @property
     def nu(self) -> int:
+        """Number of plant inputs."""
         return len(self.input_names)
 
     @property
     def nd(self) -> int:
+        """Number of disturbance inputs."""
         return len(self.disturbance_names)
 
 
@@ -331,22 +334,27 @@ class Controller:
 
     @property
     def nz(self) -> int:
+        """Number of controller states."""
         return len(self.state_names)
 
     @property
     def nm(self) -> int:
+        """Size of the measurement input ``meas`` of ``step``."""
         return self.step.numel_in(1)
 
     @property
     def nr(self) -> int:
+        """Size of the reference input ``ref`` of ``step``."""
         return self.step.numel_in(2)
 
     @property
     def nu(self) -> int:
+        """Size of the control output ``u`` of ``step``."""
         return self.step.numel_out(1)
 
     @property
     def nl(self) -> int:
+        """Number of log entries."""
         return len(self.log_names)
 
 
@@ -446,15 +454,18 @@ class ClosedLoop:
 
     @property
     def n_noise(self) -> int:
+        """Size ``nv`` of the measurement noise (``nx`` for the default ``meas = x + noise``)."""
         m = self.controller.measure
         return self.plant.nx if m is None else m.numel_in(1)
 
     @property
     def n_w(self) -> int:
+        """Number of rows of the period input ``w`` (``nr + nd + nv``)."""
         return len(self.input_row_names)
 
     @property
     def n_out(self) -> int:
+        """Number of rows of the period output ``y`` (``nx + nu + nl``)."""
         return len(self.output_names)
 
     def chunk_function(self, n_periods: int) -> ca.Function:

@@ -149,6 +149,7 @@ class PaperResult:
 
     @property
     def diverged(self) -> dict[str, str]:
+        """Scenario name -> divergence message, for the runs that diverged."""
         return {o.name: o.diverged for o in self.outcomes if o.diverged}
 
 

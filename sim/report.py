@@ -102,6 +102,7 @@ class Supplementary:
     purpose: str = ""
 
     def describe(self) -> str:
+        """One line: the base scenario with its overrides (and its plant, when set)."""
         parts = [f"{s}.{k} = {v!r}" for s, kv in self.overrides.items() for k, v in kv.items()]
         if self.plant:
             parts.append(f"{self.plant} plant")
@@ -174,6 +175,7 @@ class Assessment:
     reason: str
 
     def to_dict(self) -> dict:
+        """JSON-able dict: claim fields, measured values (non-finite -> None), verdict, reason."""
         c = self.claim
         return {"id": c.id, "section": c.section, "scenario": c.scenario, "figure": c.figure,
                 "paper": c.paper, "criterion": c.criterion, "unit": c.unit,
