@@ -55,10 +55,6 @@ def _sym(name: str) -> sp.Symbol:
     return sp.Symbol(name)
 
 
-def _mat(*rows) -> sp.Matrix:
-    return sp.Matrix(rows)
-
-
 @lru_cache(maxsize=1)
 def derivations() -> tuple[LabelledResult, ...]:
     """All labelled results, in equation order (cached: derived once per process).

@@ -367,38 +367,31 @@ class MRACFullState:
         return sp.cancel(self.Vdot_closed + self._half_eQe)
 
 
+def _spd_matrix(name: str, value, n: int, *, scalar_ok: bool = False) -> sp.Matrix:
+    """``value`` as a symmetric n x n matrix, positive definite when numeric (names ``name``)."""
+    if scalar_ok and isinstance(value, (int, float, sp.Expr)) and not isinstance(value, sp.MatrixBase):
+        return check_positive(name, value, error=DeriveError) * sp.eye(n)
+    M = check_matrix(name, value, square=True)
+    if M.shape != (n, n):
+        extra = " (or a positive scalar)" if scalar_ok else ""
+        raise ShapeError(f"{name}: must be a {n}x{n} matrix{extra}, got shape {M.shape}")
+    _check_symmetric(name, M)
+    _check_positive_definite_if_numeric(name, M)
+    return M
+
+
 def _gamma_matrix(Gamma) -> sp.Matrix:
     if Gamma is None:
         return sp.diag(*sp.symbols("gamma_1:4", positive=True))
-    if isinstance(Gamma, (int, float, sp.Expr)) and not isinstance(Gamma, sp.MatrixBase):
-        g = check_positive("Gamma", Gamma, error=DeriveError)
-        return g * sp.eye(3)
-    G = check_matrix("Gamma", Gamma, square=True)
-    if G.shape != (3, 3):
-        raise ShapeError(f"Gamma: must be a 3x3 matrix (or a positive scalar), got shape {G.shape}")
-    _check_symmetric("Gamma", G)
-    _check_positive_definite_if_numeric("Gamma", G)
-    return G
+    return _spd_matrix("Gamma", Gamma, 3, scalar_ok=True)
 
 
 def _q_matrix(Q) -> sp.Matrix:
-    if Q is None:
-        return sp.eye(2)
-    Qm = check_matrix("Q", Q, square=True)
-    if Qm.shape != (2, 2):
-        raise ShapeError(f"Q: must be a 2x2 matrix, got shape {Qm.shape}")
-    _check_symmetric("Q", Qm)
-    _check_positive_definite_if_numeric("Q", Qm)
-    return Qm
+    return sp.eye(2) if Q is None else _spd_matrix("Q", Q, 2)
 
 
 def _p_matrix(P) -> sp.Matrix:
-    Pm = check_matrix("P", P, square=True)
-    if Pm.shape != (2, 2):
-        raise ShapeError(f"P: must be a 2x2 matrix, got shape {Pm.shape}")
-    _check_symmetric("P", Pm)
-    _check_positive_definite_if_numeric("P", Pm)
-    return Pm
+    return _spd_matrix("P", P, 2)
 
 
 def mrac_full_state(*, inertia=I_x, bm0=None, am1=None, am2=None, Q=None,

@@ -25,7 +25,8 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-__all__ = ["SCENARIO_IDS", "build_parser", "main", "main_entry"]
+__all__ = ["SCENARIO_IDS", "PLANTS", "EXIT_USAGE", "EXIT_DIVERGED", "build_parser", "main",
+           "main_entry"]
 
 #: The ids of :data:`sim.scenarios.SCENARIOS` (listed here so that ``--help`` stays fast; a
 #: test checks they agree).

@@ -120,6 +120,8 @@ __all__ = [
     "SETTLING_BAND",
     "reference_edges",
     "scenario_metrics",
+    "INPUT_REVERSAL_FRACTION",
+    "INPUT_JUMP_WINDOW_S",
 ]
 
 AXES = ("pitch", "roll", "yaw")

@@ -42,6 +42,7 @@ __all__ = [
     "NPZ_RATE_HZ",
     "metrics_to_json",
     "variant_parameters",
+    "MAX_PLOT_POINTS",
 ]
 
 AXES = ("pitch", "roll", "yaw")

@@ -47,6 +47,16 @@ __all__ = [
     "assess_all",
     "render_report",
     "format_value",
+    "GOOD_TRACKING",
+    "FAIR_TRACKING",
+    "ZERO_ERROR",
+    "CONVERGED",
+    "UNCHANGED",
+    "VISIBLE_PO",
+    "FROZEN",
+    "RINGING",
+    "CLOSE",
+    "ROUGH",
 ]
 
 REPRODUCED = "reproduced"
@@ -120,8 +130,8 @@ SUPPLEMENTARY_SCENARIOS: dict[str, Supplementary] = {
                 "paper does not say which plant Section V-A used)"),
 }
 
-Metrics = Mapping[str, Mapping[str, Mapping[str, float]]]
-Values = dict[str, float]
+_Metrics = Mapping[str, Mapping[str, Mapping[str, float]]]
+_Values = dict[str, float]
 
 
 @dataclass(frozen=True)
@@ -159,8 +169,8 @@ class Claim:
     figure: str
     paper: str
     criterion: str
-    measure: Callable[[Metrics], Values]
-    rule: Callable[[Values], str]
+    measure: Callable[[_Metrics], _Values]
+    rule: Callable[[_Values], str]
     reason: str
     unit: str = ""
 
@@ -170,7 +180,7 @@ class Assessment:
     """A judged claim: measured values, verdict and (when not reproduced) the reason."""
 
     claim: Claim
-    measured: Values
+    measured: _Values
     verdict: str
     reason: str
 
@@ -191,7 +201,7 @@ def _json_float(v):
 # measurement helpers
 # --------------------------------------------------------------------------------------------
 
-def _g(metrics: Metrics, scenario: str, axis: str, key: str) -> float:
+def _g(metrics: _Metrics, scenario: str, axis: str, key: str) -> float:
     try:
         v = metrics[scenario][axis][key]
     except (KeyError, TypeError):
@@ -203,7 +213,7 @@ def _per_axis(scenario: str, key: str, axes=("pitch", "roll", "yaw")):
     return lambda m: {a: _g(m, scenario, a, key) for a in axes}
 
 
-def _step(m: Metrics, scenario: str) -> float:
+def _step(m: _Metrics, scenario: str) -> float:
     """Reference step A (deg) of a scenario (pitch axis; all axes share the reference)."""
     return _g(m, scenario, "pitch", "reference_step_deg")
 
@@ -715,7 +725,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("V-D.6a", "V-D", "mrac_of_authors", "Fig. 23",
           "no change in the parameter estimates of the moments of inertia, and no convergence "
           "to their true values [checked with the authors' wiring]",
-          f"as V-D.6, on the supplementary run with mrac_of.wiring = 'authors' (NOTES item 9)",
+          "as V-D.6, on the supplementary run with mrac_of.wiring = 'authors' (NOTES item 9)",
           _measure(*[(f"{a}.{k}", "mrac_of_authors", a, key) for a in _PY
                      for k, key in (("change", "inertia_estimate_change"),
                                     ("rel_err", "inertia_rel_error_final"))]),
@@ -892,7 +902,7 @@ class Observation:
     id: str
     scenario: str
     text: str
-    measure: Callable[[Metrics], Values]
+    measure: Callable[[_Metrics], _Values]
     unit: str = ""
 
 
@@ -939,7 +949,7 @@ OBSERVATIONS: tuple[Observation, ...] = (
 # assessment
 # --------------------------------------------------------------------------------------------
 
-def assess(claim: Claim, metrics: Metrics) -> Assessment:
+def assess(claim: Claim, metrics: _Metrics) -> Assessment:
     """Measure and judge one claim; ``'not measurable'`` when a needed value is nan."""
     values = claim.measure(metrics)
     if any(isinstance(v, float) and math.isnan(v) for v in values.values()):
@@ -953,7 +963,7 @@ def assess(claim: Claim, metrics: Metrics) -> Assessment:
     return Assessment(claim, values, verdict, "" if verdict == REPRODUCED else claim.reason)
 
 
-def assess_all(metrics: Metrics, claims: Sequence[Claim] = CLAIMS) -> tuple[Assessment, ...]:
+def assess_all(metrics: _Metrics, claims: Sequence[Claim] = CLAIMS) -> tuple[Assessment, ...]:
     """:func:`assess` every claim of ``claims`` (default: :data:`CLAIMS`)."""
     return tuple(assess(c, metrics) for c in claims)
 
@@ -998,7 +1008,7 @@ def _rel(path, base: Path) -> str:
         return Path(path).as_posix()
 
 
-def render_report(*, metrics: Metrics, assessments: Sequence[Assessment],
+def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
                   header: Mapping[str, str], scenarios: Mapping[str, Mapping[str, object]],
                   figures: Mapping[str, Sequence[Path]] | None = None,
                   diverged: Mapping[str, str] | None = None,
