@@ -29,11 +29,23 @@ __all__ = [
 
 
 class DeriveError(ValueError):
-    """Base class of the value errors raised by ``derive``."""
+    """Base class of the value errors raised by ``derive``.
+
+    Notes
+    -----
+    Subclasses :class:`ValueError`; messages start with the offending argument name, in the
+    style of python-control.
+    """
 
 
 class SpecificationError(DeriveError):
-    """A performance specification (PO, Ts, h, ...) is outside its domain."""
+    """A performance specification (PO, Ts, h, ...) is outside its domain.
+
+    Notes
+    -----
+    E.g. a percent overshoot or settling time (Eq. 11) or a sampling period ``h`` out of its
+    domain, or a malformed characteristic polynomial.
+    """
 
 
 class DegreeError(DeriveError):
@@ -45,7 +57,14 @@ class CoprimeError(DeriveError):
 
 
 class CausalityError(DeriveError):
-    """A controller polynomial triple (R, S, T) would not be causal."""
+    """A controller polynomial triple (R, S, T) would not be causal.
+
+    Notes
+    -----
+    Also raised for an improper process or transfer function (numerator degree above the
+    denominator's, e.g. ``deg B > deg A``) and for an observer polynomial ``A0`` of too low a
+    degree in the pole-placement design of Section IV-B (``deg S > deg R``).
+    """
 
 
 class CompatibilityError(DeriveError):
@@ -57,7 +76,27 @@ class ShapeError(DeriveError):
 
 
 def check_number_or_symbol(name: str, value) -> sp.Expr:
-    """Return ``value`` as a SymPy expression or raise :class:`TypeError` naming ``name``."""
+    """Return ``value`` as a SymPy expression or raise :class:`TypeError` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in error messages.
+    value : object
+        A real number or a scalar SymPy expression (symbols allowed).
+
+    Returns
+    -------
+    sympy.Expr
+        ``sympify(value, strict=True)``.
+
+    Raises
+    ------
+    TypeError
+        When ``value`` is a bool, cannot be sympified or is not a scalar expression.
+    SpecificationError
+        When ``value`` is a number that is not real.
+    """
     if isinstance(value, bool):
         raise TypeError(f"{name}: expected a real number or SymPy expression, got bool")
     try:
@@ -74,7 +113,29 @@ def check_number_or_symbol(name: str, value) -> sp.Expr:
 
 
 def check_positive(name: str, value, *, error=SpecificationError) -> sp.Expr:
-    """Sympify ``value``; when it is numeric it must be > 0, else raise ``error`` naming ``name``."""
+    """Sympify ``value``; when it is numeric it must be > 0, else raise ``error`` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in error messages.
+    value : object
+        A real number or a SymPy expression (a symbolic value is not checked).
+    error : type, optional
+        Exception class raised when the numeric value is not > 0 (default
+        :class:`SpecificationError`).
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    TypeError, SpecificationError
+        As :func:`check_number_or_symbol`.
+    error
+        When ``value`` is numeric and not > 0.
+    """
     expr = check_number_or_symbol(name, value)
     if expr.is_number and not bool(expr > 0):
         raise error(f"{name}: must be > 0, got {value!r}")
@@ -82,7 +143,31 @@ def check_positive(name: str, value, *, error=SpecificationError) -> sp.Expr:
 
 
 def check_open_interval(name: str, value, low, high, *, error=SpecificationError) -> sp.Expr:
-    """Sympify ``value``; when numeric it must lie in the open interval (low, high)."""
+    """Sympify ``value``; when numeric it must lie in the open interval (low, high).
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in error messages.
+    value : object
+        A real number or a SymPy expression (a symbolic value is not checked).
+    low, high : number
+        Bounds of the open interval.
+    error : type, optional
+        Exception class raised when the numeric value is outside (default
+        :class:`SpecificationError`).
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    TypeError, SpecificationError
+        As :func:`check_number_or_symbol`.
+    error
+        When ``value`` is numeric and not in ``(low, high)``.
+    """
     expr = check_number_or_symbol(name, value)
     if expr.is_number and not (bool(expr > low) and bool(expr < high)):
         raise error(f"{name}: must be in ({low}, {high}), got {value!r}")
@@ -94,8 +179,31 @@ def check_matrix(name: str, value, *, rows=None, cols=None, square=False) -> sp.
 
     ``value`` may be a SymPy matrix, a nested sequence or any object that ``sp.Matrix``
     accepts (a scalar becomes a 1x1 matrix). ``rows``/``cols`` fix a dimension, ``square``
-    requires ``rows == cols``. Raises :class:`TypeError` when ``value`` is not matrix-like and
-    :class:`ShapeError` on a shape mismatch, both naming ``name``.
+    requires ``rows == cols``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in error messages.
+    value : object
+        Matrix-like value.
+    rows, cols : int, optional
+        Required number of rows / columns.
+    square : bool, optional
+        Require a square matrix.
+
+    Returns
+    -------
+    sympy.Matrix
+        A new copy (the caller's matrix is never modified).
+
+    Raises
+    ------
+    TypeError
+        When ``value`` is not matrix-like (including a bool or str) or an entry is not a
+        scalar expression, naming ``name``.
+    ShapeError
+        On a shape mismatch, naming ``name``.
     """
     if isinstance(value, (bool, str)):
         raise TypeError(f"{name}: expected a matrix, got {type(value).__name__}")
@@ -125,8 +233,27 @@ def check_polynomial(name: str, value, var: sp.Symbol) -> sp.Expr:
 
     ``value`` may be a number, a SymPy expression or a :class:`sympy.Poly`; other
     symbols are allowed in the coefficients. A rational expression is accepted only
-    when it cancels to a polynomial. Raises :class:`TypeError` naming ``name`` when
-    ``value`` is not a polynomial in ``var`` (e.g. ``1/q`` or ``sin(q)``).
+    when it cancels to a polynomial.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in error messages.
+    value : number, sympy.Expr or sympy.Poly
+        The polynomial.
+    var : sympy.Symbol
+        The polynomial variable (e.g. the shift operator ``q``).
+
+    Returns
+    -------
+    sympy.Expr
+        The expanded expression.
+
+    Raises
+    ------
+    TypeError
+        When ``var`` is not a SymPy Symbol, or, naming ``name``, when ``value`` is not a
+        polynomial in ``var`` (e.g. ``1/q`` or ``sin(q)``).
     """
     if not isinstance(var, sp.Symbol):
         raise TypeError(f"var: expected a SymPy Symbol, got {type(var).__name__}")
@@ -154,7 +281,28 @@ def check_polynomial(name: str, value, var: sp.Symbol) -> sp.Expr:
 
 
 def check_nonnegative_int(name: str, value, *, error=DegreeError) -> int:
-    """Return ``value`` as an ``int`` >= 0; TypeError for non-integers, ``error`` if negative."""
+    """Return ``value`` as an ``int`` >= 0; TypeError for non-integers, ``error`` if negative.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in error messages.
+    value : int-like
+        Any object with ``__index__`` (not a bool).
+    error : type, optional
+        Exception class raised for a negative value (default :class:`DegreeError`).
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    TypeError
+        When ``value`` is a bool or not an integer.
+    error
+        When ``value < 0``.
+    """
     if isinstance(value, bool):
         raise TypeError(f"{name}: expected a non-negative int, got bool")
     try:

@@ -172,8 +172,25 @@ _EPS_KEYS = ("eps", "epsilon", "estimation_error")
 def reference_edges(t, u_c) -> list[tuple[float, int, float]]:
     """Edges of a piecewise-constant reference: ``[(time, index, jump), ...]``.
 
-    ``index`` is the first sample at the new level and ``jump = u_c[index] - u_c[index - 1]``
-    (same unit as ``u_c``).
+    Parameters
+    ----------
+    t : array_like (n,)
+        Times (s).
+    u_c : array_like (n,)
+        Reference of one axis (e.g. a column of ``SimResult.u_c``, radians).
+
+    Returns
+    -------
+    list of (float, int, float)
+        One ``(time, index, jump)`` per edge, in time order: ``index`` is the first sample at
+        the new level, ``time = t[index]`` and ``jump = u_c[index] - u_c[index - 1]`` (same
+        unit as ``u_c``).
+
+    Notes
+    -----
+    An edge is a change larger than ``1e-12 max(1, max |u_c|)`` between two samples.  For the
+    paper's square wave (Section V) the +5 -> -5 deg switch has ``jump = -10 deg`` (in
+    radians here).
     """
     tt = np.asarray(t, dtype=float)
     uc = np.asarray(u_c, dtype=float)
@@ -293,6 +310,19 @@ def scenario_metrics(result, *, half_period_s: float | None = None) -> dict[str,
     dict
         ``{axis: {metric: float}}`` for ``axis`` in ``('pitch', 'roll', 'yaw')``; every axis
         has every key of :data:`METRIC_NAMES` (nan = not measurable, inf = not settled).
+
+    Raises
+    ------
+    ValueError
+        When ``result.t`` is not a 1-D time vector of at least 3 samples.
+
+    Notes
+    -----
+    Inputs are in radians and N m with columns in the order pitch, roll, yaw; the returned
+    angles are in degrees (``*_deg`` keys), torques in N m, times in s.  The tracking error
+    is ``e = y - y_m`` as stored in ``result.e``.  Settling uses the 2 % band of Eq. 11
+    (:data:`SETTLING_BAND`); recovery after the Section V-E disturbance uses
+    :data:`RECOVERY_BAND_DEG`.
     """
     t = np.asarray(result.t, dtype=float)
     if t.ndim != 1 or t.size < 3:

@@ -87,9 +87,46 @@ def _finish(fig, axes, t, title: str, ylabel_fn):
 
 def plot_tracking(path, t, *, u_c, y, y_m=None, title: str, axis_labels: Sequence[str],
                   degrees: bool = True) -> Path:
-    """Reference command ``u_c``, actual output ``y`` and (optionally) reference-model output
-    ``y_m`` per axis (Fig. 4-6, 13, 16, 20, 24).  Inputs in radians, drawn in degrees unless
-    ``degrees=False``."""
+    """Reference command ``u_c``, output ``y`` and (optionally) model output ``y_m`` per axis.
+
+    Reference command ``u_c``, actual output ``y`` and (optionally) reference-model output
+    ``y_m``, one panel per axis (Fig. 4-6, 13, 16, 20, 24).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output PNG file (parent directories created).
+    t : array_like (n,)
+        Times (s).
+    u_c, y : array_like (n,) or (n, k)
+        Command and output per axis, in radians (``k`` panels).
+    y_m : array_like (n,) or (n, k), optional
+        Reference-model output, in radians; not drawn when None.
+    title : str
+        Figure title, with the paper's figure number.
+    axis_labels : sequence of str
+        One label per panel (e.g. pitch, roll, yaw).
+    degrees : bool
+        Draw in degrees (default) or, with ``degrees=False``, in radians.
+
+    Returns
+    -------
+    Path
+        The written PNG.
+
+    Raises
+    ------
+    TypeError
+        When ``title`` is not a str.
+    ValueError
+        When ``t`` is not a 1-D array of at least 2 times, a signal has the wrong shape, the
+        number of ``axis_labels`` is not the number of panels, or ``path`` is not a ``.png``
+        file name.
+
+    Notes
+    -----
+    Inputs in radians, drawn in degrees unless ``degrees=False``.
+    """
     tt = _time(t)
     Y = _panels("y", y, tt.size, None)
     k = Y.shape[1]
@@ -110,7 +147,43 @@ def plot_tracking(path, t, *, u_c, y, y_m=None, title: str, axis_labels: Sequenc
 
 def plot_error(path, t, *, e, title: str, axis_labels: Sequence[str], degrees: bool = True,
                label: str = "$e = y - y_m$") -> Path:
-    """Tracking error per axis (Fig. 7-9, 17, 21, 25).  Radians in, degrees drawn."""
+    """Tracking error per axis (Fig. 7-9, 17, 21, 25).  Radians in, degrees drawn.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output PNG file (parent directories created).
+    t : array_like (n,)
+        Times (s).
+    e : array_like (n,) or (n, k)
+        Error per axis, in radians (``k`` panels).
+    title : str
+        Figure title, with the paper's figure number.
+    axis_labels : sequence of str
+        One label per panel.
+    degrees : bool
+        Draw in degrees (default) or in radians.
+    label : str
+        Legend label of the error line (default ``'$e = y - y_m$'``).
+
+    Returns
+    -------
+    Path
+        The written PNG.
+
+    Raises
+    ------
+    TypeError
+        When ``title`` is not a str.
+    ValueError
+        When ``t`` is not a 1-D array of at least 2 times, a signal has the wrong shape, the
+        number of ``axis_labels`` is not the number of panels, or ``path`` is not a ``.png``
+        file name.
+
+    Notes
+    -----
+    Sign convention ``e = y - y_m`` (output minus reference-model output).
+    """
     tt = _time(t)
     E = _panels("e", e, tt.size, None)
     k = E.shape[1]
@@ -127,8 +200,42 @@ def plot_error(path, t, *, e, title: str, axis_labels: Sequence[str], degrees: b
 
 def plot_input(path, t, *, u, title: str, axis_labels: Sequence[str], steps: bool = True,
                label: str = "$u$") -> Path:
-    """Control torque per axis in N m (Fig. 10-12, 18, 22, 27), drawn as a zero-order hold
-    (``steps-post``: ``u[i]`` holds on ``[t_i, t_{i+1})``) unless ``steps=False``."""
+    """Control torque per axis in N m (Fig. 10-12, 18, 22, 27).
+
+    Drawn as a zero-order hold (``steps-post``: ``u[i]`` holds on ``[t_i, t_{i+1})``) unless
+    ``steps=False``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output PNG file (parent directories created).
+    t : array_like (n,)
+        Times (s).
+    u : array_like (n,) or (n, k)
+        Torque per axis (N m, ``k`` panels).
+    title : str
+        Figure title, with the paper's figure number.
+    axis_labels : sequence of str
+        One label per panel.
+    steps : bool
+        Draw as a zero-order hold (default) or as a polyline.
+    label : str
+        Legend label (default ``'$u$'``).
+
+    Returns
+    -------
+    Path
+        The written PNG.
+
+    Raises
+    ------
+    TypeError
+        When ``title`` is not a str.
+    ValueError
+        When ``t`` is not a 1-D array of at least 2 times, a signal has the wrong shape, the
+        number of ``axis_labels`` is not the number of panels, or ``path`` is not a ``.png``
+        file name.
+    """
     tt = _time(t)
     U = _panels("u", u, tt.size, None)
     k = U.shape[1]
@@ -145,19 +252,46 @@ def plot_estimates(path, t, *, estimates: Mapping[str, object],
                    true_values: Mapping[str, float], title: str,
                    groups: Sequence[Sequence[str]] | None = None,
                    ylabels: Sequence[str] | None = None) -> Path:
-    """Parameter estimates (solid) against their true values (dashed, same colour)
-    (Fig. 14, 19, 23, 26, 28).
+    """Parameter estimates (solid) against their true values (dashed, same colour).
+
+    Fig. 14, 19, 23, 26, 28.
 
     Parameters
     ----------
+    path : str or os.PathLike
+        Output PNG file (parent directories created).
+    t : array_like (n,)
+        Times (s).
     estimates : dict label -> array (n,)
         Estimated signals, e.g. ``{'$\\hat I_x$': I_hat_pitch, '$\\hat I_z$': I_hat_yaw}``.
     true_values : dict label -> float
         True value for some labels (a subset of ``estimates``), drawn as a horizontal line.
+    title : str
+        Figure title, with the paper's figure number.
     groups : sequence of label sequences, optional
         Labels sharing a panel, top to bottom (default: one panel per estimate).
     ylabels : sequence of str, optional
         One y-axis label (with unit) per panel (default: the labels of the panel).
+
+    Returns
+    -------
+    Path
+        The written PNG.
+
+    Raises
+    ------
+    TypeError
+        When ``estimates`` is not a non-empty mapping, ``true_values`` is not a mapping, or
+        ``title`` is not a str.
+    ValueError
+        When ``t`` is not a 1-D array of at least 2 times, an estimate does not have the shape
+        of ``t``, a label of ``true_values`` or ``groups`` is not a label of ``estimates``, the
+        number of ``ylabels`` is not the number of panels, or ``path`` is not a ``.png`` file
+        name.
+
+    Notes
+    -----
+    Values are drawn as given (no unit conversion), e.g. inertias in kg m^2.
     """
     tt = _time(t)
     if not isinstance(estimates, Mapping) or not estimates:

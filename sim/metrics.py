@@ -30,7 +30,17 @@ _TIME_TOL = 1e-9
 
 
 class StepMetrics(NamedTuple):
-    """Result of :func:`step_response_metrics` (an immutable tuple: unpack as ``po, ts = ...``)."""
+    """Result of :func:`step_response_metrics`.
+
+    An immutable named tuple: unpack as ``po, ts = ...``.
+
+    Attributes
+    ----------
+    overshoot_pct : float
+        Percent overshoot (%), see :func:`step_response_metrics`.
+    settling_time_s : float
+        Settling time (s) after the step; ``nan`` when the response never settles.
+    """
 
     overshoot_pct: float
     settling_time_s: float
@@ -121,6 +131,23 @@ def step_response_metrics(t, y, *, t_step, y_initial, y_final, t_end=None,
     -------
     StepMetrics
         ``(overshoot_pct, settling_time_s)``.
+
+    Raises
+    ------
+    TypeError
+        When ``t`` or ``y`` is not numeric, or a scalar argument is not a real number.
+    ValueError
+        When ``t`` is not a finite, strictly increasing 1-D array of at least 2 samples, ``y``
+        has another shape or is not finite, ``y_final == y_initial`` (zero step), ``band`` is
+        not in (0, 1), ``t_end <= t_step``, or the window holds fewer than 2 samples.
+
+    Notes
+    -----
+    Scores the Section V responses against the specifications of Section IV (percent
+    overshoot and 2 % settling time, Eq. 11; poles of Eq. 12).  ``y`` and the levels share one unit
+    (radians for angles inside the simulation); the overshoot is unit-free, so the
+    degrees-or-radians choice does not change it.  The window is inclusive with a 1e-9 s
+    tolerance.
     """
     tt, yy = _series(t, y)
     yi = _real("y_initial", y_initial)
@@ -146,6 +173,26 @@ def rms(t, e, *, t0=None, t1=None) -> float:
     Time-weighted (trapezoidal rule over the samples ``t_a..t_b`` inside the window, so a
     non-uniform grid is handled); on a uniform grid it differs from the sample RMS only by the
     end-point weights.  Defaults: the whole record.
+
+    Parameters
+    ----------
+    t, e : array_like (n,)
+        Strictly increasing times (s) and the signal (e.g. the tracking error ``e = y - y_m``).
+    t0, t1 : float, optional
+        Window bounds (s), inclusive (tolerance 1e-9 s); default ``t[0]`` and ``t[-1]``.
+
+    Returns
+    -------
+    float
+        The RMS, in the unit of ``e`` (radians for angles inside the simulation).
+
+    Raises
+    ------
+    TypeError
+        When ``t`` or ``e`` is not numeric, or ``t0`` / ``t1`` is not a real number.
+    ValueError
+        When ``t`` / ``e`` are not finite 1-D arrays of the same shape with ``t`` strictly
+        increasing, ``t1 <= t0``, or the window holds fewer than 2 samples.
     """
     tt, ee = _series(t, e, "e")
     i0, i1, _ = _window(tt, t0, t1)
@@ -156,7 +203,28 @@ def rms(t, e, *, t0=None, t1=None) -> float:
 
 
 def peak_abs(t, e, *, t0=None, t1=None) -> float:
-    """Largest ``|e|`` over the samples in ``[t0, t1]`` (defaults: the whole record)."""
+    """Largest ``|e|`` over the samples in ``[t0, t1]`` (defaults: the whole record).
+
+    Parameters
+    ----------
+    t, e : array_like (n,)
+        Strictly increasing times (s) and the signal.
+    t0, t1 : float, optional
+        Window bounds (s), inclusive (tolerance 1e-9 s); default ``t[0]`` and ``t[-1]``.
+
+    Returns
+    -------
+    float
+        ``max |e|`` on the window, in the unit of ``e``.
+
+    Raises
+    ------
+    TypeError
+        When ``t`` or ``e`` is not numeric, or ``t0`` / ``t1`` is not a real number.
+    ValueError
+        When ``t`` / ``e`` are not finite 1-D arrays of the same shape with ``t`` strictly
+        increasing, ``t1 <= t0``, or the window holds fewer than 2 samples.
+    """
     tt, ee = _series(t, e, "e")
     i0, i1, _ = _window(tt, t0, t1)
     return float(np.max(np.abs(ee[i0:i1])))
@@ -167,7 +235,35 @@ def recovery_time(t, e, *, t0, t1=None, threshold) -> float:
 
     ``t_r - t0`` where ``t_r`` is the (interpolated) time after the last sample in
     ``[t0, t1]`` with ``|e| > threshold``; ``0`` if no such sample; ``nan`` when the last
-    sample of the window is still above the threshold (never recovers).  Example: Section V-E,
+    sample of the window is still above the threshold (never recovers).
+
+    Parameters
+    ----------
+    t, e : array_like (n,)
+        Strictly increasing times (s) and the signal (e.g. the tracking error ``e = y - y_m``).
+    t0 : float
+        Start of the window (s), e.g. the disturbance time.
+    t1 : float, optional
+        End of the window (s), inclusive; default ``t[-1]``.
+    threshold : float
+        Band on ``|e|``, > 0, in the unit of ``e``.
+
+    Returns
+    -------
+    float
+        Recovery time (s) after ``t0``; ``0`` or ``nan`` as above.
+
+    Raises
+    ------
+    TypeError
+        When ``t`` or ``e`` is not numeric, or a scalar argument is not a real number.
+    ValueError
+        When ``t`` / ``e`` are not finite 1-D arrays of the same shape with ``t`` strictly
+        increasing, ``threshold <= 0``, ``t1 <= t0``, or the window holds fewer than 2 samples.
+
+    Notes
+    -----
+    Example: Section V-E ("a 4 s duration to recover back from the disturbance"),
     disturbance at ``t0 = 30`` s, ``threshold`` = an error band in radians.
     """
     tt, ee = _series(t, e, "e")
@@ -178,8 +274,33 @@ def recovery_time(t, e, *, t0, t1=None, threshold) -> float:
 
 
 def final_value(t, v, *, window=None) -> float:
-    """Final value: the last sample (``window=None``) or the mean of ``v`` over the samples in
-    the last ``window`` seconds, ``t >= t[-1] - window`` (time-weighted, trapezoidal)."""
+    """Final value of a signal.
+
+    The last sample (``window=None``) or the mean of ``v`` over the samples in the last
+    ``window`` seconds, ``t >= t[-1] - window`` (time-weighted, trapezoidal).
+
+    Parameters
+    ----------
+    t, v : array_like (n,)
+        Strictly increasing times (s) and the signal.
+    window : float, optional
+        Length (s) of the averaging window at the end of the record, > 0 and at most the
+        record length; default: no averaging (the last sample).
+
+    Returns
+    -------
+    float
+        The final value, in the unit of ``v``.
+
+    Raises
+    ------
+    TypeError
+        When ``t`` or ``v`` is not numeric, or ``window`` is not a real number.
+    ValueError
+        When ``t`` / ``v`` are not finite 1-D arrays of the same shape with ``t`` strictly
+        increasing, ``window <= 0``, ``window`` is longer than the record, or the window holds
+        fewer than 2 samples.
+    """
     tt, vv = _series(t, v, "v")
     if window is None:
         return float(vv[-1])

@@ -106,9 +106,15 @@ class ScenarioOutcome:
     diverged : str or None
         The :class:`DivergenceError` message (time, signal, axis) when it diverged.
     figures, trajectories : tuple of Path
+        The PNG figures and the trajectory files (``.npz``, ``.csv``) written.
     sim_seconds, metrics_seconds, figure_seconds, trajectory_seconds : float
         Wall-clock times of the simulation (including CasADi construction), the metrics, the
         figures and the trajectory files.
+
+    Notes
+    -----
+    ``metrics`` follows :func:`sim.evaluate.scenario_metrics`: axes pitch, roll, yaw, angles
+    in degrees.
     """
 
     name: str
@@ -130,11 +136,15 @@ class PaperResult:
     Attributes
     ----------
     out : Path
+        Output directory.
     outcomes : tuple of ScenarioOutcome
+        One per scenario run (including the supplementary variants), in run order.
     metrics : dict
         ``{scenario: {axis: {metric: float}}}`` of the scenarios that did not diverge.
     assessments : tuple of sim.report.Assessment
+        The judged claims (:data:`sim.report.CLAIMS`).
     metrics_path, claims_path, report_path : Path
+        ``metrics.json``, ``claims.json`` and ``report.md`` under ``out``.
     timings : dict
         ``simulation_s``, ``metrics_s``, ``figures_s``, ``trajectories_s``, ``total_s``.
     """
@@ -150,7 +160,12 @@ class PaperResult:
 
     @property
     def diverged(self) -> dict[str, str]:
-        """Scenario name -> divergence message, for the runs that diverged."""
+        """Scenario name -> divergence message, for the runs that diverged.
+
+        Returns
+        -------
+        dict of str -> str
+        """
         return {o.name: o.diverged for o in self.outcomes if o.diverged}
 
 
@@ -174,7 +189,25 @@ def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = No
                     extra: Mapping | None = None) -> str:
     """``{"scenarios": {id: {axis: {metric: value}}}, "diverged": {...}}`` as JSON text.
 
-    Non-finite values (nan = not measurable, inf = not settled) become ``null``.
+    Parameters
+    ----------
+    metrics : dict
+        ``{scenario: {axis: {metric: float}}}`` (:func:`sim.evaluate.scenario_metrics` per
+        scenario).
+    diverged : dict of str -> str, optional
+        Scenario id -> divergence message.
+    extra : dict, optional
+        Further top-level keys merged into the document (values converted the same way).
+
+    Returns
+    -------
+    str
+        Indented JSON, ending with a newline.
+
+    Notes
+    -----
+    Non-finite values (nan = not measurable, inf = not settled) become ``null``.  Values are
+    written as measured: angles in degrees, torques in N m, times in s.
     """
     doc = {"scenarios": _json_value(metrics), "diverged": dict(diverged or {})}
     if extra:
@@ -183,8 +216,27 @@ def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = No
 
 
 def variant_parameters(params, overrides: Mapping[str, Mapping[str, object]]):
-    """``params`` with some keys replaced (validated again), e.g. ``{'mrac_of': {'wiring':
-    'authors'}}``."""
+    """``params`` with some keys replaced (validated again).
+
+    Parameters
+    ----------
+    params : design.parameters.ParameterSet
+        Base parameter set.
+    overrides : dict
+        ``{section: {key: value}}``, e.g. ``{'mrac_of': {'wiring': 'authors'}}``.
+
+    Returns
+    -------
+    design.parameters.ParameterSet
+        The new set; its ``source`` names the base source and the overrides.
+
+    Raises
+    ------
+    KeyError
+        When a section of ``overrides`` is not a section of ``params``.
+    design.parameters.ConfigError
+        When the modified set does not validate (unknown key, wrong type, out of range).
+    """
     from design.parameters import parameters_from_dict
 
     data = params.to_dict()
@@ -269,9 +321,31 @@ def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None, steps=
 def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple[Path, ...]:
     """Draw the paper's figures of one scenario into ``out_dir`` (PNG); returns the paths.
 
-    ``name`` selects the figure list of :data:`FIGURES` (default ``result.scenario``).  Angles
-    in degrees, torques in N m; each title carries the paper's figure number.  Long records are
-    decimated for drawing with a min/max envelope per bucket, so no extreme is lost.
+    ``name`` selects the figure list of :data:`FIGURES` (default ``result.scenario``).  Each
+    title carries the paper's figure number.  Long records are decimated for drawing with a
+    min/max envelope per bucket, so no extreme is lost.
+
+    Parameters
+    ----------
+    result : SimResult
+        A :class:`sim.scenarios.SimResult` (radians, N m inside).
+    out_dir : Path
+        Directory of the PNG files (created).
+    name : str, optional
+        Figure-list id (a :data:`FIGURES` key, e.g. a supplementary variant); default
+        ``result.scenario``.
+
+    Returns
+    -------
+    tuple of Path
+        The written PNG files, in :data:`FIGURES` order.
+
+    Notes
+    -----
+    Angles are drawn in degrees, torques in N m; panels top to bottom in the order pitch,
+    roll, yaw.  The error figures show ``e = y - y_m`` (proportional scenario:
+    ``e = y - u_c``), at the sampling instants only for the STR; the STR estimation error
+    is the ``eps`` of Eq. 62.
     """
     from sim import figures as F
 
@@ -387,16 +461,39 @@ def _decimation(n: int, dt: float, rate_hz: float | None) -> np.ndarray:
 def write_trajectories(result, out_dir: Path, *, stem: str = "trajectory",
                        csv_rate_hz: float = 100.0,
                        npz_rate_hz: float | None = NPZ_RATE_HZ) -> tuple[Path, Path]:
-    """Write ``<stem>.npz`` (SI: rad, rad/s, N m) and ``<stem>.csv`` (decimated to at most
-    ``csv_rate_hz`` rows per second, angles in degrees, torques in N m).
+    """Write ``<stem>.npz`` (SI units) and ``<stem>.csv`` (degrees, N m) of one result.
+
+    ``<stem>.npz`` is in SI (rad, rad/s, N m); ``<stem>.csv`` is decimated to at most
+    ``csv_rate_hz`` rows per second, angles in degrees, torques in N m.
 
     The NPZ keeps at most ``npz_rate_hz`` rows per second (default 1 kHz: every plant step of
     the STR runs, every other one of the 2 kHz runs, about 20 MB per scenario instead of 50);
     ``npz_rate_hz=None`` keeps every plant step. The last sample is always kept.
 
+    Parameters
+    ----------
+    result : SimResult
+        A :class:`sim.scenarios.SimResult`.
+    out_dir : Path
+        Output directory (created).
+    stem : str
+        File name without extension (default ``'trajectory'``).
+    csv_rate_hz : float
+        Largest CSV row rate (Hz).
+    npz_rate_hz : float or None
+        Largest NPZ row rate (Hz, default :data:`NPZ_RATE_HZ`); None = every plant step.
+
+    Returns
+    -------
+    tuple of (Path, Path)
+        The ``.npz`` and ``.csv`` paths.
+
+    Notes
+    -----
     NPZ keys: ``t, x, y, y_m, u_c, u, d, e, sample_mask`` (arrays as in SimResult),
     ``est_<name>`` and ``true_<name>`` for the estimates, and ``scenario, plant, dt_plant,
     dt_control, params_source``.  CSV columns: ``t_s`` then ``<axis>_<signal>_<unit>``.
+    Axes in the order pitch, roll, yaw; ``e = y - y_m``.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -489,6 +586,34 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
 
     ``base`` names the :data:`SCENARIOS` entry to run when ``name`` is a variant id.  A
     :class:`DivergenceError` is caught and recorded (``outcome.diverged``); nothing is plotted.
+
+    Parameters
+    ----------
+    name : str
+        Scenario id (or variant id, with ``base``).
+    params : design.parameters.ParameterSet
+        Parameter set.
+    out : Path or None
+        Output directory of the figures and trajectory files; None = write nothing.
+    duration : float, optional
+        Simulated time (s); default ``simulation.duration_s``.
+    plant : {'nonlinear', 'linear'}, optional
+        Override the scenario's default plant.
+    figures, trajectories : bool
+        Draw the figures / write the trajectory files (default True).
+    base : str, optional
+        The :data:`SCENARIOS` entry to run when ``name`` is a variant id.
+
+    Returns
+    -------
+    tuple of (ScenarioOutcome, SimResult or None)
+        The outcome, and the result (None when the run diverged).
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`sim.scenarios.run_scenario` (unknown scenario or plant, bad parameter set or
+        duration); a :class:`DivergenceError` is not raised but recorded.
     """
     result, metrics, div, ts, tm = _simulate(name, params, duration=duration, plant=plant,
                                              base=base)
@@ -525,6 +650,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     Parameters
     ----------
     params : design.parameters.ParameterSet
+        Parameter set of every scenario (variants: with their overrides).
     out : Path
         Output directory (created).
     progress : callable, optional
@@ -541,6 +667,17 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     Returns
     -------
     PaperResult
+
+    Raises
+    ------
+    ValueError
+        When ``scenarios`` names an unknown scenario.
+
+    Notes
+    -----
+    Writes ``metrics.json``, ``claims.json``, ``report.md`` and per scenario its figures and
+    trajectories (see the module docstring).  Metrics and the report are in degrees, N m and
+    s; the trajectory ``.npz`` files in SI units (rad, rad/s, N m).
     """
     from sim.scenarios import SCENARIOS
 

@@ -112,7 +112,13 @@ class Supplementary:
     purpose: str = ""
 
     def describe(self) -> str:
-        """One line: the base scenario with its overrides (and its plant, when set)."""
+        """One line: the base scenario with its overrides (and its plant, when set).
+
+        Returns
+        -------
+        str
+            E.g. ``"mrac_of with mrac_of.wiring = 'authors'"``.
+        """
         parts = [f"{s}.{k} = {v!r}" for s, kv in self.overrides.items() for k, v in kv.items()]
         if self.plant:
             parts.append(f"{self.plant} plant")
@@ -161,6 +167,12 @@ class Claim:
         erratum, see ``hover-design errata``) or ``interpretation: ...``.
     unit : str
         Unit of the measured values, for display.
+
+    Notes
+    -----
+    ``measure`` reads only the metrics of :func:`sim.evaluate.scenario_metrics`, arranged as
+    ``{scenario: {axis: {metric: float}}}`` (angles in degrees); a missing value is nan.
+    Thresholds are fractions of the reference step ``A`` (10 deg in the paper).
     """
 
     id: str
@@ -177,7 +189,19 @@ class Claim:
 
 @dataclass(frozen=True)
 class Assessment:
-    """A judged claim: measured values, verdict and (when not reproduced) the reason."""
+    """A judged claim: measured values, verdict and (when not reproduced) the reason.
+
+    Attributes
+    ----------
+    claim : Claim
+        The judged claim.
+    measured : dict of str -> float
+        ``claim.measure(metrics)``.
+    verdict : str
+        One of :data:`VERDICTS` or :data:`NOT_MEASURABLE`.
+    reason : str
+        Empty when reproduced; else ``claim.reason`` (or why it is not measurable).
+    """
 
     claim: Claim
     measured: _Values
@@ -185,7 +209,14 @@ class Assessment:
     reason: str
 
     def to_dict(self) -> dict:
-        """JSON-able dict: claim fields, measured values (non-finite -> None), verdict, reason."""
+        """JSON-able dict: claim fields, measured values (non-finite -> None), verdict, reason.
+
+        Returns
+        -------
+        dict
+            Keys ``id, section, scenario, figure, paper, criterion, unit, measured, verdict,
+            reason``.
+        """
         c = self.claim
         return {"id": c.id, "section": c.section, "scenario": c.scenario, "figure": c.figure,
                 "paper": c.paper, "criterion": c.criterion, "unit": c.unit,
@@ -897,7 +928,21 @@ CLAIMS: tuple[Claim, ...] = (
 
 @dataclass(frozen=True)
 class Observation:
-    """A measured fact worth reporting that the paper does not state (no verdict)."""
+    """A measured fact worth reporting that the paper does not state (no verdict).
+
+    Attributes
+    ----------
+    id : str
+        ``'O.1'`` ...
+    scenario : str
+        Scenario id(s) it is measured on (``'+'``-joined when several).
+    text : str
+        The observation in words.
+    measure : callable
+        ``metrics -> {name: float}`` (as :attr:`Claim.measure`).
+    unit : str
+        Unit of the measured values, for display.
+    """
 
     id: str
     scenario: str
@@ -950,7 +995,27 @@ OBSERVATIONS: tuple[Observation, ...] = (
 # --------------------------------------------------------------------------------------------
 
 def assess(claim: Claim, metrics: _Metrics) -> Assessment:
-    """Measure and judge one claim; ``'not measurable'`` when a needed value is nan."""
+    """Measure and judge one claim; ``'not measurable'`` when a needed value is nan.
+
+    Parameters
+    ----------
+    claim : Claim
+        The claim to judge.
+    metrics : dict
+        ``{scenario: {axis: {metric: float}}}``.
+
+    Returns
+    -------
+    Assessment
+        With verdict :data:`NOT_MEASURABLE` (and the missing scenarios or windows as reason)
+        when a measured value is nan; the rule is then not called.
+
+    Raises
+    ------
+    RuntimeError
+        When the claim's rule returns something other than one of :data:`VERDICTS` (a bug in
+        the table, not user input).
+    """
     values = claim.measure(metrics)
     if any(isinstance(v, float) and math.isnan(v) for v in values.values()):
         missing = sorted({s for s in claim.scenario.split("+") if s not in metrics})
@@ -964,7 +1029,25 @@ def assess(claim: Claim, metrics: _Metrics) -> Assessment:
 
 
 def assess_all(metrics: _Metrics, claims: Sequence[Claim] = CLAIMS) -> tuple[Assessment, ...]:
-    """:func:`assess` every claim of ``claims`` (default: :data:`CLAIMS`)."""
+    """:func:`assess` every claim of ``claims`` (default: :data:`CLAIMS`).
+
+    Parameters
+    ----------
+    metrics : dict
+        ``{scenario: {axis: {metric: float}}}``.
+    claims : sequence of Claim
+        Claims to judge (default :data:`CLAIMS`).
+
+    Returns
+    -------
+    tuple of Assessment
+        In the order of ``claims``.
+
+    Raises
+    ------
+    RuntimeError
+        As :func:`assess`.
+    """
     return tuple(assess(c, metrics) for c in claims)
 
 
@@ -973,7 +1056,19 @@ def assess_all(metrics: _Metrics, claims: Sequence[Claim] = CLAIMS) -> tuple[Ass
 # --------------------------------------------------------------------------------------------
 
 def format_value(v) -> str:
-    """Compact display of a metric value (nan -> 'n/a', inf -> 'not settled')."""
+    """Compact display of a metric value (nan -> 'n/a', inf -> 'not settled').
+
+    Parameters
+    ----------
+    v : float or None
+        The value (None -> 'n/a'; ``-inf`` -> '-inf').
+
+    Returns
+    -------
+    str
+        ``'0'`` for zero, 3 significant digits below 1e-3 or from 1e4, one decimal from 100,
+        else 4 significant digits.
+    """
     if v is None:
         return "n/a"
     v = float(v)
@@ -1020,6 +1115,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
     metrics : dict
         ``{scenario: {axis: {metric: float}}}``.
     assessments : sequence of Assessment
+        The judged claims.
     header : dict
         Label -> value lines of the header (parameter source, durations, rates ...).
     scenarios : dict
@@ -1032,6 +1128,16 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
         Directory the report is written to (for relative links).
     metric_order : sequence of str, optional
         Row order of the metric tables (default: insertion order).
+
+    Returns
+    -------
+    str
+        The markdown text, ending with a newline.
+
+    Notes
+    -----
+    Values are shown as measured (:func:`format_value`): angles in degrees, torques in N m,
+    times in s; one column per axis, in the order of the metrics (pitch, roll, yaw).
     """
     base = Path(out_dir) if out_dir is not None else Path(".")
     figures = figures or {}

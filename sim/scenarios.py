@@ -48,6 +48,7 @@ class Scenario:
     name : str
         Scenario id (key of :data:`SCENARIOS`).
     description : str
+        One-line description, citing the paper's sections (and tables).
     figures : tuple of int
         Paper figure numbers it reproduces.
     plant : str
@@ -64,12 +65,29 @@ class Scenario:
     controller: str
 
     def build(self, params: ParameterSet) -> ControllerSpec:
-        """The controller (with true values and plant step) for ``params``."""
+        """The controller (with true values and plant step) for ``params``.
+
+        Parameters
+        ----------
+        params : ParameterSet
+            Parameter set the controller is designed from.
+
+        Returns
+        -------
+        sim.controllers.ControllerSpec
+            The built controller, its true values per axis (pitch, roll, yaw) and its plant step.
+        """
         return controller_spec(self.controller, params)
 
     @property
     def builder(self) -> Callable[[ParameterSet], Controller]:
-        """The controller builder of :mod:`sim.controllers` (e.g. :func:`~sim.controllers.istr`)."""
+        """The controller builder of :mod:`sim.controllers` (e.g. :func:`~sim.controllers.istr`).
+
+        Returns
+        -------
+        callable
+            ``ParameterSet -> sim.engine.Controller``.
+        """
         return getattr(controllers, self.controller)
 
 
@@ -110,6 +128,7 @@ class SimResult:
     Attributes
     ----------
     scenario : str
+        Scenario id.
     plant : str
         ``'nonlinear'`` or ``'linear'``.
     t : ndarray (N,)
@@ -141,6 +160,13 @@ class SimResult:
         Plant step and control period (s).
     params_source : str
         ``ParameterSet.source``.
+
+    Notes
+    -----
+    Every ``(N, 3)`` array has one column per axis in the order pitch, roll, yaw.  Angles are
+    in radians, rates in rad/s, torques in N m (degrees only in reports and figures).  The
+    error is ``e = y - y_m`` (output minus reference-model output), recomputed at the plant
+    rate.
     """
 
     scenario: str
@@ -192,7 +218,29 @@ def _loop(name: str, params: ParameterSet, plant: str) -> tuple[ClosedLoop, Cont
 
 def scenario_loop(name: str, params: ParameterSet | None = None, *,
                   plant: str | None = None) -> tuple[ClosedLoop, ControllerSpec]:
-    """The (cached) closed loop and controller spec of scenario ``name``."""
+    """The (cached) closed loop and controller spec of scenario ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SCENARIOS`.
+    params : ParameterSet, optional
+        Default: the paper's set (:func:`design.parameters.load_parameters`).
+    plant : {'nonlinear', 'linear'}, optional
+        Override the scenario's default plant.
+
+    Returns
+    -------
+    tuple of (sim.engine.ClosedLoop, sim.controllers.ControllerSpec)
+        Cached per ``(scenario, parameter set, plant)`` within the process.
+
+    Raises
+    ------
+    TypeError
+        When ``params`` is not a :class:`~design.parameters.ParameterSet`.
+    ValueError
+        When ``name`` is not a known scenario or ``plant`` not a known plant kind.
+    """
     params = load_parameters() if params is None else params
     if not isinstance(params, ParameterSet):
         raise TypeError(f"params: expected a ParameterSet, got {type(params).__name__}")
@@ -203,11 +251,40 @@ def scenario_loop(name: str, params: ParameterSet | None = None, *,
 def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray) -> dict:
     """Reference ``(N, 3)``, disturbance ``(N, 3)``, noise ``(N, 6)`` and limits of a scenario.
 
-    Reference: ``square_wave(amplitude_deg, period_s, start_high)`` in rad on all three axes.
-    Disturbance: zero, except ``mrac_dr``: ``mrac_dr.disturbance`` (torque step on one axis).
-    Noise: white Gaussian, ``simulation.noise_std_deg`` (rad after conversion) on every measured
-    state, seeded with ``simulation.seed``.  Limits: ``simulation.max_angle_deg`` on the three
-    angles, ``simulation.max_torque_nm`` on the torques.
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SCENARIOS`.
+    params : ParameterSet
+        Parameter set the inputs are read from.
+    t : ndarray (N,)
+        Times (s).
+
+    Returns
+    -------
+    dict
+        ``{'reference', 'disturbance', 'noise', 'limits'}``:
+
+        * reference: ``square_wave(amplitude_deg, period_s, start_high)`` in rad on all three
+          axes.
+        * disturbance: zero, except ``mrac_dr``: ``mrac_dr.disturbance`` (torque step on one
+          axis, N m).
+        * noise: white Gaussian, ``simulation.noise_std_deg`` (rad after conversion) on every
+          measured state, seeded with ``simulation.seed``; None when the standard deviation
+          is 0.
+        * limits: ``simulation.max_angle_deg`` (converted to rad) on the three angles
+          (``'phi'``, ``'theta'``, ``'psi'``), ``simulation.max_torque_nm`` on the torques
+          (``'u'``).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a known scenario.
+
+    Notes
+    -----
+    Per-axis columns in the order pitch, roll, yaw.  The parameter set holds degrees; every
+    returned array is in radians (angles) or N m (torques).
     """
     scn = _scenario(name)
     ref = params.reference
@@ -281,6 +358,16 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
     sim.engine.DivergenceError
         When an angle exceeds ``simulation.max_angle_deg``, a torque ``simulation.max_torque_nm``
         or any value becomes non-finite (message: time, signal, axis).
+    TypeError
+        When ``params`` is not a :class:`~design.parameters.ParameterSet`.
+    ValueError
+        When ``name`` or ``plant`` is unknown, or ``duration`` is not a positive multiple of
+        the plant step.
+
+    Notes
+    -----
+    Initial state ``simulation.initial_state_deg`` is converted to radians; the result is in
+    radians, rad/s and N m, per-axis order pitch, roll, yaw, with ``e = y - y_m``.
     """
     params = load_parameters() if params is None else params
     loop, spec = scenario_loop(name, params, plant=plant)

@@ -60,6 +60,20 @@ def square_wave(t, *, amplitude, period, start_high=True, offset=0.0):
     -------
     float or ndarray
         Same shape as ``t`` (a float for scalar ``t``).
+
+    Raises
+    ------
+    TypeError
+        When ``t`` is not numeric, ``amplitude`` / ``period`` / ``offset`` is not a real
+        number, or ``start_high`` is not a bool.
+    ValueError
+        When ``t`` or a scalar argument is not finite, or ``period <= 0``.
+
+    Notes
+    -----
+    Section V drives every axis with this wave, amplitude 5 deg (passed in radians:
+    ``math.radians(5)``) and period 20 s, starting high (NOTES "Interpretation choices").
+    The value is in the unit of ``amplitude`` and ``offset``.
     """
     tt = _times(t)
     a = _real("amplitude", amplitude)
@@ -92,6 +106,18 @@ def step(t, *, t0, value):
     -------
     float or ndarray
         Shape of ``t`` for a scalar ``value``; ``t.shape + (m,)`` for a vector ``value``.
+
+    Raises
+    ------
+    TypeError
+        When ``t`` or ``value`` is not numeric, or ``t0`` is not a real number.
+    ValueError
+        When ``t``, ``t0`` or ``value`` is not finite, or ``value`` has more than one dimension.
+
+    Notes
+    -----
+    Section V-E adds a 1 N m step on the pitch torque at t = 30 s; per-axis vectors are in
+    the order pitch, roll, yaw.
     """
     tt = _times(t)
     t0 = _real("t0", t0)
@@ -114,7 +140,25 @@ def step(t, *, t0, value):
 def step_count(duration, dt) -> int:
     """Number of steps ``N = duration / dt``; ``duration`` must be an integer multiple of ``dt``.
 
-    Raises ``ValueError('duration: ...')`` when ``|duration / dt - N| > 1e-9 max(1, N)``.
+    Parameters
+    ----------
+    duration : float
+        Length of the run (s), > 0.
+    dt : float
+        Step (s), > 0.
+
+    Returns
+    -------
+    int
+        ``N >= 1``.
+
+    Raises
+    ------
+    TypeError
+        When ``duration`` or ``dt`` is not a real number.
+    ValueError
+        When ``duration`` or ``dt`` is not finite or not > 0, and ``ValueError('duration:
+        ...')`` when ``|duration / dt - N| > 1e-9 max(1, N)`` (or ``N < 1``).
     """
     duration = _real("duration", duration, positive=True)
     dt = _real("dt", dt, positive=True)
@@ -131,6 +175,23 @@ def time_grid(duration, dt) -> np.ndarray:
 
     Each time is one multiplication (no accumulated drift); ``t[-1]`` equals ``duration`` to
     within one rounding.  This is the grid :func:`sim.engine.simulate` uses.
+
+    Parameters
+    ----------
+    duration : float
+        Length of the run (s), > 0, an integer multiple of ``dt``.
+    dt : float
+        Step (s), > 0.
+
+    Returns
+    -------
+    ndarray (N + 1,)
+        Times (s), ``t[0] = 0``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`step_count`.
     """
     n = step_count(duration, dt)
     return np.arange(n + 1) * float(dt)
