@@ -50,7 +50,7 @@ _DEG = 180.0 / math.pi
 _LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
 _INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
 #: Largest number of points per plotted line (min/max envelope decimation keeps every extreme).
-MAX_PLOT_POINTS = 12000
+MAX_PLOT_POINTS = 4000
 
 # (figure number, kind, axes); kinds: tracking, error, input, inertia, str_estimates, eps, dhat
 _P3 = [(4, "tracking", ("pitch",)), (5, "tracking", ("roll",)), (6, "tracking", ("yaw",)),
