@@ -130,28 +130,13 @@ _COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hover-design`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    from design.parameters import ConfigError
+    from design._cli import run_cli
 
-    parser = build_parser()
-    try:
-        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
-    except SystemExit as exc:  # argparse: --help (0) or usage error (2)
-        return int(exc.code or 0)
-    try:
-        return _COMMANDS[args.command](args)
-    except ConfigError as exc:
-        for line in exc.problems:
-            print(f"hover-design: {line}", file=sys.stderr)
-        return 2
-    except (ValueError, TypeError) as exc:
-        print(f"hover-design: {exc}", file=sys.stderr)
-        return 2
+    return run_cli("hover-design", build_parser(), _COMMANDS, argv)
 
 
 def main_entry() -> None:
     """Console-script entry point."""
-    try:
-        code = main()
-    except BrokenPipeError:  # e.g. `hover-design derive | head`
-        code = 0
-    sys.exit(code)
+    from design._cli import console_entry
+
+    console_entry(main)

@@ -25,6 +25,8 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from design._cli import EXIT_USAGE
+
 __all__ = ["SCENARIO_IDS", "PLANTS", "EXIT_USAGE", "EXIT_DIVERGED", "build_parser", "main",
            "main_entry"]
 
@@ -32,7 +34,6 @@ __all__ = ["SCENARIO_IDS", "PLANTS", "EXIT_USAGE", "EXIT_DIVERGED", "build_parse
 #: test checks they agree).
 SCENARIO_IDS = ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf", "mrac_of", "mrac_dr")
 PLANTS = ("nonlinear", "linear")
-EXIT_USAGE = 2
 EXIT_DIVERGED = 3
 
 
@@ -136,41 +137,34 @@ def _cmd_list(args) -> int:
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list}
 
 
+def _divergence(exc):
+    from sim.engine import DivergenceError  # imported only when something went wrong
+
+    if not isinstance(exc, DivergenceError):
+        return None
+    from sim.paper import _divergence_text
+
+    return [f"simulation {_divergence_text(exc)}"], EXIT_DIVERGED
+
+
+def _os_error(exc):  # e.g. an unwritable --out
+    return ([str(exc)], EXIT_USAGE) if isinstance(exc, OSError) else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    parser = build_parser()
-    try:
-        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
-    except SystemExit as exc:  # argparse: --help (0) or usage error (2)
-        return int(exc.code or 0)
-    from design.parameters import ConfigError
-    from sim.engine import DivergenceError
+    """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
-    try:
-        return _COMMANDS[args.command](args)
-    except ConfigError as exc:
-        for line in exc.problems:
-            print(f"hover-sim: {line}", file=sys.stderr)
-        return EXIT_USAGE
-    except DivergenceError as exc:  # normally caught per scenario in sim.paper
-        from sim.paper import _divergence_text
+    Bad usage or configuration and an unwritable ``--out`` exit 2 with one line each; a
+    divergence (normally caught per scenario in :mod:`sim.paper`) exits 3.
+    """
+    from design._cli import run_cli
 
-        print(f"hover-sim: simulation {_divergence_text(exc)}", file=sys.stderr)
-        return EXIT_DIVERGED
-    except (ValueError, TypeError) as exc:  # bad --duration for the time step, etc.
-        print(f"hover-sim: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except OSError as exc:  # unwritable --out
-        print(f"hover-sim: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    return run_cli("hover-sim", build_parser(), _COMMANDS, argv,
+                   handlers=(_divergence, _os_error))
 
 
 def main_entry() -> None:
     """Console-script entry point (``hover-sim``)."""
-    try:
-        code = main()
-    except BrokenPipeError:  # `hover-sim run ... | head`
-        code = 0
-    except KeyboardInterrupt:
-        code = 130
-    sys.exit(code)
+    from design._cli import console_entry
+
+    console_entry(main)
