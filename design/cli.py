@@ -10,8 +10,10 @@ Commands
     R, S, T, A_m, B_m and H as polynomials in q (STR) or s (output-feedback MRAC).
 ``errata [--config F] [--format table|json]``
     Each discrepancy of the paper, computed live from ``derive``.
-``generate [--check]``
-    Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files).
+``generate [--check [--full]] [--out DIR]``
+    Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files and why: the
+    recorded inputs fingerprint is compared first, without deriving; the regenerated text
+    when the fingerprints match, or always with ``--full``).
 
 Exit codes: 0 success, 1 check failed, 2 bad usage or bad configuration (one line per problem
 on stderr, never a traceback).
@@ -61,7 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("table", "json"), default="table")
 
     p = sub.add_parser("generate", help="write generated/ from the derivations")
-    p.add_argument("--check", action="store_true", help="do not write; exit 1 if generated/ is stale")
+    p.add_argument("--check", action="store_true",
+                   help="do not write; exit 1 naming each stale file and why (inputs changed, "
+                        "edited by hand, ...), from the file headers when they suffice")
+    p.add_argument("--full", action="store_true",
+                   help="with --check: also regenerate and compare the text of every file")
     p.add_argument("--out", metavar="DIR", help="target directory (default: the generated package)")
     return parser
 
@@ -103,13 +109,15 @@ def _cmd_errata(args) -> int:
 
 
 def _cmd_generate(args) -> int:
-    from design.codegen import check_generated, write_generated
+    from design.codegen import stale_files, write_generated
 
     if args.check:
-        stale = check_generated(out=args.out)
+        # Headers first (no derivation); the text comparison runs when they show nothing stale
+        # (or always, with --full).
+        stale = stale_files(out=args.out, compare="always" if args.full else "auto")
         if stale:
-            for name in stale:
-                print(f"stale: {name}", file=sys.stderr)
+            for item in stale:
+                print(f"stale: {item.name}: {item.reason}", file=sys.stderr)
             print("generated/ is out of date: run `hover-design generate`", file=sys.stderr)
             return 1
         print("generated/ is up to date")

@@ -6,7 +6,11 @@
 #   derive.diophantine.minimum_degree_pole_placement
 #   derive.linearize.decouple
 #   derive.sampling.pulse_transfer_function
-# inputs sha256: bca686d5f59ac01189bbfffd26c4e2f75cfeca27347eb322e3726e7e001d3b3b
+# Inputs: generator version 2, SymPy 1.14.0, module spec istr, derive sources derive/_checks.py,
+#   derive/diophantine.py, derive/estimation.py, derive/linearize.py, derive/rigid_body.py,
+#   derive/sampling.py, derive/symbols.py.
+# inputs-sha256: 11d95a73fa14587466e6415e7a5fbdade6f75905470b9980f730d7f4db809054
+# body-sha256: bca686d5f59ac01189bbfffd26c4e2f75cfeca27347eb322e3726e7e001d3b3b
 """Indirect self-tuning regulator of one axis: RLS estimator and RST pole placement (Section IV-B,
 Eq. 20-29, 60-62).
 """

@@ -3,7 +3,10 @@
 # Derive functions used:
 #   derive.disturbance.disturbance_rejection
 #   derive.disturbance.input_lowpass
-# inputs sha256: 021537b2e2ef0c80ad39ace93ab0525841c9175fe5446d9f93e63048dec846f9
+# Inputs: generator version 2, SymPy 1.14.0, module spec mrac_dr, derive sources
+#   derive/_checks.py, derive/disturbance.py, derive/sampling.py, derive/symbols.py.
+# inputs-sha256: 97f7b79f44c7e9aaf4e3556c6f2033fbdf85210ed0ba1f60f1289dc7f197f409
+# body-sha256: 021537b2e2ef0c80ad39ace93ab0525841c9175fe5446d9f93e63048dec846f9
 """Disturbance estimation and rejection for the full-state MRAC, and the input low-pass filter
 (Section IV-E, V-E, Eq. 58-59).
 """

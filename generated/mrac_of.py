@@ -4,7 +4,11 @@
 #   derive.mrac_output.mrac_output_feedback
 #   derive.diophantine.continuous_output_feedback_design
 #   derive.specs.continuous_reference_model
-# inputs sha256: 65a08dda25259f77f2f5a625a555501a54956357355619463e0e72a1af729d8b
+# Inputs: generator version 2, SymPy 1.14.0, module spec mrac_of, derive sources
+#   derive/_checks.py, derive/diophantine.py, derive/mrac_output.py, derive/specs.py,
+#   derive/symbols.py.
+# inputs-sha256: 8dcb78bd661d0a53b4b05d32064cf8fa90865c3ce7b66be4306087a35e27eae6
+# body-sha256: 65a08dda25259f77f2f5a625a555501a54956357355619463e0e72a1af729d8b
 """Output-feedback MRAC with augmented error of one axis (Section IV-D, Eq. 44-57).
 """
 

@@ -3,7 +3,10 @@
 # Derive functions used:
 #   derive.rigid_body.rigid_body_model
 #   derive.linearize.linearize
-# inputs sha256: 6c7eefa985c87863f63b1147a7aabd951375f44e870e769f250fc39c8a2e1926
+# Inputs: generator version 2, SymPy 1.14.0, module spec plant, derive sources
+#   derive/_checks.py, derive/linearize.py, derive/rigid_body.py, derive/symbols.py.
+# inputs-sha256: 7c15ccf0d89de36f452874024eb3a41bb82a2e01f9c5dbcd0d1505fbea872e67
+# body-sha256: 6c7eefa985c87863f63b1147a7aabd951375f44e870e769f250fc39c8a2e1926
 """Rigid-body model of the 3 DOF Hover: nonlinear (Eq. 6) and linearized (Eq. 10) right-hand sides.
 
 State order of Eq. 7: [phi, phi_dot, theta, theta_dot, psi, psi_dot] with phi = pitch (I_x),

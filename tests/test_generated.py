@@ -52,8 +52,7 @@ def test_check_names_stale_missing_and_extra_files(tmp_path, capsys):
     from design.cli import main
 
     written = write_generated(out=tmp_path)
-    assert sorted(p.name for p in written) == sorted(
-        ["__init__.py"] + [f"{name}.py" for name in MODULE_SPECS])
+    assert sorted(p.name for p in written) == sorted(codegen.generated_file_names())
     assert check_generated(out=tmp_path) == []
     assert main(["generate", "--check", "--out", str(tmp_path)]) == 0
 
@@ -62,7 +61,8 @@ def test_check_names_stale_missing_and_extra_files(tmp_path, capsys):
     assert check_generated(out=tmp_path) == ["istr.py"]
     capsys.readouterr()
     assert main(["generate", "--check", "--out", str(tmp_path)]) == 1
-    assert "stale: istr.py" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "stale: istr.py: edited by hand" in err
 
     (tmp_path / "plant.py").unlink()
     (tmp_path / "extra.py").write_text("x = 1\n")
@@ -76,18 +76,126 @@ def test_check_names_stale_missing_and_extra_files(tmp_path, capsys):
     assert not list(tmp_path.glob("*.tmp"))
 
 
+def _header_lines(text):
+    lines = text.split("\n")
+    k = next(i for i, line in enumerate(lines) if not line.startswith("#"))
+    return lines[:k], "\n".join(lines[k:])
+
+
 def test_header_and_hash():
     import hashlib
 
     for path in sorted(GENERATED.glob("*.py")):
         text = path.read_text(encoding="utf-8")
-        lines = text.split("\n")
-        assert lines[0] == codegen.HEADER_LINE, path.name
-        k = next(i for i, line in enumerate(lines) if line.startswith("# inputs sha256: "))
-        digest = lines[k].split(": ")[1]
-        body = "\n".join(lines[k + 1:])
-        assert hashlib.sha256(body.encode("utf-8")).hexdigest() == digest, path.name
+        header, body = _header_lines(text)
+        assert header[0] == codegen.HEADER_LINE, path.name
+        inputs = [ln.split(": ")[1] for ln in header if ln.startswith("# inputs-sha256: ")]
+        digest = [ln.split(": ")[1] for ln in header if ln.startswith("# body-sha256: ")]
+        assert len(inputs) == len(digest) == 1, path.name
+        assert hashlib.sha256(body.encode("utf-8")).hexdigest() == digest[0], path.name
+        fp = codegen.input_fingerprint(path.stem)
+        assert inputs[0] == fp.sha256 != digest[0], path.name
+        assert f"SymPy {sp.__version__}" in "\n".join(header)
+        for rel in fp.derive_sources:
+            assert rel in "\n".join(header).replace("\n#   ", " "), (path.name, rel)
         assert "__all__" in text
+
+
+def test_fingerprint_covers_derive_sources_spec_generator_and_sympy(monkeypatch, tmp_path):
+    """Every named input changes the fingerprint; nothing else (no derivation) is needed."""
+    fp = codegen.input_fingerprint("mrac_fsf")
+    # The derive modules the spec imports, and what they import from derive (transitively).
+    assert {"derive/mrac.py", "derive/specs.py", "derive/symbols.py",
+            "derive/_checks.py"} <= set(fp.derive_sources)
+    assert "derive/estimation.py" not in fp.derive_sources
+    assert "derive/estimation.py" in codegen.input_fingerprint("istr").derive_sources
+    assert set(codegen.input_fingerprint("plant").derive_sources) >= {
+        "derive/rigid_body.py", "derive/linearize.py"}  # through the helper _plant_models
+    assert fp.generator_version == codegen.GENERATOR_VERSION and fp.sympy_version == sp.__version__
+    with pytest.raises(codegen.CodegenError, match="^name:"):
+        codegen.input_fingerprint("nope")
+
+    def fresh():
+        codegen._input_fingerprint_cached.cache_clear()
+        return codegen.input_fingerprint("mrac_fsf").sha256
+
+    try:
+        assert fresh() == fp.sha256  # deterministic
+        monkeypatch.setattr(codegen, "GENERATOR_VERSION", codegen.GENERATOR_VERSION + 1)
+        assert fresh() != fp.sha256
+        monkeypatch.undo()
+        monkeypatch.setattr(sp, "__version__", "0.0.0")
+        assert fresh() != fp.sha256
+        monkeypatch.undo()
+        # A copy of derive/ with one byte of mrac.py changed.
+        import shutil
+
+        fake = tmp_path / "derive"
+        shutil.copytree(codegen.DERIVE_DIR, fake, ignore=shutil.ignore_patterns("__pycache__"))
+        monkeypatch.setattr(codegen, "DERIVE_DIR", fake)
+        assert fresh() == fp.sha256
+        (fake / "mrac.py").write_text((fake / "mrac.py").read_text() + "\n# edit\n")
+        assert fresh() != fp.sha256
+        monkeypatch.undo()
+        # The module spec's own source (its builder) is an input too.
+        text, _ = codegen._spec_sources(MODULE_SPECS["mrac_fsf"])
+        assert "def _mrac_fsf_spec" in text
+    finally:
+        codegen._input_fingerprint_cached.cache_clear()
+
+
+def test_check_says_inputs_changed_without_regenerating(tmp_path, capsys, monkeypatch):
+    from design.cli import main
+
+    write_generated(out=tmp_path)
+    fsf = tmp_path / "mrac_fsf.py"
+    text = fsf.read_text(encoding="utf-8")
+    recorded = codegen.input_fingerprint("mrac_fsf").sha256
+    fsf.write_text(text.replace(recorded, "0" * 64), encoding="utf-8")
+
+    def no_regeneration():
+        raise AssertionError("the headers sufficed: nothing may be regenerated")
+
+    monkeypatch.setattr(codegen, "generated_sources", no_regeneration)
+    stale = codegen.stale_files(out=tmp_path)
+    assert [(f.name, f.reason.split(" (")[0]) for f in stale] == [("mrac_fsf.py", "inputs changed")]
+    capsys.readouterr()
+    assert main(["generate", "--check", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "stale: mrac_fsf.py: inputs changed" in err and "Traceback" not in err
+    monkeypatch.undo()
+
+    # An old-style header (no fingerprints) and a file without any header are stale too.
+    fsf.write_text(text.replace("# inputs-sha256: ", "# inputs sha256: "), encoding="utf-8")
+    (tmp_path / "plant.py").write_text("x = 1\n", encoding="utf-8")
+    reasons = {f.name: f.reason for f in codegen.stale_files(out=tmp_path, compare="never")}
+    assert reasons["mrac_fsf.py"].startswith("no generated header (no inputs-sha256")
+    assert reasons["plant.py"] == "no generated header"
+    with pytest.raises(ValueError, match="^compare:"):
+        codegen.stale_files(out=tmp_path, compare="sometimes")
+
+
+def test_check_falls_back_to_the_text(tmp_path, capsys, monkeypatch):
+    """A generator change without a version bump: fingerprints match, the text does not."""
+    from design.cli import main
+
+    write_generated(out=tmp_path)
+    path = tmp_path / "istr.py"
+    header, body = _header_lines(path.read_text(encoding="utf-8"))
+    body = body.replace("return -r1*u1", "return -u1*r1")
+    import hashlib
+
+    header = [ln if not ln.startswith("# body-sha256: ") else
+              "# body-sha256: " + hashlib.sha256(body.encode("utf-8")).hexdigest()
+              for ln in header]
+    path.write_text("\n".join(header) + "\n" + body, encoding="utf-8")
+    assert codegen.stale_files(out=tmp_path, compare="never") == []
+    stale = codegen.stale_files(out=tmp_path)
+    assert [f.name for f in stale] == ["istr.py"]
+    assert stale[0].reason.startswith("differs from the generator's output")
+    capsys.readouterr()
+    assert main(["generate", "--check", "--full", "--out", str(tmp_path)]) == 1
+    assert "stale: istr.py: differs from the generator's output" in capsys.readouterr().err
 
 
 def test_emit_function_rejects_unbound_symbols_and_non_arithmetic():
