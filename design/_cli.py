@@ -1,23 +1,95 @@
 """The command-line skeleton shared by ``hover-design`` and ``hover-sim``.
 
-Parsing, dispatch and the mapping of user errors to one-line messages and exit codes live
-here once: a :class:`~design.parameters.ConfigError` prints one line per problem, other
-``ValueError``/``TypeError`` one line; both exit 2. Never a traceback for a user error.
+Parsing, dispatch and the mapping of exceptions to one-line messages and exit codes live here
+once. Only the project's own errors for bad input exit :data:`EXIT_USAGE` (2):
+
+* :class:`~design.parameters.ConfigError` (a parameter file or ``--set``): one line per
+  problem;
+* :class:`~derive._checks.DeriveError` (a value outside a derivation's domain, e.g. a
+  specification from the parameter set);
+* the exception types a program adds through ``handlers`` (``hover-sim``: the simulator's
+  argument errors, a divergence);
+* :class:`OSError` naming a file (an unreadable ``--config``, an unwritable ``--out``).
+
+Anything else is a bug of the project, not bad usage: it prints one line saying so, with the
+exception type, and exits :data:`EXIT_INTERNAL` (1); with the environment variable
+``HOVER_DEBUG=1`` (:data:`DEBUG_ENV`) it is re-raised instead, for the traceback. A closed
+pipe (``hover-sim list | head -1``) and Ctrl-C end quietly.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Callable, Mapping, Sequence
 
-__all__ = ["EXIT_USAGE", "run_cli", "console_entry"]
+__all__ = ["EXIT_USAGE", "EXIT_INTERNAL", "DEBUG_ENV", "Handler", "run_cli", "console_entry",
+           "internal_error_line"]
 
+#: Exit code of bad usage or bad input (argparse, parameter files, user paths).
 EXIT_USAGE = 2
+
+#: Exit code of an internal error (an unexpected exception: a bug of the project).
+EXIT_INTERNAL = 1
+
+#: Environment variable: set to anything but "" or "0" to get the traceback of an internal
+#: error instead of the one-line message.
+DEBUG_ENV = "HOVER_DEBUG"
 
 #: An extra handler: function(exc) returning (message lines, exit code), or None when the
 #: exception is not its kind (so a handler can import its exception type lazily).
 Handler = Callable[[BaseException], "tuple[Sequence[str], int] | None"]
+
+
+def _debug() -> bool:
+    return os.environ.get(DEBUG_ENV, "").strip() not in ("", "0")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _type_name(exc: BaseException) -> str:
+    cls = type(exc)
+    module = cls.__module__
+    return cls.__qualname__ if module in ("builtins", "__main__") else f"{module}.{cls.__qualname__}"
+
+
+def internal_error_line(exc: BaseException) -> str:
+    """The one-line message of an unexpected exception (without the program prefix).
+
+    Parameters
+    ----------
+    exc : BaseException
+
+    Returns
+    -------
+    str
+        ``"internal error (TYPE: message); ..."`` naming :data:`DEBUG_ENV`.
+    """
+    message = _one_line(exc)
+    what = f"{_type_name(exc)}: {message}" if message else _type_name(exc)
+    return (f"internal error ({what}); this is a bug, not bad usage: please report it "
+            f"(set {DEBUG_ENV}=1 for a traceback)")
+
+
+def _derive_error(exc: BaseException) -> bool:
+    # derive is imported only by the commands that derive something: when it was never
+    # loaded, the exception cannot be one of its errors (and hover-sim stays SymPy-free).
+    checks = sys.modules.get("derive._checks")
+    return checks is not None and isinstance(exc, checks.DeriveError)
+
+
+def _os_error_line(exc: OSError) -> str | None:
+    """``"PATH: reason"`` for an OSError naming a file, else None."""
+    filename = getattr(exc, "filename", None)
+    if filename is None:
+        return None
+    reason = exc.strerror or _one_line(exc)
+    other = getattr(exc, "filename2", None)
+    where = f"{os.fsdecode(filename)} -> {os.fsdecode(other)}" if other else os.fsdecode(filename)
+    return f"{where}: {reason}"
 
 
 def run_cli(prog: str, parser: argparse.ArgumentParser, commands: Mapping[str, Callable],
@@ -37,13 +109,22 @@ def run_cli(prog: str, parser: argparse.ArgumentParser, commands: Mapping[str, C
         Arguments (default ``sys.argv[1:]``).
     handlers : sequence of callables, optional
         Each takes the exception and returns ``(lines, exit_code)`` or ``None`` (not its
-        kind); tried in order before the generic ``ValueError``/``TypeError`` handling.
+        kind); tried in order after :class:`~design.parameters.ConfigError` and before the
+        other project errors. A handler names the program's own error types; nothing else
+        is mapped to bad usage.
 
     Returns
     -------
     int
-        0 on success, the command's own code, 2 for bad usage or configuration, or the code a
-        handler returns.
+        0 on success, the command's own code, :data:`EXIT_USAGE` (2) for bad usage or input,
+        the code a handler returns, or :data:`EXIT_INTERNAL` (1) for an internal error.
+
+    Raises
+    ------
+    BrokenPipeError
+        Re-raised (the output's reader went away; :func:`console_entry` ends quietly).
+    Exception
+        An internal error, re-raised when :data:`DEBUG_ENV` is set.
     """
     from design.parameters import ConfigError
 
@@ -51,31 +132,57 @@ def run_cli(prog: str, parser: argparse.ArgumentParser, commands: Mapping[str, C
         args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     except SystemExit as exc:  # argparse: --help (0) or usage error (2)
         return int(exc.code or 0)
+
+    def say(lines, code):
+        for line in lines:
+            print(f"{prog}: {line}", file=sys.stderr)
+        return code
+
     try:
         return commands[args.command](args)
     except ConfigError as exc:
-        for line in exc.problems:
-            print(f"{prog}: {line}", file=sys.stderr)
-        return EXIT_USAGE
+        return say(exc.problems, EXIT_USAGE)
+    except BrokenPipeError:
+        raise
     except Exception as exc:
         for handle in handlers:
             handled = handle(exc)
             if handled is not None:
-                lines, code = handled
-                for line in lines:
-                    print(f"{prog}: {line}", file=sys.stderr)
-                return code
-        if isinstance(exc, (ValueError, TypeError)):
-            print(f"{prog}: {exc}", file=sys.stderr)
-            return EXIT_USAGE
-        raise
+                return say(*handled)
+        if _derive_error(exc):
+            return say([_one_line(exc)], EXIT_USAGE)
+        if isinstance(exc, OSError):
+            line = _os_error_line(exc)
+            if line is not None:
+                return say([line], EXIT_USAGE)
+        if _debug():
+            raise
+        return say([internal_error_line(exc)], EXIT_INTERNAL)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device so that the interpreter's final flush stays quiet."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - no real stdout
+        pass
 
 
 def console_entry(main: Callable[[], int]) -> None:
-    """Console-script wrapper: exit with ``main()``'s code; quiet on a closed pipe or Ctrl-C."""
+    """Console-script wrapper: exit with ``main()``'s code; quiet on a closed pipe or Ctrl-C.
+
+    Parameters
+    ----------
+    main : callable
+        Returns the exit code.
+    """
     try:
         code = main()
+        sys.stdout.flush()
     except BrokenPipeError:  # e.g. `hover-design derive | head`
+        _silence_stdout()
         code = 0
     except KeyboardInterrupt:
         code = 130

@@ -15,8 +15,9 @@ Commands
     recorded inputs fingerprint is compared first, without deriving; the regenerated text
     when the fingerprints match, or always with ``--full``).
 
-Exit codes: 0 success, 1 check failed, 2 bad usage or bad configuration (one line per problem
-on stderr, never a traceback).
+Exit codes: 0 success, 1 check failed or internal error (one line naming the exception type;
+``HOVER_DEBUG=1`` re-raises it for a traceback), 2 bad usage or bad configuration (one line
+per problem on stderr, never a traceback).
 """
 
 from __future__ import annotations

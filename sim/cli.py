@@ -13,9 +13,10 @@ Commands
 ``list``
     The scenario ids with their descriptions.
 
-Exit codes: 0 success; 2 bad usage or bad configuration (one line per problem on stderr, never
-a traceback); 3 a simulation diverged (one line: time, signal, axis).  ``import sim`` and
-``hover-sim --help`` load neither SymPy nor CasADi.
+Exit codes: 0 success; 1 internal error (one line naming the exception type; ``HOVER_DEBUG=1``
+re-raises it for a traceback); 2 bad usage or bad configuration (one line per problem on
+stderr, never a traceback); 3 a simulation diverged (one line: time, signal, axis).
+``import sim`` and ``hover-sim --help`` load neither SymPy nor CasADi.
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="hover-sim",
         description="Simulate the adaptive controllers of the Quanser 3 DOF Hover and reproduce "
                     "Section V of the paper (figures, metrics, claim-by-claim report).",
-        epilog="Exit codes: 0 ok, 2 bad usage/configuration, 3 simulation diverged.")
+        epilog="Exit codes: 0 ok, 1 internal error, 2 bad usage/configuration, 3 simulation "
+               "diverged.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     def add_config(sp):
@@ -147,20 +149,26 @@ def _divergence(exc):
     return [f"simulation {_divergence_text(exc)}"], EXIT_DIVERGED
 
 
-def _os_error(exc):  # e.g. an unwritable --out
-    return ([str(exc)], EXIT_USAGE) if isinstance(exc, OSError) else None
+def _argument_error(exc):  # the simulator's errors for bad input (e.g. --duration)
+    from sim._checks import ArgumentError, ArgumentTypeError
+
+    if not isinstance(exc, (ArgumentError, ArgumentTypeError)):
+        return None
+    return [" ".join(str(exc).split())], EXIT_USAGE
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
-    Bad usage or configuration and an unwritable ``--out`` exit 2 with one line each; a
-    divergence (normally caught per scenario in :mod:`sim.paper`) exits 3.
+    Bad usage or configuration, the simulator's argument errors and an unwritable ``--out``
+    exit 2 with one line each; a divergence (normally caught per scenario in :mod:`sim.paper`)
+    exits 3; any other exception is an internal error (one line, exit 1; ``HOVER_DEBUG=1``
+    for the traceback).
     """
     from design._cli import run_cli
 
     return run_cli("hover-sim", build_parser(), _COMMANDS, argv,
-                   handlers=(_divergence, _os_error))
+                   handlers=(_divergence, _argument_error))
 
 
 def main_entry() -> None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim._checks import ArgumentError, ArgumentTypeError
 from sim._checks import real as _real
 
 __all__ = ["square_wave", "step", "time_grid", "step_count"]
@@ -29,10 +30,10 @@ def _times(t):
     try:
         arr = np.asarray(t, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"t: expected a number or an array of numbers, got "
+        raise ArgumentTypeError(f"t: expected a number or an array of numbers, got "
                         f"{type(t).__name__}") from exc
     if not np.all(np.isfinite(arr)):
-        raise ValueError("t: must be finite")
+        raise ArgumentError("t: must be finite")
     return arr
 
 
@@ -80,7 +81,7 @@ def square_wave(t, *, amplitude, period, start_high=True, offset=0.0):
     half = _real("period", period, positive=True) / 2.0
     off = _real("offset", offset)
     if not isinstance(start_high, (bool, np.bool_)):
-        raise TypeError(f"start_high: expected bool, got {type(start_high).__name__}")
+        raise ArgumentTypeError(f"start_high: expected bool, got {type(start_high).__name__}")
     k = np.floor(tt / half + _EDGE_TOL)
     sgn = np.where(np.mod(k, 2.0) == 0.0, 1.0, -1.0)
     if not start_high:
@@ -124,12 +125,12 @@ def step(t, *, t0, value):
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"value: expected a number or a vector, got "
+        raise ArgumentTypeError(f"value: expected a number or a vector, got "
                         f"{type(value).__name__}") from exc
     if v.ndim > 1:
-        raise ValueError(f"value: expected a scalar or a 1-D vector, got shape {v.shape}")
+        raise ArgumentError(f"value: expected a scalar or a 1-D vector, got shape {v.shape}")
     if not np.all(np.isfinite(v)):
-        raise ValueError("value: must be finite")
+        raise ArgumentError("value: must be finite")
     on = tt >= t0 - _EDGE_TOL * max(1.0, abs(t0))
     if v.ndim == 0:
         y = np.where(on, float(v), 0.0)
@@ -154,18 +155,18 @@ def step_count(duration, dt) -> int:
 
     Raises
     ------
-    TypeError
-        When ``duration`` or ``dt`` is not a real number.
-    ValueError
-        When ``duration`` or ``dt`` is not finite or not > 0, and ``ValueError('duration:
-        ...')`` when ``|duration / dt - N| > 1e-9 max(1, N)`` (or ``N < 1``).
+    sim._checks.ArgumentTypeError
+        When ``duration`` or ``dt`` is not a real number (a :class:`TypeError`).
+    sim._checks.ArgumentError
+        When ``duration`` or ``dt`` is not finite or not > 0, and ``'duration: ...'`` when
+        ``|duration / dt - N| > 1e-9 max(1, N)`` (or ``N < 1``) (a :class:`ValueError`).
     """
     duration = _real("duration", duration, positive=True)
     dt = _real("dt", dt, positive=True)
     ratio = duration / dt
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-        raise ValueError(f"duration: must be a positive integer multiple of dt = {dt!r}, got "
+        raise ArgumentError(f"duration: must be a positive integer multiple of dt = {dt!r}, got "
                          f"{duration!r} (ratio {ratio!r})")
     return n
 

@@ -89,3 +89,98 @@ def test_help(capsys, command):
     argv = ["--help"] if command is None else [command, "--help"]
     code, out, _ = run(capsys, *argv)
     assert code == 0 and "usage: hover-design" in out
+
+
+# ---------------------------------------------------------------------------- error mapping
+def _raising(exc):
+    def command(_args):
+        raise exc
+
+    return command
+
+
+@pytest.fixture
+def commands(monkeypatch):
+    """Replace the ``derive`` command by one that raises the given exception."""
+    import design.cli as cli
+
+    def use(exc):
+        monkeypatch.setitem(cli._COMMANDS, "derive", _raising(exc))
+
+    monkeypatch.delenv("HOVER_DEBUG", raising=False)
+    return use
+
+
+def test_internal_error_exits_1_with_one_line(capsys, commands):
+    commands(ZeroDivisionError("float division by zero"))
+    code, out, err = run(capsys, "derive")
+    assert code == 1 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err
+    assert lines[0].startswith("hover-design: internal error (ZeroDivisionError: float division")
+    assert "HOVER_DEBUG=1" in lines[0]
+    # A plain ValueError/TypeError is not the project's user error: internal too, not usage.
+    for exc in (ValueError("x: must be > 0"), TypeError("y: expected a number"),
+                KeyError("missing"), RuntimeError("multi\nline")):
+        commands(exc)
+        code, _, err = run(capsys, "derive")
+        assert code == 1 and len(err.strip().splitlines()) == 1, err
+        assert f"internal error ({type(exc).__name__}" in err
+
+
+def test_hover_debug_reraises_internal_errors(capsys, commands, monkeypatch):
+    commands(ZeroDivisionError("boom"))
+    monkeypatch.setenv("HOVER_DEBUG", "1")
+    with pytest.raises(ZeroDivisionError, match="boom"):
+        main(["derive"])
+    monkeypatch.setenv("HOVER_DEBUG", "0")
+    assert main(["derive"]) == 1
+    capsys.readouterr()
+
+
+def test_project_errors_exit_2(capsys, commands, tmp_path):
+    from derive._checks import SpecificationError
+    from design.parameters import ConfigError
+
+    commands(SpecificationError("po_pct: must be in (0, 100), got 120"))
+    code, _, err = run(capsys, "derive")
+    assert (code, err) == (2, "hover-design: po_pct: must be in (0, 100), got 120\n")
+    commands(ConfigError(["a.b: bad", "c.d: worse"]))
+    code, _, err = run(capsys, "derive")
+    assert code == 2 and err.splitlines() == ["hover-design: a.b: bad", "hover-design: c.d: worse"]
+    commands(PermissionError(13, "Permission denied", str(tmp_path / "p.toml")))
+    code, _, err = run(capsys, "derive")
+    assert (code, err) == (2, f"hover-design: {tmp_path / 'p.toml'}: Permission denied\n")
+    # An OSError that names no file is not a user path: internal.
+    commands(OSError("no file involved"))
+    assert run(capsys, "derive")[0] == 1
+
+
+def test_closed_pipe_is_not_an_error(commands):
+    commands(BrokenPipeError(32, "Broken pipe"))
+    with pytest.raises(BrokenPipeError):  # console_entry turns it into a quiet exit 0
+        main(["derive"])
+
+
+def test_unwritable_generate_out_exits_2(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    code, out, err = run(capsys, "generate", "--out", str(blocker / "sub"))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert str(blocker) in err and "Traceback" not in err
+
+
+def test_console_entry_quiet_on_closed_pipe():
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.argv = ['hover-design', 'derive']; "
+            "from design.cli import main_entry; main_entry()")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()  # the reader goes away after one line (`| head -1`)
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 0
+    assert "Traceback" not in err and "Exception ignored" not in err, err

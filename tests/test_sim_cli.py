@@ -242,3 +242,52 @@ def test_paper_full_run(tmp_path):
     assert dr["disturbance_true_final"] == pytest.approx(1.0)
     n_png = sum(len(list((tmp_path / s).glob("*.png"))) for s in doc["scenarios"])
     assert n_png >= 9 + 4 + 4 + 4 + 4 + 5
+
+
+# --------------------------------------------------------------------------------------------
+# error mapping: the simulator's own errors exit 2, anything else is an internal error
+# --------------------------------------------------------------------------------------------
+
+def test_internal_error_exits_1_not_usage(tmp_path, capsys, monkeypatch):
+    import sim.paper
+
+    monkeypatch.delenv("HOVER_DEBUG", raising=False)
+
+    def broken(*_a, **_k):
+        raise ValueError("result: something internal")
+
+    monkeypatch.setattr(sim.paper, "run_one", broken)
+    assert cli.main(["run", "proportional", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("hover-sim: internal error (ValueError: result: something internal)")
+    monkeypatch.setenv("HOVER_DEBUG", "1")
+    with pytest.raises(ValueError, match="something internal"):
+        cli.main(["run", "proportional", "--out", str(tmp_path)])
+
+
+def test_argument_errors_and_user_paths_exit_2(tmp_path, capsys, monkeypatch):
+    import sim.paper
+    from sim._checks import ArgumentError, ArgumentTypeError, real
+
+    with pytest.raises(ArgumentError, match="^x: must be > 0") as info:
+        real("x", -1.0, positive=True)
+    assert isinstance(info.value, ValueError)
+    with pytest.raises(ArgumentTypeError, match="^x: expected a real number") as info:
+        real("x", "1")
+    assert isinstance(info.value, TypeError)
+
+    def bad_argument(*_a, **_k):
+        raise ArgumentError("duration: too short")
+
+    monkeypatch.setattr(sim.paper, "run_one", bad_argument)
+    assert cli.main(["run", "proportional", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == "hover-sim: duration: too short\n"
+    monkeypatch.undo()
+
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    assert cli.main(["run", "proportional", "--duration", "0.5", "--no-figures",
+                     "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(blocker) in err and "Traceback" not in err
