@@ -23,7 +23,7 @@ class ArgumentTypeError(TypeError):
 
 
 def real(name: str, value, *, positive: bool = False, finite: bool = True) -> float:
-    """``value`` as a float; :class:`ArgumentTypeError` if not real, :class:`ArgumentError` if out of range."""
+    """``value`` as a float: ArgumentTypeError if not real, ArgumentError if out of range."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ArgumentTypeError(f"{name}: expected a real number, got {type(value).__name__}")
     v = float(value)

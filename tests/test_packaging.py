@@ -1,0 +1,60 @@
+"""pyproject.toml: the runtime dependencies are exactly what the package code imports.
+
+Every third-party module imported anywhere in ``derive/ design/ generated/ sim/`` (lazy imports
+included) must be a runtime dependency, and every runtime dependency must be imported by the
+package code; what only the tests import belongs in the ``test`` extra.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("derive", "design", "generated", "sim")
+#: Distribution name -> import name, for the dependencies where they differ.
+IMPORT_NAME: dict[str, str] = {}
+
+
+def _requirement_names(requirements):
+    return {re.split(r"[<>=!~\[; ]", req, maxsplit=1)[0].strip().lower() for req in requirements}
+
+
+def _imports(paths):
+    found = set()
+    for path in paths:
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                found.update(alias.name.split(".")[0] for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found.add(node.module.split(".")[0])
+    return found - set(sys.stdlib_module_names) - set(PACKAGES) - {"__future__"}
+
+
+def _project():
+    return tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+
+
+def test_runtime_dependencies_are_what_the_package_imports():
+    project = _project()
+    runtime = {IMPORT_NAME.get(n, n) for n in _requirement_names(project["dependencies"])}
+    files = [p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")]
+    imported = _imports(files)
+    assert imported == runtime, (
+        f"imported but not a dependency: {sorted(imported - runtime)}; "
+        f"a dependency nothing imports: {sorted(runtime - imported)}")
+
+
+def test_test_extra_covers_what_only_the_tests_import():
+    project = _project()
+    runtime = _requirement_names(project["dependencies"])
+    extras = project["optional-dependencies"]
+    test = _requirement_names(extras["test"])
+    assert {"pytest", "hypothesis"} <= test and not (test & runtime)
+    imported = _imports(sorted((ROOT / "tests").glob("*.py")))
+    assert imported - {"conftest"} <= runtime | test, sorted(imported - runtime - test)
+    assert _requirement_names(extras["opt"]) == {"cvxpy"}
