@@ -105,7 +105,7 @@ def derivations() -> tuple[LabelledResult, ...]:
         sp.Matrix([spec.zeta, spec.wn]).applyfunc(lambda e: sp.N(e, 6)),
         note="PO = 100 exp(-zeta pi / sqrt(1 - zeta^2)) (the paper drops the minus); PO 20 %, Ts 1 s")
     add("12", "Closed-loop poles for PO 20 %, Ts 1 s",
-        _sym("SP"), sp.Tuple(*[sp.N(p, 6) for p in spec.poles]))
+        _sym("(s_1, s_2)"), sp.Tuple(*[sp.N(p, 6) for p in spec.poles]))
     zeta, wn = sp.symbols("zeta omega_n", positive=True)
     axes = decouple(lin)
     gains = {}
