@@ -13,12 +13,15 @@ Per-axis values are tuples ordered ``(pitch, roll, yaw)`` (paper: phi/I_x, theta
 from __future__ import annotations
 
 import difflib
-import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+
+from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
+from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_POS, axis_name, boolean, choice, fmt,
+                           integer, real, spd2, text, vector)
 
 __all__ = [
     "AXES",
@@ -27,12 +30,9 @@ __all__ = [
     "PlantParams",
     "ReferenceParams",
     "SimulationParams",
-    "ProportionalParams",
-    "ISTRParams",
-    "MRACFullStateParams",
-    "MRACOutputParams",
     "DisturbanceStep",
-    "MRACDisturbanceParams",
+    "ScenarioParams",
+    "SCENARIO_SCHEMA",
     "load_parameters",
     "paper_parameters_path",
     "parameters_from_dict",
@@ -55,14 +55,14 @@ class ConfigError(ValueError):
 # --------------------------------------------------------------------------- typed results
 @dataclass(frozen=True)
 class PlantParams:
-    """Table I: true inertias ``(I_x, I_y, I_z)`` in kg m^2."""
+    """``[plant]``: true inertias ``(I_x, I_y, I_z)`` in kg m^2 (Table I)."""
 
     inertia: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class ReferenceParams:
-    """Section V: square-wave reference on all axes (amplitude in degrees)."""
+    """``[reference]``: square-wave reference on all axes (amplitude in degrees; Section V)."""
 
     amplitude_deg: float
     period_s: float
@@ -71,11 +71,10 @@ class ReferenceParams:
 
 @dataclass(frozen=True)
 class SimulationParams:
-    """Run length, rates, initial state, noise and divergence limits."""
+    """``[simulation]``: run length, control rate, initial state, noise and divergence limits."""
 
     duration_s: float
     rate_hz: float
-    istr_plant_dt_s: float
     initial_state_deg: tuple[float, ...]
     noise_std_deg: float
     seed: int
@@ -84,57 +83,8 @@ class SimulationParams:
 
 
 @dataclass(frozen=True)
-class ProportionalParams:
-    """Section IV-A / V-A: specs, design inertias and the (mismatched) plant inertias."""
-
-    po_pct: float
-    ts_s: float
-    design_inertia: tuple[float, float, float]
-    plant_inertia: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class ISTRParams:
-    """Section IV-B / V-B: sampling, discrete model, MDPP variant and RLS settings."""
-
-    h_s: float
-    omega: float
-    zeta: float
-    design: str
-    observer_pole: float
-    forgetting: float
-    p0: float
-    theta0: tuple[tuple[float, float, float, float], ...]
-
-
-@dataclass(frozen=True)
-class MRACFullStateParams:
-    """Table II: full-state MRAC."""
-
-    initial_inertia: tuple[float, float, float]
-    po_pct: float
-    ts_s: float
-    q: tuple[tuple[float, float], tuple[float, float]]
-    gamma: tuple[float, float, float]
-    psi: str
-
-
-@dataclass(frozen=True)
-class MRACOutputParams:
-    """Table III: output-feedback MRAC."""
-
-    initial_inertia: tuple[float, float, float]
-    po_pct: float
-    ts_s: float
-    a0: tuple[float, float, float]
-    gamma1: tuple[float, float, float]
-    gamma2: tuple[float, float, float]
-    wiring: str
-
-
-@dataclass(frozen=True)
 class DisturbanceStep:
-    """Section V-E: a torque step ``torque_nm`` on ``axis`` from ``time_s`` on."""
+    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E)."""
 
     axis: str
     torque_nm: float
@@ -142,33 +92,136 @@ class DisturbanceStep:
 
 
 @dataclass(frozen=True)
-class MRACDisturbanceParams:
-    """Table IV: MRAC with disturbance rejection (on top of :class:`MRACFullStateParams`)."""
+class ScenarioParams:
+    """``[scenario.<id>]``: one simulation as data.
 
-    cutoff_hz: float
-    d0: tuple[float, float, float]
-    form: str
-    gamma_d: tuple[tuple[float, float], ...]
-    disturbance: DisturbanceStep
+    Attributes
+    ----------
+    controller : str
+        Registered controller (:data:`design.registry.CONTROLLER_NAMES`).
+    description : str
+    plant : str
+        Plant kind (:data:`design.registry.PLANT_KINDS`).
+    plant_inertia : tuple of 3 floats or None
+        Inertias of the simulated plant; None = ``[plant].inertia`` (Table I).
+    plant_dt_s : float or None
+        Plant integration step; None = the controller's period.
+    design : tuple of (key, value)
+        Overrides of the controller section's keys for this scenario.
+    disturbance : DisturbanceStep or None
+        Torque step; None = no disturbance.
+    noise_std_deg, duration_s : float or None
+        Overrides of ``[simulation]``; None = the section's value.
+    figures : tuple of int
+        Paper figure numbers, one per figure of the controller's catalogue (0 = none).
+    plot : bool
+        Whether ``hover-sim paper`` draws its figures.
+    supplementary : bool
+        A supplementary run (checks a claim; not one of the paper's Section V runs).
+    purpose : str
+        What it checks (shown in the report).
+    """
+
+    controller: str
+    description: str = ""
+    plant: str = "nonlinear"
+    plant_inertia: tuple[float, float, float] | None = None
+    plant_dt_s: float | None = None
+    design: tuple = ()
+    disturbance: DisturbanceStep | None = None
+    noise_std_deg: float | None = None
+    duration_s: float | None = None
+    figures: tuple[int, ...] = ()
+    plot: bool = True
+    supplementary: bool = False
+    purpose: str = ""
+
+    def design_overrides(self) -> dict:
+        """``design`` as a dict ``{key: value}``."""
+        return dict(self.design)
 
 
 @dataclass(frozen=True)
 class ParameterSet:
-    """A complete, validated parameter set; ``source`` names the file(s) it came from."""
+    """A complete, validated parameter set; ``source`` names the file(s) it came from.
+
+    Controller sections are reached as attributes named after the controller
+    (``params.mrac_fsf.gamma``); scenarios with :meth:`scenario`.
+    """
 
     plant: PlantParams
     reference: ReferenceParams
     simulation: SimulationParams
-    proportional: ProportionalParams
-    istr: ISTRParams
-    mrac_fsf: MRACFullStateParams
-    mrac_of: MRACOutputParams
-    mrac_dr: MRACDisturbanceParams
+    controllers: tuple
+    scenarios: tuple
     source: str = "paper.toml"
 
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        for key, value in object.__getattribute__(self, "controllers"):
+            if key == name:
+                return value
+        raise AttributeError(f"ParameterSet has no section {name!r}")
+
+    def controller(self, name: str):
+        """The section of controller ``name``.
+
+        Raises
+        ------
+        ValueError
+            ``name`` is not a registered controller.
+        """
+        for key, value in self.controllers:
+            if key == name:
+                return value
+        raise ValueError(f"controller: must be one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
+
+    @property
+    def scenario_names(self) -> tuple[str, ...]:
+        """Scenario ids, in file order."""
+        return tuple(k for k, _ in self.scenarios)
+
+    def scenario(self, name: str) -> ScenarioParams:
+        """The scenario record ``name``.
+
+        Raises
+        ------
+        ValueError
+            ``name`` is not a scenario of this parameter set (the message lists them).
+        """
+        for key, value in self.scenarios:
+            if key == name:
+                return value
+        raise ValueError(f"scenario: unknown scenario {name!r}; known: "
+                         f"{', '.join(self.scenario_names)}")
+
+    def with_controller(self, name: str, **changes) -> "ParameterSet":
+        """A copy with keys of controller section ``name`` changed (values already validated)."""
+        section = replace(self.controller(name), **changes)
+        ctrl = tuple((k, section if k == name else v) for k, v in self.controllers)
+        return replace(self, controllers=ctrl)
+
     def to_dict(self) -> dict[str, Any]:
-        """Plain nested dict (tuples as lists), e.g. for JSON output."""
-        return _to_plain(self)
+        """Plain nested dict (tuples as lists) in the file's layout, e.g. for JSON output."""
+        out = {"plant": _to_plain(self.plant), "reference": _to_plain(self.reference),
+               "simulation": _to_plain(self.simulation)}
+        out.update({k: _to_plain(v) for k, v in self.controllers})
+        scen = {}
+        for k, s in self.scenarios:
+            d = {}
+            for f in fields(s):
+                v = getattr(s, f.name)
+                if v is None:
+                    continue
+                if f.name == "design":
+                    v = {kk: _to_plain(vv) for kk, vv in v}
+                else:
+                    v = _to_plain(v)
+                d[f.name] = v
+            scen[k] = d
+        out["scenario"] = scen
+        return out
 
 
 def _to_plain(obj):
@@ -179,183 +232,52 @@ def _to_plain(obj):
     return obj
 
 
-# --------------------------------------------------------------------------- validators
-# A validator takes (path, value, problems) and returns the converted value (or None on error).
-_Validator = Callable[[str, Any, list], Any]
+# --------------------------------------------------------------------------- schema
+_real, _integer, _boolean, _choice, _vector = real, integer, boolean, choice, vector
+_spd2, _axis_name, _fmt = spd2, axis_name, fmt
+_POS, _NONNEG, _PO, _TRIPLE_POS = POS, NONNEG, PO, TRIPLE_POS
 
-
-def _fmt(value) -> str:
-    if isinstance(value, float) and value.is_integer():
-        return repr(int(value)) if abs(value) < 1e15 else repr(value)
-    return repr(value)
-
-
-def _real(*, gt=None, ge=None, lt=None, le=None, open_interval=None) -> _Validator:
-    def check(path, value, problems):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            problems.append(f"{path}: expected a number, got {type(value).__name__} {value!r}")
-            return None
-        v = float(value)
-        if not math.isfinite(v):
-            problems.append(f"{path}: must be finite, got {value!r}")
-            return None
-        if open_interval is not None:
-            lo, hi = open_interval
-            if not lo < v < hi:
-                problems.append(f"{path}: must be in ({_fmt(lo)}, {_fmt(hi)}), got {_fmt(value)}")
-                return None
-        if gt is not None and not v > gt:
-            problems.append(f"{path}: must be > {_fmt(gt)}, got {_fmt(value)}")
-            return None
-        if ge is not None and not v >= ge:
-            problems.append(f"{path}: must be >= {_fmt(ge)}, got {_fmt(value)}")
-            return None
-        if lt is not None and not v < lt:
-            problems.append(f"{path}: must be < {_fmt(lt)}, got {_fmt(value)}")
-            return None
-        if le is not None and not v <= le:
-            problems.append(f"{path}: must be <= {_fmt(le)}, got {_fmt(value)}")
-            return None
-        return v
-
-    return check
-
-
-def _integer(*, ge=None) -> _Validator:
-    def check(path, value, problems):
-        if isinstance(value, bool) or not isinstance(value, int):
-            problems.append(f"{path}: expected an integer, got {type(value).__name__} {value!r}")
-            return None
-        if ge is not None and value < ge:
-            problems.append(f"{path}: must be >= {ge}, got {value}")
-            return None
-        return value
-
-    return check
-
-
-def _boolean(path, value, problems):
-    if not isinstance(value, bool):
-        problems.append(f"{path}: expected true or false, got {value!r}")
-        return None
-    return value
-
-
-def _choice(*options: str) -> _Validator:
-    def check(path, value, problems):
-        if value not in options:
-            opts = ", ".join(repr(o) for o in options)
-            problems.append(f"{path}: must be one of {opts}, got {value!r}")
-            return None
-        return value
-
-    return check
-
-
-def _vector(n: int, item: _Validator) -> _Validator:
-    def check(path, value, problems):
-        if not isinstance(value, list):
-            problems.append(f"{path}: expected a list of {n} values, got {type(value).__name__}")
-            return None
-        if len(value) != n:
-            problems.append(f"{path}: expected {n} values, got {len(value)}")
-            return None
-        out = [item(f"{path}[{i}]", v, problems) for i, v in enumerate(value)]
-        return None if any(o is None for o in out) else tuple(out)
-
-    return check
-
-
-def _spd2(path, value, problems):
-    mat = _vector(2, _vector(2, _real()))(path, value, problems)
-    if mat is None:
-        return None
-    (a, b), (c, d) = mat
-    if b != c:
-        problems.append(f"{path}: must be symmetric, got {[list(r) for r in mat]}")
-        return None
-    if not (a > 0 and a * d - b * c > 0):
-        problems.append(f"{path}: must be positive definite, got {[list(r) for r in mat]}")
-        return None
-    return mat
-
-
-def _axis_name(path, value, problems):
-    return _choice(*AXES)(path, value, problems)
-
-
-_POS = _real(gt=0)
-_NONNEG = _real(ge=0)
-_PO = _real(open_interval=(0, 100))
-_TRIPLE_POS = _vector(3, _POS)
-
-# Schema: section -> {key: validator | nested schema dict}
-_SCHEMA: dict[str, dict[str, Any]] = {
-    "plant": {"inertia": _TRIPLE_POS},
-    "reference": {"amplitude_deg": _real(), "period_s": _POS, "start_high": _boolean},
+_COMMON: dict[str, dict[str, Any]] = {
+    "plant": {"inertia": TRIPLE_POS},
+    "reference": {"amplitude_deg": real(), "period_s": POS, "start_high": boolean},
     "simulation": {
-        "duration_s": _POS,
-        "rate_hz": _POS,
-        "istr_plant_dt_s": _POS,
-        "initial_state_deg": _vector(6, _real()),
-        "noise_std_deg": _NONNEG,
-        "seed": _integer(ge=0),
-        "max_angle_deg": _POS,
-        "max_torque_nm": _POS,
-    },
-    "proportional": {
-        "po_pct": _PO,
-        "ts_s": _POS,
-        "design_inertia": _TRIPLE_POS,
-        "plant_inertia": _TRIPLE_POS,
-    },
-    "istr": {
-        "h_s": _POS,
-        "omega": _POS,
-        "zeta": _real(open_interval=(0, 1)),
-        "design": _choice("cancel", "nocancel"),
-        "observer_pole": _real(gt=-1, lt=1),
-        "forgetting": _real(gt=0, le=1),
-        "p0": _POS,
-        "theta0": _vector(3, _vector(4, _real())),
-    },
-    "mrac_fsf": {
-        "initial_inertia": _TRIPLE_POS,
-        "po_pct": _PO,
-        "ts_s": _POS,
-        "q": _spd2,
-        "gamma": _TRIPLE_POS,
-        "psi": _choice("estimate", "absorbed"),
-    },
-    "mrac_of": {
-        "initial_inertia": _TRIPLE_POS,
-        "po_pct": _PO,
-        "ts_s": _POS,
-        "a0": _TRIPLE_POS,
-        "gamma1": _TRIPLE_POS,
-        "gamma2": _TRIPLE_POS,
-        "wiring": _choice("paper", "authors"),
-    },
-    "mrac_dr": {
-        "cutoff_hz": _POS,
-        "d0": _vector(3, _real()),
-        "form": _choice("vector", "btpe"),
-        "gamma_d": _vector(3, _vector(2, _POS)),
-        "disturbance": {"axis": _axis_name, "torque_nm": _real(), "time_s": _NONNEG},
+        "duration_s": POS,
+        "rate_hz": POS,
+        "initial_state_deg": vector(6, real()),
+        "noise_std_deg": NONNEG,
+        "seed": integer(ge=0),
+        "max_angle_deg": POS,
+        "max_torque_nm": POS,
     },
 }
 
-_CLASSES = {
-    "plant": PlantParams,
-    "reference": ReferenceParams,
-    "simulation": SimulationParams,
-    "proportional": ProportionalParams,
-    "istr": ISTRParams,
-    "mrac_fsf": MRACFullStateParams,
-    "mrac_of": MRACOutputParams,
-    "mrac_dr": MRACDisturbanceParams,
-    "mrac_dr.disturbance": DisturbanceStep,
+#: Schema: section -> {key: validator | nested schema}; controller sections from the registry.
+_SCHEMA: dict[str, dict[str, Any]] = {
+    **_COMMON,
+    **{name: design_module(name).SECTION for name in CONTROLLER_NAMES},
 }
+
+_DISTURBANCE = {"axis": axis_name, "torque_nm": real(), "time_s": NONNEG}
+
+#: Schema of one ``[scenario.<id>]`` table: key -> (validator or nested schema, required).
+SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
+    "controller": (choice(*CONTROLLER_NAMES), True),
+    "description": (text(), False),
+    "plant": (choice(*PLANT_KINDS), False),
+    "plant_inertia": (TRIPLE_POS, False),
+    "plant_dt_s": (POS, False),
+    "design": (None, False),            # validated against the controller's section
+    "disturbance": (_DISTURBANCE, False),
+    "noise_std_deg": (NONNEG, False),
+    "duration_s": (POS, False),
+    "figures": (None, False),
+    "plot": (boolean, False),
+    "supplementary": (boolean, False),
+    "purpose": (text(), False),
+}
+
+_CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
+            **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
 
 
 def _unknown(path: str, key: str, known) -> str:
@@ -424,13 +346,71 @@ def _read_toml(path: Path, what: str) -> dict:
         raise ConfigError([f"{what}: not valid TOML ({exc})"], source=str(path)) from None
 
 
+def _validate_scenario(name: str, data, sections: dict, problems: list):
+    path = f"scenario.{name}"
+    if not isinstance(data, dict):
+        problems.append(f"{path}: expected a table, got {type(data).__name__}")
+        return None
+    for key in data:
+        if key not in SCENARIO_SCHEMA:
+            problems.append(_unknown(path, key, SCENARIO_SCHEMA))
+    out = {}
+    for key, (rule, required) in SCENARIO_SCHEMA.items():
+        where = f"{path}.{key}"
+        if key not in data:
+            if required:
+                problems.append(f"{where}: missing")
+            continue
+        value = data[key]
+        if key == "design":
+            controller = out.get("controller")
+            if controller is None:
+                continue
+            if not isinstance(value, dict):
+                problems.append(f"{where}: expected a table of [{controller}] keys, got "
+                                f"{type(value).__name__}")
+                continue
+            schema = _SCHEMA[controller]
+            checked = []
+            for k, v in value.items():
+                if k not in schema:
+                    problems.append(_unknown(where, k, schema))
+                    continue
+                rule_k = schema[k]
+                got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
+                       else rule_k(f"{where}.{k}", v, problems))
+                if got is not None:
+                    checked.append((k, got))
+            out[key] = tuple(checked)
+        elif key == "figures":
+            if not isinstance(value, list) or not all(
+                    isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 999
+                    for v in value):
+                problems.append(f"{where}: expected a list of figure numbers (integers 0-999), "
+                                f"got {value!r}")
+                continue
+            out[key] = tuple(value)
+        elif isinstance(rule, dict):
+            if not isinstance(value, dict):
+                problems.append(f"{where}: expected a table, got {type(value).__name__}")
+                continue
+            got = _validate(rule, value, where, problems)
+            out[key] = DisturbanceStep(**got) if None not in got.values() else None
+        else:
+            out[key] = rule(where, value, problems)
+    if any(v is None for v in out.values()):
+        return None
+    return ScenarioParams(**out)
+
+
 def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = True) -> ParameterSet:
     """Validate a nested dict (as parsed from TOML) into a :class:`ParameterSet`.
 
     Parameters
     ----------
     data : dict
-        Sections and keys as in ``paper.toml``.
+        Sections and keys as in ``paper.toml``: ``plant``, ``reference``, ``simulation``, one
+        section per registered controller, and ``scenario.<id>`` tables.
     source : str, optional
         Name used in error messages and stored on the result.
     overlay : bool, optional
@@ -453,26 +433,50 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
         base = _read_toml(paper_parameters_path(), "paper.toml")
         data = _merge(base, data)
     problems: list[str] = []
-    values = _validate(_SCHEMA, data, "", problems)
-    if not problems:
-        _cross_checks(values, problems)
+    scen_data = data.get("scenario", {})
+    values = _validate(_SCHEMA, {k: v for k, v in data.items() if k != "scenario"}, "",
+                       problems)
+    scenarios = []
+    if not isinstance(scen_data, dict):
+        problems.append(f"scenario: expected tables [scenario.<id>], got "
+                        f"{type(scen_data).__name__}")
+    else:
+        for name, entry in scen_data.items():
+            if not name.replace("_", "").isalnum() or not name[:1].isalpha():
+                problems.append(f"scenario.{name}: scenario ids are letters, digits and '_', "
+                                f"starting with a letter")
+                continue
+            got = _validate_scenario(name, entry, values, problems)
+            if got is not None:
+                scenarios.append((name, got))
     if problems:
         raise ConfigError(problems, source=source)
-    sections = {name: _build(name, values[name]) for name in _SCHEMA}
-    return ParameterSet(**sections, source=source)
+    sections = {name: _build(name, values[name]) for name in _COMMON}
+    controllers = tuple((name, _build(name, values[name])) for name in CONTROLLER_NAMES)
+    params = ParameterSet(**sections, controllers=controllers, scenarios=tuple(scenarios),
+                          source=source)
+    _cross_checks(params, problems)
+    if problems:
+        raise ConfigError(problems, source=source)
+    return params
 
 
-def _cross_checks(v: dict, problems: list) -> None:
-    sim = v["simulation"]
-    dt = 1.0 / sim["rate_hz"]
-    ratio = v["istr"]["h_s"] / sim["istr_plant_dt_s"]
-    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-        problems.append(
-            f"simulation.istr_plant_dt_s: must divide istr.h_s = {v['istr']['h_s']} "
-            f"into a whole number of steps, got {sim['istr_plant_dt_s']}"
-        )
-    if sim["duration_s"] < dt:
-        problems.append(f"simulation.duration_s: must be >= one control period {dt}, got {sim['duration_s']}")
+def _cross_checks(p: ParameterSet, problems: list) -> None:
+    dt = 1.0 / p.simulation.rate_hz
+    if p.simulation.duration_s < dt:
+        problems.append(f"simulation.duration_s: must be >= one control period {dt}, got "
+                        f"{p.simulation.duration_s}")
+    for name, s in p.scenarios:
+        section = p.controller(s.controller)
+        if s.design:
+            section = replace(section, **dict(s.design))
+        period = design_module(s.controller).control_period(section, p.simulation)
+        if s.plant_dt_s is not None:
+            ratio = period / s.plant_dt_s
+            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+                problems.append(
+                    f"scenario.{name}.plant_dt_s: must divide the {s.controller} control period "
+                    f"{fmt(period)} s into a whole number of steps, got {fmt(s.plant_dt_s)}")
 
 
 def parse_overrides(items) -> dict:

@@ -48,6 +48,9 @@ __all__ = [
     "DEFAULT_LIMITS",
     "DivergenceError",
     "Plant",
+    "Sensor",
+    "Actuator",
+    "identity_sensor",
     "Controller",
     "ClosedLoop",
     "Trajectory",
@@ -170,6 +173,32 @@ def _check_function(name: str, fn, n_in: int, n_out: int) -> None:
                              f"{fn.size_out(i)}")
 
 
+def _with_parameters(name: str, fn: ca.Function, n_in: int, n_out: int) -> ca.Function:
+    """``fn`` with a trailing run-time parameter input (empty when ``fn`` has none)."""
+    if isinstance(fn, ca.Function) and fn.n_in() == n_in - 1 and fn.n_out() == n_out:
+        sym = ca.MX if fn.is_a("MXFunction") else ca.SX
+        args = [sym.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(n_in - 1)]
+        pe = sym.sym("p", 0)
+        return ca.Function(fn.name(), args + [pe], fn.call(args),
+                           [fn.name_in(i) for i in range(n_in - 1)] + ["p"],
+                           [fn.name_out(i) for i in range(n_out)])
+    _check_function(name, fn, n_in, n_out)
+    return fn
+
+
+def _parameter_values(name: str, p0, size: int) -> np.ndarray:
+    try:
+        v = np.array(() if p0 is None else p0, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}: expected {size} numbers") from exc
+    if v.size != size:
+        raise ValueError(f"{name}: expected {size} values, got {v.size}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: must be finite")
+    v.setflags(write=False)
+    return v
+
+
 def _axes_tuple(name: str, value, size: int):
     if value is None:
         return None
@@ -209,20 +238,25 @@ def signal_axis(name: str) -> str | None:
 
 @dataclass(frozen=True, eq=False)
 class Plant:
-    """Continuous-time plant ``x' = f(x, u, d)``.
+    """Continuous-time plant ``x' = f(x, u, d, p)``.
 
     Parameters
     ----------
     name : str
     rhs : casadi.Function
-        ``(x[nx], u[nu], d[nd]) -> xdot[nx]`` (three column-vector inputs, one output; ``nd``
-        may be 0).  For the hover: Eq. 6-7 (nonlinear) or Eq. 10 (linear), state order
-        ``[phi, phi_dot, theta, theta_dot, psi, psi_dot]``, inputs ``tau_x, tau_y, tau_z``
-        (N m), disturbances ``tau_wx, tau_wy, tau_wz`` (N m).
+        ``(x[nx], u[nu], d[nd], p[np]) -> xdot[nx]`` (column vectors; ``nd`` and ``np`` may be
+        0; a function without the ``p`` input is accepted and gets an empty one).  For the
+        hover: Eq. 6-7 (nonlinear) or Eq. 10 (linear), state order ``[phi, phi_dot, theta,
+        theta_dot, psi, psi_dot]``, inputs ``tau_x, tau_y, tau_z`` (N m), disturbances
+        ``tau_wx, tau_wy, tau_wz`` (N m), parameters the inertias ``I_x, I_y, I_z``.
     state_names, input_names, disturbance_names : tuple of str
         One unique name per entry of ``x``, ``u``, ``d``.
     state_axes, input_axes : tuple of (str or None), optional
         Axis of each state / input for error messages; default from :func:`signal_axis`.
+    parameter_names : tuple of str
+        Names of the run-time parameters ``p`` (e.g. ``'inertia[0]'``).
+    p0 : array_like (np,)
+        Their default values (used when :func:`simulate` is not given others).
     """
 
     name: str
@@ -232,12 +266,17 @@ class Plant:
     disturbance_names: tuple[str, ...] = ()
     state_axes: tuple[str | None, ...] | None = None
     input_axes: tuple[str | None, ...] | None = None
+    parameter_names: tuple[str, ...] = ()
+    p0: np.ndarray = ()
 
     def __post_init__(self):
         if not isinstance(self.name, str):
             raise TypeError(f"name: expected str, got {type(self.name).__name__}")
-        _check_function("rhs", self.rhs, 3, 1)
-        nx, nu, nd = (self.rhs.numel_in(i) for i in range(3))
+        object.__setattr__(self, "rhs", _with_parameters("rhs", self.rhs, 4, 1))
+        nx, nu, nd, npar = (self.rhs.numel_in(i) for i in range(4))
+        object.__setattr__(self, "parameter_names",
+                           _names("parameter_names", self.parameter_names, npar))
+        object.__setattr__(self, "p0", _parameter_values("p0", self.p0, npar))
         object.__setattr__(self, "state_names", _names("state_names", self.state_names, nx))
         object.__setattr__(self, "input_names", _names("input_names", self.input_names, nu))
         object.__setattr__(self, "disturbance_names",
@@ -263,18 +302,102 @@ class Plant:
         """Number of disturbance inputs."""
         return len(self.disturbance_names)
 
+    @property
+    def np(self) -> int:
+        """Number of run-time parameters."""
+        return len(self.parameter_names)
+
 
 @dataclass(frozen=True, eq=False)
-class Controller:
-    """Pure sampled controller step ``(z, meas, ref) -> (z_next, u, log)``.
+class Sensor:
+    """Plant-side measurement ``y = h(x, noise, p)`` with named outputs.
+
+    Parameters
+    ----------
+    name : str
+    measure : casadi.Function
+        ``(x[nx], noise[nv], p[np_plant]) -> y[ny]``; ``p`` are the plant's run-time parameters
+        (a function without ``p`` is accepted).
+    measurement_names : tuple of str
+        One unique name per entry of ``y``; controllers select their measurements by name.
+    """
+
+    name: str
+    measure: ca.Function
+    measurement_names: tuple[str, ...]
+
+    def __post_init__(self):
+        object.__setattr__(self, "measure", _with_parameters("measure", self.measure, 3, 1))
+        object.__setattr__(self, "measurement_names",
+                           _names("measurement_names", self.measurement_names,
+                                  self.measure.numel_out(0)))
+
+    @property
+    def n_noise(self) -> int:
+        """Size of the noise input."""
+        return self.measure.numel_in(1)
+
+
+def identity_sensor(plant: Plant) -> Sensor:
+    """The default sensor: every state, plus additive noise (``y = x + noise``)."""
+    x = ca.SX.sym("x", plant.nx)
+    v = ca.SX.sym("noise", plant.nx)
+    pp = ca.SX.sym("p", plant.np)
+    return Sensor("state", ca.Function("state_sensor", [x, v, pp], [x + v]), plant.state_names)
+
+
+@dataclass(frozen=True, eq=False)
+class Actuator:
+    """Plant-side actuator ``(u_cmd, xa, p) -> (u_applied, xa_next)`` advanced once per period.
 
     Parameters
     ----------
     name : str
     step : casadi.Function
-        ``(z[nz], meas[nm], ref[nr]) -> (z_next[nz], u[nu], log[nl])``; called once per control
-        period ``dt`` at its start (see the module docstring for the timing).  ``u`` is applied
-        immediately and held (ZOH) until the next call.
+        ``(u_cmd[nc], xa[na], p[np_plant]) -> (u_applied[nu], xa_next[na])``: ``u_cmd`` is the
+        controller's output at the period start, ``u_applied`` what the plant receives over the
+        period (mixing, saturation, lag, delay); ``p`` the plant's run-time parameters.
+    xa0 : array_like (na,)
+        Initial actuator state.
+    state_names : tuple of str
+        Names of the ``na`` actuator states.
+    command_names : tuple of str, optional
+        Names of the ``nc`` commands (default ``'u_cmd[i]'``).
+    """
+
+    name: str
+    step: ca.Function
+    xa0: np.ndarray = ()
+    state_names: tuple[str, ...] = ()
+    command_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "step", _with_parameters("step", self.step, 3, 2))
+        na = self.step.numel_in(1)
+        object.__setattr__(self, "xa0", _parameter_values("xa0", self.xa0, na))
+        object.__setattr__(self, "state_names", _names("state_names", self.state_names, na))
+        nc = self.step.numel_in(0)
+        names = self.command_names or tuple(f"u_cmd[{i}]" for i in range(nc))
+        object.__setattr__(self, "command_names", _names("command_names", names, nc))
+
+    @property
+    def na(self) -> int:
+        """Number of actuator states."""
+        return len(self.state_names)
+
+
+@dataclass(frozen=True, eq=False)
+class Controller:
+    """Pure sampled controller step ``(z, meas, ref, p) -> (z_next, u, log)``.
+
+    Parameters
+    ----------
+    name : str
+    step : casadi.Function
+        ``(z[nz], meas[nm], ref[nr], p[np]) -> (z_next[nz], u[nu], log[nl])``; called once per
+        control period ``dt`` at its start (see the module docstring for the timing).  ``u`` is
+        applied immediately and held (ZOH) until the next call.  ``p`` are the controller's
+        run-time parameters (a step without ``p`` is accepted and gets an empty one).
     z0 : array_like, shape (nz,)
         Initial controller state (stored as a read-only float array).
     dt : float
@@ -288,6 +411,13 @@ class Controller:
         ``(x[nx], noise[nv]) -> meas[nm]``; default ``meas = x + noise`` (``nv = nm = nx``).
     reference_names : tuple of str, optional
         Names of the ``nr`` reference entries (default ``'ref[0]'``, ...).
+    measurement_names : tuple of str, optional
+        The sensor outputs ``meas`` consists of, picked by name from the plant side's sensor
+        (:class:`Sensor`); empty = the whole sensor output (or ``measure``).
+    parameter_names : tuple of str
+        Names of the run-time parameters ``p`` (e.g. ``'pitch.K[0]'``).
+    p0 : array_like (np,)
+        Their default values.
     """
 
     name: str
@@ -298,12 +428,23 @@ class Controller:
     log_names: tuple[str, ...]
     measure: ca.Function | None = None
     reference_names: tuple[str, ...] = ()
+    measurement_names: tuple[str, ...] = ()
+    parameter_names: tuple[str, ...] = ()
+    p0: np.ndarray = ()
 
     def __post_init__(self):
         if not isinstance(self.name, str):
             raise TypeError(f"name: expected str, got {type(self.name).__name__}")
-        _check_function("step", self.step, 3, 3)
-        nz, nm, nr = (self.step.numel_in(i) for i in range(3))
+        object.__setattr__(self, "step", _with_parameters("step", self.step, 4, 3))
+        nz, nm, nr, npar = (self.step.numel_in(i) for i in range(4))
+        object.__setattr__(self, "parameter_names",
+                           _names("parameter_names", self.parameter_names, npar))
+        object.__setattr__(self, "p0", _parameter_values("p0", self.p0, npar))
+        if self.measurement_names:
+            object.__setattr__(self, "measurement_names",
+                               _names("measurement_names", self.measurement_names, nm))
+            if self.measure is not None:
+                raise ValueError("measure: give either measure or measurement_names, not both")
         if self.step.numel_out(0) != nz:
             raise ValueError(f"step: z_next has {self.step.numel_out(0)} entries, expected "
                              f"nz = {nz}")
@@ -357,8 +498,13 @@ class Controller:
         """Number of log entries."""
         return len(self.log_names)
 
+    @property
+    def np(self) -> int:
+        """Number of run-time parameters."""
+        return len(self.parameter_names)
 
-def rk4_step(rhs: ca.Function, x, u, d, dt, *, n_sub: int = 1):
+
+def rk4_step(rhs: ca.Function, x, u, d, dt, *, n_sub: int = 1, p=None):
     """One fixed step of the classical Runge-Kutta method with ``u`` and ``d`` held.
 
     ``n_sub`` sub-steps of ``h = dt / n_sub``:
@@ -368,9 +514,11 @@ def rk4_step(rhs: ca.Function, x, u, d, dt, *, n_sub: int = 1):
     Parameters
     ----------
     rhs : casadi.Function
-        ``(x, u, d) -> xdot``.
+        ``(x, u, d) -> xdot`` or ``(x, u, d, p) -> xdot``.
     x, u, d : casadi SX/MX/DM or array_like
         Symbolic arguments give a symbolic expression (to build Functions), numeric ones a DM.
+    p : optional
+        Run-time parameters, passed as the fourth argument when ``rhs`` takes one.
     dt : float
         Step length (s), > 0.
     n_sub : int, keyword-only
@@ -381,27 +529,35 @@ def rk4_step(rhs: ca.Function, x, u, d, dt, *, n_sub: int = 1):
     dt = _real("dt", dt, positive=True)
     n_sub = _integer("n_sub", n_sub)
     h = dt / n_sub
+    extra = () if rhs.n_in() == 3 else ((ca.DM(0, 1) if p is None else p),)
     for _ in range(n_sub):
-        k1 = rhs(x, u, d)
-        k2 = rhs(x + (h / 2) * k1, u, d)
-        k3 = rhs(x + (h / 2) * k2, u, d)
-        k4 = rhs(x + h * k3, u, d)
+        k1 = rhs(x, u, d, *extra)
+        k2 = rhs(x + (h / 2) * k1, u, d, *extra)
+        k3 = rhs(x + (h / 2) * k2, u, d, *extra)
+        k4 = rhs(x + h * k3, u, d, *extra)
         x = x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
     return x
 
 
 def rk4_function(rhs: ca.Function, dt, *, n_sub: int = 1, name: str = "rk4") -> ca.Function:
-    """:func:`rk4_step` as a ``casadi.Function`` ``(x, u, d) -> x_next`` (SX when possible)."""
-    _check_function("rhs", rhs, 3, 1)
+    """:func:`rk4_step` as a ``casadi.Function`` ``(x, u, d[, p]) -> x_next`` (SX when possible).
+
+    The ``p`` input is there when ``rhs`` takes one.
+    """
+    if not (isinstance(rhs, ca.Function) and rhs.n_in() == 4):
+        _check_function("rhs", rhs, 3, 1)
+    with_p = rhs.n_in() == 4
     last = None
     for sym in (ca.SX, ca.MX):
         try:
             x = sym.sym("x", rhs.numel_in(0))
             u = sym.sym("u", rhs.numel_in(1))
             d = sym.sym("d", rhs.numel_in(2))
-            x_next = rk4_step(rhs, x, u, d, dt, n_sub=n_sub)
-            return ca.Function(name, [x, u, d], [ca.densify(x_next)], ["x", "u", "d"],
-                               ["x_next"])
+            pp = sym.sym("p", rhs.numel_in(3) if with_p else 0)
+            x_next = rk4_step(rhs, x, u, d, dt, n_sub=n_sub, p=pp)
+            args, names = ([x, u, d, pp], ["x", "u", "d", "p"]) if with_p else \
+                ([x, u, d], ["x", "u", "d"])
+            return ca.Function(name, args, [ca.densify(x_next)], names, ["x_next"])
         except (RuntimeError, NotImplementedError) as exc:  # rhs not SX-evaluable
             last = exc
     raise last  # pragma: no cover
@@ -413,11 +569,15 @@ def rk4_function(rhs: ca.Function, dt, *, n_sub: int = 1, name: str = "rk4") -> 
 
 @dataclass(frozen=True, eq=False)
 class ClosedLoop:
-    """Plant and controller composed into one CasADi function per control period.
+    """Plant, sensor, actuator and controller composed into one CasADi function per period.
 
     Attributes
     ----------
     plant, controller : Plant, Controller
+    sensor : Sensor
+        Plant-side measurement (default :func:`identity_sensor`).
+    actuator : Actuator or None
+        Plant-side actuator (None = the command is applied as it is).
     plant_dt : float
         Plant integration step (s); ``controller.dt = steps_per_period * plant_dt``.
     n_sub : int
@@ -425,13 +585,19 @@ class ClosedLoop:
     steps_per_period : int
         ``M``.
     period_function : casadi.Function
-        ``F(s[nz+nx], w[nw x M]) -> (s_next[nz+nx], y[n_out x M])`` with ``s = [z; x]``
-        (controller state first), ``w`` rows ``[ref (nr); d (nd); noise (nv)]`` and one column
-        per plant step of the period, and ``y`` rows ``[x (before the step); u; log]``.
+        ``F(s, w[nw x M], p) -> (s_next, y[n_out x M])`` with ``s = [z; xa; x]`` (controller
+        state, actuator state, plant state), ``w`` rows ``[ref (nr); d (nd); noise (nv)]``, one
+        column per plant step of the period, ``p = [p_plant; p_controller]`` the run-time
+        parameters, and ``y`` rows ``[x (before the step); u_applied; log; u_cmd]``.
     output_names : tuple of str
-        Row names of ``y``: plant states, inputs, controller log entries.
+        Row names of ``y``: plant states, applied inputs, controller log entries, commands
+        (``'<input>.cmd'``).
     input_row_names : tuple of str
         Row names of ``w``.
+    parameter_names : tuple of str
+        Names of ``p``: the plant's, then the controller's.
+    p0 : ndarray
+        Default ``p`` (the plant's and the controller's ``p0``).
     jit : bool
         Whether ``period_function`` was compiled with CasADi's JIT.
     """
@@ -444,19 +610,30 @@ class ClosedLoop:
     period_function: ca.Function
     output_names: tuple[str, ...]
     input_row_names: tuple[str, ...]
+    sensor: Sensor | None = None
+    actuator: Actuator | None = None
+    parameter_names: tuple[str, ...] = ()
+    p0: np.ndarray = ()
     jit: bool = False
     _chunks: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
+    def na(self) -> int:
+        """Number of actuator states."""
+        return 0 if self.actuator is None else self.actuator.na
+
+    @property
     def n_state(self) -> int:
-        """Size of the closed-loop state ``s = [z; x]``."""
-        return self.controller.nz + self.plant.nx
+        """Size of the closed-loop state ``s = [z; xa; x]``."""
+        return self.controller.nz + self.na + self.plant.nx
 
     @property
     def n_noise(self) -> int:
-        """Size ``nv`` of the measurement noise (``nx`` for the default ``meas = x + noise``)."""
+        """Size ``nv`` of the measurement noise."""
         m = self.controller.measure
-        return self.plant.nx if m is None else m.numel_in(1)
+        if m is not None:
+            return m.numel_in(1)
+        return self.sensor.n_noise if self.sensor is not None else self.plant.nx
 
     @property
     def n_w(self) -> int:
@@ -465,13 +642,45 @@ class ClosedLoop:
 
     @property
     def n_out(self) -> int:
-        """Number of rows of the period output ``y`` (``nx + nu + nl``)."""
+        """Number of rows of the period output ``y``."""
         return len(self.output_names)
+
+    @property
+    def n_p(self) -> int:
+        """Number of run-time parameters."""
+        return len(self.parameter_names)
+
+    def parameters(self, values=None) -> np.ndarray:
+        """The run-time parameter vector: ``p0`` updated with ``values``.
+
+        Parameters
+        ----------
+        values : array_like (n_p,) or dict name -> float, optional
+            A whole vector, or some entries by name (``{'inertia[0]': 0.06, 'pitch.K[0]': 3}``).
+
+        Raises
+        ------
+        ValueError, TypeError
+            Wrong size, unknown name (the message lists the names), non-finite value.
+        """
+        if values is None:
+            return self.p0
+        if isinstance(values, Mapping):
+            out = np.array(self.p0, dtype=float)
+            for key, v in values.items():
+                if key not in self.parameter_names:
+                    raise ValueError(f"p: unknown parameter {key!r}; known: "
+                                     f"{', '.join(self.parameter_names)}")
+                out[self.parameter_names.index(key)] = _real(f"p[{key!r}]", v)
+            out.setflags(write=False)
+            return out
+        return _parameter_values("p", values, self.n_p)
 
     def chunk_function(self, n_periods: int) -> ca.Function:
         """``period_function.mapaccum`` over ``n_periods`` periods (built once, cached).
 
-        ``C(s0, W[nw x n_periods M]) -> (S[ns x n_periods], Y[n_out x n_periods M])``.
+        ``C(s0, W[nw x n_periods M], P[np x n_periods]) -> (S[ns x n_periods], Y[n_out x
+        n_periods M])``.
         """
         n_periods = _integer("n_periods", n_periods)
         fn = self._chunks.get(n_periods)
@@ -495,34 +704,77 @@ def _jit_options() -> dict:
                             "verbose": False}}
 
 
+def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
+    """``(fn(x, noise, p_plant) -> meas, nv, sensor)`` for the controller's measurement input."""
+    nx, nm = plant.nx, controller.nm
+    if controller.measure is not None:
+        if sensor is not None:
+            raise ValueError("sensor: the controller brings its own measure; give one or the "
+                             "other")
+        if controller.measure.numel_in(0) != nx:
+            raise ValueError(f"controller: measure expects x of size "
+                             f"{controller.measure.numel_in(0)}, plant has {nx} states")
+        m = controller.measure
+        return (lambda x, v, pp: m(x, v)), m.numel_in(1), None
+    sensor = identity_sensor(plant) if sensor is None else sensor
+    if not isinstance(sensor, Sensor):
+        raise TypeError(f"sensor: expected a Sensor, got {type(sensor).__name__}")
+    if sensor.measure.numel_in(0) != nx or sensor.measure.numel_in(2) != plant.np:
+        raise ValueError(f"sensor: expects x of size {sensor.measure.numel_in(0)} and "
+                         f"{sensor.measure.numel_in(2)} plant parameters; plant "
+                         f"'{plant.name}' has {nx} states and {plant.np} parameters")
+    names = sensor.measurement_names
+    if controller.measurement_names:
+        missing = [n for n in controller.measurement_names if n not in names]
+        if missing:
+            raise ValueError(f"controller: measurements {missing} are not provided by sensor "
+                             f"'{sensor.name}' (it measures {', '.join(names)})")
+        idx = [names.index(n) for n in controller.measurement_names]
+        return (lambda x, v, pp: sensor.measure(x, v, pp)[idx]), sensor.n_noise, sensor
+    if len(names) != nm:
+        raise ValueError(f"controller: measures {nm} values but the plant has {nx} states; "
+                         f"give controller.measurement_names (sensor '{sensor.name}' measures "
+                         f"{len(names)} values)")
+    return sensor.measure, sensor.n_noise, sensor
+
+
 def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: int = 1,
+                      sensor: Sensor | None = None, actuator: Actuator | None = None,
                       jit: bool = False) -> ClosedLoop:
-    """Compose ``plant`` and ``controller`` into a :class:`ClosedLoop`.
+    """Compose ``plant`` (with its sensor and actuator) and ``controller`` into a loop.
 
     Parameters
     ----------
     plant : Plant
     controller : Controller
-        ``controller.step``'s ``u`` must have ``plant.nu`` entries; without ``measure`` the
-        controller must measure the full state (``nm = plant.nx``).
+        Its ``u`` must have ``plant.nu`` entries (or the actuator's command size); its
+        measurement is picked from the sensor by ``controller.measurement_names`` (all of the
+        sensor's outputs when empty).
     plant_dt : float, keyword-only
         Plant integration step (s); ``controller.dt / plant_dt`` must be a positive integer
         ``M`` (relative tolerance 1e-9).  ``M = 1``: MRAC at 2 kHz; STR: ``dt = 0.5``,
         ``plant_dt = 1e-3`` -> ``M = 500`` (intersample ripple visible).
     n_sub : int, keyword-only
         RK4 sub-steps per plant step.
+    sensor : Sensor, optional
+        Plant-side measurement (default: every state plus noise).
+    actuator : Actuator, optional
+        Plant-side actuator advanced once per period (default: none, ``u_applied = u_cmd``).
     jit : bool, keyword-only
         Compile the period function with CasADi's JIT (shell compiler, needs a C compiler).
 
     Raises
     ------
     ValueError
-        ``plant_dt: ...`` when ``controller.dt / plant_dt`` is not an integer; size mismatches.
+        ``plant_dt: ...`` when ``controller.dt / plant_dt`` is not an integer; size mismatches
+        or measurement names the sensor does not provide.
     """
     if not isinstance(plant, Plant):
         raise TypeError(f"plant: expected a Plant, got {type(plant).__name__}")
     if not isinstance(controller, Controller):
         raise TypeError(f"controller: expected a Controller, got {type(controller).__name__}")
+    if actuator is not None and not isinstance(actuator, Actuator):
+        raise TypeError(f"actuator: expected an Actuator, got {type(actuator).__name__}")
     plant_dt = _real("plant_dt", plant_dt, positive=True)
     n_sub = _integer("n_sub", n_sub)
     ratio = controller.dt / plant_dt
@@ -531,21 +783,24 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
         raise ValueError(f"plant_dt: controller.dt / plant_dt must be a positive integer, got "
                          f"{controller.dt!r} / {plant_dt!r} = {ratio!r}")
     nx, nu, nd = plant.nx, plant.nu, plant.nd
-    nz, nm, nr = controller.nz, controller.nm, controller.nr
-    if controller.nu != nu:
-        raise ValueError(f"controller: step returns u with {controller.nu} entries, plant "
-                         f"'{plant.name}' has {nu} inputs")
-    if controller.measure is None:
-        if nm != nx:
-            raise ValueError(f"controller: measures {nm} values but the plant has {nx} states; "
-                             f"give controller.measure")
-        nv = nx
+    nz, nr = controller.nz, controller.nr
+    n_pp, n_pc = plant.np, controller.np
+    if actuator is None:
+        if controller.nu != nu:
+            raise ValueError(f"controller: step returns u with {controller.nu} entries, plant "
+                             f"'{plant.name}' has {nu} inputs")
+        na, cmd_names = 0, tuple(f"{n}.cmd" for n in plant.input_names)
     else:
-        if controller.measure.numel_in(0) != nx:
-            raise ValueError(f"controller: measure expects x of size "
-                             f"{controller.measure.numel_in(0)}, plant has {nx} states")
-        nv = controller.measure.numel_in(1)
-    output_names = plant.state_names + plant.input_names + controller.log_names
+        if actuator.step.numel_in(0) != controller.nu or actuator.step.numel_out(0) != nu:
+            raise ValueError(f"actuator: maps {actuator.step.numel_in(0)} commands to "
+                             f"{actuator.step.numel_out(0)} inputs; the controller gives "
+                             f"{controller.nu} and plant '{plant.name}' takes {nu}")
+        if actuator.step.numel_in(2) != n_pp:
+            raise ValueError(f"actuator: expects {actuator.step.numel_in(2)} plant parameters, "
+                             f"plant '{plant.name}' has {n_pp}")
+        na, cmd_names = actuator.na, actuator.command_names
+    measure, nv, sensor = _measurement(plant, controller, sensor)
+    output_names = plant.state_names + plant.input_names + controller.log_names + cmd_names
     if len(set(output_names)) != len(output_names):
         dup = sorted({n for n in output_names if output_names.count(n) > 1})
         raise ValueError(f"controller: log_names duplicate plant signal names {dup}")
@@ -554,29 +809,37 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     opts = _jit_options() if jit else {}
 
     def build(sym, unroll):
-        s = sym.sym("s", nz + nx)
+        s = sym.sym("s", nz + na + nx)
         W = sym.sym("w", nr + nd + nv, M)
-        z, x = s[:nz], s[nz:]
+        P = sym.sym("p", n_pp + n_pc)
+        pp, pc = P[:n_pp], P[n_pp:]
+        z, xa, x = s[:nz], s[nz:nz + na], s[nz + na:]
         w0 = W[:, 0]
         ref, noise = w0[:nr], w0[nr + nd:]
-        meas = x + noise if controller.measure is None else controller.measure(x, noise)
-        z_next, u, lg = controller.step(z, meas, ref)
+        meas = measure(x, noise, pp)
+        z_next, u_cmd, lg = controller.step(z, meas, ref, pc)
+        if actuator is None:
+            u, xa_next = u_cmd, xa
+        else:
+            u, xa_next = actuator.step(u_cmd, xa, pp)
         if unroll:
             cols, xj = [], x
             for j in range(M):
-                cols.append(ca.vertcat(xj, u, lg))
-                xj = rk4_step(plant.rhs, xj, u, W[nr:nr + nd, j], plant_dt, n_sub=n_sub)
+                cols.append(ca.vertcat(xj, u, lg, u_cmd))
+                xj = rk4_step(plant.rhs, xj, u, W[nr:nr + nd, j], plant_dt, n_sub=n_sub, p=pp)
             Y, x_end = ca.horzcat(*cols), xj
         else:
             G = rk4_function(plant.rhs, plant_dt, n_sub=n_sub,
                              name=_identifier(f"{plant.name}_rk4"))
-            X = G.mapaccum("plant_steps", M)(x, ca.repmat(u, 1, M), W[nr:nr + nd, :])
+            X = G.mapaccum("plant_steps", M)(x, ca.repmat(u, 1, M), W[nr:nr + nd, :],
+                                             ca.repmat(pp, 1, M))
             Xb = ca.horzcat(x, X[:, :M - 1]) if M > 1 else x
-            Y = ca.vertcat(Xb, ca.repmat(u, 1, M), ca.repmat(lg, 1, M))
+            Y = ca.vertcat(Xb, ca.repmat(u, 1, M), ca.repmat(lg, 1, M), ca.repmat(u_cmd, 1, M))
             x_end = X[:, M - 1]
         return ca.Function(_identifier(f"{controller.name}_{plant.name}_period"),
-                           [s, W], [ca.densify(ca.vertcat(z_next, x_end)), ca.densify(Y)],
-                           ["s", "w"], ["s_next", "y"], opts)
+                           [s, W, P], [ca.densify(ca.vertcat(z_next, xa_next, x_end)),
+                                       ca.densify(Y)],
+                           ["s", "w", "p"], ["s_next", "y"], opts)
 
     F = None
     if M <= _UNROLL_MAX:
@@ -586,9 +849,13 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
             F = None
     if F is None:
         F = build(ca.MX, False)
+    p0 = np.concatenate([plant.p0, controller.p0])
+    p0.setflags(write=False)
     return ClosedLoop(plant=plant, controller=controller, plant_dt=plant_dt, n_sub=n_sub,
                       steps_per_period=M, period_function=F, output_names=output_names,
-                      input_row_names=input_row_names, jit=bool(jit))
+                      input_row_names=input_row_names, sensor=sensor, actuator=actuator,
+                      parameter_names=plant.parameter_names + controller.parameter_names,
+                      p0=p0, jit=bool(jit))
 
 
 # --------------------------------------------------------------------------------------------
@@ -623,6 +890,12 @@ class Trajectory:
     plant_name, controller_name : str
     plant_dt, control_dt : float
         Plant step and control period (s).
+    u_cmd : ndarray (N+1, nc)
+        The controller's command of the period containing ``t_i`` (before the actuator; equal
+        to ``u`` without one).
+    command_names : tuple of str
+    parameters : ndarray (n_p,)
+        The run-time parameters of the run; ``parameter_names`` their names.
     """
 
     t: np.ndarray
@@ -640,18 +913,23 @@ class Trajectory:
     controller_name: str
     plant_dt: float
     control_dt: float
+    u_cmd: np.ndarray | None = None
+    command_names: tuple[str, ...] = ()
+    parameters: np.ndarray | None = None
+    parameter_names: tuple[str, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
-        """All signal names: states, inputs, log, reference, disturbance."""
+        """All signal names: states, inputs, log, reference, disturbance, commands."""
         return (self.state_names + self.input_names + self.log_names + self.reference_names
-                + self.disturbance_names)
+                + self.disturbance_names + tuple(self.command_names))
 
     def signal(self, name: str) -> np.ndarray:
-        """Column of the signal ``name`` (searched in x, u, log, reference, disturbance)."""
+        """Column of the signal ``name`` (searched in x, u, log, reference, disturbance, u_cmd)."""
         for names, data in ((self.state_names, self.x), (self.input_names, self.u),
                             (self.log_names, self.log), (self.reference_names, self.reference),
-                            (self.disturbance_names, self.disturbance)):
+                            (self.disturbance_names, self.disturbance),
+                            (tuple(self.command_names), self.u_cmd)):
             if name in names:
                 return data[:, names.index(name)]
         raise KeyError(f"name: no signal {name!r}; known: {', '.join(self.names)}")
@@ -700,7 +978,8 @@ def _limit_vector(limits, loop: ClosedLoop):
     if limits is not None and not isinstance(limits, Mapping):
         raise TypeError(f"limits: expected a dict name -> bound, got {type(limits).__name__}")
     p, c = loop.plant, loop.controller
-    groups = ("x",) * p.nx + ("u",) * p.nu + ("log",) * c.nl
+    groups = (("x",) * p.nx + ("u",) * p.nu + ("log",) * c.nl
+              + ("u",) * (len(loop.output_names) - p.nx - p.nu - c.nl))
     names = loop.output_names
     merged = dict(DEFAULT_LIMITS)
     user = dict(limits or {})
@@ -745,9 +1024,11 @@ def _axis_of_row(loop: ClosedLoop, j: int) -> str | None:
 class _Runner:
     """Evaluate a chunk function on NumPy buffers (no DM conversion) when CasADi allows it."""
 
-    def __init__(self, fn: ca.Function, n_periods: int, n_state: int):
+    def __init__(self, fn: ca.Function, n_periods: int, n_state: int, p: np.ndarray):
         self.fn = fn
         self.S = np.zeros((n_periods, n_state))  # col-major (ns x K) == C-order (K x ns)
+        self.P = np.ascontiguousarray(np.repeat(np.asarray(p, dtype=float).reshape(1, -1),
+                                                n_periods, axis=0))
         try:
             self.buf, self.trig = fn.buffer()
         except (AttributeError, NotImplementedError, RuntimeError):  # pragma: no cover
@@ -758,20 +1039,22 @@ class _Runner:
             s = np.ascontiguousarray(s, dtype=float)
             self.buf.set_arg(0, memoryview(s))
             self.buf.set_arg(1, memoryview(W))
+            self.buf.set_arg(2, memoryview(self.P))
             self.buf.set_res(0, memoryview(self.S))
             self.buf.set_res(1, memoryview(Y))
             self.trig()
             if self.buf.ret() != 0:  # pragma: no cover
                 raise RuntimeError(f"casadi evaluation of {self.fn.name()} failed")
         else:  # pragma: no cover - old CasADi
-            S, Yd = self.fn(s, W.T)
+            S, Yd = self.fn(s, W.T, self.P.T)
             self.S[...] = np.asarray(S).T
             Y[...] = np.asarray(Yd).T
         return self.S[-1].copy()
 
 
 def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noise=None,
-             z0=None, chunk_periods: int | None = None, limits=None) -> Trajectory:
+             z0=None, xa0=None, p=None, chunk_periods: int | None = None,
+             limits=None) -> Trajectory:
     """Simulate a :class:`ClosedLoop` from ``x0`` over ``[0, duration]``.
 
     Parameters
@@ -789,6 +1072,12 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         ``None`` = zeros.
     z0 : array_like (nz,), optional
         Controller initial state (default ``loop.controller.z0``).
+    xa0 : array_like (na,), optional
+        Actuator initial state (default ``loop.actuator.xa0``).
+    p : array_like (n_p,) or dict, optional
+        Run-time parameters (plant's then controller's, :attr:`ClosedLoop.parameter_names`):
+        a whole vector or ``{name: value}`` overrides of ``loop.p0``.  One built loop serves
+        every value.
     chunk_periods : int, optional
         Control periods per ``mapaccum`` chunk (default: about DEFAULT_CHUNK_STEPS plant steps).
         Results do not depend on it.
@@ -813,7 +1102,8 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     if not isinstance(loop, ClosedLoop):
         raise TypeError(f"loop: expected a ClosedLoop (see build_closed_loop), got "
                         f"{type(loop).__name__}")
-    p, c = loop.plant, loop.controller
+    pv, c = p, loop.controller
+    p = loop.plant
     M, dt = loop.steps_per_period, loop.plant_dt
     duration = _real("duration", duration, positive=True)
     ratio = duration / dt
@@ -840,6 +1130,9 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
 
     x0 = vector("x0", x0, p.nx)
     z0 = c.z0 if z0 is None else vector("z0", z0, c.nz)
+    xa0 = (np.zeros(0) if loop.actuator is None else loop.actuator.xa0) if xa0 is None else \
+        vector("xa0", xa0, loop.na)
+    pvec = loop.parameters(pv)
     R = _sequence("reference", reference, t, c.nr, default_zero=c.nr == 0)
     D = _sequence("disturbance", disturbance, t, p.nd, default_zero=True)
     V = _sequence("noise", noise, t, loop.n_noise, default_zero=True)
@@ -856,14 +1149,14 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     W[:N + 1] = np.hstack([R, D, V])
     W[N + 1:] = W[N]                    # padding beyond the horizon (its outputs are discarded)
     Y = np.empty((rows, loop.n_out))
-    s = np.concatenate([z0, x0])
+    s = np.concatenate([z0, xa0, x0])
     runners: dict[int, _Runner] = {}
     period = 0
     while period < P:
         k = min(K, P - period)
         run = runners.get(k)
         if run is None:
-            run = runners[k] = _Runner(loop.chunk_function(k), k, loop.n_state)
+            run = runners[k] = _Runner(loop.chunk_function(k), k, loop.n_state, pvec)
         r0, r1 = period * M, (period + k) * M
         s = run(s, W[r0:r1], Y[r0:r1])
         r1c = min(r1, N + 1)
@@ -878,11 +1171,13 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
 
     Y = Y[:N + 1]
     Y.setflags(write=False)             # x, u, log are read-only column views of one block
-    nx, nu = p.nx, p.nu
+    nx, nu, nl = p.nx, p.nu, c.nl
     return Trajectory(
-        t=_readonly(t), x=Y[:, :nx], u=Y[:, nx:nx + nu], log=Y[:, nx + nu:],
+        t=_readonly(t), x=Y[:, :nx], u=Y[:, nx:nx + nu], log=Y[:, nx + nu:nx + nu + nl],
         reference=_readonly(R), disturbance=_readonly(D),
         state_names=p.state_names, input_names=p.input_names, log_names=c.log_names,
         reference_names=c.reference_names, disturbance_names=p.disturbance_names,
         plant_name=p.name, controller_name=c.name, plant_dt=dt, control_dt=c.dt,
+        u_cmd=Y[:, nx + nu + nl:], command_names=loop.output_names[nx + nu + nl:],
+        parameters=pvec, parameter_names=loop.parameter_names,
     )

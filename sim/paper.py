@@ -3,12 +3,15 @@
 :func:`run_paper` runs all :data:`sim.scenarios.SCENARIOS` (plus the supplementary variants of
 :data:`sim.report.SUPPLEMENTARY_SCENARIOS`) with one parameter set and writes, under ``out``::
 
-    metrics.json                 {"scenarios": {id: {axis: {metric: value}}}, "diverged": {...}}
-                                 (nan / inf -> null; see sim.evaluate for the definitions)
+    metrics.json                 {"schema_version": 2, "scenarios": {id: {axis: {metric: value}}},
+                                 "diverged": {...}}: only the metric families that apply;
+                                 "inf" = not settled, "nan" = not measurable (sim.results;
+                                 definitions in sim.evaluate; read back: sim.results.read_metrics)
     claims.json                  the judged claims of Sections V-VI (sim.report.CLAIMS)
     report.md                    header, claims table, metrics per scenario, figure links
     <scenario>/figNN_*.png       the paper's figures (Fig. 4-28) for that scenario
-    <scenario>/trajectory.npz    full-rate trajectory, SI units (rad, rad/s, N m)
+    <scenario>/trajectory.npz    trajectory, SI units (rad, rad/s, N m), versioned
+                                 (sim.trajectory_files; read back: read_trajectory)
     <scenario>/trajectory.csv    the same decimated to ``csv_rate_hz`` (degrees, N m)
 
 :func:`run_one` does the same for one scenario (the ``hover-sim run`` command).  A scenario that
@@ -28,11 +31,14 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from sim.evaluate import METRIC_NAMES, scenario_metrics
+from sim.evaluate import METRIC_NAMES
 from sim.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report)
+from sim.results import metrics_to_json
+from sim.trajectory_files import NPZ_RATE_HZ, write_trajectories
 
 __all__ = [
     "FIGURES",
+    "figure_catalogue",
     "ScenarioOutcome",
     "PaperResult",
     "run_paper",
@@ -46,40 +52,43 @@ __all__ = [
 ]
 
 AXES = ("pitch", "roll", "yaw")
-_DEG = 180.0 / math.pi
 _LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
 _INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
 #: Largest number of points per plotted line (min/max envelope decimation keeps every extreme).
 MAX_PLOT_POINTS = 4000
 
-# (figure number, kind, axes); kinds: tracking, error, input, inertia, str_estimates, eps, dhat
-_P3 = [(4, "tracking", ("pitch",)), (5, "tracking", ("roll",)), (6, "tracking", ("yaw",)),
-       (7, "error", ("pitch",)), (8, "error", ("roll",)), (9, "error", ("yaw",)),
-       (10, "input", ("pitch",)), (11, "input", ("roll",)), (12, "input", ("yaw",))]
-_STR = [(13, "tracking", AXES), (14, "str_estimates", AXES), (15, "eps", ("pitch",)),
-        (None, "input", AXES)]
-_PY = ("pitch", "yaw")
+def figure_catalogue(params=None) -> dict[str, tuple[str, list]]:
+    """``(catalogue, copies)``: scenario id -> (title, [(figure number or None, kind, axes)]),
+    and the ids whose figures repeat a paper figure drawn by an earlier scenario ("As Fig.").
+
+    Derived from the data: each scenario's controller module declares its figures
+    (``sim.controllers.<c>.FIGURES``: kind and axes), the scenario record numbers them
+    (``figures``: the paper's figure numbers, 0 = not in the paper).  Kinds: tracking, error,
+    input, inertia, str_estimates, eps, dhat.
+    """
+    from design.parameters import load_parameters
+    from design.registry import controller_entry, law_module
+
+    params = load_parameters() if params is None else params
+    out, seen = {}, set()
+    for name, rec in params.scenarios:
+        kinds = law_module(rec.controller).FIGURES
+        nums = list(rec.figures) + [0] * (len(kinds) - len(rec.figures))
+        specs = [(n or None, kind, axes) for n, (kind, axes) in zip(nums, kinds)]
+        title = controller_entry(rec.controller).title
+        if rec.plant != "nonlinear":
+            title += f", {rec.plant} plant"
+        if rec.design:
+            title += ", " + ", ".join(f"{k} = {v!r}" for k, v in rec.design)
+        copy = any(n in seen for n, _, _ in specs if n)
+        seen.update(n for n, _, _ in specs if n)
+        out[name] = (title + (" (as the paper's figures)" if copy else ""), specs, copy)
+    return {k: (v[0], v[1]) for k, v in out.items()}, {k for k, v in out.items() if v[2]}
 
 
-def _mrac_figs(first: int, *, dhat: bool = False):
-    figs = [(first, "tracking", _PY), (first + 1, "error", _PY)]
-    if dhat:
-        figs.append((first + 2, "dhat", _PY))
-        first += 1
-    figs += [(first + 2, "input", _PY), (first + 3, "inertia", _PY)]
-    return figs
-
-
-#: Scenario id -> (controller title, figure list) mirroring the paper's Figs. 4-28.
-FIGURES: dict[str, tuple[str, list]] = {
-    "proportional": ("Proportional controller", _P3),
-    "istr_linear": ("ISTR, linear plant", _STR),
-    "istr_nonlinear": ("ISTR, nonlinear plant (paper: text only, no figure)", _STR),
-    "mrac_fsf": ("MRAC full state feedback", _mrac_figs(16)),
-    "mrac_of": ("MRAC output feedback", _mrac_figs(20)),
-    "mrac_of_authors": ("MRAC output feedback, authors' wiring (NOTES item 9)", _mrac_figs(20)),
-    "mrac_dr": ("MRAC with disturbance rejection", _mrac_figs(24, dhat=True)),
-}
+_CATALOGUE, _AS_FIGURE = figure_catalogue()
+#: Scenario id -> (title, figure list) mirroring the paper's Figs. 4-28 (paper scenarios).
+FIGURES: dict[str, tuple[str, list]] = _CATALOGUE
 _KIND_TEXT = {"tracking": "reference u_c, model y_m and output y",
               "error": "tracking error", "input": "control input u",
               "inertia": "inertia estimate and true value",
@@ -113,8 +122,8 @@ class ScenarioOutcome:
 
     Notes
     -----
-    ``metrics`` follows :func:`sim.evaluate.scenario_metrics`: axes pitch, roll, yaw, angles
-    in degrees.
+    ``metrics`` is :meth:`sim.results.SimResult.metrics`: axes pitch, roll, yaw, angles in
+    degrees, only the metric families that apply to the scenario.
     """
 
     name: str
@@ -173,48 +182,6 @@ class PaperResult:
 # helpers
 # --------------------------------------------------------------------------------------------
 
-def _json_value(v):
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, Mapping):
-        return {str(k): _json_value(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_json_value(x) for x in v]
-    return v
-
-
-def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = None,
-                    extra: Mapping | None = None) -> str:
-    """``{"scenarios": {id: {axis: {metric: value}}}, "diverged": {...}}`` as JSON text.
-
-    Parameters
-    ----------
-    metrics : dict
-        ``{scenario: {axis: {metric: float}}}`` (:func:`sim.evaluate.scenario_metrics` per
-        scenario).
-    diverged : dict of str -> str, optional
-        Scenario id -> divergence message.
-    extra : dict, optional
-        Further top-level keys merged into the document (values converted the same way).
-
-    Returns
-    -------
-    str
-        Indented JSON, ending with a newline.
-
-    Notes
-    -----
-    Non-finite values (nan = not measurable, inf = not settled) become ``null``.  Values are
-    written as measured: angles in degrees, torques in N m, times in s.
-    """
-    doc = {"scenarios": _json_value(metrics), "diverged": dict(diverged or {})}
-    if extra:
-        doc.update(_json_value(dict(extra)))
-    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
-
-
 def variant_parameters(params, overrides: Mapping[str, Mapping[str, object]]):
     """``params`` with some keys replaced (validated again).
 
@@ -268,11 +235,7 @@ def _plot_indices(n: int, arrays: Sequence[np.ndarray], max_points: int = MAX_PL
     return np.unique(np.concatenate(keep))
 
 
-#: Scenarios whose figures copy a paper figure's layout without being that figure.
-_AS_FIGURE = ("istr_nonlinear", "mrac_of_authors")
-
-
-def _title(scenario: str, num, kind: str, axes, note: str = "") -> str:
+def _title(scenario: str, num, kind: str, axes, note: str = "", *, model: bool = True) -> str:
     ctrl = FIGURES.get(scenario, (scenario, None))[0] + note
     if num is None:
         fig = "Supplement (not in the paper)"
@@ -280,7 +243,7 @@ def _title(scenario: str, num, kind: str, axes, note: str = "") -> str:
         fig = f"As Fig. {num}" if scenario in _AS_FIGURE else f"Fig. {num}"
     where = ", ".join(axes) if len(axes) < 3 else "pitch, roll, yaw"
     what = _KIND_TEXT[kind]
-    if scenario == "proportional" and kind == "tracking":
+    if kind == "tracking" and not model:
         what = "reference u_c and output y"
     return f"{fig} — {ctrl}: {what} ({where})"
 
@@ -291,27 +254,12 @@ def _fname(num, kind: str, axes) -> str:
     return f"{prefix}_{tag}_{kind}.png"
 
 
-def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None, steps=None) -> Path:
-    """Small local helper (same look as :mod:`sim.figures`): ``panels`` is a list of lists of
-    ``(label, t, array, style_dict)``."""
-    from matplotlib.figure import Figure  # lazy
+def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Path:
+    """PNG of free-form panels (:func:`sim.figures.plot_lines`): ``panels`` is a list of lists
+    of ``(label, t, array, style_dict)``."""
+    from sim import figures as F
 
-    fig = Figure(figsize=(8.0, 1.2 + 2.4 * len(panels)), layout="constrained")
-    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
-    for i, (ax, lines) in enumerate(zip(axes, panels)):
-        for label, tl, arr, style in lines:
-            ax.plot(tl, arr, label=label, **style)
-        if logy and logy[i]:
-            ax.set_yscale("log")
-        ax.set_ylabel(ylabels[i])
-        ax.grid(True, alpha=0.4)
-        ax.legend(loc="best", fontsize="small")
-        ax.set_xlim(t[0], t[-1])
-    axes[-1].set_xlabel("Time (s)")
-    fig.suptitle(title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path
+    return F.plot_lines(path, t, panels=panels, title=title, ylabels=ylabels, logy=logy)
 
 
 # --------------------------------------------------------------------------------------------
@@ -362,16 +310,17 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
 
     default_plant = getattr(SCENARIOS.get(result.scenario), "plant", result.plant)
     note = f" [{result.plant} plant]" if result.plant != default_plant else ""
+    # the proportional loop has no reference model (y_m = u_c): draw no model line then
+    show_model = not np.array_equal(np.asarray(result.y_m), np.asarray(result.u_c))
     paths = []
     for num, kind, axes in specs:
         cols = [ix[a] for a in axes]
         labels = [_LABEL[a] for a in axes]
         path = out_dir / _fname(num, kind, axes)
-        title = _title(name, num, kind, axes, note)
+        title = _title(name, num, kind, axes, note, model=show_model)
         if kind == "tracking":
             y, uc, ym = (np.asarray(a)[:, cols] for a in (result.y, result.u_c, result.y_m))
             sel = _plot_indices(t_full.size, [y, uc, ym])
-            show_model = name != "proportional"
             paths.append(F.plot_tracking(path, t_full[sel], u_c=uc[sel], y=y[sel],
                                          y_m=ym[sel] if show_model else None, title=title,
                                          axis_labels=labels))
@@ -443,101 +392,6 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
 
 
 # --------------------------------------------------------------------------------------------
-# trajectories
-
-#: Default row rate of the saved ``.npz`` trajectories (Hz); ``None`` = every plant step.
-NPZ_RATE_HZ = 1000.0
-
-# --------------------------------------------------------------------------------------------
-
-def _decimation(n: int, dt: float, rate_hz: float | None) -> np.ndarray:
-    """Row indices keeping at most ``rate_hz`` rows per second (all rows when ``None``)."""
-    if rate_hz is None:
-        return np.arange(n)
-    stride = max(1, int(round(1.0 / (rate_hz * dt))))
-    return np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
-
-
-def write_trajectories(result, out_dir: Path, *, stem: str = "trajectory",
-                       csv_rate_hz: float = 100.0,
-                       npz_rate_hz: float | None = NPZ_RATE_HZ) -> tuple[Path, Path]:
-    """Write ``<stem>.npz`` (SI units) and ``<stem>.csv`` (degrees, N m) of one result.
-
-    ``<stem>.npz`` is in SI (rad, rad/s, N m); ``<stem>.csv`` is decimated to at most
-    ``csv_rate_hz`` rows per second, angles in degrees, torques in N m.
-
-    The NPZ keeps at most ``npz_rate_hz`` rows per second (default 1 kHz: every plant step of
-    the STR runs, every other one of the 2 kHz runs, about 20 MB per scenario instead of 50);
-    ``npz_rate_hz=None`` keeps every plant step. The last sample is always kept.
-
-    Parameters
-    ----------
-    result : SimResult
-        A :class:`sim.scenarios.SimResult`.
-    out_dir : Path
-        Output directory (created).
-    stem : str
-        File name without extension (default ``'trajectory'``).
-    csv_rate_hz : float
-        Largest CSV row rate (Hz).
-    npz_rate_hz : float or None
-        Largest NPZ row rate (Hz, default :data:`NPZ_RATE_HZ`); None = every plant step.
-
-    Returns
-    -------
-    tuple of (Path, Path)
-        The ``.npz`` and ``.csv`` paths.
-
-    Notes
-    -----
-    NPZ keys: ``t, x, y, y_m, u_c, u, d, e, sample_mask`` (arrays as in SimResult),
-    ``est_<name>`` and ``true_<name>`` for the estimates, and ``scenario, plant, dt_plant,
-    dt_control, params_source``.  CSV columns: ``t_s`` then ``<axis>_<signal>_<unit>``.
-    Axes in the order pitch, roll, yaw; ``e = y - y_m``.
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    t = np.asarray(result.t)
-    keep = _decimation(t.size, float(result.dt_plant), npz_rate_hz)
-    arrays = {"t": t[keep], "x": result.x[keep], "y": result.y[keep], "y_m": result.y_m[keep],
-              "u_c": result.u_c[keep], "u": result.u[keep], "d": result.d[keep],
-              "e": result.e[keep], "sample_mask": np.asarray(result.sample_mask, dtype=bool)[keep]}
-    for k, v in result.estimates.items():
-        arrays[f"est_{k}"] = np.asarray(v)[keep]
-    for k, v in result.true_values.items():
-        arrays[f"true_{k}"] = np.asarray(v, dtype=float)
-    meta = {"scenario": str(result.scenario), "plant": str(result.plant),
-            "dt_plant": float(result.dt_plant), "dt_control": float(result.dt_control),
-            "params_source": str(getattr(result, "params_source", ""))}
-    npz = out_dir / f"{stem}.npz"
-    np.savez(npz, **arrays, **{k: np.asarray(v) for k, v in meta.items()})
-
-    rows = _decimation(t.size, float(result.dt_plant), csv_rate_hz)
-    cols, names = [t[rows]], ["t_s"]
-    for key, scale, unit in (("y", _DEG, "deg"), ("y_m", _DEG, "deg"), ("u_c", _DEG, "deg"),
-                             ("e", _DEG, "deg"), ("u", 1.0, "nm"), ("d", 1.0, "nm")):
-        a = np.asarray(getattr(result, key))
-        for j, ax in enumerate(AXES):
-            cols.append(a[rows, j] * scale)
-            names.append(f"{ax}_{key}_{unit}")
-    x = np.asarray(result.x)
-    for j, ax in enumerate(AXES):
-        cols.append(x[rows, 2 * j + 1] * _DEG)
-        names.append(f"{ax}_rate_degps")
-    for k, v in result.estimates.items():
-        a = np.asarray(v)
-        for j, ax in enumerate(AXES):
-            cols.append(a[rows, j])
-            names.append(f"{ax}_{k}")
-    cols.append(np.asarray(result.sample_mask, dtype=float)[rows])
-    names.append("sample")
-    csv = out_dir / f"{stem}.csv"
-    np.savetxt(csv, np.column_stack(cols), delimiter=",", header=",".join(names), comments="",
-               fmt="%.10g")
-    return npz, csv
-
-
-# --------------------------------------------------------------------------------------------
 # one scenario, all scenarios
 # --------------------------------------------------------------------------------------------
 
@@ -575,7 +429,7 @@ def _simulate(name: str, params, *, duration, plant, base):
     except DivergenceError as exc:
         return None, None, _divergence_text(exc), time.perf_counter() - t0, 0.0
     t1 = time.perf_counter()
-    metrics = scenario_metrics(result)
+    metrics = result.metrics()
     return result, metrics, None, t1 - t0, time.perf_counter() - t1
 
 
@@ -679,21 +533,21 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     trajectories (see the module docstring).  Metrics and the report are in degrees, N m and
     s; the trajectory ``.npz`` files in SI units (rad, rad/s, N m).
     """
-    from sim.scenarios import SCENARIOS
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     say = progress or (lambda _line: None)
-    names = list(SCENARIOS) if scenarios is None else list(scenarios)
+    main = [n for n, rec in params.scenarios if not rec.supplementary]
+    names = main if scenarios is None else list(scenarios)
     for n in names:
-        if n not in SCENARIOS:
-            raise ValueError(f"scenarios: unknown scenario {n!r}; known: {', '.join(SCENARIOS)}")
-    jobs = [(n, None, params, None, figures) for n in names]
+        if n not in params.scenario_names:
+            raise ValueError(f"scenarios: unknown scenario {n!r}; known: "
+                             f"{', '.join(params.scenario_names)}")
+    jobs = [(n, None, params, None, figures and params.scenario(n).plot) for n in names]
     if supplementary:
-        for vid, sup in SUPPLEMENTARY_SCENARIOS.items():
-            if sup.base in names:
-                p = variant_parameters(params, sup.overrides) if sup.overrides else params
-                jobs.append((vid, sup.base, p, sup.plant, figures and sup.figures))
+        chosen = {params.scenario(n).controller for n in names}
+        for n, rec in params.scenarios:
+            if rec.supplementary and n not in names and rec.controller in chosen:
+                jobs.append((n, None, params, None, figures and rec.plot))
     if workers is None:
         workers = min(2, os.cpu_count() or 1)
     render = figures or trajectories
@@ -761,7 +615,9 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     header = {
         "Parameter set": f"`{params.source}`",
         "Run": (f"duration {sim.duration_s:g} s, controller/plant rate {sim.rate_hz:g} Hz "
-                f"(STR: h = {params.istr.h_s:g} s, plant step {sim.istr_plant_dt_s:g} s), "
+                f"(STR: h = {params.istr.h_s:g} s; finer plant steps: "
+                + (", ".join(f"{n} {r.plant_dt_s:g} s" for n, r in params.scenarios
+                             if r.plant_dt_s is not None) or "none") + "), "
                 f"noise {sim.noise_std_deg:g} deg, reference +-{params.reference.amplitude_deg:g}"
                 f" deg square wave, period {params.reference.period_s:g} s"),
         "Variants": (f"STR design '{params.istr.design}', MRAC Psi '{params.mrac_fsf.psi}', "
@@ -773,13 +629,14 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                    f"{timings['figures_s']:.2f} s and files {timings['trajectories_s']:.2f} s "
                    f"(CPU time in {timings['workers']} worker process(es)), wall-clock total "
                    f"{timings['total_s']:.2f} s"),
-        "Files": "`metrics.json` (null = not measurable / not settled), `claims.json`, "
+        "Files": "`metrics.json` (\"nan\" = not measurable, \"inf\" = not settled / never "
+                 "recovered; only the metric families that apply), `claims.json`, "
                  "`<scenario>/trajectory.npz|csv`",
     }
     infos = {}
     for o in outcomes:
         sup = SUPPLEMENTARY_SCENARIOS.get(o.name)
-        info = dict(_scenario_info(sup.base if sup else o.name))
+        info = dict(_scenario_info(o.name))
         if sup:
             info["description"] = (f"Supplementary: {sup.describe()} ({sup.purpose}). "
                                    + str(info.get("description", "")))

@@ -24,6 +24,7 @@ from typing import Sequence
 
 import casadi as ca
 
+from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
 from generated import plant as _gplant
 from sim.engine import Plant
 
@@ -32,6 +33,7 @@ __all__ = [
     "INPUT_NAMES",
     "DISTURBANCE_NAMES",
     "PLANT_KINDS",
+    "PARAMETER_NAMES",
     "nonlinear_plant",
     "linear_plant",
     "make_plant",
@@ -43,8 +45,8 @@ STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
 INPUT_NAMES = ("tau_x", "tau_y", "tau_z")
 #: Disturbance torque names (Eq. 9).
 DISTURBANCE_NAMES = ("tau_wx", "tau_wy", "tau_wz")
-#: Known plant kinds for :func:`make_plant`.
-PLANT_KINDS = ("nonlinear", "linear")
+#: Known plant kinds for :func:`make_plant` (from :data:`design.registry.PLANT_KINDS`).
+PLANT_KINDS = _REGISTRY_PLANTS
 
 _STATE_AXES = ("pitch", "pitch", "roll", "roll", "yaw", "yaw")
 _INPUT_AXES = ("pitch", "roll", "yaw")
@@ -67,16 +69,22 @@ def _inertia(inertia) -> tuple[float, float, float]:
     return tuple(out)
 
 
+#: Run-time parameters of the hover plants: the inertias (kg m^2).
+PARAMETER_NAMES = ("inertia[0]", "inertia[1]", "inertia[2]")
+
+
 def _build(name: str, law, inertia) -> Plant:
     inertia = _inertia(inertia)
     x = ca.SX.sym("x", 6)
     u = ca.SX.sym("u", 3)
     d = ca.SX.sym("d", 3)
-    xdot = ca.vertcat(*law(ca.vertsplit(x), ca.vertsplit(u), ca.vertsplit(d), list(inertia)))
-    rhs = ca.Function(f"{name}_rhs", [x, u, d], [ca.densify(xdot)], ["x", "u", "d"], ["xdot"])
+    p = ca.SX.sym("inertia", 3)
+    xdot = ca.vertcat(*law(ca.vertsplit(x), ca.vertsplit(u), ca.vertsplit(d), ca.vertsplit(p)))
+    rhs = ca.Function(f"{name}_rhs", [x, u, d, p], [ca.densify(xdot)], ["x", "u", "d", "p"],
+                      ["xdot"])
     return Plant(name=name, rhs=rhs, state_names=STATE_NAMES, input_names=INPUT_NAMES,
                  disturbance_names=DISTURBANCE_NAMES, state_axes=_STATE_AXES,
-                 input_axes=_INPUT_AXES)
+                 input_axes=_INPUT_AXES, parameter_names=PARAMETER_NAMES, p0=inertia)
 
 
 def nonlinear_plant(inertia) -> Plant:
@@ -85,12 +93,13 @@ def nonlinear_plant(inertia) -> Plant:
     Parameters
     ----------
     inertia : sequence of 3 floats
-        ``(I_x, I_y, I_z)`` in kg m^2 (> 0), e.g. Table I ``(0.0552, 0.0552, 0.1104)``.
+        ``(I_x, I_y, I_z)`` in kg m^2 (> 0), e.g. Table I ``(0.0552, 0.0552, 0.1104)``: the
+        default of the run-time parameters ``inertia[0..2]``.
 
     Returns
     -------
     sim.engine.Plant
-        ``x' = f(x, u, d)`` with ``x`` in Eq. 7 order, ``u = tau`` (Eq. 8), ``d = tau_w``
+        ``x' = f(x, u, d, p)`` (``p`` = the inertias) with ``x`` in Eq. 7 order, ``u = tau`` (Eq. 8), ``d = tau_w``
         (Eq. 9); name ``'nonlinear'``.
     """
     return _build("nonlinear", _gplant.nonlinear_rhs, inertia)

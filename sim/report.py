@@ -89,16 +89,16 @@ RINGING = 3
 
 @dataclass(frozen=True)
 class Supplementary:
-    """A scenario variant run in addition to the six SCENARIOS, for some claims.
+    """A supplementary scenario (``supplementary = true`` in its ``[scenario.<id>]`` table).
 
     Attributes
     ----------
     base : str
-        The :data:`sim.scenarios.SCENARIOS` entry it runs.
+        The controller it runs.
     overrides : dict
-        ``{section: {key: value}}`` replacing parameter-set keys (validated again).
+        ``{section: {key: value}}``: the record's design overrides.
     plant : str or None
-        Plant override ('linear' / 'nonlinear'), None = the scenario's.
+        Its plant kind.
     figures : bool
         Whether ``hover-sim paper`` draws its figures.
     purpose : str
@@ -112,7 +112,7 @@ class Supplementary:
     purpose: str = ""
 
     def describe(self) -> str:
-        """One line: the base scenario with its overrides (and its plant, when set).
+        """One line: the controller with its overrides (and its plant, when set).
 
         Returns
         -------
@@ -125,16 +125,21 @@ class Supplementary:
         return f"{self.base} with " + ", ".join(parts)
 
 
-#: Scenario variants run by ``hover-sim paper`` in addition to the six SCENARIOS.
-SUPPLEMENTARY_SCENARIOS: dict[str, Supplementary] = {
-    "mrac_of_authors": Supplementary(
-        "mrac_of", {"mrac_of": {"wiring": "authors"}},
-        purpose="V-D.6a: the authors' output-feedback wiring (NOTES item 9)"),
-    "proportional_linear": Supplementary(
-        "proportional", {}, plant="linear", figures=False,
-        purpose="O.6: the proportional loops without the gyroscopic coupling of Eq. 6 (the "
-                "paper does not say which plant Section V-A used)"),
-}
+def _supplementary() -> dict[str, Supplementary]:
+    from design.parameters import load_parameters
+
+    out = {}
+    for name, rec in load_parameters().scenarios:
+        if rec.supplementary:
+            over = {rec.controller: dict(rec.design)} if rec.design else {}
+            out[name] = Supplementary(rec.controller, over,
+                                      plant=rec.plant if rec.plant != "nonlinear" else None,
+                                      figures=rec.plot, purpose=rec.purpose)
+    return out
+
+
+#: The paper set's supplementary scenarios (from its ``[scenario.<id>]`` tables).
+SUPPLEMENTARY_SCENARIOS: dict[str, Supplementary] = _supplementary()
 
 _Metrics = Mapping[str, Mapping[str, Mapping[str, float]]]
 _Values = dict[str, float]

@@ -1,15 +1,16 @@
-"""The paper's Section V simulations as named scenarios returning a :class:`SimResult`.
+"""Scenarios as data: the ``[scenario.<id>]`` tables of a parameter set, run by one function.
 
-Each scenario pairs a controller of :mod:`sim.controllers` with a plant of :mod:`sim.plants`,
-drives all three axes with the square wave of Section V (``reference.amplitude_deg``,
-``reference.period_s``, starting high) and runs for ``simulation.duration_s`` (60 s) unless told
-otherwise.  Plants use Table I's inertias, except the proportional scenario, whose gains are
-designed on ``proportional.design_inertia`` and applied to a plant with
-``proportional.plant_inertia`` (Section V-A, NOTES item 3).  ``mrac_dr`` adds the Section V-E
-torque step (``mrac_dr.disturbance``: 1 N m on pitch at 30 s).
+A scenario record (:class:`design.parameters.ScenarioParams`) names a controller, design
+overrides, a plant and its inertias and step, a disturbance step, noise, duration and figures.
+:func:`run_scenario` turns it into: a numeric design (:mod:`design.designs`), a closed loop
+built once per *structure* (controller variant, plant kind, steps per period; cached), the
+run-time parameter vector ``p = [plant inertias; design numbers]`` and the input sequences,
+then simulates and returns a :class:`sim.results.SimResult`.  No code here branches on a
+controller's name.
 
-Built closed loops (CasADi functions and their ``mapaccum`` chunks) are cached per
-``(scenario, parameter set, plant)`` within the process, so repeated runs only evaluate.
+The paper's scenarios are those of ``design/params/paper.toml`` (:data:`SCENARIOS`); a user's
+parameter file may add or change them.  The reference is the square wave of Section V
+(``[reference]``) on all three axes.
 
 Units: radians, rad/s, N m inside every array; degrees only in reports and figures.
 """
@@ -17,290 +18,194 @@ Units: radians, rad/s, N m inside every array; degrees only in reports and figur
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import lru_cache
-from typing import Callable, Mapping
+from types import MappingProxyType
+from typing import Mapping
 
 import numpy as np
 
-from design.parameters import AXES, ParameterSet, load_parameters
-from sim import controllers, signals
-from sim.controllers import ControllerSpec, controller_spec
-from sim.engine import ClosedLoop, Controller, Trajectory, build_closed_loop, simulate
-from sim.plants import PLANT_KINDS, make_plant
+from design.designs import Design, design_for
+from design.parameters import AXES, ParameterSet, ScenarioParams, load_parameters
+from design.registry import PLANT_KINDS, design_module
+from sim import signals
+from sim.controllers import ControllerSpec, build_controller, initial_state
+from sim.controllers._base import check_options, control_period
+from sim.engine import ClosedLoop, build_closed_loop, simulate
+from sim.plants import make_plant
+from sim.results import SimResult, result_from_trajectory  # SimResult: re-exported
 
 __all__ = [
-    "Scenario",
     "SCENARIOS",
     "SimResult",
-    "run_scenario",
+    "ScenarioRun",
+    "scenario_names",
+    "scenario_setup",
     "scenario_loop",
     "scenario_inputs",
+    "run_scenario",
 ]
 
+#: The paper's scenarios (``design/params/paper.toml``): id -> record.
+SCENARIOS: Mapping[str, ScenarioParams] = MappingProxyType(dict(load_parameters().scenarios))
 
-@dataclass(frozen=True)
-class Scenario:
-    """One Section V simulation.
+
+def scenario_names(params: ParameterSet | None = None, *, supplementary: bool = True
+                   ) -> tuple[str, ...]:
+    """Scenario ids of ``params`` (default the paper's), in file order."""
+    params = load_parameters() if params is None else _check_params(params)
+    return tuple(n for n, s in params.scenarios if supplementary or not s.supplementary)
+
+
+def _check_params(params) -> ParameterSet:
+    if not isinstance(params, ParameterSet):
+        raise TypeError(f"params: expected a ParameterSet, got {type(params).__name__}")
+    return params
+
+
+class ScenarioRun:
+    """Everything one scenario run needs, resolved from its record (see :func:`scenario_setup`).
 
     Attributes
     ----------
     name : str
-        Scenario id (key of :data:`SCENARIOS`).
-    description : str
-        One-line description, citing the paper's sections (and tables).
-    figures : tuple of int
-        Paper figure numbers it reproduces.
+    record : design.parameters.ScenarioParams
+    params : design.parameters.ParameterSet
+        The parameter set with the scenario's design overrides applied.
+    design : design.designs.Design
     plant : str
-        Default plant, ``'nonlinear'`` or ``'linear'``.
-    controller : str
-        Controller kind (:data:`sim.controllers.CONTROLLER_KINDS`); :attr:`builder` is the
-        matching builder function of :mod:`sim.controllers`.
+        Plant kind.
+    inertia : tuple of 3 floats
+        Inertias of the simulated plant.
+    plant_dt : float
+    duration : float
+    options : dict
+        Law options.
     """
 
-    name: str
-    description: str
-    figures: tuple[int, ...]
-    plant: str
-    controller: str
-
-    def build(self, params: ParameterSet) -> ControllerSpec:
-        """The controller (with true values and plant step) for ``params``.
-
-        Parameters
-        ----------
-        params : ParameterSet
-            Parameter set the controller is designed from.
-
-        Returns
-        -------
-        sim.controllers.ControllerSpec
-            The built controller, its true values per axis (pitch, roll, yaw) and its plant step.
-        """
-        return controller_spec(self.controller, params)
+    def __init__(self, name, record, params, design, plant, inertia, plant_dt, duration,
+                 options):
+        self.name, self.record, self.params, self.design = name, record, params, design
+        self.plant, self.inertia, self.plant_dt = plant, inertia, plant_dt
+        self.duration, self.options = duration, options
 
     @property
-    def builder(self) -> Callable[[ParameterSet], Controller]:
-        """The controller builder of :mod:`sim.controllers` (e.g. :func:`~sim.controllers.istr`).
+    def p(self) -> np.ndarray:
+        """Run-time parameters ``[inertias; design numbers]``."""
+        return np.concatenate([np.asarray(self.inertia, float), np.asarray(self.design.vector())])
 
-        Returns
-        -------
-        callable
-            ``ParameterSet -> sim.engine.Controller``.
-        """
-        return getattr(controllers, self.controller)
-
-
-#: The six scenarios of Section V.
-SCENARIOS: Mapping[str, Scenario] = {
-    s.name: s for s in (
-        Scenario("proportional",
-                 "Proportional state feedback (Sec. IV-A, V-A): gains from PO/Ts on the nominal "
-                 "inertias, nonlinear plant with the mismatched inertias.",
-                 tuple(range(4, 13)), "nonlinear", "proportional"),
-        Scenario("istr_linear",
-                 "Indirect STR (Sec. IV-B, V-B): RLS + MDPP at h = 0.5 s on the linearized "
-                 "plant (Table I), integrated at 1 ms between samples.",
-                 (13, 14, 15), "linear", "istr"),
-        Scenario("istr_nonlinear",
-                 "Indirect STR (Sec. V-B, last paragraph) on the nonlinear plant (Table I).",
-                 (13, 14, 15), "nonlinear", "istr"),
-        Scenario("mrac_fsf",
-                 "MRAC with full state feedback (Sec. IV-C, V-C, Table II) at 2 kHz on the "
-                 "nonlinear plant.",
-                 (16, 17, 18, 19), "nonlinear", "mrac_fsf"),
-        Scenario("mrac_of",
-                 "MRAC with output feedback and augmented error (Sec. IV-D, V-D, Table III) at "
-                 "2 kHz on the nonlinear plant.",
-                 (20, 21, 22, 23), "nonlinear", "mrac_of"),
-        Scenario("mrac_dr",
-                 "MRAC with disturbance rejection and a 45 Hz input low-pass (Sec. IV-E, V-E, "
-                 "Table IV): 1 N m step on the pitch torque at 30 s, nonlinear plant.",
-                 (24, 25, 26, 27, 28), "nonlinear", "mrac_dr"),
-    )
-}
+    @property
+    def true_values(self) -> dict:
+        """True values of the estimated quantities on the simulated plant."""
+        return design_module(self.design.controller).true_values(self.design, self.inertia)
 
 
-@dataclass(frozen=True, eq=False)
-class SimResult:
-    """Result of :func:`run_scenario` (one row per plant sample, radians inside).
-
-    Attributes
-    ----------
-    scenario : str
-        Scenario id.
-    plant : str
-        ``'nonlinear'`` or ``'linear'``.
-    t : ndarray (N,)
-        Times (s).
-    x : ndarray (N, 6)
-        Plant state (Eq. 7 order; rad, rad/s).
-    y : ndarray (N, 3)
-        Angles ``[pitch, roll, yaw]`` (rad) = ``x[:, [0, 2, 4]]``.
-    y_m : ndarray (N, 3)
-        Reference-model output (proportional: ``u_c``; STR: discrete model output held between
-        samples; MRAC: continuous reference model, sampled at 2 kHz).
-    u_c : ndarray (N, 3)
-        Command (rad).
-    u : ndarray (N, 3)
-        Torque applied by the controller (after the low-pass, before the disturbance), N m,
-        held on ``[t_i, t_{i+1})``.
-    d : ndarray (N, 3)
-        Disturbance torque (N m).
-    e : ndarray (N, 3)
-        ``y - y_m``.
-    estimates : dict of str -> ndarray (N, 3)
-        Every other per-axis controller log (``'inertia_hat'``, STR ``'a1', 'a2', 'b0', 'b1',
-        'eps'``, MRAC ``'theta1'...``, OF ``'b0_hat'``, DR ``'d_hat'``, ...).
-    true_values : dict of str -> tuple of 3 floats
-        True value per axis where one exists (same keys as ``estimates``).
-    sample_mask : ndarray (N,) bool
-        Controller sampling instants.
-    dt_plant, dt_control : float
-        Plant step and control period (s).
-    params_source : str
-        ``ParameterSet.source``.
-
-    Notes
-    -----
-    Every ``(N, 3)`` array has one column per axis in the order pitch, roll, yaw.  Angles are
-    in radians, rates in rad/s, torques in N m (degrees only in reports and figures).  The
-    error is ``e = y - y_m`` (output minus reference-model output), recomputed at the plant
-    rate.
-    """
-
-    scenario: str
-    plant: str
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    y_m: np.ndarray
-    u_c: np.ndarray
-    u: np.ndarray
-    d: np.ndarray
-    e: np.ndarray
-    estimates: Mapping[str, np.ndarray]
-    true_values: Mapping[str, tuple[float, float, float]]
-    sample_mask: np.ndarray
-    dt_plant: float
-    dt_control: float
-    params_source: str
-
-
-def _scenario(name) -> Scenario:
-    if not isinstance(name, str) or name not in SCENARIOS:
-        raise ValueError(f"name: unknown scenario {name!r}; known: {', '.join(SCENARIOS)}")
-    return SCENARIOS[name]
-
-
-def _plant_kind(scn: Scenario, plant) -> str:
-    kind = scn.plant if plant is None else plant
-    if kind not in PLANT_KINDS:
-        raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
-                         f"{plant!r}")
-    return kind
-
-
-def _plant_inertia(scn: Scenario, params: ParameterSet):
-    if scn.controller == "proportional":
-        return params.proportional.plant_inertia
-    return params.plant.inertia
-
-
-@lru_cache(maxsize=32)
-def _loop(name: str, params: ParameterSet, plant: str) -> tuple[ClosedLoop, ControllerSpec]:
-    scn = SCENARIOS[name]
-    spec = scn.build(params)
-    loop = build_closed_loop(make_plant(plant, _plant_inertia(scn, params)), spec.controller,
-                             plant_dt=spec.plant_dt)
-    return loop, spec
-
-
-def scenario_loop(name: str, params: ParameterSet | None = None, *,
-                  plant: str | None = None) -> tuple[ClosedLoop, ControllerSpec]:
-    """The (cached) closed loop and controller spec of scenario ``name``.
+def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str | None = None,
+                   design: Design | None = None, duration: float | None = None,
+                   **options) -> ScenarioRun:
+    """Resolve scenario ``name`` of ``params``: design, plant, step, duration, options.
 
     Parameters
     ----------
     name : str
-        A key of :data:`SCENARIOS`.
+        A scenario id of ``params`` (:func:`scenario_names`).
     params : ParameterSet, optional
-        Default: the paper's set (:func:`design.parameters.load_parameters`).
-    plant : {'nonlinear', 'linear'}, optional
-        Override the scenario's default plant.
-
-    Returns
-    -------
-    tuple of (sim.engine.ClosedLoop, sim.controllers.ControllerSpec)
-        Cached per ``(scenario, parameter set, plant)`` within the process.
-
-    Raises
-    ------
-    TypeError
-        When ``params`` is not a :class:`~design.parameters.ParameterSet`.
-    ValueError
-        When ``name`` is not a known scenario or ``plant`` not a known plant kind.
+        Default: the paper's set.
+    plant : str, optional
+        Override the record's plant kind (:data:`design.registry.PLANT_KINDS`).
+    design : design.designs.Design, optional
+        A numeric design to simulate instead of the one the parameter set gives (any source:
+        formula, tuning, identification); it must be of the scenario's controller.
+    duration : float, optional
+        Simulated time (s); default the record's, else ``simulation.duration_s``.
+    **options
+        Law options of the controller (e.g. ``adapt=False``).
     """
-    params = load_parameters() if params is None else params
-    if not isinstance(params, ParameterSet):
-        raise TypeError(f"params: expected a ParameterSet, got {type(params).__name__}")
-    scn = _scenario(name)
-    return _loop(scn.name, params, _plant_kind(scn, plant))
+    params = load_parameters() if params is None else _check_params(params)
+    if not isinstance(name, str):
+        raise TypeError(f"name: expected a scenario id (str), got {type(name).__name__}")
+    rec = params.scenario(name)
+    kind = rec.plant if plant is None else plant
+    if kind not in PLANT_KINDS:
+        raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
+                         f"{plant!r}")
+    sparams = params.with_controller(rec.controller, **rec.design_overrides()) if rec.design \
+        else params
+    if design is None:
+        design = design_for(rec.controller, sparams)
+    elif not isinstance(design, Design) or design.controller != rec.controller:
+        raise TypeError(f"design: expected a design.designs.Design of {rec.controller!r}, got "
+                        f"{getattr(design, 'controller', type(design).__name__)!r}")
+    period = control_period(design)
+    plant_dt = period if rec.plant_dt_s is None else rec.plant_dt_s
+    inertia = rec.plant_inertia or params.plant.inertia
+    duration = (rec.duration_s or params.simulation.duration_s) if duration is None else duration
+    from design.registry import law_module
+
+    opts = check_options(law_module(rec.controller), options)
+    return ScenarioRun(name, rec, sparams, design, kind, tuple(inertia), plant_dt, duration, opts)
+
+
+def _loop(structure, design: Design, kind: str, plant_dt: float, options: tuple) -> ClosedLoop:
+    ctrl = build_controller(design, **dict(options))
+    return build_closed_loop(make_plant(kind, (1.0, 1.0, 1.0)), ctrl, plant_dt=plant_dt)
+
+
+def _cached_loop(run: ScenarioRun) -> ClosedLoop:
+    # keyed by structure only: the design's numbers and the inertias are run-time parameters
+    key = (run.design.structure(), run.plant, float(run.plant_dt),
+           tuple(sorted(run.options.items())))
+    hit = _LOOPS.get(key)
+    if hit is None:
+        hit = _LOOPS[key] = _loop(key, run.design, run.plant, run.plant_dt,
+                                  tuple(sorted(run.options.items())))
+    return hit
+
+
+_LOOPS: dict = {}
+
+
+def scenario_loop(name: str, params: ParameterSet | None = None, *, plant: str | None = None
+                  ) -> tuple[ClosedLoop, ControllerSpec]:
+    """The (cached) closed loop of scenario ``name`` and its controller spec.
+
+    The loop is shared by every scenario of the same structure; pass the spec's parameters
+    (``ScenarioRun.p``) to :func:`sim.engine.simulate`.
+    """
+    run = scenario_setup(name, params, plant=plant)
+    loop = _cached_loop(run)
+    spec = ControllerSpec(run.design.controller, loop.controller, run.true_values,
+                          run.plant_dt, run.design)
+    return loop, spec
 
 
 def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray) -> dict:
     """Reference ``(N, 3)``, disturbance ``(N, 3)``, noise ``(N, 6)`` and limits of a scenario.
 
-    Parameters
-    ----------
-    name : str
-        A key of :data:`SCENARIOS`.
-    params : ParameterSet
-        Parameter set the inputs are read from.
-    t : ndarray (N,)
-        Times (s).
+    * reference: ``square_wave(amplitude_deg, period_s, start_high)`` (rad) on all three axes;
+    * disturbance: the record's torque step (``disturbance``), else zero (N m);
+    * noise: white Gaussian, the record's ``noise_std_deg`` or ``simulation.noise_std_deg``
+      (rad after conversion) on every measured state, seeded with ``simulation.seed``; None
+      when the standard deviation is 0;
+    * limits: ``simulation.max_angle_deg`` (rad) on the three angles, ``max_torque_nm`` on the
+      torques.
 
-    Returns
-    -------
-    dict
-        ``{'reference', 'disturbance', 'noise', 'limits'}``:
-
-        * reference: ``square_wave(amplitude_deg, period_s, start_high)`` in rad on all three
-          axes.
-        * disturbance: zero, except ``mrac_dr``: ``mrac_dr.disturbance`` (torque step on one
-          axis, N m).
-        * noise: white Gaussian, ``simulation.noise_std_deg`` (rad after conversion) on every
-          measured state, seeded with ``simulation.seed``; None when the standard deviation
-          is 0.
-        * limits: ``simulation.max_angle_deg`` (converted to rad) on the three angles
-          (``'phi'``, ``'theta'``, ``'psi'``), ``simulation.max_torque_nm`` on the torques
-          (``'u'``).
-
-    Raises
-    ------
-    ValueError
-        When ``name`` is not a known scenario.
-
-    Notes
-    -----
-    Per-axis columns in the order pitch, roll, yaw.  The parameter set holds degrees; every
-    returned array is in radians (angles) or N m (torques).
+    Per-axis columns in the order pitch, roll, yaw.
     """
-    scn = _scenario(name)
+    rec = params.scenario(name)
     ref = params.reference
     wave = signals.square_wave(t, amplitude=math.radians(ref.amplitude_deg),
                                period=ref.period_s, start_high=ref.start_high)
     reference = np.repeat(np.asarray(wave, dtype=float).reshape(-1, 1), 3, axis=1)
-    if scn.controller == "mrac_dr":
-        dist = params.mrac_dr.disturbance
+    if rec.disturbance is not None:
+        dist = rec.disturbance
         value = [dist.torque_nm if a == dist.axis else 0.0 for a in AXES]
         disturbance = signals.step(t, t0=dist.time_s, value=value)
     else:
         disturbance = np.zeros((t.size, 3))
     sim = params.simulation
-    if sim.noise_std_deg > 0:
+    std = sim.noise_std_deg if rec.noise_std_deg is None else rec.noise_std_deg
+    if std > 0:
         rng = np.random.default_rng(sim.seed)
-        noise = rng.normal(0.0, math.radians(sim.noise_std_deg), size=(t.size, 6))
+        noise = rng.normal(0.0, math.radians(std), size=(t.size, 6))
     else:
         noise = None
     max_angle = math.radians(sim.max_angle_deg)
@@ -310,44 +215,26 @@ def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray) -> dict:
             "limits": limits}
 
 
-def _result(name, kind, params, traj: Trajectory, spec: ControllerSpec, M: int) -> SimResult:
-    logs = {n: traj.log[:, j] for j, n in enumerate(traj.log_names)}
-    signals_per_axis: dict[str, list] = {}
-    for n in traj.log_names:
-        axis, _, sig = n.partition(".")
-        if axis in AXES:
-            signals_per_axis.setdefault(sig, [None, None, None])[AXES.index(axis)] = logs[n]
-    stacked = {k: np.column_stack(v) for k, v in signals_per_axis.items()
-               if all(c is not None for c in v)}
-    y = traj.x[:, [0, 2, 4]]
-    y_m = stacked.pop("y_m")
-    stacked.pop("e", None)  # e is recomputed at the plant rate below
-    true_values = {k: tuple(v) for k, v in spec.true_values.items() if k in stacked}
-    mask = np.zeros(traj.t.size, dtype=bool)
-    mask[::M] = True
-    return SimResult(
-        scenario=name, plant=kind, t=traj.t, x=traj.x, y=y, y_m=y_m, u_c=traj.reference,
-        u=traj.u, d=traj.disturbance, e=y - y_m, estimates=stacked, true_values=true_values,
-        sample_mask=mask, dt_plant=traj.plant_dt, dt_control=traj.control_dt,
-        params_source=params.source)
-
-
 def run_scenario(name: str, params: ParameterSet | None = None, *, duration: float | None = None,
-                 plant: str | None = None) -> SimResult:
-    """Run a Section V scenario.
+                 plant: str | None = None, design: Design | None = None,
+                 **options) -> SimResult:
+    """Run a scenario of ``params`` (default: the paper's set).
 
     Parameters
     ----------
     name : str
-        A key of :data:`SCENARIOS`: 'proportional', 'istr_linear', 'istr_nonlinear',
-        'mrac_fsf', 'mrac_of', 'mrac_dr'.
+        A scenario id (:func:`scenario_names`): 'proportional', 'istr_linear', 'istr_nonlinear',
+        'mrac_fsf', 'mrac_of', 'mrac_dr', 'mrac_of_authors', 'proportional_linear', or one of
+        the user's.
     params : ParameterSet, optional
-        Default: the paper's set (:func:`design.parameters.load_parameters`).
     duration : float, optional
-        Simulated time (s); default ``simulation.duration_s``.  Must be a multiple of the plant
-        step.
+        Simulated time (s); a multiple of the plant step.
     plant : {'nonlinear', 'linear'}, optional
-        Override the scenario's default plant.
+        Override the record's plant.
+    design : design.designs.Design, optional
+        Simulate this numeric design instead of the parameter set's (e.g. a changed Gamma).
+    **options
+        Law options (``adapt=False``).
 
     Returns
     -------
@@ -356,28 +243,21 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
     Raises
     ------
     sim.engine.DivergenceError
-        When an angle exceeds ``simulation.max_angle_deg``, a torque ``simulation.max_torque_nm``
-        or any value becomes non-finite (message: time, signal, axis).
-    TypeError
-        When ``params`` is not a :class:`~design.parameters.ParameterSet`.
-    ValueError
-        When ``name`` or ``plant`` is unknown, or ``duration`` is not a positive multiple of
-        the plant step.
-
-    Notes
-    -----
-    Initial state ``simulation.initial_state_deg`` is converted to radians; the result is in
-    radians, rad/s and N m, per-axis order pitch, roll, yaw, with ``e = y - y_m``.
+        When an angle exceeds ``simulation.max_angle_deg``, a torque ``max_torque_nm`` or any
+        value becomes non-finite (message: time, signal, axis).
+    TypeError, ValueError
+        Unknown scenario or plant, bad parameter set, design or duration.
     """
-    params = load_parameters() if params is None else params
-    loop, spec = scenario_loop(name, params, plant=plant)
-    kind = _plant_kind(SCENARIOS[name], plant)
-    duration = params.simulation.duration_s if duration is None else duration
-    n = signals.step_count(duration, loop.plant_dt)
+    run = scenario_setup(name, params, plant=plant, design=design, duration=duration, **options)
+    loop = _cached_loop(run)
+    n = signals.step_count(run.duration, loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
-    inputs = scenario_inputs(name, params, t)
-    x0 = [math.radians(v) for v in params.simulation.initial_state_deg]
-    traj = simulate(loop, x0=x0, duration=duration, reference=inputs["reference"],
+    inputs = scenario_inputs(name, run.params, t)
+    x0 = [math.radians(v) for v in run.params.simulation.initial_state_deg]
+    traj = simulate(loop, x0=x0, duration=run.duration, reference=inputs["reference"],
                     disturbance=inputs["disturbance"], noise=inputs["noise"],
-                    limits=inputs["limits"])
-    return _result(name, kind, params, traj, spec, loop.steps_per_period)
+                    limits=inputs["limits"], z0=initial_state(run.design, x0), p=run.p)
+    return result_from_trajectory(traj, scenario=name, plant=run.plant,
+                                  true_values=run.true_values,
+                                  steps_per_period=loop.steps_per_period,
+                                  params_source=run.params.source)

@@ -155,7 +155,7 @@ def _random_steps(t, seed=1, hold=1.0, max_deg=10.0):
 def _run_istr(params, *, design="cancel", duration=60.0, reference=_random_steps):
     ctrl = C.istr(params, design=design)
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl,
-                             plant_dt=params.simulation.istr_plant_dt_s)
+                             plant_dt=params.scenario("istr_linear").plant_dt_s)
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=reference), loop
 
 

@@ -491,5 +491,6 @@ def test_closed_loop_is_frozen(pid_loop):
     assert isinstance(pid_loop, ClosedLoop)
     with pytest.raises(AttributeError):
         pid_loop.plant_dt = 1.0
-    assert pid_loop.output_names == ("phi", "phi_dot", "tau_x", "pitch.e", "pitch.integral")
+    assert pid_loop.output_names == ("phi", "phi_dot", "tau_x", "pitch.e", "pitch.integral",
+                                     "tau_x.cmd")
     assert pid_loop.input_row_names == ("pitch.u_c", "tau_wx", "noise[0]", "noise[1]")

@@ -1,0 +1,92 @@
+"""MRAC with disturbance rejection (Section IV-E, Eq. 58-59; Table IV) on the full-state MRAC.
+
+``u_d = u - d_hat`` (Eq. 59), ``d_hat'`` by Eq. 58 (``form = 'vector'``: ``gamma_d . [e1, e2]``,
+our reading of Table IV's ``gamma_d = [5 5]``; ``'btpe'``: ``gamma_d[0] B^T P e``), and a
+first-order low-pass of ``cutoff_hz`` on the applied input (Section V-E), ZOH-sampled at the
+control period: ``uf+ = alpha uf + (1 - alpha) u_d``, ``alpha = exp(-2 pi fc dt)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from design.designs import mrac_fsf as _fsf
+from design.designs._base import AxisDesign, Design, informational, number, structural
+from design.schema import AXES, POS, choice, real, vector
+from generated import specs as _gspecs
+
+__all__ = ["SECTION", "Params", "MRACDisturbanceDesign", "FORMS", "design", "true_values", "control_period"]
+
+#: Readings of Eq. 58.
+FORMS = ("vector", "btpe")
+
+#: Parameter section ``[mrac_dr]`` (the full-state part is ``[mrac_fsf]``).
+SECTION = {
+    "cutoff_hz": POS,
+    "d0": vector(3, real()),
+    "form": choice(*FORMS),
+    "gamma_d": vector(3, vector(2, POS)),
+}
+
+
+@dataclass(frozen=True)
+class Params:
+    """``[mrac_dr]`` (Table IV)."""
+
+    cutoff_hz: float
+    d0: tuple[float, float, float]
+    form: str
+    gamma_d: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
+class MRACDisturbanceDesign(AxisDesign):
+    """Disturbance-rejection design of one axis.
+
+    Attributes
+    ----------
+    base : MRACFullStateDesign
+        The full-state MRAC it is built on.
+    form : {'vector', 'btpe'}
+    gamma_d : tuple of 2 floats
+        Eq. 58's gain (``'btpe'`` uses ``gamma_d[0]``).
+    d0 : float
+        ``d_hat(0)`` (N m).
+    cutoff_hz : float
+        Low-pass cut-off (informational; ``alpha`` is what the law uses).
+    alpha : float
+        ``exp(-2 pi cutoff_hz dt)``.
+    dt : float
+        Control period (s).
+    """
+
+    base: _fsf.MRACFullStateDesign = number()
+    form: str = structural()
+    gamma_d: tuple = number()
+    d0: float = number()
+    cutoff_hz: float = informational()
+    alpha: float = number()
+    dt: float = structural()
+
+
+def design(params) -> Design:
+    """Table IV's design on every axis (on Table II's full-state design)."""
+    dr = params.mrac_dr
+    dt = 1.0 / params.simulation.rate_hz
+    alpha = float(_gspecs.lowpass_alpha(dr.cutoff_hz, dt))
+    axes = tuple(
+        MRACDisturbanceDesign(axis=axis, base=_fsf.axis_design(params, i), form=dr.form,
+                              gamma_d=tuple(dr.gamma_d[i]), d0=dr.d0[i], cutoff_hz=dr.cutoff_hz,
+                              alpha=alpha, dt=dt)
+        for i, axis in enumerate(AXES))
+    return Design("mrac_dr", axes, params.source)
+
+
+def true_values(design: Design, inertia) -> dict:
+    """As the full-state MRAC (the disturbance's true value is the scenario's)."""
+    return _fsf.true_values(design, inertia)
+
+
+def control_period(section, simulation) -> float:
+    """Control period (s): ``1 / simulation.rate_hz`` (Tables II-IV: 2 kHz)."""
+    return 1.0 / simulation.rate_hz

@@ -1,0 +1,122 @@
+"""Output-feedback MRAC with augmented error (Section IV-D, Eq. 44-57; Table III).
+
+Filters ``1/P``, ``P = (s + a0) Am`` (Eq. 51) on ``u``, ``y`` and ``u_c``; ``theta = [r1', s0,
+s1, t0, t1]`` (Eq. 54, ``r1' = r1 - a0``); ``b0_hat`` and ``theta`` adapted with gains
+``gamma1``, ``gamma2`` (Eq. 56-57).  ``wiring = 'paper'`` uses the regressor of Eq. 53 (gain
+1); ``'authors'`` the authors' Simulink wiring with an extra ``wn^2`` (then ``b0_hat``
+estimates ``b0 / wn^2``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from design.designs._base import AxisDesign, Design, informational, number, structural
+from design.schema import AXES, PO, POS, TRIPLE_POS, choice
+from generated import mrac_fsf as _gfsf
+from generated import mrac_of as _gof
+from generated import specs as _gspecs
+
+__all__ = ["SECTION", "Params", "MRACOutputDesign", "WIRINGS", "design", "true_values", "control_period"]
+
+#: Regressor wirings.
+WIRINGS = ("paper", "authors")
+
+#: Parameter section ``[mrac_of]``.
+SECTION = {
+    "initial_inertia": TRIPLE_POS,
+    "po_pct": PO,
+    "ts_s": POS,
+    "a0": TRIPLE_POS,
+    "gamma1": TRIPLE_POS,
+    "gamma2": TRIPLE_POS,
+    "wiring": choice(*WIRINGS),
+}
+
+
+@dataclass(frozen=True)
+class Params:
+    """``[mrac_of]`` (Table III)."""
+
+    initial_inertia: tuple[float, float, float]
+    po_pct: float
+    ts_s: float
+    a0: tuple[float, float, float]
+    gamma1: tuple[float, float, float]
+    gamma2: tuple[float, float, float]
+    wiring: str
+
+
+@dataclass(frozen=True)
+class MRACOutputDesign(AxisDesign):
+    """Output-feedback MRAC design of one axis.
+
+    Attributes
+    ----------
+    wiring : {'paper', 'authors'}
+    po_pct, ts_s : float
+        Reference-model specs (informational).
+    zeta, wn : float
+        ``Gm = wn^2 / (s^2 + 2 zeta wn s + wn^2)`` (Eq. 46); the filters use them.
+    a0 : float
+        Observer ``A0 = s + a0`` (Eq. 48).
+    gain : float
+        Regressor gain: 1 (``'paper'``) or ``wn^2`` (``'authors'``).
+    gamma1, gamma2 : float
+        Adaptation gains of ``b0_hat`` and ``theta`` (Eq. 56-57).
+    initial_inertia : float
+        Initial guess ``I0`` (informational).
+    b0_initial : float
+        ``b0_hat(0) = 1 / I0``.
+    theta0 : tuple of 5 floats
+        ``theta(0)``: the ideal parameters (Eq. 50) at ``b0 = 1 / I0``.
+    dt : float
+        Control period (s).
+    """
+
+    wiring: str = structural()
+    po_pct: float = informational()
+    ts_s: float = informational()
+    zeta: float = number()
+    wn: float = number()
+    a0: float = number()
+    gain: float = number()
+    gamma1: float = number()
+    gamma2: float = number()
+    initial_inertia: float = informational()
+    b0_initial: float = number()
+    theta0: tuple = number()
+    dt: float = structural()
+
+
+def design(params) -> Design:
+    """Table III's design on every axis."""
+    m = params.mrac_of
+    zeta, wn = (float(v) for v in _gspecs.second_order(m.po_pct, m.ts_s))
+    bm0 = float(_gfsf.reference_model_coefficients(zeta, wn)[0])
+    gain = 1.0 if m.wiring == "paper" else bm0
+    axes = []
+    for i, axis in enumerate(AXES):
+        b0 = 1.0 / m.initial_inertia[i]
+        theta0 = tuple(float(v) for v in _gof.ideal_parameters(b0, m.a0[i], zeta, wn))
+        axes.append(MRACOutputDesign(
+            axis=axis, wiring=m.wiring, po_pct=m.po_pct, ts_s=m.ts_s, zeta=zeta, wn=wn,
+            a0=m.a0[i], gain=gain, gamma1=m.gamma1[i], gamma2=m.gamma2[i],
+            initial_inertia=m.initial_inertia[i], b0_initial=b0, theta0=theta0,
+            dt=1.0 / params.simulation.rate_hz))
+    return Design("mrac_of", tuple(axes), params.source)
+
+
+def true_values(design: Design, inertia) -> dict:
+    """Ideal ``theta`` (Eq. 50), ``b0 = 1/(I gain)`` and the inertias, per true inertia."""
+    ideal = [tuple(float(v) for v in _gof.ideal_parameters(1.0 / I, a.a0, a.zeta, a.wn))
+             for a, I in zip(design.axes, inertia, strict=True)]
+    out = {"b0_hat": tuple(1.0 / (I * a.gain) for a, I in zip(design.axes, inertia, strict=True)),
+           "inertia_hat": tuple(float(v) for v in inertia)}
+    out.update({f"theta{k + 1}": tuple(t[k] for t in ideal) for k in range(5)})
+    return out
+
+
+def control_period(section, simulation) -> float:
+    """Control period (s): ``1 / simulation.rate_hz`` (Tables II-IV: 2 kHz)."""
+    return 1.0 / simulation.rate_hz

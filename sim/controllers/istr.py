@@ -1,0 +1,67 @@
+"""Indirect self-tuning regulator per axis (Section IV-B, V-B; Eq. 20-29, 60-62).
+
+Every sample ``k`` (period ``h``): ``y = angle``; ``phi = [-y1, -y2, u1, u2]`` (Eq. 61 with its
+minus signs); RLS with forgetting (Eq. 62, ``P(0) = p0 I``); RST from the current estimates
+('cancel': Eq. 26-27, a controller pole at ``q = -b1/b0 ~ -1``; 'nocancel': ``A0 = q -
+observer_pole``, ``T = beta A0``); ``u = (T uc - S y) / R`` (Eq. 24); the discrete reference
+model ``Am ym = Bm uc`` (``Bm = c0 q + c1``).  Logs ``y_m, e (sampled), a1, a2, b0, b1, eps,
+inertia_hat (= b0_unit / b0_hat, via Eq. 20-21), r1, s0, s1, t0, t1``.
+"""
+
+from __future__ import annotations
+
+from generated import istr as _gistr
+from sim.controllers._base import AxisStep
+
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
+
+OPTIONS: dict = {}
+MEASUREMENTS = ("angle",)
+_ALL = ("pitch", "roll", "yaw")
+FIGURES = (("tracking", _ALL), ("str_estimates", _ALL), ("eps", ("pitch",)), ("input", _ALL))
+STATE_NAMES = ("a1", "a2", "b0", "b1", "p00", "p01", "p02", "p03", "p11", "p12", "p13",
+               "p22", "p23", "p33", "y1", "y2", "u1", "u2", "uc1", "uc2", "ym1", "ym2")
+
+
+def _discrete_model_step(ym1, ym2, uc1, uc2, am1, am2, c0, c1):
+    """``ym(k) = -am1 ym(k-1) - am2 ym(k-2) + c0 uc(k-1) + c1 uc(k-2)`` (Am ym = Bm uc).
+
+    Evaluated with the emitted first-order RST difference equation
+    :func:`generated.istr.control` taking ``r1 = 0``, ``S = am1 q + am2`` on the past model
+    outputs and ``T = c0 q + c1`` on the past commands.
+    """
+    return _gistr.control(0.0, am1, am2, c0, c1, ym1, ym2, uc1, uc2, 0.0)
+
+
+def axis_law(d) -> AxisStep:
+    """The discrete law of one axis for design ``d`` (an ISTRDesign)."""
+    if d.design not in ("cancel", "nocancel"):
+        raise ValueError(f"design: must be 'cancel' or 'nocancel', got {d.design!r}")
+
+    def step(z, meas, uc):
+        theta, p = z[0:4], z[4:14]
+        y1, y2, u1, u2, uc1, uc2, ym1, ym2 = z[14:22]
+        y = meas["angle"]
+        phi = _gistr.regressor(y1, y2, u1, u2)                             # Eq. 61
+        theta_n, p_n, eps = _gistr.rls_update(theta, p, phi, y, d.forgetting)  # Eq. 62
+        a1, a2, b0, b1 = theta_n
+        if d.design == "cancel":
+            rst = _gistr.rst_cancel(a1, a2, b0, b1, d.am1, d.am2, d.bm0)  # Eq. 26-27
+        else:
+            rst = _gistr.rst_nocancel(a1, a2, b0, b1, d.am1, d.am2, d.observer_pole)
+        r1, s0, s1, t0, t1 = rst
+        u = _gistr.control(r1, s0, s1, t0, t1, y, y1, uc, uc1, u1)         # Eq. 24
+        ym = _discrete_model_step(ym1, ym2, uc1, uc2, d.am1, d.am2, d.c0, d.c1)
+        z_next = list(theta_n) + list(p_n) + [y, y1, u, u1, uc, uc1, ym, ym1]
+        logs = {"y_m": ym, "e": y - ym, "a1": a1, "a2": a2, "b0": b0, "b1": b1, "eps": eps,
+                "inertia_hat": d.b0_unit / b0, "r1": r1, "s0": s0, "s1": s1, "t0": t0,
+                "t1": t1}
+        return z_next, u, logs
+
+    return AxisStep(STATE_NAMES, step)
+
+
+def initial_state(d, angle: float, rate: float) -> tuple:
+    """``theta0``, ``P(0) = p0 I`` (upper triangle), past outputs at the initial angle, rest 0."""
+    p0_upper = [d.p0 if r == c else 0.0 for r in range(4) for c in range(r, 4)]
+    return tuple(d.theta0) + tuple(p0_upper) + (angle, angle, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

@@ -1,0 +1,61 @@
+"""Output-feedback MRAC with augmented error per axis (Section IV-D, Eq. 46-57; Table III).
+
+State per axis (17): filters ``wu, wy, wuc`` of ``1/P``, ``P = (s + a0) Am`` (Eq. 51) driven by
+``u``, ``y`` and ``u_c``; reference model ``xm`` (Eq. 46); ``b0_hat``; ``theta = [r1', s0, s1,
+t0, t1]`` (Eq. 54).  ``u = -theta^T P1 phi`` (Eq. 54); ``eta, eps`` (Eq. 53, 55);
+``b0_hat' = -gamma1 eta eps``, ``theta' = gamma2 phi eps`` (Eq. 56-57).  Only the angle is
+measured.  Logs ``y_m, e, b0_hat, theta1..theta5, inertia_hat (= 1/b0_hat), eta, eps``.
+"""
+
+from __future__ import annotations
+
+from generated import mrac_of as _gof
+from sim.controllers._base import AxisLaw
+
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
+
+OPTIONS: dict = {}
+MEASUREMENTS = ("angle",)
+FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
+           ("input", ("pitch", "yaw")), ("inertia", ("pitch", "yaw")))
+STATE_NAMES = ("wu0", "wu1", "wu2", "wy0", "wy1", "wy2", "wuc0", "wuc1", "wuc2", "xm1", "xm2",
+               "b0_hat", "theta1", "theta2", "theta3", "theta4", "theta5")
+
+
+def _parts(z):
+    return z[0:3], z[3:6], z[6:9], z[9:11], z[11], z[12:17]
+
+
+def axis_law(d) -> AxisLaw:
+    """The continuous law of one axis for design ``d`` (an MRACOutputDesign)."""
+    a0, zeta, wn, gain = d.a0, d.zeta, d.wn, d.gain
+
+    def rhs(z, meas, uc, u):
+        wu, wy, wuc, xm, b0h, th = _parts(z)
+        y = meas["angle"]
+        eta, eps = _gof.augmented_error(th, b0h, wu, wy, wuc, y, xm[0], a0, gain)
+        phi = _gof.regressor(wu, wy, wuc, gain)
+        return (list(_gof.filter_rhs(wu, u, a0, zeta, wn))
+                + list(_gof.filter_rhs(wy, y, a0, zeta, wn))
+                + list(_gof.filter_rhs(wuc, uc, a0, zeta, wn))
+                + list(_gof.reference_model_rhs(xm, uc, zeta, wn))
+                + list(_gof.adaptation_rhs(th, b0h, phi, eta, eps, d.gamma1, d.gamma2)))
+
+    def output(z, meas, uc):
+        wu, wy, wuc, _, _, th = _parts(z)
+        return _gof.control(th, wu, wy, wuc, meas["angle"], uc, a0, zeta, wn, gain)
+
+    def logs(z, meas, uc):
+        wu, wy, wuc, xm, b0h, th = _parts(z)
+        eta, eps = _gof.augmented_error(th, b0h, wu, wy, wuc, meas["angle"], xm[0], a0, gain)
+        out = {"y_m": xm[0], "e": meas["angle"] - xm[0], "b0_hat": b0h}
+        out.update({f"theta{k + 1}": th[k] for k in range(5)})
+        out.update({"inertia_hat": 1 / b0h, "eta": eta, "eps": eps})
+        return out
+
+    return AxisLaw(state_names=STATE_NAMES, rhs=rhs, output=output, logs=logs)
+
+
+def initial_state(d, angle: float, rate: float) -> tuple:
+    """Filters at rest, the reference model at the initial state, ``b0_initial``, ``theta0``."""
+    return (0.0,) * 9 + (angle, rate, d.b0_initial) + tuple(d.theta0)
