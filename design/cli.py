@@ -4,12 +4,14 @@ Commands
 --------
 ``derive [--latex]``
     Every derived result, labelled with the paper's equation number.
-``gains [--config F] [--variant V] [--axis A] [--format table|json|latex]``
-    Gain tables for every controller variant and axis, from a parameter set.
+``gains [--config F] [--variant V] [--axis A] [--format table|json|latex] [--tables]``
+    The numeric designs (:mod:`design.designs`: every number each law uses) per variant and
+    axis; ``--tables`` the symbolic gain tables (:mod:`design.gains`).
 ``polynomials [--config F] [--variant istr|mrac_of]``
     R, S, T, A_m, B_m and H as polynomials in q (STR) or s (output-feedback MRAC).
-``errata [--config F] [--format table|json]``
-    Each discrepancy of the paper, computed live from ``derive``.
+``errata [--config F] [--format table|json|markdown]``
+    Each discrepancy of the paper (ids E1..., checks C1...), computed live from ``derive``, and
+    each interpretation choice (I1...); ``markdown`` explains each.
 ``generate [--check [--full]] [--out DIR]``
     Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files and why: the
     recorded inputs fingerprint is compared first, without deriving; the regenerated text
@@ -26,7 +28,7 @@ import argparse
 import sys
 from typing import Sequence
 
-from design.gains import VARIANTS
+from design.registry import CONTROLLER_NAMES as VARIANTS
 from design.parameters import AXES
 
 __all__ = ["main", "main_entry", "build_parser"]
@@ -48,20 +50,27 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--set", metavar="KEY=VALUE", action="append", dest="overrides",
                         help="override one parameter, e.g. --set istr.design=nocancel (repeatable)")
 
-    p = sub.add_parser("gains", help="gain tables for every controller variant and axis")
+    p = sub.add_parser("gains", help="numeric designs (every number each law uses) per variant "
+                                     "and axis; --tables: the symbolic gain tables")
     add_config(p)
     p.add_argument("--variant", choices=VARIANTS, help="only this controller variant")
     p.add_argument("--axis", choices=AXES, help="only this axis")
     p.add_argument("--format", choices=("table", "json", "latex"), default="table")
+    p.add_argument("--tables", action="store_true",
+                   help="the SymPy gain tables (poles, polynomials, plant matrices; JSON v1) "
+                        "instead of the numeric designs (JSON schema_version 2)")
 
     p = sub.add_parser("polynomials", help="controller and model polynomials (q for STR, s for MRAC OF)")
     add_config(p)
     p.add_argument("--variant", choices=("istr", "mrac_of"), help="only this variant")
     p.add_argument("--axis", choices=AXES, help="only this axis")
 
-    p = sub.add_parser("errata", help="the paper's discrepancies, computed live")
+    p = sub.add_parser("errata", help="the paper's discrepancies (E, C ids) and our interpretation "
+                                      "choices (I ids), computed live")
     add_config(p)
-    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.add_argument("--format", choices=("table", "json", "markdown"), default="table",
+                   help="markdown explains each item: what the paper prints, what follows, "
+                        "what we chose")
 
     p = sub.add_parser("generate", help="write generated/ from the derivations")
     p.add_argument("--check", action="store_true",
@@ -87,10 +96,17 @@ def _cmd_derive(args) -> int:
 
 
 def _cmd_gains(args) -> int:
-    from design.gains import design_all, render_gains
+    if args.tables:
+        from design.gains import design_all, render_gains
 
-    tables = design_all(_load(args))
-    print(render_gains(tables, variant=args.variant, axis=args.axis, fmt=args.format))
+        tables = design_all(_load(args))
+        print(render_gains(tables, variant=args.variant, axis=args.axis, fmt=args.format))
+        return 0
+    from design.designs import design_all
+    from design.designs.render import render_designs
+
+    print(render_designs(design_all(_load(args)), variant=args.variant, axis=args.axis,
+                         fmt=args.format))
     return 0
 
 
@@ -103,9 +119,11 @@ def _cmd_polynomials(args) -> int:
 
 
 def _cmd_errata(args) -> int:
-    from design.errata import compute_errata, render_errata
+    from design.errata import compute_errata, compute_interpretations, render_errata
 
-    print(render_errata(compute_errata(_load(args)), fmt=args.format))
+    params = _load(args)
+    items = compute_errata(params) + compute_interpretations(params)
+    print(render_errata(items, fmt=args.format), end="" if args.format == "markdown" else "\n")
     return 0
 
 

@@ -11,7 +11,7 @@ Variants (paper sections) and where their numbers come from:
 ``proportional`` (IV-A, Eq. 11-19)
     :func:`derive.specs.second_order_from_specs` and :func:`derive.placement.axis_state_feedback`
     on the decoupled axes of :func:`derive.linearize.decouple`; gains on the *design* inertia,
-    the scenario plant on ``proportional.plant_inertia`` (NOTES items 2-3).
+    the scenario plant on ``scenario.proportional.plant_inertia`` (NOTES items 2-3).
 ``istr`` (IV-B, Eq. 20-29)
     :func:`derive.sampling.pulse_transfer_function` (ZOH), :func:`derive.specs.discrete_reference_model`
     and :func:`derive.diophantine.minimum_degree_pole_placement` at the nominal (Table I)
@@ -41,7 +41,8 @@ from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from typing import Any
 
-from design.parameters import AXES, ParameterSet
+from design.parameters import AXES, DisturbanceStep, ParameterSet
+from design.registry import CONTROLLER_NAMES
 
 __all__ = [
     "VARIANTS",
@@ -57,8 +58,8 @@ __all__ = [
     "format_polynomial",
 ]
 
-#: Controller variants, in the paper's order (top-level keys of the JSON output).
-VARIANTS = ("proportional", "istr", "mrac_fsf", "mrac_of", "mrac_dr")
+#: Controller variants, in the paper's order (top-level keys of the JSON output): the registry's.
+VARIANTS = CONTROLLER_NAMES
 
 
 # ============================================================================ field metadata
@@ -738,10 +739,23 @@ def _inputs(section: str, params: ParameterSet, index: int, *, per_axis=(), shar
     return out
 
 
+def _scenario_of(params: ParameterSet, controller: str):
+    """``(id, record)`` of the first scenario running ``controller`` (None, None when none)."""
+    for name, rec in params.scenarios:
+        if rec.controller == controller:
+            return name, rec
+    return None, None
+
+
 def _proportional(params: ParameterSet) -> dict:
     import sympy as sp
 
     p = params.proportional
+    scen, rec = _scenario_of(params, "proportional")
+    plant_inertia = (rec.plant_inertia if rec is not None and rec.plant_inertia
+                     else params.plant.inertia)
+    key = f"scenario.{scen}.plant_inertia" if rec is not None and rec.plant_inertia \
+        else "plant.inertia"
     Z, W, fbs = _proportional_symbolic()
     zeta_e, wn_e, poles_e = _spec(p.po_pct, p.ts_s)
     out = {}
@@ -751,18 +765,19 @@ def _proportional(params: ParameterSet) -> dict:
         subs = {Z: zeta_e, W: wn_e, ax.inertia: _exact(p.design_inertia[i])}
         K = tuple(_num(k, subs) for k in fb.K)
         N = _num(fb.N, subs)
-        A, B, C = _axis_plant_matrices(name, p.plant_inertia[i])
+        A, B, C = _axis_plant_matrices(name, plant_inertia[i])
         # scenario loop: design gains on the plant_inertia plant, poles of A - B K
         closed = sp.Matrix(A) - sp.Matrix(B) * sp.Matrix([list(K)])
         x = sp.Dummy("x")
         out[name] = ProportionalGains(
             axis=name, po_pct=p.po_pct, ts_s=p.ts_s, inertia=p.design_inertia[i],
-            plant_inertia=p.plant_inertia[i], zeta=_num(zeta_e), wn=_num(wn_e),
+            plant_inertia=plant_inertia[i], zeta=_num(zeta_e), wn=_num(wn_e),
             poles=tuple((_num(sp.re(pl)), _num(sp.im(pl))) for pl in poles_e),
             K=K, N=N, plant_poles=_numeric_roots(closed.charpoly(x).all_coeffs()),
             **_plant_fields(A, B, C),
-            inputs=_inputs("proportional", params, i, per_axis=("design_inertia", "plant_inertia"),
-                           shared=("po_pct", "ts_s")),
+            inputs={**_inputs("proportional", params, i, per_axis=("design_inertia",),
+                              shared=("po_pct", "ts_s")),
+                    f"{key}[{i}]": plant_inertia[i]},
         )
     return out
 
@@ -926,7 +941,9 @@ def _mrac_dr(params: ParameterSet, fsf: dict) -> dict:
                 (dist.P[0, 1], dist.P[1, 1], dist.P[0, 0]), (base.P[0][1], base.P[1][1], base.P[0][0]))})
         law = sp.sympify(dist.d_hat_dot).xreplace(law_subs)
         law = str(law if p.form == "vector" else sp.N(law, 6))
-        step = p.disturbance
+        scen, rec = _scenario_of(params, "mrac_dr")
+        step = rec.disturbance if rec is not None and rec.disturbance is not None else \
+            DisturbanceStep(axis=name, torque_nm=0.0, time_s=0.0)
         out[name] = MRACDisturbanceGains(
             axis=name, form=p.form, gamma_d=tuple(gd), d0=p.d0[i], law=law,
             cutoff_hz=p.cutoff_hz, h=hc, alpha=alpha, disturbance_axis=step.axis,
@@ -935,9 +952,9 @@ def _mrac_dr(params: ParameterSet, fsf: dict) -> dict:
             inputs={
                 "simulation.rate_hz": params.simulation.rate_hz,
                 **_inputs("mrac_dr", params, i, per_axis=("d0", "gamma_d"), shared=("cutoff_hz", "form")),
-                "mrac_dr.disturbance.axis": step.axis,
-                "mrac_dr.disturbance.torque_nm": step.torque_nm,
-                "mrac_dr.disturbance.time_s": step.time_s,
+                f"scenario.{scen}.disturbance.axis": step.axis,
+                f"scenario.{scen}.disturbance.torque_nm": step.torque_nm,
+                f"scenario.{scen}.disturbance.time_s": step.time_s,
             },
         )
     return out
