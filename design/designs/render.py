@@ -107,7 +107,8 @@ def render_designs(designs: dict[str, Design], *, variant: str | None = None,
         width = [max(len("quantity"), *(len(k) for k in keys))]
         width += [max(len(a), *(len(cols[a][k]) for k in keys)) for a in axes]
         line = "  ".join(f"{{:<{w}}}" for w in width)
-        rows = [line.format("quantity", *axes), line.format(*("-" * w for w in width))]
+        rows = [line.format("quantity", *axes).rstrip(),
+                line.format(*("-" * w for w in width)).rstrip()]
         rows += [line.format(k, *(cols[a][k] for a in axes)).rstrip() for k in keys]
         blocks.append(f"{v}\n" + "\n".join(rows))
     return "\n\n".join(blocks)
