@@ -27,14 +27,22 @@ from pathlib import Path
 from typing import Sequence
 
 from design._cli import EXIT_USAGE
+from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
 
 __all__ = ["SCENARIO_IDS", "PLANTS", "EXIT_USAGE", "EXIT_DIVERGED", "build_parser", "main",
            "main_entry"]
 
-#: The ids of :data:`sim.scenarios.SCENARIOS` (listed here so that ``--help`` stays fast; a
-#: test checks they agree).
-SCENARIO_IDS = ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf", "mrac_of", "mrac_dr")
-PLANTS = ("nonlinear", "linear")
+def _paper_scenarios() -> tuple[str, ...]:
+    from design.parameters import load_parameters
+
+    return load_parameters().scenario_names
+
+
+#: The paper set's scenario ids (read from its parameter file, no CasADi: ``--help`` stays
+#: fast); a ``--config`` file may add its own, checked after loading.
+SCENARIO_IDS = _paper_scenarios()
+#: Plant kinds (the registry's).
+PLANTS = _REGISTRY_PLANTS
 EXIT_DIVERGED = 3
 
 
@@ -67,8 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="simulate one scenario, print its metrics as JSON",
                        description="Simulate one scenario; metrics JSON on stdout, figures and "
                                    "trajectories (.npz, .csv) in --out.")
-    p.add_argument("scenario", metavar="SCENARIO", choices=SCENARIO_IDS,
-                   help="one of: " + ", ".join(SCENARIO_IDS))
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="a scenario id of the parameter set: " + ", ".join(SCENARIO_IDS)
+                        + " (or one of your --config file's [scenario.<id>] tables)")
     add_config(p)
     p.add_argument("--duration", type=_duration, metavar="S",
                    help="simulated time in s (default: simulation.duration_s of the config)")
@@ -84,7 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
-    sub.add_parser("list", help="list the scenarios", description="List the scenario ids.")
+    p = sub.add_parser("list", help="list the scenarios",
+                       description="List the scenario ids, controllers, plants, descriptions.")
+    add_config(p)
     return parser
 
 
@@ -97,7 +108,12 @@ def _load(args):
 def _cmd_run(args) -> int:
     from sim.paper import metrics_to_json, run_one
 
+    from design.parameters import ConfigError
+
     params = _load(args)
+    if args.scenario not in params.scenario_names:
+        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
+                           f"{', '.join(params.scenario_names)}"])
     out = Path(args.out) if args.out else Path("out") / args.scenario
     outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
                          plant=args.plant, figures=not args.no_figures)
@@ -129,10 +145,10 @@ def _cmd_paper(args) -> int:
 
 
 def _cmd_list(args) -> int:
-    from sim.scenarios import SCENARIOS
-
-    for name, spec in SCENARIOS.items():
-        print(f"{name:<16} {getattr(spec, 'description', '')}")
+    params = _load(args)
+    for name, rec in params.scenarios:
+        tag = " (supplementary)" if rec.supplementary else ""
+        print(f"{name:<20} {rec.controller:<13} {rec.plant:<9} {rec.description}{tag}")
     return 0
 
 
