@@ -39,7 +39,6 @@ __all__ = [
     "parse_overrides",
 ]
 
-AXES = ("pitch", "roll", "yaw")
 
 
 class ConfigError(ValueError):

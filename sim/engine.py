@@ -39,6 +39,8 @@ from typing import Mapping
 import casadi as ca
 import numpy as np
 
+from design.schema import AXES as _AXES
+
 from sim._checks import real as _real
 from sim._checks import integer as _integer
 
@@ -61,9 +63,9 @@ __all__ = [
     "signal_axis",
 ]
 
-#: Axis names (same as ``derive.symbols.AXES``; repeated here because ``sim`` never imports
-#: ``derive``).  Paper naming: phi = pitch (I_x), theta = roll (I_y), psi = yaw (I_z).
-AXES = ("pitch", "roll", "yaw")
+#: Axis names (:data:`design.schema.AXES`).  Paper naming: phi = pitch (I_x), theta = roll
+#: (I_y), psi = yaw (I_z).
+AXES = _AXES
 
 #: Plant steps per ``mapaccum`` chunk when ``chunk_periods`` is not given.  Building a
 #: ``mapaccum`` of N iterations costs super-linearly in N (about 0.02 s for 2000, 3.5 s for

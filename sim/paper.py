@@ -51,7 +51,7 @@ __all__ = [
     "MAX_PLOT_POINTS",
 ]
 
-AXES = ("pitch", "roll", "yaw")
+from design.schema import AXES  # noqa: E402  (the one definition of the axes)
 _LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
 _INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
 #: Largest number of points per plotted line (min/max envelope decimation keeps every extreme).

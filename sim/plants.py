@@ -25,6 +25,7 @@ from typing import Sequence
 import casadi as ca
 
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
+from design.schema import AXES
 from generated import plant as _gplant
 from sim.engine import Plant
 
@@ -48,8 +49,8 @@ DISTURBANCE_NAMES = ("tau_wx", "tau_wy", "tau_wz")
 #: Known plant kinds for :func:`make_plant` (from :data:`design.registry.PLANT_KINDS`).
 PLANT_KINDS = _REGISTRY_PLANTS
 
-_STATE_AXES = ("pitch", "pitch", "roll", "roll", "yaw", "yaw")
-_INPUT_AXES = ("pitch", "roll", "yaw")
+_STATE_AXES = tuple(a for a in AXES for _ in range(2))
+_INPUT_AXES = AXES
 
 
 def _inertia(inertia) -> tuple[float, float, float]:

@@ -195,3 +195,12 @@ def test_measurements_are_picked_by_name():
                                                                                "psi")
     assert controller_spec("mrac_fsf", PARAMS).controller.measurement_names[:2] == ("phi",
                                                                                      "phi_dot")
+
+
+def test_one_definition_of_the_axes():
+    """design.schema.AXES is the runtime definition; derive (SymPy, upstream) has its own."""
+    from derive.symbols import AXES as derive_axes
+    from sim import engine, plants
+
+    assert AXES == derive_axes == engine.AXES
+    assert plants.nonlinear_plant((1, 1, 1)).input_axes == AXES

@@ -475,11 +475,13 @@ def test_step_signal():
 # --------------------------------------------------------------------------------------------
 
 def test_sim_never_imports_sympy_or_matplotlib_or_derive():
+    """sim may import design's SymPy-free part (schema, registry, parameters, designs) only."""
     code = (
         "import sys, sim; assert 'casadi' not in sys.modules;"
         "import sim.engine, sim.signals, sim.metrics, sim.figures;"
         "sim.simulate; sim.square_wave; sim.rms;"
-        "bad = [m for m in ('sympy', 'matplotlib', 'derive', 'design') if m in sys.modules];"
+        "bad = [m for m in ('sympy', 'matplotlib', 'derive', 'design.gains', 'design.errata', "
+        "'design.codegen', 'design.derivations') if m in sys.modules];"
         "assert not bad, bad"
     )
     root = __file__.rsplit("/tests/", 1)[0]
