@@ -1,4 +1,4 @@
-"""The paper's discrepancies, each computed live from ``derive`` (``hover-design errata``).
+"""The paper's discrepancies and our interpretation choices, with stable ids (``hover-design errata``).
 
 Every :class:`Erratum` sets a value *printed* in the paper (quoted in :data:`PRINTED`, the only
 place where the paper's numbers appear in the code) against a value *derived* with
@@ -6,14 +6,26 @@ place where the paper's numbers appear in the code) against a value *derived* wi
 that *reproduces* the printed value, also computed. ``agrees`` tells whether the printed
 claim holds (numbers compared at the precision they are printed with).
 
+Every :class:`Interpretation` names a point the paper leaves open (what it says, what is left
+open), the reading this project uses by default (read from the parameter set) and the keys that
+select the alternatives.
+
+Ids are stable (the report of ``hover-sim paper``, the README and the docstrings cite them):
+
+``E1`` ... ``E12``
+    Discrepancies in the paper. A letter suffix (``E2a``, ``E2b``, ...) marks the separate
+    checks of one discrepancy; ``E2`` cites them all.
+``C1`` ... ``C10``
+    Checks of printed equations that hold (they would become discrepancies if they did not).
+``I1`` ... ``I9``
+    Interpretation choices.
+
 Inputs: the paper's stated specifications that the parameter set deliberately overrides (e.g.
 Section IV-A's PO 20 %, which ``paper.toml`` replaces by the authors' 10 % to reproduce the
-figures) come from :data:`PRINTED`; everything the parameter set holds (Tables I-IV, the STR
-settings, the reproducing assumptions of NOTES items 2, 3, 9, 10) comes from ``params``, so
-``--config`` changes the computed side.
-
-The items follow ``shared/design/NOTES.md`` ("Known discrepancies", items 1-10), followed by
-further checks of printed equations (some of which agree).
+figures, I2) come from :data:`PRINTED`; everything the parameter set holds (Tables I-IV, the STR
+settings, the reproducing assumptions of E2, E3, E9, E10) comes from ``params``, so
+``--config`` changes the computed side. ``--format markdown`` explains each entry: what the
+paper prints, what follows, what we chose.
 """
 
 from __future__ import annotations
@@ -27,7 +39,8 @@ from typing import Any
 
 from design.parameters import AXES, ParameterSet
 
-__all__ = ["PRINTED", "Erratum", "compute_errata", "render_errata"]
+__all__ = ["PRINTED", "STATED", "ERRATUM_IDS", "INTERPRETATION_IDS", "Erratum",
+           "Interpretation", "compute_errata", "compute_interpretations", "render_errata"]
 
 # ============================================================================ printed data
 #: Values and formulas AS PRINTED in the paper (Daoud, Haddad, Khalife, "Adaptive Control of
@@ -86,9 +99,13 @@ class Erratum:
     Attributes
     ----------
     id : str
-        ``"E1"``, ``"E2"``, ...
-    notes_item : int or None
-        Item of the design notes' "Known discrepancies" list, None for further checks.
+        Stable id: ``"E1"`` ... for discrepancies (``"E2a"``, ``"E2b"``: checks of one
+        discrepancy), ``"C1"`` ... for checks of printed equations that hold.
+    kind : str
+        ``"erratum"`` (an ``E`` id) or ``"check"`` (a ``C`` id); fixed per id, while
+        ``agrees`` is computed.
+    title : str
+        One line naming the discrepancy or check.
     where : str
         Equation, table or section, e.g. ``"Eq. 11"``.
     summary : str
@@ -102,16 +119,63 @@ class Erratum:
         or None.
     agrees : bool
         True when the printed value/claim holds at its printed precision.
+    choice : str
+        What this project uses, naming the parameter keys (their current values) where the
+        parameter set decides.
     """
 
     id: str
-    notes_item: int | None
+    kind: str
+    title: str
     where: str
     summary: str
     printed: Any
     derived: Any
     reproduced_by: Any
     agrees: bool
+    choice: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict of the fields."""
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class Interpretation:
+    """A point the paper leaves open, and the reading this project uses.
+
+    Attributes
+    ----------
+    id : str
+        Stable id ``"I1"`` ...
+    title : str
+        One line naming the choice.
+    where : str
+        Section, table or equation concerned.
+    paper : str
+        What the paper says (quoted or closely paraphrased from :data:`STATED`).
+    open : str
+        What it leaves open, or what follows from an erratum.
+    chosen : str
+        The default reading, with the parameter keys and their current values.
+    alternatives : str
+        The other readings and how to select them.
+    keys : tuple of str
+        Parameter keys that select the reading (``section.key``).
+    kind : str
+        Always ``"interpretation"`` (so that a JSON list of errata and interpretations can
+        be told apart item by item).
+    """
+
+    id: str
+    title: str
+    where: str
+    paper: str
+    open: str
+    chosen: str
+    alternatives: str
+    keys: tuple
+    kind: str = "interpretation"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict of the fields."""
@@ -226,7 +290,7 @@ def _e_po_formula(params):
     as_printed = _num(printed_formula.xreplace({z: zeta}))
     corrected = _num(overshoot_from_damping(zeta)) / 100
     return dict(
-        notes_item=1, where=_where("po_formula"),
+        where=_where("po_formula"),
         summary=(f"The overshoot formula lacks its minus sign. At the damping of a {po:g} % "
                  f"overshoot (zeta = {_num(zeta):.5g}) the printed formula gives PO = "
                  f"{as_printed:.5g} ({100 * as_printed:.4g} %, i.e. 1/PO), impossible for a "
@@ -246,7 +310,7 @@ def _e_poles(params):
     p = complex(poles[0])
     derived = (p.real, p.imag)
     return dict(
-        notes_item=2, where=_where("poles"),
+        where=_where("poles"),
         summary=(f"The stated poles follow from PO {spec['po_pct']:g} %, Ts {spec['ts_s']:g} s: "
                  f"zeta = {_num(zeta):.5g}, wn = {_num(wn):.5g} rad/s, "
                  f"poles {p.real:.5g} +/- j{p.imag:.5g}."),
@@ -282,7 +346,7 @@ def _e_gains(params, axes: tuple[str, ...], key: str):
                  f"[{table_repro[0]:.4g}, {table_repro[1]:.4g}], so the printed values also use "
                  f"I = {p.design_inertia[i]:g}.")
     return dict(
-        notes_item=2, where=_where(key),
+        where=_where(key),
         summary=(f"{names}: the stated poles (PO {spec['po_pct']:g} %, Ts {spec['ts_s']:g} s) with "
                  f"I = {I_table:g} give K = I [wn^2, 2 zeta wn] = [{derived[0]:.4g}, {derived[1]:.4g}], "
                  f"not the printed [{printed[0]:g}, {printed[1]:g}]; PO {p.po_pct:g} %, "
@@ -322,7 +386,7 @@ def _e_plant_inertia(params):
     claim = (f"so the claim '{_P('va_claim')}' " + " and ".join(notes) + "."
              if notes else f"consistent with the claim '{_P('va_claim')}'.")
     return dict(
-        notes_item=3, where=_where("va_inertia"),
+        where=_where("va_inertia"),
         summary=(f"Section V-A simulates plants with the 'wrong' inertias {_fmt(list(printed))}, not "
                  f"Table I's {_fmt(list(table))}; with the gains of PO {p.po_pct:g} %, Ts {p.ts_s:g} s "
                  f"designed on {_fmt(list(p.design_inertia))} the loops have zeta = "
@@ -331,8 +395,9 @@ def _e_plant_inertia(params):
         derived={"table_I": list(table), "design_inertia": list(p.design_inertia),
                  "closed_loop_zeta": _r(zetas), "closed_loop_po_pct": _r(pos)},
         reproduced_by={"assumption": "design on proportional.design_inertia, plant with "
-                                     "proportional.plant_inertia (authors' script)",
-                       "value": list(p.plant_inertia)},
+                                     "the proportional scenario's plant inertias (authors' "
+                                     "script)",
+                       "value": list(_proportional_plant_inertia(params))},
         agrees=_agree_printed(printed, table),
     )
 
@@ -348,7 +413,7 @@ def _e_eq6(params):
     residual = [sp.simplify(a - b) for a, b in zip(model.accelerations, printed)]
     ok = all(r == 0 for r in residual)
     return dict(
-        notes_item=None, where=_where("eq6"),
+        where=_where("eq6"),
         summary=("Euler's equation for a diagonal inertia (Eq. 1-2) gives the accelerations "
                  "printed in Eq. 5-6 (residual " + ("zero" if ok else "nonzero") + ")."),
         printed=list(_P("eq6")), derived=[str(a) for a in model.accelerations],
@@ -371,7 +436,7 @@ def _e_eq20_21(params):
     printed21 = [v[k] for k in derived]
     ok21 = _agree_printed(printed21, list(derived.values()))
     return dict(
-        notes_item=None, where="Eq. 20-21",
+        where="Eq. 20-21",
         summary=(f"The ZOH pulse transfer function of 1/(I s^2) is {ptf.expr} (Eq. 20 "
                  + ("agrees" if ok20 else "differs") + f"); for h = {v['h']:g} s: b0 = b1 = "
                  f"{derived['b0_times_I']:.5g}/I, a1 = {derived['a1']:g}, a2 = {derived['a2']:g} "
@@ -392,7 +457,7 @@ def _e_eq23(params):
     derived = [_num(dref.bm0, subs), _num(dref.am1, subs), _num(dref.am2, subs)]
     printed = [v["bm0"], v["am1"], v["am2"]]
     return dict(
-        notes_item=None, where=_where("eq23"),
+        where=_where("eq23"),
         summary=(f"Sampling the poles of s^2 + 2 zeta omega s + omega^2 (omega = {v['omega']:g}, "
                  f"zeta = {v['zeta']:g}, h = {_P('eq21')['h']:g} s) with unity static gain gives "
                  f"{derived[0]:.4f} q / (q^2 {derived[1]:+.4f} q {derived[2]:+.4f})."),
@@ -434,7 +499,7 @@ def _e_deg_A0(params):
     aw = 2 * deg["A"] - deg["Am"] - deg["Bplus"] - 1
     nd = dn.degrees
     return dict(
-        notes_item=None, where=_where("deg_A0"),
+        where=_where("deg_A0"),
         summary=(f"MDPP gives deg A0 = 2 deg A - deg Am - deg B+ - 1 = {aw} (Astrom & Wittenmark); "
                  f"the printed deg A - deg B - 1 = {formula} is that formula specialised to "
                  f"deg Am = deg A and B+ = B/b0, so it holds for the paper's design (the "
@@ -456,7 +521,7 @@ def _e_eq25(params):
 
     nominal = _coeffs(d.eq25_residual, q, subs)
     return dict(
-        notes_item=4, where=_where("eq25"),
+        where=_where("eq25"),
         summary=(f"With R = R' B+ the printed A R + B S = A0 Am leaves the residual {residual} "
                  f"(degree {sp.degree(sp.expand(d.eq25_residual), q)}; at the nominal pitch plant "
                  f"its coefficients are {_fmt(_r(nominal, 5))}); the degree-consistent "
@@ -481,7 +546,7 @@ def _e_eq26_27(params):
     checks["R_nominal"] = sp.expand(R_nom - sp.sympify(v["R_nominal"], locals=loc)) == 0
     ok = all(checks.values())
     return dict(
-        notes_item=None, where=_where("eq27"),
+        where=_where("eq27"),
         summary=("The cancelling minimum-degree design gives R = " + str(d.R) + ", S = " + str(d.S)
                  + ", T = " + str(d.T) + ": Eq. 26-27 (and steps 4-8) "
                  + ("agree" if ok else "differ: " + ", ".join(k for k, c in checks.items() if not c))
@@ -514,7 +579,7 @@ def _e_unit_circle(params):
     Rn = _coeffs(dn.R, q, subs)
     mag_n = max(abs(r) for r in _roots(Rn))
     return dict(
-        notes_item=5, where="Eq. 27 (step 8)",
+        where="Eq. 27 (step 8)",
         summary=(f"The cancelling design's R(q) = q + b1/b0 has its root at {_fmt(_r([roots[0].real]))[1:-1]} "
                  f"(|root| = {mag:.5g}): a controller pole on the unit circle, so u contains an undamped "
                  f"(-1)^k component (amplitude {amplitude:.4g} N m per rad of a u_c step for the nominal "
@@ -560,7 +625,7 @@ def _e_regressor(params):
     flipped = sp.Matrix([-theta[0], -theta[1], theta[2], theta[3]])
     res_flipped = sp.expand(y - (printed_beta.T * flipped)[0, 0])
     return dict(
-        notes_item=6, where=_where("eq61"),
+        where=_where("eq61"),
         summary=(f"On the true model y(t) = -a1 y(t-1) - a2 y(t-2) + b0 u(t-1) + b1 u(t-2), the "
                  f"printed regressor leaves y - beta^T theta = {res_generic} (nominal pitch: "
                  f"{res_nominal}); [-y(t-1), -y(t-2), u(t-1), u(t-2)] leaves {corrected}. "
@@ -604,7 +669,7 @@ def _e_rls_frozen(params):
     step_loop = [_num(rls.theta_next[i] - rls.theta[i], loop_subs) for i in range(4)]
     norm = math.sqrt(sum(s_ * s_ for s_ in step))
     return dict(
-        notes_item=7, where=_where("fig15"),
+        where=_where("fig15"),
         summary=(f"On the real (nominal pitch) plant, one RLS step (lambda = {p.forgetting:g}, "
                  f"P0 = {p.p0:g} I, theta0 = {list(p.theta0[0])}, data of a 1 N m torque step from "
                  f"rest) has prediction error {eps:.4g} and moves theta by {norm:.4g}: a correct RLS "
@@ -631,7 +696,7 @@ def _e_eq62(params):
         printed_ok = False
     shape = (beta.T * theta).shape
     return dict(
-        notes_item=None, where=_where("eq62"),
+        where=_where("eq62"),
         summary=("beta^T theta^T multiplies a 1x4 by a 1x4 and is undefined; the prediction error is "
                  f"y(t) - beta(t)^T theta(t-1) (shape {shape})."),
         printed=_P("eq62"), derived="epsilon = y(t) - beta(t)^T theta(t-1)",
@@ -653,7 +718,7 @@ def _e_eq30(params):
     xdot = sp.Matrix([ax.rate, phi_ddot])
     derived = (xdot - (ax.A * x + ax.B * tau)).xreplace(accel).applyfunc(sp.simplify)
     return dict(
-        notes_item=8, where=_where("eq30"),
+        where=_where("eq30"),
         summary=(f"With x = {list(x_printed)} as printed, Eq. 30 leaves the residual "
                  f"{list(literal)} on the model phi'' = tau_x/I_x; with x = {list(x)} (as Eq. 31 "
                  f"and Eq. 13) the residual is {list(derived)}."),
@@ -680,7 +745,7 @@ def _e_eq33(params):
     L = (-sp.Matrix([m.u]).jacobian(m.x)).applyfunc(sp.simplify)
     M = sp.diff(m.u, m.uc)
     return dict(
-        notes_item=None, where="Eq. 33",
+        where="Eq. 33",
         summary=(f"u = M u_c - L x needs L as a row: -du/dx = {L.tolist()[0]} (1x2), M = du/du_c = {M}; "
                  "the printed L = (theta2 theta3)^T is a column, for which L x is undefined."),
         printed=_P("eq33"), derived={"M": str(M), "L": [str(v) for v in L]},
@@ -696,7 +761,7 @@ def _e_eq36(params):
     printed = [sp.sympify(e, locals=loc) for e in _P("eq36")]
     ok = all(sp.simplify(a - b) == 0 for a, b in zip(printed, m.theta_ideal))
     return dict(
-        notes_item=None, where=_where("eq36"),
+        where=_where("eq36"),
         summary=("Solving A_c(theta) = A_m, B_c(theta) = B_m gives theta0 = "
                  f"[{', '.join(str(v) for v in m.theta_ideal)}] (Eq. 36 " + ("agrees" if ok else "differs") + ")."),
         printed=list(_P("eq36")), derived=[str(v) for v in m.theta_ideal],
@@ -711,7 +776,7 @@ def _e_eq37(params):
     res = [str(sp.factor(v)) for v in m.eq37_printed_residual]
     ok_res = [str(v) for v in m.error_equation_residual]
     return dict(
-        notes_item=8, where=_where("eq37"),
+        where=_where("eq37"),
         summary=(f"Eq. 37's last term multiplies u; the closed loop minus the printed third line is "
                  f"[{', '.join(res)}] (nonzero whenever theta1 != theta1^0 and u != u_c); with u_c "
                  f"the residual is [{', '.join(ok_res)}]."),
@@ -731,7 +796,7 @@ def _e_eq39(params):
     ok = (printed - m.Psi).applyfunc(sp.simplify) == sp.zeros(2, 3)
     unknown = sorted(str(s_) for s_ in m.Psi.free_symbols if s_ == m.inertia)
     return dict(
-        notes_item=8, where=_where("eq39"),
+        where=_where("eq39"),
         summary=(f"Psi = d(e')/d(theta) = {m.Psi.tolist()} (Eq. 39 " + ("agrees" if ok else "differs")
                  + f"), but it contains the unknown 1/{unknown[0] if unknown else 'I'}: Eq. 43 is "
                  f"implementable only with an estimate (parameter set: mrac_fsf.psi = "
@@ -745,7 +810,7 @@ def _e_eq42(params):
     m = _mrac()
     ok = m.Vdot_residual == 0 and m.Vdot_closed_residual == 0
     return dict(
-        notes_item=None, where=_where("eq42"),
+        where=_where("eq42"),
         summary=("Differentiating V (Eq. 40) along e' = A_m e + Psi theta~ gives Eq. 42 (residual "
                  f"{m.Vdot_residual}); with Eq. 43, V' = -1/2 e^T Q e (residual {m.Vdot_closed_residual})."),
         printed=_P("eq42"),
@@ -763,7 +828,7 @@ def _e_eq50(params):
     checks = _printed_matches(v, v, d, loc)
     ok = all(checks.values())
     return dict(
-        notes_item=None, where=_where("eq50"),
+        where=_where("eq50"),
         summary=("A R1 + b0 S = A0 Am (Eq. 49) with T = t0 A0 gives " + ", ".join(
             f"{k} = {getattr(d, k)}" for k in v) + (": Eq. 50 agrees." if ok else ": Eq. 50 differs.")),
         printed=dict(v), derived={k: str(getattr(d, k)) for k in v}, reproduced_by=None, agrees=ok,
@@ -778,7 +843,7 @@ def _e_r1_prime(params):
     zeta, wn, _ = _spec(p.po_pct, p.ts_s)
     val = _num(d.r1_prime, {Z: zeta, W: wn, A0: _exact(p.a0[0])})
     return dict(
-        notes_item=None, where=_where("eq54_r1p"),
+        where=_where("eq54_r1p"),
         summary=("Eq. 54 uses r1' without defining it; u = -theta^T (P1 phi) realizes R u = T u_c - S y "
                  f"only with r1' = r1 - a0 = {d.r1_prime} ({val:.5g} for Table III's specs)."),
         printed=_P("eq54_r1p"), derived={"r1_prime": str(d.r1_prime), "value": _r(val)},
@@ -800,7 +865,7 @@ def _e_wiring(params):
         b0 = _exact(1) / _exact(params.plant.inertia[i])
         limits.append(1.0 / _num(mo.b0_hat_ideal, {**base, mo.b0: b0}))
     return dict(
-        notes_item=9, where=_where("eq53"),
+        where=_where("eq53"),
         summary=(f"The authors' Simulink scales phi and (1/P1) u by wn^2 = {gain:.5g} (PO {p.po_pct:g} %, "
                  f"Ts {p.ts_s:g} s). The augmented error then vanishes for b0_hat = b0/wn^2, so the "
                  f"plotted 1/b0_hat tends to wn^2 I = {_fmt(_r(limits, 4))} instead of "
@@ -842,7 +907,7 @@ def _e_gamma_d(params):
         directions.append([_num(btpe[0, 0]), _num(btpe[0, 1])])
     printed = _P("table_IV_gamma_d")
     return dict(
-        notes_item=10, where="Eq. 58, Table IV",
+        where="Eq. 58, Table IV",
         summary=(f"Table IV's gamma_d = {_fmt(list(printed))} is a vector while Eq. 58 is a scalar law; read "
                  f"as d_hat' = gamma_d . e = {laws[0]}, the frozen-parameter error loop has its "
                  f"slowest pole at Re = {_fmt(_r(worst, 4))} (pitch, roll, yaw; stable). The "
@@ -850,7 +915,7 @@ def _e_gamma_d(params):
                  f"{_fmt([_r(d_, 4) for d_ in directions])} per unit gamma_d."),
         printed={"eq58": _P("eq58"), "table_IV": list(printed)},
         derived={"law": laws, "slowest_pole_real": _r(worst), "btpe_direction": [_r(d_) for d_ in directions]},
-        reproduced_by={"assumption": f"mrac_dr.form = '{p.form}' (NOTES item 10)", "value": laws[0]},
+        reproduced_by={"assumption": f"mrac_dr.form = '{p.form}' (I7)", "value": laws[0]},
         agrees=False,
     )
 
@@ -864,7 +929,7 @@ def _e_tables(params):
     same = (a.initial_inertia == b.initial_inertia and abs(_num(za) - _num(zb)) < 1e-12
             and abs(_num(wa) - _num(wb)) < 1e-12)
     return dict(
-        notes_item=None, where="Tables II-III",
+        where="Tables II-III",
         summary=(f"Tables II and III share the initial inertias {list(a.initial_inertia)} and the "
                  f"reference model (zeta = {_num(za):.5g}, wn = {_num(wa):.5g} rad/s from PO "
                  f"{a.po_pct:g} %, Ts {a.ts_s:g} s)" + ("." if same else "; the parameter set differs.")
@@ -874,20 +939,122 @@ def _e_tables(params):
     )
 
 
-_BUILDERS = (
-    _e_po_formula, _e_poles,
-    lambda p: _e_gains(p, ("pitch", "roll"), "K_pitch"),
-    lambda p: _e_gains(p, ("yaw",), "K_yaw"),
-    _e_plant_inertia, _e_eq25, _e_unit_circle, _e_regressor, _e_rls_frozen,
-    _e_eq30, _e_eq37, _e_eq39, _e_wiring, _e_gamma_d,
-    # further checks, in equation order
-    _e_eq6, _e_eq20_21, _e_eq23, _e_deg_A0, _e_eq26_27, _e_eq62, _e_eq33, _e_eq36, _e_eq42,
-    _e_eq50, _e_r1_prime, _e_tables,
+# ============================================================================ parameter access
+def _proportional_plant_inertia(params) -> tuple:
+    """Inertias of the plant the proportional scenario simulates (Section V-A, E3)."""
+    p = params.proportional
+    if hasattr(p, "plant_inertia"):  # parameter layout with the key in [proportional]
+        return tuple(p.plant_inertia)
+    scenario = params.scenario("proportional")
+    inertia = getattr(scenario, "plant_inertia", None)
+    return tuple(inertia) if inertia is not None else tuple(params.plant.inertia)
+
+
+def _disturbance_text(params) -> str:
+    """The Section V-E disturbance of the parameter set, e.g. ``1 N m on pitch at t = 30 s``."""
+    d = getattr(params.mrac_dr, "disturbance", None)
+    if d is None and hasattr(params, "scenario"):
+        d = getattr(params.scenario("mrac_dr"), "disturbance", None)
+    if d is None:
+        return "no disturbance"
+    get = d.get if isinstance(d, dict) else (lambda k: getattr(d, k))
+    return f"{get('torque_nm'):g} N m on the {get('axis')} torque at t = {get('time_s'):g} s"
+
+
+def _list(values) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in values) + "]"
+
+
+# ============================================================================ the registry
+def _choice_printed_holds(params, e) -> str:
+    return ("The printed result holds and is used as derived." if e["agrees"] else
+            "The derived result is used (the printed one does not hold for this parameter set).")
+
+
+def _c_gains(params, e) -> str:
+    p = params.proportional
+    return (f"The proportional controller uses proportional.po_pct = {p.po_pct:g} %, "
+            f"proportional.ts_s = {p.ts_s:g} s on proportional.design_inertia = "
+            f"{_list(p.design_inertia)}, the authors' values, which reproduce the printed gains; "
+            "po_pct = 20 gives the stated poles instead (I2).")
+
+
+#: (id, kind, title, builder, choice) in display order; ``choice(params, fields) -> str``.
+_ENTRIES = (
+    ("E1", "erratum", "Eq. 11: the overshoot formula lacks its minus sign", _e_po_formula,
+     lambda p, e: "derive.specs and generated/specs.py use PO = 100 exp(-zeta pi / "
+                  "sqrt(1 - zeta^2)) everywhere (not a parameter)."),
+    ("E2a", "erratum", "Eq. 12: the stated poles follow from the stated PO 20 %, Ts 1 s",
+     _e_poles, lambda p, e: "Eq. 12 is derived as stated (hover-design derive); the gains of "
+                            "E2b/E2c come from other specifications."),
+    ("E2b", "erratum", "Eq. 14, 16: the printed pitch/roll gains follow from PO 10 %, not the "
+                       "stated 20 %", lambda p: _e_gains(p, ("pitch", "roll"), "K_pitch"),
+     _c_gains),
+    ("E2c", "erratum", "Eq. 18: the printed yaw gain follows from PO 10 % and I_z = 0.110",
+     lambda p: _e_gains(p, ("yaw",), "K_yaw"), _c_gains),
+    ("E3", "erratum", "Section V-A: the plant is simulated with 'wrong' inertias, not Table I's",
+     _e_plant_inertia,
+     lambda p, e: (f"The proportional scenario designs on proportional.design_inertia = "
+                   f"{_list(p.proportional.design_inertia)} and simulates plant inertias "
+                   f"{_list(_proportional_plant_inertia(p))}, as the authors' script (I2).")),
+    ("E4", "erratum", "Eq. 25: A R + B S = A0 Am cannot hold with R = R' B+", _e_eq25,
+     lambda p, e: "derive.diophantine solves the degree-consistent A R' + B- S = A0 Am "
+                  "(R = R' B+), which gives Eq. 26."),
+    ("E5", "erratum", "Eq. 27: cancelling the zero at q = -1 puts a controller pole on the unit "
+                      "circle", _e_unit_circle,
+     lambda p, e: (f"istr.design = '{p.istr.design}' (the paper's cancelling design by "
+                   "default); 'nocancel' keeps the process zero, with A0 = q - "
+                   "istr.observer_pole (I4).")),
+    ("E6", "erratum", "Eq. 61: the regressor lacks the minus signs of y(t-1), y(t-2)",
+     _e_regressor,
+     lambda p, e: "derive.estimation.regressor and generated/istr.py use [-y(t-1), -y(t-2), "
+                  "u(t-1), u(t-2)], so theta = [a1, a2, b0, b1] as in Eq. 60."),
+    ("E7", "erratum", "Section V-B, Fig. 15: the frozen estimates come from an algebraic loop",
+     _e_rls_frozen,
+     lambda p, e: "The STR scenarios feed the RLS with the plant's output (a correct RLS, which "
+                  "updates); the authors' loop that builds the output from the estimates is not "
+                  "reproduced."),
+    ("E8a", "erratum", "Eq. 30: the MRAC state vector is mislabelled", _e_eq30,
+     lambda p, e: "x = [phi, phi_dot], as in Eq. 31 and Eq. 13."),
+    ("E8b", "erratum", "Eq. 37: the last term multiplies u_c, not u", _e_eq37,
+     lambda p, e: "The error equation uses u_c (Eq. 38-39), for which the residual is zero."),
+    ("E8c", "erratum", "Eq. 39: Psi contains the unknown 1/I", _e_eq39,
+     lambda p, e: f"mrac_fsf.psi = '{p.mrac_fsf.psi}' (I5)."),
+    ("E9", "erratum", "Eq. 53-54: the authors' wiring scales the regressor by wn^2", _e_wiring,
+     lambda p, e: (f"mrac_of.wiring = '{p.mrac_of.wiring}' (Eq. 53 as printed by default); the "
+                   "authors' wiring is the supplementary scenario mrac_of_authors (I6).")),
+    ("E10", "erratum", "Eq. 58, Table IV: a vector gamma_d for a scalar law", _e_gamma_d,
+     lambda p, e: (f"mrac_dr.form = '{p.mrac_dr.form}': 'vector' is d_hat' = gamma_d . e, "
+                   "'btpe' is gamma_d[0] B^T P e (I7).")),
+    ("E11", "erratum", "Eq. 33: L x needs L as a row", _e_eq33,
+     lambda p, e: "u = theta1 u_c - theta2 x1 - theta3 x2 (L = [theta2, theta3] as a row)."),
+    ("E12", "erratum", "Eq. 62: beta^T theta^T is undefined", _e_eq62,
+     lambda p, e: "epsilon = y(t) - beta(t)^T theta(t-1) (derive.estimation.rls_update)."),
+    ("C1", "check", "Eq. 5-6: Euler's equations for a diagonal inertia", _e_eq6,
+     _choice_printed_holds),
+    ("C2", "check", "Eq. 20-21: ZOH pulse transfer function of 1/(I s^2)", _e_eq20_21,
+     _choice_printed_holds),
+    ("C3", "check", "Eq. 23: the discrete reference model", _e_eq23, _choice_printed_holds),
+    ("C4", "check", "Eq. 24-29: deg A0 of the minimum-degree design", _e_deg_A0,
+     _choice_printed_holds),
+    ("C5", "check", "Eq. 26-27: R, S, T of the cancelling design", _e_eq26_27,
+     _choice_printed_holds),
+    ("C6", "check", "Eq. 36: ideal MRAC parameters", _e_eq36, _choice_printed_holds),
+    ("C7", "check", "Eq. 42: derivative of the Lyapunov function", _e_eq42,
+     _choice_printed_holds),
+    ("C8", "check", "Eq. 50: the output-feedback RST design", _e_eq50, _choice_printed_holds),
+    ("C9", "check", "Eq. 54: r1' is r1 - a0", _e_r1_prime,
+     lambda p, e: "theta = [r1', s0, s1, t0, t1] with r1' = r1 - a0 (derive.mrac_output)."),
+    ("C10", "check", "Tables II-III: shared initial inertias and reference model", _e_tables,
+     _choice_printed_holds),
 )
+
+#: The ids of :func:`compute_errata`, in display order (E discrepancies, then C checks).
+ERRATUM_IDS: tuple[str, ...] = tuple(entry[0] for entry in _ENTRIES)
 
 
 def compute_errata(params: ParameterSet) -> tuple[Erratum, ...]:
-    """Compute every erratum live from ``derive`` and the parameter set.
+    """Compute every erratum and check live from ``derive`` and the parameter set.
 
     Parameters
     ----------
@@ -897,7 +1064,13 @@ def compute_errata(params: ParameterSet) -> tuple[Erratum, ...]:
     Returns
     -------
     tuple of Erratum
-        NOTES items 1-10 first (ids E1...), then further checks of printed equations.
+        In the order of :data:`ERRATUM_IDS`: discrepancies ``E1`` ... ``E12`` (letters for
+        the checks of one discrepancy), then checks that hold, ``C1`` ... ``C10``.
+
+    Raises
+    ------
+    TypeError
+        ``params`` is not a ParameterSet.
     """
     if not isinstance(params, ParameterSet):
         raise TypeError(f"params: expected a ParameterSet, got {type(params).__name__}")
@@ -907,44 +1080,344 @@ def compute_errata(params: ParameterSet) -> tuple[Erratum, ...]:
 @lru_cache(maxsize=4)
 def _compute_errata(params: ParameterSet) -> tuple[Erratum, ...]:
     out = []
-    for k, build in enumerate(_BUILDERS, start=1):
+    for id_, kind, title, build, choice in _ENTRIES:
         fields_ = build(params)
-        out.append(Erratum(id=f"E{k}", **fields_))
+        out.append(Erratum(id=id_, kind=kind, title=title, choice=choice(params, fields_),
+                           **fields_))
     return tuple(out)
 
 
-def render_errata(errata, *, fmt: str = "table") -> str:
-    """Render errata as readable text blocks or as a JSON list.
+# ============================================================================ interpretations
+#: What the paper states about each interpretation choice (quoted or closely paraphrased).
+STATED: dict[str, dict[str, str]] = {
+    "reference": {"where": "Section V-C, V-D, V-E", "value":
+                  "'a square wave of amplitude 5 deg, and a period of 20s' (Sections V-A and "
+                  "V-B do not describe their command)"},
+    "proportional": {"where": "Section IV-A, V-A", "value":
+                     "PO 20 %, Ts 1 s give the poles of Eq. 12; the gains of Eq. 14-19 are "
+                     "printed as numbers; Section V-A shows the loops on the plant"},
+    "istr": {"where": "Section IV-B, V-B", "value":
+             "h = 0.5 s, omega = 1, zeta = 0.7 (Eq. 21-23), RLS on the regressor of Eq. 61; "
+             "no forgetting factor, P(0) or theta(0)"},
+    "istr_design": {"where": "Eq. 24-29", "value":
+                    "minimum-degree pole placement cancelling B+ = q + b1/b0 (R = q + 1 at the "
+                    "nominal plant)"},
+    "mrac_fsf": {"where": "Eq. 39-43, Table II", "value":
+                 "theta' = -Gamma Psi^T P e with Psi holding 1/I; Table II: I(0) = 0.04, 0.04, "
+                 "0.8 kg m^2, PO 20 %, Ts 5 s, Q = I, Gamma = 5 I (pitch, roll), 10 I (yaw)"},
+    "mrac_of": {"where": "Eq. 51-57, Table III", "value":
+                "phi = (1/P)[u, s y, y, -s u_c, -u_c], eta = -((1/P1) u + phi^T theta)"},
+    "mrac_dr": {"where": "Eq. 58-59, Table IV, Section V-E", "value":
+                "d_hat' = gamma_d e with Table IV gamma_d = [5 5]; a 45 Hz low-pass on the "
+                "control input; a 1 N m step on the pitch input at T = 30 s"},
+    "sampling": {"where": "Tables II-IV", "value":
+                 "'Sampling frequency 2kHz' for the MRAC controllers, implemented in Simulink"},
+    "plants": {"where": "Section V", "value":
+               "V-B: the linearized model (and, last paragraph, the non-linear one); V-C: "
+               "'the non-linear high-fidelity model'; V-A: not stated"},
+}
+
+
+def _stated(key: str) -> str:
+    return STATED[key]["value"]
+
+
+def _i_reference(params):
+    r, sim = params.reference, params.simulation
+    start = f"+{r.amplitude_deg:g} deg" if r.start_high else f"-{r.amplitude_deg:g} deg"
+    return dict(
+        title="The reference command of every scenario", where=STATED["reference"]["where"],
+        paper=_stated("reference"),
+        open="The phase (which level comes first), whether the three axes are driven at once, "
+             "and the length of a run.",
+        chosen=(f"reference.amplitude_deg = {r.amplitude_deg:g}, reference.period_s = "
+                f"{r.period_s:g}, reference.start_high = {str(r.start_high).lower()} ({start} "
+                f"from t = 0), on pitch, roll and yaw at once, for simulation.duration_s = "
+                f"{sim.duration_s:g} s."),
+        alternatives="reference.start_high = false starts low; hover-sim run --duration sets "
+                     "the length of one run.",
+        keys=("reference.amplitude_deg", "reference.period_s", "reference.start_high",
+              "simulation.duration_s"),
+    )
+
+
+def _i_proportional(params):
+    p = params.proportional
+    return dict(
+        title="Which specifications and inertias the proportional controller uses",
+        where=STATED["proportional"]["where"], paper=_stated("proportional"),
+        open="The printed gains do not follow from the stated specifications (E2), and "
+             "Section V-A's plant does not have Table I's inertias (E3).",
+        chosen=(f"Gains from proportional.po_pct = {p.po_pct:g} %, proportional.ts_s = "
+                f"{p.ts_s:g} s on proportional.design_inertia = {_list(p.design_inertia)} (the "
+                "authors' script, which reproduces the printed gains), applied to a plant with "
+                f"the inertias {_list(_proportional_plant_inertia(params))}; N gives unity "
+                "static gain on the design plant."),
+        alternatives="proportional.po_pct = 20 for the stated poles; the Table I inertias "
+                     "(plant.inertia) as design or plant inertias.",
+        keys=("proportional.po_pct", "proportional.ts_s", "proportional.design_inertia"),
+    )
+
+
+def _i_istr(params):
+    p = params.istr
+    theta0 = "; ".join(_list(row) for row in p.theta0)
+    return dict(
+        title="STR settings the paper does not give", where=STATED["istr"]["where"],
+        paper=_stated("istr"),
+        open="The RLS forgetting factor, P(0) and theta(0), and how the plant evolves between "
+             "the samples.",
+        chosen=(f"istr.h_s = {p.h_s:g} s, istr.omega = {p.omega:g}, istr.zeta = {p.zeta:g}; "
+                f"istr.forgetting = {p.forgetting:g}, P(0) = istr.p0 I = {p.p0:g} I, "
+                f"istr.theta0 = {theta0} (pitch; roll; yaw: the authors' files); the plant is "
+                "integrated with a fine step between the samples, so the intersample ripple "
+                "of E5 is visible."),
+        alternatives="Any forgetting factor in (0, 1], P(0) and theta(0) in the parameter set.",
+        keys=("istr.h_s", "istr.omega", "istr.zeta", "istr.forgetting", "istr.p0",
+              "istr.theta0"),
+    )
+
+
+def _i_istr_design(params):
+    p = params.istr
+    return dict(
+        title="Cancelling or keeping the process zero in the STR design",
+        where=STATED["istr_design"]["where"], paper=_stated("istr_design"),
+        open="Cancelling the sampled double integrator's zero at q = -1 puts a controller pole "
+             "on the unit circle (E5).",
+        chosen=f"istr.design = '{p.design}'" + (" (the paper's design)." if p.design == "cancel"
+                                                else "."),
+        alternatives=("istr.design = 'nocancel' keeps the zero, with observer A0 = q - "
+                      f"istr.observer_pole (now {p.observer_pole:g}); 'cancel' is the paper's."),
+        keys=("istr.design", "istr.observer_pole"),
+    )
+
+
+def _i_mrac_fsf(params):
+    p = params.mrac_fsf
+    return dict(
+        title="The unknown 1/I in the full-state MRAC regressor Psi",
+        where=STATED["mrac_fsf"]["where"], paper=_stated("mrac_fsf"),
+        open="Psi (Eq. 39) holds the unknown 1/I, so Eq. 43 cannot be implemented as printed "
+             "(E8c).",
+        chosen=(f"mrac_fsf.psi = '{p.psi}'"
+                + (": Psi uses the current estimate I_hat = theta1 / bm0. " if p.psi == "estimate"
+                   else ": 1/I is dropped from Psi (absorbed into Gamma). ")
+                + f"Table II as printed: mrac_fsf.initial_inertia = {_list(p.initial_inertia)}, "
+                f"po_pct = {p.po_pct:g} %, ts_s = {p.ts_s:g} s, Gamma = mrac_fsf.gamma I = "
+                f"{_list(p.gamma)} I, theta(0) = I(0) [bm0, am2, am1]."),
+        alternatives="mrac_fsf.psi = 'estimate' (I_hat = theta1 / bm0) or 'absorbed' (1/I "
+                     "absorbed into Gamma).",
+        keys=("mrac_fsf.psi", "mrac_fsf.initial_inertia", "mrac_fsf.gamma"),
+    )
+
+
+def _i_mrac_of(params):
+    p = params.mrac_of
+    return dict(
+        title="Output-feedback MRAC: the printed equations or the authors' wiring",
+        where=STATED["mrac_of"]["where"], paper=_stated("mrac_of"),
+        open="The authors' Simulink scales phi and (1/P1) u by wn^2, so their inertia "
+             "estimates cannot converge to the true values (E9).",
+        chosen=f"mrac_of.wiring = '{p.wiring}'" + (" (Eq. 53-57 as printed)." if p.wiring == "paper"
+                                                   else " (the authors' Simulink)."),
+        alternatives="mrac_of.wiring = 'authors'; hover-sim paper also runs the supplementary "
+                     "scenario mrac_of_authors with it.",
+        keys=("mrac_of.wiring",),
+    )
+
+
+def _i_mrac_dr(params):
+    p = params.mrac_dr
+    return dict(
+        title="Disturbance rejection: the reading of gamma_d, the filter and the disturbance",
+        where=STATED["mrac_dr"]["where"], paper=_stated("mrac_dr"),
+        open="Table IV's gamma_d is a vector for the scalar law of Eq. 58 (E10); the filter's "
+             "order and where the step enters are not given.",
+        chosen=(f"mrac_dr.form = '{p.form}' (d_hat' = gamma_d . [e1, e2] for 'vector'), "
+                f"mrac_dr.gamma_d = {'; '.join(_list(g) for g in p.gamma_d)}, built on the "
+                "full-state MRAC with u_d = u - d_hat (Eq. 59); a first-order low-pass at "
+                f"mrac_dr.cutoff_hz = {p.cutoff_hz:g} Hz on the applied input; "
+                f"{_disturbance_text(params)}."),
+        alternatives="mrac_dr.form = 'btpe': d_hat' = gamma_d[0] B^T P e (the Lyapunov-"
+                     "consistent direction).",
+        keys=("mrac_dr.form", "mrac_dr.gamma_d", "mrac_dr.cutoff_hz"),
+    )
+
+
+def _i_sampling(params):
+    return dict(
+        title="How the continuous-time laws are sampled",
+        where=STATED["sampling"]["where"], paper=_stated("sampling"),
+        open="The discretization of the continuous-time control and adaptation laws and the "
+             "plant solver.",
+        chosen=(f"simulation.rate_hz = {params.simulation.rate_hz:g}: every continuous-time "
+                "law (proportional, MRAC) is updated once per period with its input held "
+                "between the samples (ZOH); the plant is integrated with a fixed-step RK4."),
+        alternatives="Any simulation.rate_hz.",
+        keys=("simulation.rate_hz",),
+    )
+
+
+def _i_plants(params):
+    return dict(
+        title="Which plant model each section's simulation uses",
+        where=STATED["plants"]["where"], paper=_stated("plants"),
+        open="Section V-A does not say whether the proportional loops ran on the linear or the "
+             "nonlinear model.",
+        chosen="The nonlinear model (Eq. 6) for proportional, istr_nonlinear and the MRAC "
+               "scenarios, the linear one (Eq. 10) for istr_linear; hover-sim paper also runs "
+               "the proportional loops on the linear model (supplementary scenario "
+               "proportional_linear).",
+        alternatives="hover-sim run SCENARIO --plant linear|nonlinear.",
+        keys=(),
+    )
+
+
+_INTERPRETATIONS = (
+    ("I1", _i_reference), ("I2", _i_proportional), ("I3", _i_istr), ("I4", _i_istr_design),
+    ("I5", _i_mrac_fsf), ("I6", _i_mrac_of), ("I7", _i_mrac_dr), ("I8", _i_sampling),
+    ("I9", _i_plants),
+)
+
+#: The ids of :func:`compute_interpretations`, in order.
+INTERPRETATION_IDS: tuple[str, ...] = tuple(id_ for id_, _ in _INTERPRETATIONS)
+
+
+def compute_interpretations(params: ParameterSet) -> tuple[Interpretation, ...]:
+    """The interpretation choices, with the readings of the parameter set.
 
     Parameters
     ----------
-    errata : sequence of Erratum
-    fmt : {"table", "json"}
+    params : ParameterSet
+
+    Returns
+    -------
+    tuple of Interpretation
+        In the order of :data:`INTERPRETATION_IDS`.
+
+    Raises
+    ------
+    TypeError
+        ``params`` is not a ParameterSet.
+    """
+    if not isinstance(params, ParameterSet):
+        raise TypeError(f"params: expected a ParameterSet, got {type(params).__name__}")
+    return tuple(Interpretation(id=id_, **build(params)) for id_, build in _INTERPRETATIONS)
+
+
+# ============================================================================ rendering
+_FORMATS = ("table", "json", "markdown")
+
+
+def _md_code(value) -> str:
+    text = _fmt(value).replace("`", "'")
+    return f"`{text}`"
+
+
+def _render_markdown(errata, interpretations) -> str:
+    lines = ["# Errata and interpretation choices", "",
+             "Written by `hover-design errata --format markdown`: every number below is "
+             "computed live from `derive` and the parameter set (it changes with "
+             "`--config`). The ids are stable; the report of `hover-sim paper`, the README "
+             "and the docstrings cite them.", "",
+             "- **E** -- a discrepancy in the paper (a letter suffix marks one of several "
+             "checks of the same discrepancy: E2 means E2a, E2b and E2c);",
+             "- **C** -- a check of a printed equation that holds;",
+             "- **I** -- an interpretation choice: a point the paper leaves open, our default "
+             "reading and the parameter keys that select another.", ""]
+    groups = (("Discrepancies in the paper", [e for e in errata if e.kind == "erratum"]),
+              ("Checks of printed equations", [e for e in errata if e.kind != "erratum"]))
+    for heading, items in groups:
+        if not items:
+            continue
+        lines += [f"## {heading}", ""]
+        for e in items:
+            status = "the printed value holds" if e.agrees else "the printed value does not hold"
+            lines += [f"### {e.id} \u2014 {e.title}", "",
+                      f"*{e.where}; {status}.*", "",
+                      f"- **The paper prints:** {_md_code(e.printed)}",
+                      f"- **What follows:** {e.summary} Derived: {_md_code(e.derived)}"]
+            if e.reproduced_by is not None:
+                rb = e.reproduced_by
+                lines.append(f"- **What reproduces the printed value:** {rb['assumption']} "
+                             f"gives {_md_code(rb['value'])}")
+            lines += [f"- **What we chose:** {e.choice}", ""]
+    if interpretations:
+        lines += ["## Interpretation choices", ""]
+        for i in interpretations:
+            keys = ", ".join(f"`{k}`" for k in i.keys) if i.keys else "none (scenario choice)"
+            lines += [f"### {i.id} \u2014 {i.title}", "", f"*{i.where}; keys: {keys}.*", "",
+                      f"- **The paper says:** {i.paper}",
+                      f"- **What it leaves open:** {i.open}",
+                      f"- **What we chose:** {i.chosen}",
+                      f"- **Alternatives:** {i.alternatives}", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def render_errata(errata, *, fmt: str = "table") -> str:
+    """Render errata and interpretation choices as text blocks, a JSON list or markdown.
+
+    Parameters
+    ----------
+    errata : sequence of Erratum and Interpretation
+        E.g. ``compute_errata(p) + compute_interpretations(p)``; rendered in that order
+        (interpretations after the errata).
+    fmt : {"table", "json", "markdown"}
+        ``"json"``: a list of the items' dicts, each with ``id`` and ``kind`` (``"erratum"``,
+        ``"check"`` or ``"interpretation"``); ``"markdown"``: a document explaining each item
+        (what the paper prints, what follows, what we chose).
 
     Returns
     -------
     str
+
+    Raises
+    ------
+    ValueError
+        Unknown ``fmt``.
+    TypeError
+        An item is neither an Erratum nor an Interpretation.
     """
-    if fmt not in ("table", "json"):
-        raise ValueError(f"fmt: must be 'table' or 'json', got {fmt!r}")
-    errata = tuple(errata)
-    for e in errata:
-        if not isinstance(e, Erratum):
-            raise TypeError(f"errata: expected Erratum items, got {type(e).__name__}")
+    if fmt not in _FORMATS:
+        raise ValueError(f"fmt: must be 'table', 'json' or 'markdown', got {fmt!r}")
+    items = tuple(errata)
+    for e in items:
+        if not isinstance(e, (Erratum, Interpretation)):
+            raise TypeError(f"errata: expected Erratum or Interpretation items, got "
+                            f"{type(e).__name__}")
+    found = [e for e in items if isinstance(e, Erratum)]
+    choices = [e for e in items if isinstance(e, Interpretation)]
     if fmt == "json":
-        return json.dumps([e.to_dict() for e in errata], indent=2)
+        return json.dumps([e.to_dict() for e in found + choices], indent=2)
+    if fmt == "markdown":
+        return _render_markdown(found, choices)
     blocks = []
-    n_bad = sum(not e.agrees for e in errata)
-    blocks.append(f"{len(errata)} checks, {n_bad} discrepancies (agrees = printed value holds)")
-    for e in errata:
-        item = f"NOTES {e.notes_item}" if e.notes_item is not None else "extra"
-        head = f"{e.id:<4} {e.where:<28} {item:<9} {'agrees' if e.agrees else 'DISAGREES'}"
-        lines = [head]
-        lines += textwrap.wrap(e.summary, width=96, initial_indent="     ", subsequent_indent="     ")
+    n_bad = sum(not e.agrees for e in found)
+    blocks.append(f"{len(found)} checks, {n_bad} discrepancies (agrees = printed value holds)"
+                  + (f"; {len(choices)} interpretation choices" if choices else ""))
+
+    def wrap(label, text):
+        return textwrap.wrap(f"{label}{text}", width=96, initial_indent="     ",
+                             subsequent_indent="     " + " " * len(label))
+
+    for e in found:
+        head = f"{e.id:<4} {e.where:<28} {e.kind:<8} {'agrees' if e.agrees else 'DISAGREES'}"
+        lines = [head, f"     {e.title}"]
+        lines += textwrap.wrap(e.summary, width=96, initial_indent="     ",
+                               subsequent_indent="     ")
         lines.append(f"     printed:       {_fmt(e.printed)}")
         lines.append(f"     derived:       {_fmt(e.derived)}")
         if e.reproduced_by is not None:
             rb = e.reproduced_by
             lines.append(f"     reproduced by: {rb['assumption']} -> {_fmt(rb['value'])}")
+        lines += wrap("chosen:        ", e.choice)
+        blocks.append("\n".join(lines))
+    for i in choices:
+        lines = [f"{i.id:<4} {i.where:<28} interpretation", f"     {i.title}"]
+        lines += wrap("paper:         ", i.paper)
+        lines += wrap("left open:     ", i.open)
+        lines += wrap("chosen:        ", i.chosen)
+        lines += wrap("alternatives:  ", i.alternatives)
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)

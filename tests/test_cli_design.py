@@ -53,9 +53,20 @@ def test_errata_json(capsys):
     code, out, err = run(capsys, "errata", "--format", "json")
     assert code == 0 and err == ""
     doc = json.loads(out)
-    assert {e["notes_item"] for e in doc} >= set(range(1, 11))
+    ids = [e["id"] for e in doc]
+    assert {f"E{k}" for k in (1, 3, 4, 5, 6, 7, 9, 10)} <= set(ids)
+    assert {"E2a", "E2b", "E2c", "E8a", "E8b", "E8c", "I1", "I9", "C1"} <= set(ids)
+    assert len(ids) == len(set(ids))
+    assert {e["kind"] for e in doc} == {"erratum", "check", "interpretation"}
     code, out, _ = run(capsys, "errata")
-    assert code == 0 and "DISAGREES" in out
+    assert code == 0 and "DISAGREES" in out and "interpretation" in out
+
+
+def test_errata_markdown(capsys):
+    code, out, err = run(capsys, "errata", "--format", "markdown")
+    assert code == 0 and err == ""
+    assert out.startswith("# Errata and interpretation choices\n") and out.endswith("\n")
+    assert "### E1 " in out and "### I9 " in out and "**What we chose:**" in out
 
 
 def test_bad_config_three_problems(capsys, tmp_path):

@@ -13,7 +13,17 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
-from design.errata import PRINTED, Erratum, compute_errata, render_errata
+from design.errata import (
+    ERRATUM_IDS,
+    INTERPRETATION_IDS,
+    PRINTED,
+    STATED,
+    Erratum,
+    Interpretation,
+    compute_errata,
+    compute_interpretations,
+    render_errata,
+)
 from design.parameters import load_parameters, parameters_from_dict
 
 
@@ -37,16 +47,26 @@ def errata(params):
     return compute_errata(params)
 
 
-def find(errata, where, notes_item="any"):
-    hits = [e for e in errata if e.where == where and (notes_item == "any" or e.notes_item == notes_item)]
-    assert len(hits) == 1, (where, [e.where for e in errata])
+def find(errata, where, id_="any"):
+    hits = [e for e in errata if e.where == where and (id_ == "any" or e.id == id_)]
+    assert len(hits) == 1, (where, id_, [(e.id, e.where) for e in errata])
     return hits[0]
+
+
+#: The stable ids (the report, README and docstrings cite them): never renumber.
+STABLE_IDS = ("E1", "E2a", "E2b", "E2c", "E3", "E4", "E5", "E6", "E7", "E8a", "E8b", "E8c",
+              "E9", "E10", "E11", "E12", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9",
+              "C10")
 
 
 def test_structure(errata):
     assert all(isinstance(e, Erratum) for e in errata)
-    assert [e.id for e in errata] == [f"E{k}" for k in range(1, len(errata) + 1)]
-    assert set(range(1, 11)) <= {e.notes_item for e in errata}
+    assert tuple(e.id for e in errata) == ERRATUM_IDS == STABLE_IDS
+    for e in errata:
+        assert e.kind == ("erratum" if e.id.startswith("E") else "check")
+        assert e.title and e.choice
+        if e.kind == "check":
+            assert e.agrees is True, e.id  # a check that fails is a new discrepancy
     for e in errata:
         json.dumps(e.to_dict())
         assert e.summary and e.where
@@ -56,22 +76,99 @@ def test_structure(errata):
         assert set(entry) == {"where", "value"}, key
 
 
-def test_render(errata):
-    doc = json.loads(render_errata(errata, fmt="json"))
-    assert len(doc) == len(errata)
-    assert set(doc[0]) == {"id", "notes_item", "where", "summary", "printed", "derived",
-                           "reproduced_by", "agrees"}
-    text = render_errata(errata)
+def test_render(errata, params):
+    choices = compute_interpretations(params)
+    doc = json.loads(render_errata(errata + choices, fmt="json"))
+    assert len(doc) == len(errata) + len(choices)
+    assert set(doc[0]) == {"id", "kind", "title", "where", "summary", "printed", "derived",
+                           "reproduced_by", "agrees", "choice"}
+    assert set(doc[-1]) == {"id", "kind", "title", "where", "paper", "open", "chosen",
+                            "alternatives", "keys"}
+    assert [d["id"] for d in doc] == list(ERRATUM_IDS + INTERPRETATION_IDS)
+    assert {d["kind"] for d in doc} == {"erratum", "check", "interpretation"}
+    text = render_errata(errata + choices)
     assert text.count("DISAGREES") == sum(not e.agrees for e in errata)
-    assert "E1 " in text and "reproduced by:" in text
+    assert "E1 " in text and "reproduced by:" in text and "I9 " in text
     with pytest.raises(ValueError, match=r"^fmt:"):
         render_errata(errata, fmt="xml")
     with pytest.raises(TypeError, match=r"^params:"):
         compute_errata({})
+    with pytest.raises(TypeError, match=r"^params:"):
+        compute_interpretations({})
+    with pytest.raises(TypeError, match=r"^errata:"):
+        render_errata([{"id": "E1"}])
+
+
+def test_interpretations(params):
+    choices = compute_interpretations(params)
+    assert all(isinstance(i, Interpretation) for i in choices)
+    assert tuple(i.id for i in choices) == INTERPRETATION_IDS == tuple(f"I{k}" for k in range(1, 10))
+    for i in choices:
+        assert i.kind == "interpretation" and i.title and i.paper and i.open and i.chosen
+        assert i.alternatives
+        json.dumps(i.to_dict())
+        for key in i.keys:  # every key named exists in the parameter set and is quoted
+            section, name = key.split(".")
+            assert hasattr(getattr(params, section), name), key
+            assert key in i.chosen or key in i.alternatives, (i.id, key)
+    by_id = {i.id: i for i in choices}
+    assert "istr.design = 'cancel'" in by_id["I4"].chosen
+    assert "mrac_fsf.psi = 'estimate'" in by_id["I5"].chosen
+    assert "mrac_of.wiring = 'paper'" in by_id["I6"].chosen
+    assert "mrac_dr.form = 'vector'" in by_id["I7"].chosen
+    assert "1 N m on the pitch torque at t = 30 s" in by_id["I7"].chosen
+    assert "[0.0235, 0.0494, 0.6121]" in by_id["I2"].chosen
+    for key, entry in STATED.items():
+        assert set(entry) == {"where", "value"}, key
+    # The chosen side follows the parameter set.
+    other = parameters_from_dict({"istr": {"design": "nocancel"}, "mrac_of": {"wiring": "authors"}})
+    by_id = {i.id: i for i in compute_interpretations(other)}
+    assert "istr.design = 'nocancel'" in by_id["I4"].chosen
+    assert "mrac_of.wiring = 'authors'" in by_id["I6"].chosen
+
+
+def test_markdown_explains_every_item(errata, params):
+    choices = compute_interpretations(params)
+    md = render_errata(errata + choices, fmt="markdown")
+    assert md.startswith("# Errata and interpretation choices\n")
+    headings = [line for line in md.splitlines() if line.startswith("### ")]
+    assert [h.split()[1] for h in headings] == list(ERRATUM_IDS + INTERPRETATION_IDS)
+    sections = md.split("\n### ")[1:]
+    for section, item in zip(sections, errata + choices):
+        if isinstance(item, Erratum):
+            for label in ("**The paper prints:**", "**What follows:**", "**What we chose:**"):
+                assert label in section, (item.id, label)
+            assert ("**What reproduces the printed value:**" in section) == (
+                item.reproduced_by is not None), item.id
+        else:
+            for label in ("**The paper says:**", "**What it leaves open:**",
+                          "**What we chose:**", "**Alternatives:**"):
+                assert label in section, (item.id, label)
+    assert "NOTES" not in md and "../shared" not in md
+
+
+def test_ids_cited_in_the_project_exist():
+    """Every erratum/interpretation id the project's text cites is one `errata` shows."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    known = set(ERRATUM_IDS) | set(INTERPRETATION_IDS) | {
+        i[:-1] for i in ERRATUM_IDS if i[-1].isalpha()}  # "E2" cites E2a-E2c
+    files = [root / "README.md", root / "sim" / "report.py", root / "sim" / "signals.py",
+             *sorted((root / "derive").glob("*.py")), *sorted((root / "design").glob("*.py")),
+             *sorted((root / "generated").glob("*.py"))]
+    unknown = {}
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        for m in re.finditer(r"(?<![\w.])([EIC][1-9]\d?[a-c]?)(?!\w)", text):
+            if m.group(1) not in known:
+                unknown.setdefault(m.group(1), path.name)
+    assert not unknown, unknown
 
 
 def test_e1_overshoot_sign(errata):
-    e = find(errata, "Eq. 11", 1)
+    e = find(errata, "Eq. 11", "E1")
     zeta, _ = spec(20, 1)
     assert e.derived["zeta"] == pytest.approx(zeta, rel=1e-5)
     printed_formula = math.exp(zeta * math.pi / math.sqrt(1 - zeta**2))
@@ -82,7 +179,7 @@ def test_e1_overshoot_sign(errata):
 
 
 def test_e2_poles_agree(errata):
-    e = find(errata, "Eq. 12", 2)
+    e = find(errata, "Eq. 12", "E2a")
     zeta, wn = spec(20, 1)
     assert e.derived == pytest.approx([-zeta * wn, wn * math.sqrt(1 - zeta**2)], rel=1e-7)
     assert e.derived[1] == pytest.approx(4 * math.pi / math.log(5), rel=1e-7)
@@ -90,7 +187,7 @@ def test_e2_poles_agree(errata):
 
 
 def test_e3_pitch_roll_gains(errata):
-    e = find(errata, "Eq. 14", 2)
+    e = find(errata, "Eq. 14", "E2b")
     zeta, wn = spec(20, 1)
     oracle = [0.0552 * wn**2, 0.0552 * 2 * zeta * wn]
     assert e.derived == pytest.approx(oracle, rel=1e-5)
@@ -102,7 +199,7 @@ def test_e3_pitch_roll_gains(errata):
 
 
 def test_e4_yaw_gains(errata):
-    e = find(errata, "Eq. 18", 2)
+    e = find(errata, "Eq. 18", "E2c")
     zeta, wn = spec(20, 1)
     assert e.derived == pytest.approx([0.1104 * wn**2, 0.1104 * 2 * zeta * wn], rel=1e-5)
     z10, w10 = spec(10, 1)
@@ -113,7 +210,7 @@ def test_e4_yaw_gains(errata):
 
 
 def test_e5_plant_inertias(errata, params):
-    e = find(errata, "Section V-A", 3)
+    e = find(errata, "Section V-A", "E3")
     z10, w10 = spec(10, 1)
     design = (0.0552, 0.0552, 0.110)
     plant = (0.0235, 0.0494, 0.6121)
@@ -129,7 +226,7 @@ def test_e5_plant_inertias(errata, params):
 
 
 def test_e6_eq25_residual(errata, params):
-    e = find(errata, "Eq. 25", 4)
+    e = find(errata, "Eq. 25", "E4")
     p = params.istr
     am1 = -2 * math.exp(-p.zeta * p.omega * p.h_s) * math.cos(p.omega * p.h_s * math.sqrt(1 - p.zeta**2))
     am2 = math.exp(-2 * p.zeta * p.omega * p.h_s)
@@ -144,7 +241,7 @@ def test_e6_eq25_residual(errata, params):
 
 
 def test_e7_unit_circle(errata, params):
-    e = find(errata, "Eq. 27 (step 8)", 5)
+    e = find(errata, "Eq. 27 (step 8)", "E5")
     assert e.derived["abs_root"] == 1.0 and e.derived["root"] == [-1.0, 0.0]
     p = params.istr
     am1 = -2 * math.exp(-p.zeta * p.omega * p.h_s) * math.cos(p.omega * p.h_s * math.sqrt(1 - p.zeta**2))
@@ -162,7 +259,7 @@ def test_e7_unit_circle(errata, params):
 def test_e8_regressor(errata):
     import sympy as sp
 
-    e = find(errata, "Eq. 61", 6)
+    e = find(errata, "Eq. 61", "E6")
     a1, a2, y1, y2 = sp.symbols("a1 a2 y1 y2")
     assert sp.simplify(sp.sympify(e.derived["printed_residual"]) - (-2 * a1 * y1 - 2 * a2 * y2)) == 0
     assert sp.sympify(e.derived["printed_residual_nominal"]) == 4 * y1 - 2 * y2  # a1 = -2, a2 = 1
@@ -170,7 +267,7 @@ def test_e8_regressor(errata):
 
 
 def test_e9_rls_updates(errata, params):
-    e = find(errata, "Section V-B, Fig. 15", 7)
+    e = find(errata, "Section V-B, Fig. 15", "E7")
     p = params.istr
     b0 = b1 = p.h_s**2 / (2 * 0.0552)
     y = [0.0, b0]  # unit torque step from rest: y(1) = b0
@@ -188,18 +285,18 @@ def test_e9_rls_updates(errata, params):
 
 
 def test_e10_to_e12_mrac_notation(errata):
-    assert find(errata, "Eq. 30", 8).agrees is False
-    e37 = find(errata, "Eq. 37", 8)
+    assert find(errata, "Eq. 30", "E8a").agrees is False
+    e37 = find(errata, "Eq. 37", "E8b")
     assert e37.derived["with_u_c_residual"] == ["0", "0"] and e37.derived["printed_residual"][1] != "0"
     assert e37.agrees is False
-    e39 = find(errata, "Eq. 39", 8)
+    e39 = find(errata, "Eq. 39", "E8c")
     assert e39.agrees is True and e39.derived["unknown"] == ["I"]
-    assert find(errata, "Eq. 33").agrees is False
-    assert find(errata, "Eq. 62").agrees is False
+    assert find(errata, "Eq. 33", "E11").agrees is False
+    assert find(errata, "Eq. 62", "E12").agrees is False
 
 
 def test_e13_authors_wiring(errata, params):
-    e = find(errata, "Eq. 53-54", 9)
+    e = find(errata, "Eq. 53-54", "E9")
     _, wn = spec(20, 5)
     assert e.derived["regressor_gain"] == pytest.approx(wn**2, rel=1e-5)
     assert e.derived["inverse_b0_hat_limit"] == pytest.approx([I * wn**2 for I in params.plant.inertia], rel=1e-5)
@@ -207,7 +304,7 @@ def test_e13_authors_wiring(errata, params):
 
 
 def test_e14_gamma_d(errata, params):
-    e = find(errata, "Eq. 58, Table IV", 10)
+    e = find(errata, "Eq. 58, Table IV", "E10")
     zeta, wn = spec(20, 5)
     Am = np.array([[0.0, 1.0], [-wn**2, -2 * zeta * wn]])
     P = solve_continuous_lyapunov(Am.T, -np.eye(2))
@@ -236,7 +333,7 @@ def test_checks_that_agree(errata):
 
 
 def test_errata_follow_the_config():
-    e = find(compute_errata(parameters_from_dict({"proportional": {"po_pct": 15.0}})), "Eq. 14", 2)
+    e = find(compute_errata(parameters_from_dict({"proportional": {"po_pct": 15.0}})), "Eq. 14", "E2b")
     z, w = spec(15, 1)
     assert e.reproduced_by["value"] == pytest.approx([0.0552 * w**2, 0.0552 * 2 * z * w], rel=1e-5)
     assert "(does not reproduce)" in e.summary
