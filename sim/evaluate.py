@@ -1,10 +1,16 @@
 """Scenario metrics: the numbers behind every Section V claim, per scenario and axis.
 
-:func:`scenario_metrics` turns one :class:`sim.scenarios.SimResult` into
+:func:`scenario_metrics` turns one :class:`sim.results.SimResult` into
 ``{axis: {metric: float}}`` using the generic functions of :mod:`sim.metrics`.  Every metric is
 a plain float; ``nan`` means *not measurable* (run too short for the window, signal absent,
 not applicable to the scenario) and ``inf`` means *measurable but never settled / recovered
 within its window*.  Angles are reported in degrees, torques in N m, times in s.
+
+The metrics come in families (:data:`METRIC_FAMILIES`); :func:`metric_families` tells which
+apply to a result from its signals (an inertia estimate, the STR parameters, an estimation
+error, a disturbance, a sampled controller).  ``scenario_metrics(result, applicable_only=True)``
+(what :meth:`sim.results.SimResult.metrics` and ``metrics.json`` use) keeps only those, so a
+``nan`` left in it means "not measurable in this run", never "not applicable".
 
 Windows are derived from the signals themselves, so any parameter set works:
 
@@ -116,6 +122,8 @@ from sim import metrics as _m
 __all__ = [
     "AXES",
     "METRIC_NAMES",
+    "METRIC_FAMILIES",
+    "metric_families",
     "RECOVERY_BAND_DEG",
     "SETTLING_BAND",
     "reference_edges",
@@ -160,6 +168,37 @@ METRIC_NAMES = (
     "inertia_estimate_at_disturbance", "inertia_estimate_min_after_disturbance",
     "inertia_estimate_drop_pct",
 )
+
+#: Metric families, family -> its keys (a partition of :data:`METRIC_NAMES`).  The first
+#: four apply to every scenario; the others only where :func:`metric_families` finds their
+#: signals.
+METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
+    "reference": ("reference_step_deg",),
+    "step_response": ("switch_time_s", "step_deg", "overshoot_pct", "settling_time_s",
+                      "settled", "model_overshoot_pct", "model_settling_time_s",
+                      "output_reversals", "model_reversals", "input_reversals"),
+    "tracking": ("rms_error_deg", "rms_window_start_s", "rms_error_first_period_deg",
+                 "rms_error_first_half_deg", "max_abs_error_deg", "max_error_deg",
+                 "min_error_deg", "error_range_deg", "final_abs_error_deg",
+                 "error_peak_first_deg", "error_peak_last_deg", "error_peak_ratio",
+                 "error_peaks_decreasing"),
+    "input": ("max_abs_input_nm", "input_sign_changes_per_s"),
+    "intersample": ("intersample_ripple_deg",),
+    "inertia": ("inertia_true", "inertia_estimate_initial", "inertia_estimate_final",
+                "inertia_rel_error_final", "inertia_estimate_change",
+                "inertia_estimate_drift_last_period"),
+    "str_parameters": ("parameter_change_max", "parameter_rel_error_final"),
+    "estimation_error": ("estimation_error_max", "estimation_error_max_late"),
+    "disturbance": ("disturbance_time_s", "peak_error_after_disturbance_deg", "recovery_time_s",
+                    "peak_error_same_phase_before_deg", "rms_error_before_disturbance_deg",
+                    "disturbance_true_before", "disturbance_true_final",
+                    "input_before_disturbance_nm", "input_after_disturbance_nm"),
+    "disturbance_estimate": ("disturbance_estimate_before", "disturbance_estimate_final",
+                             "disturbance_estimate_error_final"),
+    "inertia_at_disturbance": ("inertia_estimate_at_disturbance",
+                               "inertia_estimate_min_after_disturbance",
+                               "inertia_estimate_drop_pct"),
+}
 
 _STR_PARAMS = ("a1", "a2", "b0", "b1")
 _EPS_KEYS = ("eps", "epsilon", "estimation_error")
@@ -289,30 +328,83 @@ def _nan_to_inf(x: float, measurable: bool) -> float:
     return math.inf if measurable and math.isnan(x) else x
 
 
+def metric_families(result) -> tuple[str, ...]:
+    """The metric families (:data:`METRIC_FAMILIES` keys) that apply to ``result``.
+
+    Parameters
+    ----------
+    result : SimResult
+        A :class:`sim.results.SimResult` (or an object with its fields ``d``, ``estimates``,
+        ``dt_plant``, ``dt_control``).
+
+    Returns
+    -------
+    tuple of str
+        In :data:`METRIC_FAMILIES` order.  Always ``'reference'``, ``'step_response'``,
+        ``'tracking'`` and ``'input'``; further:
+
+        * ``'intersample'``: the controller is sampled (``dt_control > dt_plant``);
+        * ``'inertia'``: an ``'inertia_hat'`` estimate is logged;
+        * ``'str_parameters'``: the STR estimates ``'a1', 'a2', 'b0', 'b1'`` are logged;
+        * ``'estimation_error'``: an estimation-error log (``'eps'``) exists;
+        * ``'disturbance'``: the disturbance torque is nonzero somewhere, or the controller
+          estimates one (``'d_hat'``: a run too short to reach the step still has the family,
+          with nan values = not measurable);
+        * ``'disturbance_estimate'``: ``'disturbance'`` and a ``'d_hat'`` estimate;
+        * ``'inertia_at_disturbance'``: ``'disturbance'`` and ``'inertia'``.
+
+    Notes
+    -----
+    Applicability is read off the signals, never off the values: a family that applies but
+    cannot be measured in a run (window outside the run) keeps its keys, with nan values.
+    """
+    est = getattr(result, "estimates", {}) or {}
+    sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
+    d = np.asarray(result.d, dtype=float)
+    disturbance = bool(np.any(np.abs(d) > 0)) or "d_hat" in est
+    inertia = "inertia_hat" in est
+    has = {"reference": True, "step_response": True, "tracking": True, "input": True,
+           "intersample": sampled, "inertia": inertia,
+           "str_parameters": all(k in est for k in _STR_PARAMS),
+           "estimation_error": any(k in est for k in _EPS_KEYS),
+           "disturbance": disturbance,
+           "disturbance_estimate": disturbance and "d_hat" in est,
+           "inertia_at_disturbance": disturbance and inertia}
+    return tuple(f for f in METRIC_FAMILIES if has[f])
+
+
 # --------------------------------------------------------------------------------------------
 # main entry
 # --------------------------------------------------------------------------------------------
 
-def scenario_metrics(result, *, half_period_s: float | None = None) -> dict[str, dict[str, float]]:
+def scenario_metrics(result, *, half_period_s: float | None = None,
+                     applicable_only: bool = False) -> dict[str, dict[str, float]]:
     """Metrics per axis of one scenario run (definitions in the module docstring).
 
     Parameters
     ----------
     result : SimResult
-        A :class:`sim.scenarios.SimResult` (or any object with the same fields: ``t``, ``y``,
+        A :class:`sim.results.SimResult` (or any object with the same fields: ``t``, ``y``,
         ``y_m``, ``u_c``, ``u``, ``d``, ``e``, ``estimates``, ``true_values``, ``sample_mask``,
         ``dt_plant``, ``dt_control``).  Angles in radians.
     half_period_s : float, optional
         Half period of the square-wave reference; default inferred from the edges of ``u_c``.
+    applicable_only : bool
+        Keep only the keys of the families of :func:`metric_families` (default False: every
+        key of :data:`METRIC_NAMES`, nan where a family does not apply).
 
     Returns
     -------
     dict
         ``{axis: {metric: float}}`` for ``axis`` in ``('pitch', 'roll', 'yaw')``; every axis
-        has every key of :data:`METRIC_NAMES` (nan = not measurable, inf = not settled).
+        has every key of :data:`METRIC_NAMES` (nan = not measurable or not applicable, inf =
+        not settled), or with ``applicable_only`` the keys of the applicable families, in
+        :data:`METRIC_NAMES` order (nan = not measurable).
 
     Raises
     ------
+    TypeError
+        When ``applicable_only`` is not a bool.
     ValueError
         When ``result.t`` is not a 1-D time vector of at least 3 samples.
 
@@ -324,6 +416,8 @@ def scenario_metrics(result, *, half_period_s: float | None = None) -> dict[str,
     (:data:`SETTLING_BAND`); recovery after the Section V-E disturbance uses
     :data:`RECOVERY_BAND_DEG`.
     """
+    if not isinstance(applicable_only, bool):
+        raise TypeError(f"applicable_only: expected a bool, got {type(applicable_only).__name__}")
     t = np.asarray(result.t, dtype=float)
     if t.ndim != 1 or t.size < 3:
         raise ValueError(f"result: expected a time vector of at least 3 samples, got shape "
@@ -337,6 +431,9 @@ def scenario_metrics(result, *, half_period_s: float | None = None) -> dict[str,
     out = {}
     for j, axis in enumerate(AXES):
         out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s)
+    if applicable_only:
+        keep = {k for f in metric_families(result) for k in METRIC_FAMILIES[f]}
+        out = {axis: {k: v for k, v in m.items() if k in keep} for axis, m in out.items()}
     return out
 
 

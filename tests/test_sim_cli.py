@@ -20,8 +20,9 @@ import numpy as np
 import pytest
 
 from sim import cli
-from sim.evaluate import METRIC_NAMES
-from sim.report import CLAIMS, NOT_MEASURABLE, SUPPLEMENTARY_SCENARIOS, VERDICTS
+from sim.evaluate import METRIC_FAMILIES, METRIC_NAMES
+from sim.report import CLAIMS, NOT_MEASURABLE, SUPPLEMENTARY_SCENARIOS, VERDICTS, assess_all
+from sim.results import read_metrics
 from sim.scenarios import SCENARIOS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,8 +75,10 @@ def test_run_writes_json_npz_csv_png(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     m = doc["scenarios"]["mrac_fsf"]
     assert set(m) == {"pitch", "roll", "yaw"}
-    assert set(m["pitch"]) == set(METRIC_NAMES)
-    assert m["pitch"]["switch_time_s"] is None                  # no switch in 2 s: null
+    # only the families that apply to the full-state MRAC; "nan" = not measurable
+    fsf = ("reference", "step_response", "tracking", "input", "inertia")
+    assert set(m["pitch"]) == {k for f in fsf for k in METRIC_FAMILIES[f]}
+    assert m["pitch"]["switch_time_s"] == "nan"                 # no switch in 2 s
     assert m["pitch"]["inertia_estimate_initial"] == pytest.approx(0.04)
     assert m["pitch"]["inertia_true"] == pytest.approx(0.0552)
     assert json.loads((out / "metrics.json").read_text()) == doc
@@ -185,8 +188,9 @@ def _check_paper_outputs(out: Path, *, source: str):
     for name, axes in doc["scenarios"].items():
         assert set(axes) == {"pitch", "roll", "yaw"}
         for vals in axes.values():
-            assert set(vals) == set(METRIC_NAMES)
-            assert all(v is None or math.isfinite(v) for v in vals.values())
+            assert set(vals) <= set(METRIC_NAMES)
+            assert all(v in ("inf", "-inf", "nan") if isinstance(v, str) else math.isfinite(v)
+                       for v in vals.values())
     for name in doc["scenarios"]:
         sup = SUPPLEMENTARY_SCENARIOS.get(name)
         assert bool(list((out / name).glob("fig*.png"))) == (sup is None or sup.figures), name
@@ -199,6 +203,9 @@ def _check_paper_outputs(out: Path, *, source: str):
     claims = json.loads((out / "claims.json").read_text())["claims"]
     assert [c["id"] for c in claims] == [c.id for c in CLAIMS]
     assert all(c["verdict"] in VERDICTS + (NOT_MEASURABLE,) for c in claims)
+    # the claims re-judged from metrics.json get the verdicts of the run
+    again = assess_all(read_metrics(out / "metrics.json")["scenarios"])
+    assert [(a.claim.id, a.verdict) for a in again] == [(c["id"], c["verdict"]) for c in claims]
     return doc, claims
 
 
@@ -213,9 +220,9 @@ def test_paper_short_run(tmp_path, capsys):
     assert all("elapsed" in ln for ln in progress)
     assert "report.md" in captured.out
     doc, claims = _check_paper_outputs(out, source=str(cfg))
-    # 12 s: no full half period after a downward edge, no disturbance yet -> null metrics
+    # 12 s: no full half period after a downward edge, no disturbance yet -> "nan" metrics
     pitch = doc["scenarios"]["mrac_dr"]["pitch"]
-    assert pitch["switch_time_s"] is None and pitch["recovery_time_s"] is None
+    assert pitch["switch_time_s"] == "nan" and pitch["recovery_time_s"] == "nan"
     assert pitch["rms_window_start_s"] == 0.0
     by_id = {c["id"]: c for c in claims}
     assert by_id["V-E.3"]["verdict"] == NOT_MEASURABLE
