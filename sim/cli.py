@@ -4,8 +4,8 @@ Commands
 --------
 ``run SCENARIO [--config F] [--duration S] [--plant nonlinear|linear] [--out DIR] [--no-figures]``
     Simulate one scenario; print its metrics as JSON on stdout
-    (``{"scenarios": {SCENARIO: {axis: {metric: value}}}, "diverged": {}}``, null = not
-    measurable) and write the paper's figures, ``trajectory.npz`` / ``trajectory.csv`` and
+    (``{"schema_version": 2, "scenarios": {SCENARIO: {axis: {metric: value}}}, ...}``;
+    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.results`) and write the paper's figures, ``trajectory.npz`` / ``trajectory.csv`` and
     ``metrics.json`` in DIR (default ``out/<SCENARIO>``).
 ``paper [--config F] [--out DIR] [--no-figures] [--quiet]``
     Run every scenario, write ``metrics.json``, ``claims.json``, ``report.md``, the figures and

@@ -14,9 +14,10 @@ it rests on, and carries two functions:
 
 :func:`assess` adds a fourth status, ``'not measurable'``, when a needed value is nan (a run too
 short for the window, a missing or diverged scenario); the rule is then not called.  When the
-verdict is not ``'reproduced'`` the claim's ``reason`` says why: an erratum of the paper
-(``NOTES item N``, see ``hover-design errata``) or ``interpretation`` (our reading of a vague
-statement, or a modelling choice the paper leaves open).
+verdict is not ``'reproduced'`` the claim's ``reason`` says why: an erratum of the paper (an
+``E`` id of ``hover-design errata``), an interpretation choice of the model (an ``I`` id), or
+``interpretation`` (our reading of a vague statement, explained in place);
+``hover-design errata --format markdown`` explains every id.
 
 :func:`render_report` writes the markdown report: header (parameter source, run settings),
 a metrics table per scenario, the claims table and links to the figures.
@@ -168,8 +169,9 @@ class Claim:
     rule : callable
         ``{name: float} -> verdict`` (one of :data:`VERDICTS`).
     reason : str
-        Why the claim is not (fully) reproduced when that happens: ``NOTES item N`` (an
-        erratum, see ``hover-design errata``) or ``interpretation: ...``.
+        Why the claim is not (fully) reproduced when that happens: an erratum id ``E...``
+        or an interpretation-choice id ``I...`` of ``hover-design errata``, or
+        ``interpretation: ...`` (a reading of the claim explained in place).
     unit : str
         Unit of the measured values, for display.
 
@@ -230,7 +232,13 @@ class Assessment:
 
 
 def _json_float(v):
-    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+    """A finite number as it is; ``inf``/``-inf``/``nan`` as the strings of metrics.json."""
+    if not isinstance(v, (int, float)):
+        return None
+    v = float(v)
+    if math.isfinite(v):
+        return v
+    return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
 
 
 # --------------------------------------------------------------------------------------------
@@ -547,7 +555,7 @@ CLAIMS: tuple[Claim, ...] = (
           f"overshoot of y on the 10 deg switch > {VISIBLE_PO} % on every axis: reproduced; "
           "> 0 on every axis but barely visible on some: partly; none on an axis: not",
           _per_axis("proportional", "overshoot_pct"), _rule_overshoot_all,
-          "NOTES items 2-3: each loop's damping follows from gains designed for PO 10 % on the "
+          "E2, E3 (I2): each loop's damping follows from gains designed for PO 10 % on the "
           "nominal inertias applied to the 'wrong' plant inertias 0.0235/0.0494/0.6121 (and "
           "from the gyroscopic coupling of Eq. 6, large with these inertias); an over-damped "
           "axis shows no overshoot", "%"),
@@ -568,7 +576,7 @@ CLAIMS: tuple[Claim, ...] = (
           "not all: partly; ringing or a return lobe (2) everywhere: not",
 
           _per_axis("proportional", "input_reversals"), _rule_no_ringing,
-          "NOTES item 3: on the mismatched plant a lightly damped loop (yaw: I_z = 0.6121 vs "
+          "E3: on the mismatched plant a lightly damped loop (yaw: I_z = 0.6121 vs "
           "0.110 designed) rings, and u = N u_c - K x rings with it", "reversals"),
     Claim("V-A.4", "V-A", "proportional", "Figs. 4-6",
           "the performance of the proportional controller does not meet the requirements "
@@ -577,7 +585,7 @@ CLAIMS: tuple[Claim, ...] = (
           _measure(*[(f"{a}.{k}", "proportional", a, key) for a in _AX3
                      for k, key in (("po", "overshoot_pct"), ("ts", "settling_time_s"))]),
           _rule_requirements_missed,
-          "NOTES item 3: with the plant inertias the gains were designed on, the loops would "
+          "E3: with the plant inertias the gains were designed on, the loops would "
           "meet the specification", ""),
     # ---------------------------------------------------------------- V-B ISTR
     Claim("V-B.1", "V-B", "istr_linear", "Fig. 13",
@@ -586,15 +594,15 @@ CLAIMS: tuple[Claim, ...] = (
           f"{GOOD_TRACKING:.0%} of A on every axis (<= {FAIR_TRACKING:.0%}: partly)",
           _with_step("istr_linear", _per_axis("istr_linear", "rms_error_deg")),
           lambda v: _tracking([v[a] for a in _AX3], v["A"]),
-          "NOTES item 5: the q = -1 cancellation hides an alternating input and intersample "
-          "ripple; RLS transients (NOTES item 7) perturb the first periods", "deg"),
+          "E5: the q = -1 cancellation hides an alternating input and intersample "
+          "ripple; RLS transients (E7) perturb the first periods", "deg"),
     Claim("V-B.2", "V-B", "istr_linear", "Fig. 14",
           "the parameter estimates of the pitch, roll, and yaw don't converge to their true "
           "values",
           f"largest relative error of [a1, a2, b0, b1] at the end > {CONVERGED:.0%} on every "
           "axis (on some: partly)",
           _per_axis("istr_linear", "parameter_rel_error_final"), _rule_not_converged,
-          "NOTES item 7: the frozen estimates come from the authors' Simulink algebraic loop; "
+          "E7: the frozen estimates come from the authors' Simulink algebraic loop; "
           "a correct RLS on the sampled double integrator (an exact ARX model) updates and "
           "approaches the true values",
           ""),
@@ -602,14 +610,14 @@ CLAIMS: tuple[Claim, ...] = (
           "the parameters are not updated with time",
           f"largest |theta_i(T) - theta_i(0)| <= {FROZEN:g} on every axis",
           _per_axis("istr_linear", "parameter_change_max"), _rule_frozen,
-          "NOTES item 7: the authors' plant output is built from the current estimates "
+          "E7: the authors' plant output is built from the current estimates "
           "(algebraic loop forcing eps = 0); a correct RLS updates", ""),
     Claim("V-B.4", "V-B", "istr_linear", "Fig. 15",
           "the magnitude of the pitch estimation error is in the order 10^-13",
           "largest |eps| (Eq. 62) of the pitch at the samples of the last period < 1e-11: "
           "reproduced; < 1e-6: partly",
           _per_axis("istr_linear", "estimation_error_max_late", ("pitch",)), _rule_eps_tiny,
-          "NOTES item 7: in the authors' model eps is zero by construction; with a correct "
+          "E7: in the authors' model eps is zero by construction; with a correct "
           "RLS on the real plant eps reflects the remaining parameter error and shrinks only "
           "as the estimates converge", ""),
     Claim("V-B.5", "V-B", "istr_nonlinear", "text",
@@ -685,8 +693,8 @@ CLAIMS: tuple[Claim, ...] = (
                    ("initial", "mrac_fsf", "pitch", "inertia_estimate_initial"),
                    ("true", "mrac_fsf", "pitch", "inertia_true")),
           _rule_converged,
-          "interpretation: the convergence rate depends on Gamma, on the Psi variant (NOTES "
-          "item 8) and on the excitation of 60 s of square wave", ""),
+          "interpretation: the convergence rate depends on Gamma, on the Psi variant (E8c, "
+          "I5) and on the excitation of 60 s of square wave", ""),
     Claim("V-C.6", "V-C", "mrac_fsf", "Fig. 19",
           "[the yaw estimate] converge[s] slowly to a wrong final value, as expected from the "
           "PE conditions",
@@ -706,7 +714,7 @@ CLAIMS: tuple[Claim, ...] = (
           _with_step("mrac_of", _measure(("rms", "mrac_of", "pitch", "rms_error_deg"),
                                          ("settled", "mrac_of", "pitch", "settled"))),
           _rule_similar_and_settles,
-          "NOTES item 9: the regressor wiring (Eq. 53 vs the authors' wn^2 factor) changes the "
+          "E9: the regressor wiring (Eq. 53 vs the authors' wn^2 factor) changes the "
           "adaptation", "deg"),
     Claim("V-D.2", "V-D", "mrac_of", "Fig. 20",
           "the yaw angle exhibits a second order underdamped response, but with more "
@@ -718,7 +726,7 @@ CLAIMS: tuple[Claim, ...] = (
                    ("rev", "mrac_of", "yaw", "output_reversals"),
                    ("model_rev", "mrac_of", "yaw", "model_reversals")),
           _rule_underdamped_more,
-          "NOTES item 9 / interpretation: the yaw behaviour depends on the wiring and on "
+          "E9 (I6) / interpretation: the yaw behaviour depends on the wiring and on "
           "a0 = 1 (Table III)", "%, reversals"),
     Claim("V-D.3", "V-D", "mrac_of", "Fig. 21",
           "the error between the actual and the reference outputs fluctuates and doesn't "
@@ -727,7 +735,7 @@ CLAIMS: tuple[Claim, ...] = (
           _with_step("mrac_of", _measure(
               ("pitch.final", "mrac_of", "pitch", "final_abs_error_deg"),
               ("yaw.final", "mrac_of", "yaw", "final_abs_error_deg"))),
-          _rule_not_settled_in_half, "NOTES item 9 / interpretation", "deg"),
+          _rule_not_settled_in_half, "E9 (I6) / interpretation", "deg"),
     Claim("V-D.4", "V-D", "mrac_of", "Fig. 21",
           "a shrinking error between both outputs y and y_m at each half-period of u_c",
           "peak |e| of every full half period <= the previous one on pitch and yaw "
@@ -736,7 +744,7 @@ CLAIMS: tuple[Claim, ...] = (
                    ("yaw.decreasing", "mrac_of", "yaw", "error_peaks_decreasing"),
                    ("pitch.ratio", "mrac_of", "pitch", "error_peak_ratio"),
                    ("yaw.ratio", "mrac_of", "yaw", "error_peak_ratio")),
-          _rule_shrinking, "NOTES item 9 / interpretation", ""),
+          _rule_shrinking, "E9 (I6) / interpretation", ""),
     Claim("V-D.5", "V-D", "mrac_of", "Fig. 22",
           "both control inputs show a slightly rich signal with that of the yaw being a "
           "greater candidate at satisfying the PE conditions",
@@ -756,16 +764,16 @@ CLAIMS: tuple[Claim, ...] = (
                      for k, key in (("change", "inertia_estimate_change"),
                                     ("rel_err", "inertia_rel_error_final"))]),
           _rule_inertia_unchanged,
-          "NOTES item 9: the paper's Eq. 53-57 adapt b0_hat; compare V-D.6a with the authors' "
+          "E9: the paper's Eq. 53-57 adapt b0_hat; compare V-D.6a with the authors' "
           "wiring", ""),
     Claim("V-D.6a", "V-D", "mrac_of_authors", "Fig. 23",
           "no change in the parameter estimates of the moments of inertia, and no convergence "
           "to their true values [checked with the authors' wiring]",
-          "as V-D.6, on the supplementary run with mrac_of.wiring = 'authors' (NOTES item 9)",
+          "as V-D.6, on the supplementary run with mrac_of.wiring = 'authors' (E9)",
           _measure(*[(f"{a}.{k}", "mrac_of_authors", a, key) for a in _PY
                      for k, key in (("change", "inertia_estimate_change"),
                                     ("rel_err", "inertia_rel_error_final"))]),
-          _rule_inertia_unchanged, "NOTES item 9", ""),
+          _rule_inertia_unchanged, "E9", ""),
     # ---------------------------------------------------------------- V-E MRAC DR
     Claim("V-E.1", "V-E", "mrac_dr", "Fig. 24",
           "[the disturbance] does not take effect on the yaw angle",
@@ -792,7 +800,7 @@ CLAIMS: tuple[Claim, ...] = (
           f"pitch time from t_d until |e| stays below 0.2 deg within {CLOSE:.0%} of 4 s "
           "(factor 2: partly)",
           _per_axis("mrac_dr", "recovery_time_s", ("pitch",)), _rule_recovery_4s,
-          "NOTES item 10: the recovery speed depends on the reading of gamma_d = [5 5] "
+          "E10: the recovery speed depends on the reading of gamma_d = [5 5] "
           "(vector form d_hat' = gamma_d . e vs B^T P e) and on the 0.2 deg band", "s"),
     Claim("V-E.4", "V-E", "mrac_dr+mrac_fsf", "Fig. 24",
           "fluctuations of y around the reference y_m can be seen in the first half-period "
@@ -802,13 +810,13 @@ CLAIMS: tuple[Claim, ...] = (
           _measure(("dr", "mrac_dr", "pitch", "rms_error_first_half_deg"),
                    ("fsf", "mrac_fsf", "pitch", "rms_error_first_half_deg"),
                    ("dr_before", "mrac_dr", "pitch", "rms_error_before_disturbance_deg")),
-          _rule_first_half_fluct, "NOTES item 10 / interpretation", "deg"),
+          _rule_first_half_fluct, "E10 (I7) / interpretation", "deg"),
     Claim("V-E.5", "V-E", "mrac_dr", "Fig. 25",
           "the disturbance is followed by an initial error between y and y_m of 12 deg "
           "followed by a convergence to 0 in 4s",
           f"pitch peak |e| after t_d within {CLOSE:.0%} of 12 deg (factor 2: partly)",
           _per_axis("mrac_dr", "peak_error_after_disturbance_deg", ("pitch",)), _rule_12deg,
-          "NOTES item 10: the peak depends on how fast d_hat integrates (gamma_d reading) "
+          "E10: the peak depends on how fast d_hat integrates (gamma_d reading) "
           "and on the input low-pass", "deg"),
     Claim("V-E.6", "V-E", "mrac_dr+mrac_fsf", "Fig. 25",
           "the yaw angle error e being almost the same as for the previous MRAC controllers",
@@ -831,14 +839,14 @@ CLAIMS: tuple[Claim, ...] = (
                    ("d_final", "mrac_dr", "pitch", "disturbance_true_final"),
                    ("dhat_final", "mrac_dr", "pitch", "disturbance_estimate_final")),
           _rule_accurate_d,
-          "NOTES item 10: d_hat also absorbs the model-following error of the adapting "
+          "E10: d_hat also absorbs the model-following error of the adapting "
           "inertia estimate", "N m"),
     Claim("V-E.8", "V-E", "mrac_dr", "Fig. 26",
           "[yaw] d_hat is proportional to the error e, exhibiting a similar pattern and "
           "shrinking to 0 as t -> infinity",
           "|yaw d_hat(T)| <= 0.01 N m (<= 0.1: partly)",
           _per_axis("mrac_dr", "disturbance_estimate_final", ("yaw",)), _rule_yaw_dhat_zero,
-          "NOTES item 10 / interpretation: d_hat integrates e (Eq. 58), it is not "
+          "E10 (I7) / interpretation: d_hat integrates e (Eq. 58), it is not "
           "proportional to it", "N m"),
     Claim("V-E.9", "V-E", "mrac_dr+mrac_fsf", "Fig. 27",
           "the control input of the yaw angle ... is the same as for previous MRAC "
@@ -853,7 +861,7 @@ CLAIMS: tuple[Claim, ...] = (
           "0.8 N m (factor 2: partly); the sign is shown",
           _per_axis("mrac_dr", "input_after_disturbance_nm", ("pitch",)), _rule_jump_08,
           "interpretation: to cancel +1 N m the applied torque must tend to -1 N m; the "
-          "transient peak depends on the low-pass and on gamma_d (NOTES item 10)", "N m"),
+          "transient peak depends on the low-pass and on gamma_d (E10)", "N m"),
     Claim("V-E.11", "V-E", "mrac_dr", "Fig. 28",
           "[the pitch estimate] suddenly drops with the injection of d, and attempts to "
           "converge back afterwards to its previous estimated value",
@@ -863,7 +871,7 @@ CLAIMS: tuple[Claim, ...] = (
                    ("at_d", "mrac_dr", "pitch", "inertia_estimate_at_disturbance"),
                    ("final", "mrac_dr", "pitch", "inertia_estimate_final")),
           _rule_drop_and_back,
-          "interpretation / NOTES items 8, 10: how theta reacts to the step depends on the Psi "
+          "interpretation / E8c, E10 (I5, I7): how theta reacts to the step depends on the Psi "
           "variant and on the d_hat law; O.5 shows what the estimate does here", ""),
     Claim("V-E.12", "V-E", "mrac_dr+mrac_fsf", "Fig. 28",
           "a similar behavior of the yaw parameter estimate as for other MRAC controllers",
@@ -889,27 +897,27 @@ CLAIMS: tuple[Claim, ...] = (
               *[(f"{a}.rms", "istr_linear", a, "rms_error_deg") for a in _AX3],
               *[(f"{a}.param_err", "istr_linear", a, "parameter_rel_error_final")
                 for a in _AX3])),
-          _rule_istr_tracking_no_convergence, "NOTES item 7 (see V-B.2)", ""),
+          _rule_istr_tracking_no_convergence, "E7 (see V-B.2)", ""),
     Claim("VI.3", "VI", "istr_linear", "Fig. 15",
           "the built-in integrator in the quadcopter's model ... limits the updating of the "
           "parameters by rendering the estimation error negligible",
           "pitch |eps| < 1e-6 over the whole run (only after the transients: partly)",
           _measure(("pitch.all", "istr_linear", "pitch", "estimation_error_max"),
                    ("pitch.late", "istr_linear", "pitch", "estimation_error_max_late")),
-          _rule_eps_negligible, "NOTES item 7", ""),
+          _rule_eps_negligible, "E7", ""),
     Claim("VI.4", "VI", "mrac_fsf+mrac_of", "Figs. 16, 20",
           "two MRAC Full State and Output Feedback controllers ... showed a good performance "
           "in tracking the reference model for all the degrees of freedom",
           f"RMS of e over the last period <= {GOOD_TRACKING:.0%} of A on every axis of both "
           f"(<= {FAIR_TRACKING:.0%}: partly)",
           _with_step("mrac_fsf", _scen_axes(("mrac_fsf", "mrac_of"), _AX3, "rms_error_deg")),
-          _rule_mrac_tracking, "see V-C.2, V-D.2 (NOTES item 9)", "deg"),
+          _rule_mrac_tracking, "see V-C.2, V-D.2 (E9)", "deg"),
     Claim("VI.5", "VI", "+".join(_MRAC), "Figs. 17, 21, 25",
           "Error convergence to zero was always met",
           f"|e| over the last second <= {ZERO_ERROR:.0%} of A on every axis of the three MRAC "
           "scenarios (at least half: partly)",
           _with_step("mrac_fsf", _scen_axes(_MRAC, _AX3, "final_abs_error_deg")),
-          _rule_error_to_zero, "see V-D.3 (NOTES item 9)", "deg"),
+          _rule_error_to_zero, "see V-D.3 (E9)", "deg"),
     Claim("VI.6", "VI", "+".join(_MRAC), "Figs. 19, 23, 28",
           "parameter convergence was not guaranteed and depended on the PE conditions of the "
           "control input u",
@@ -923,7 +931,7 @@ CLAIMS: tuple[Claim, ...] = (
           "wind disturbances effectively in a duration <= 4s",
           "pitch recovery time (|e| < 0.2 deg for good) <= 4 s (<= 8 s: partly)",
           _per_axis("mrac_dr", "recovery_time_s", ("pitch",)), _rule_leq_4s,
-          "NOTES item 10 (see V-E.3)", "s"),
+          "E10 (see V-E.3)", "s"),
 )
 
 
@@ -958,22 +966,22 @@ class Observation:
 
 OBSERVATIONS: tuple[Observation, ...] = (
     Observation("O.1", "istr_linear",
-                "NOTES item 5: cancelling the process zero at q = -1 (R = q + 1) leaves an "
+                "E5: cancelling the process zero at q = -1 (R = q + 1) leaves an "
                 "undamped controller mode, the input alternates in sign from sample to sample "
                 "(at most 1/h = 2 sign changes per second)",
                 _per_axis("istr_linear", "input_sign_changes_per_s"), "per s"),
     Observation("O.2", "istr_linear",
-                "NOTES item 5: the continuous output ripples between the samples, invisible in "
+                "E5: the continuous output ripples between the samples, invisible in "
                 "the sampled error of Fig. 13 (max |y(t) - y(t_k)| in the settled half of the "
                 "switch window)",
                 _per_axis("istr_linear", "intersample_ripple_deg"), "deg"),
     Observation("O.3", "istr_linear",
-                "NOTES item 7: the estimation error eps (Eq. 62) of a correct RLS over the "
+                "E7: the estimation error eps (Eq. 62) of a correct RLS over the "
                 "whole run (its largest value)",
                 _per_axis("istr_linear", "estimation_error_max"), "rad"),
     Observation("O.4", "mrac_of",
                 "Output-feedback MRAC: inertia estimate at the end (1/b0_hat) against the true "
-                "value, paper wiring and authors' wiring (NOTES item 9)",
+                "value, paper wiring and authors' wiring (E9)",
                 _measure(*[(f"{s}.{a}", s, a, "inertia_estimate_final")
                            for s in ("mrac_of", "mrac_of_authors") for a in ("pitch", "yaw")]),
                 "kg m^2"),
@@ -1162,8 +1170,9 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
     # claims table
     lines += ["## Claims", "",
               "Thresholds are fractions of the reference step A (10 deg); they are "
-              "interpretations, fixed in `sim/report.py`. Reasons cite `NOTES item N` "
-              "(see `hover-design errata`).", "",
+              "interpretations, fixed in `sim/report.py`. Reasons cite the ids of "
+              "`hover-design errata` (E: a discrepancy in the paper, I: an interpretation "
+              "choice); `hover-design errata --format markdown` explains each.", "",
               "| id | scenario | figure | paper | measured | criterion | verdict | reason |",
               "|---|---|---|---|---|---|---|---|"]
     for a in assessments:
