@@ -187,7 +187,7 @@ def derivations() -> tuple[LabelledResult, ...]:
     # ---- Section IV-E: disturbance rejection
     dr = disturbance_rejection(form="vector", inertia=S.I_x)
     add("58", "Disturbance estimate (Table IV gamma_d = [5 5]: d_hat' = gamma_d . e)",
-        sp.Symbol("d_hat'"), dr.d_hat_dot, note="the B^T P e form is selectable (NOTES item 10)")
+        sp.Symbol("d_hat'"), dr.d_hat_dot, note="the B^T P e form is selectable (errata E10, I7)")
     add("59", "Applied input", sp.Symbol("u_d"), dr.u_d)
 
     # ---- Section V-B: RLS regressor

@@ -7,7 +7,7 @@ Sign convention: the (wind) disturbance torque ``d`` adds to the control input o
 Adaptation law (Eq. 58, printed ``d_hat' = +gamma_d e`` with a scalar gain although Table IV
 gives ``gamma_d = [5 5]``):
 
-* ``form="vector"`` (default, NOTES item 10): ``d_hat' = gamma_d^T e`` with ``e = [e1, e2]``
+* ``form="vector"`` (default, erratum E10): ``d_hat' = gamma_d^T e`` with ``e = [e1, e2]``
   (position and rate errors, ``e = x - xm``) and ``gamma_d`` a 2-vector;
 * ``form="btpe"``: ``d_hat' = gamma_d B^T P e`` with ``B = [0, 1/I]^T`` and the Lyapunov
   ``P`` of the full-state MRAC (Eq. 41).  This is the law for which the Lyapunov function
@@ -106,7 +106,7 @@ def disturbance_rejection(*, form="vector", inertia=I_x, gamma_d=None,
     Parameters
     ----------
     form : {"vector", "btpe"}
-        Adaptation law, see the module docstring (NOTES item 10; default ``"vector"``).
+        Adaptation law, see the module docstring (erratum E10; default ``"vector"``).
     inertia : Expr or number, default ``I_x``
         Axis inertia (> 0), used in ``B = [0, 1/I]^T``.
     gamma_d : optional

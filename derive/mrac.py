@@ -5,8 +5,8 @@ their own inertia) is the double integrator of Eq. 31::
 
     x' = A x + B u,   A = [[0, 1], [0, 0]],   B = [0, 1/I]^T,   x = [x1, x2] = [phi, phi_dot]
 
-(Eq. 30 prints the state vector as ``[phi_dot, phi_ddot]``; it is ``[phi, phi_dot]``, NOTES
-item 8).  The reference model is Eq. 32, ``xm' = Am xm + Bm uc`` with the companion
+(Eq. 30 prints the state vector as ``[phi_dot, phi_ddot]``; it is ``[phi, phi_dot]``,
+erratum E8a).  The reference model is Eq. 32, ``xm' = Am xm + Bm uc`` with the companion
 ``Am = [[0, 1], [-am2, -am1]]`` and ``Bm = [0, bm0]^T``.  The control law is Eq. 33,
 ``u = theta1 uc - theta2 x1 - theta3 x2``, which gives the closed loop ``x' = Ac x + Bc uc``
 (Eq. 34-35).  Everything below is *derived* (Jacobians, ``sp.solve``, the Lyapunov linear
@@ -15,7 +15,7 @@ system, the chain rule); nothing from the paper is typed in:
 * ideal parameters ``theta0`` from ``Ac(theta) = Am, Bc(theta) = Bm`` (Eq. 36);
 * error equation ``e' = Am e + Psi (theta - theta0)`` with ``e = x - xm`` (Eq. 37-39), where
   ``Psi`` is the Jacobian of the closed-loop error right-hand side with respect to theta.  The
-  last term of Eq. 37 multiplies ``u_c``, not ``u`` as printed (NOTES item 8);
+  last term of Eq. 37 multiplies ``u_c``, not ``u`` as printed (erratum E8b);
 * ``P`` solving ``Am^T P + P Am = -Q`` (Eq. 41) in closed form;
 * ``V`` (Eq. 40), its time derivative by the chain rule along the error equation (Eq. 42) and
   the adaptation law ``theta' = -Gamma Psi^T P e`` (Eq. 43; ``theta0`` is constant so
@@ -120,7 +120,7 @@ def psi_regressor(x1, x2, uc, inertia) -> sp.Matrix:
         Command signal.
     inertia : Expr
         Inertia used where the unknown ``I`` appears; an implementation passes its current
-        estimate (e.g. ``theta1 / bm0``, NOTES "MRAC full state").
+        estimate (e.g. ``theta1 / bm0``, interpretation I5).
 
     Returns
     -------
@@ -276,7 +276,7 @@ class MRACFullState:
         ``1/2 e^T lyapunov_residual e`` for a user ``P``.
     eq37_printed_residual : sympy.Matrix (lazy)
         ``error_rhs`` minus Eq. 37's third line *as printed* (last term times ``u``):
-        ``[0, theta~1/I (uc - u)]``, non-zero -- the erratum of NOTES item 8.
+        ``[0, theta~1/I (uc - u)]``, non-zero -- erratum E8b.
     """
 
     inertia: sp.Expr
@@ -317,7 +317,7 @@ class MRACFullState:
 
     @cached_property
     def eq37_printed_residual(self) -> sp.Matrix:
-        """``error_rhs`` minus Eq. 37 as printed (last term times ``u``, NOTES item 8)."""
+        """``error_rhs`` minus Eq. 37 as printed (last term times ``u``, erratum E8b)."""
         tt = self.theta - self.theta_ideal
         I = self.inertia
         printed = (self.Am * self.e

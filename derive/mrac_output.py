@@ -30,7 +30,7 @@ and the gradient laws ``b0_hat' = -gamma1 eta eps`` (Eq. 56) and ``theta' = +gam
 (Eq. 57) are the steepest descent of ``eps^2 / 2`` (the ``b0 > 0`` factor absorbed into
 ``gamma2``), so their signs are right.
 
-``wiring="authors"`` (NOTES item 9) multiplies ``phi`` and ``(1/P1) u`` in ``eta`` by
+``wiring="authors"`` (erratum E9) multiplies ``phi`` and ``(1/P1) u`` in ``eta`` by
 ``regressor_gain = wn^2`` (any other gain, e.g. a symbol, can be passed as ``regressor_gain``).
 The control law still uses the unscaled ``P1 phi`` (so ``theta -> theta0`` realizes
 ``R, S, T``), and the error identity becomes
@@ -110,7 +110,7 @@ class MRACOutputFeedback:
     gamma1, gamma2 : Symbol
         Adaptation gains.
     regressor_gain : Expr
-        ``g = 1`` (``wiring="paper"``, Eq. 53), ``wn^2`` (``"authors"``, NOTES item 9) or
+        ``g = 1`` (``wiring="paper"``, Eq. 53), ``wn^2`` (``"authors"``, erratum E9) or
         the ``regressor_gain`` argument.
     error_identity_residual : Expr (lazy)
         Model matching with constant ``theta = theta_ideal``: the transfer function from
@@ -277,7 +277,7 @@ def mrac_output_feedback(*, a0=None, zeta=None, wn=None, b0=None, wiring="paper"
     wiring : {"paper", "authors"}
         ``"paper"``: Eq. 53 as printed (``phi`` with ``1/P``, ``regressor_gain = 1``).
         ``"authors"``: ``phi`` and ``(1/P1) u`` multiplied by ``regressor_gain = wn^2``
-        (NOTES item 9); then ``b0_hat -> b0 / wn^2``.
+        (erratum E9); then ``b0_hat -> b0 / wn^2``.
     regressor_gain : Expr or number, optional
         Any other gain ``g`` on ``phi`` and ``(1/P1) u`` (> 0 when numeric), e.g. a symbol so
         that one derivation covers both wirings (``g = 1`` is the paper's, ``g = wn^2`` the

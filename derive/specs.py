@@ -1,7 +1,7 @@
 """Second-order performance specifications and reference models (Eq. 11-12, 22-23, 32, 46).
 
 Conventions: overshoot ``po_pct`` is in percent, ``PO = 100 exp(-zeta pi / sqrt(1 - zeta^2))``
-(Eq. 11 printed without the minus sign, see NOTES item 1); the settling time uses the 2 %
+(Eq. 11 printed without the minus sign, erratum E1); the settling time uses the 2 %
 envelope rule ``Ts = 4/(zeta wn)`` (Eq. 11), an approximation of the true 2 % settling time.
 Continuous polynomials are in ``s``, discrete ones in the forward-shift operator ``q``.
 """

@@ -791,7 +791,7 @@ def _istr_spec() -> ModuleSpec:
     _, _, axes = _plant_models()
     axis = axes["pitch"]
 
-    # Regressor (Eq. 61, NOTES 6) and RLS (Eq. 62).
+    # Regressor (Eq. 61, erratum E6) and RLS (Eq. 62).
     y1, y2, u1, u2 = sp.symbols("y1 y2 u1 u2", real=True)
     reg = regressor(y1, y2, u1, u2)
     rls = rls_update(n=4)
@@ -847,7 +847,7 @@ def _istr_spec() -> ModuleSpec:
                           ("u1", u1, "Input u(t-1)."), ("u2", u2, "Input u(t-2).")),
             list(reg),
             doc="Regressor of the second-order ARX model (Eq. 61 with the minus signs restored, "
-                "NOTES item 6).",
+                "erratum E6).",
             returns="[-y1, -y2, u1, u2], so that y(t) = regressor^T [a1, a2, b0, b1].",
             derived_from=("derive.estimation.regressor",),
         ),
@@ -875,7 +875,7 @@ def _istr_spec() -> ModuleSpec:
             doc="Minimum-degree pole placement cancelling the process zero (Eq. 24-29).\n\n"
                 "B- = b0, B+ = q + b1/b0, A0 = 1: R = q + b1/b0, S = s0 q + s1 (Eq. 26), T = "
                 "(bm0/b0) q (t1 = 0). Cancels q = -b1/b0, i.e. q = -1 for the sampled double "
-                "integrator (NOTES item 5: a controller pole on the unit circle).",
+                "integrator (erratum E5: a controller pole on the unit circle).",
             returns="(r1, s0, s1, t0, t1) of R = q + r1, S = s0 q + s1, T = t0 q + t1.",
             derived_from=("derive.diophantine.minimum_degree_pole_placement",),
             domain=rst_domain,
@@ -883,8 +883,8 @@ def _istr_spec() -> ModuleSpec:
         FunctionSpec(
             "rst_nocancel", model_args + (("ao", ao, "Observer root, A0 = q - ao."),),
             rst(nocancel),
-            doc="Minimum-degree pole placement without zero cancellation (Eq. 24-25, NOTES "
-                "item 5).\n\nB+ = 1, B- = B, A0 = q - ao, Bm = beta B with beta = Am(1)/B(1) "
+            doc="Minimum-degree pole placement without zero cancellation (Eq. 24-25, erratum "
+                "E5).\n\nB+ = 1, B- = B, A0 = q - ao, Bm = beta B with beta = Am(1)/B(1) "
                 "(unity static gain); solves A R + B S = A0 Am, T = beta A0.",
             returns="(r1, s0, s1, t0, t1) of R = q + r1, S = s0 q + s1, T = t0 q + t1.",
             derived_from=("derive.diophantine.minimum_degree_pole_placement",),
@@ -1070,7 +1070,7 @@ def _mrac_of_spec() -> ModuleSpec:
     from derive.symbols import s
 
     # The regressor gain g as an argument (g = 1: Eq. 53 as printed; g = wn^2: the authors'
-    # wiring, NOTES item 9): one derivation covers both.
+    # wiring, erratum E9): one derivation covers both.
     gain = _sym("gain", positive=True)
     m = mrac_output_feedback(regressor_gain=gain)
     if m.u.has(gain):
@@ -1096,7 +1096,7 @@ def _mrac_of_spec() -> ModuleSpec:
            ("zeta", m.zeta, "Reference damping ratio."),
            ("wn", m.wn, "Reference natural frequency (rad/s)."))
     gain_arg = (("gain", gain, "Regressor gain: 1 as Eq. 53, wn^2 as the authors' wiring "
-                               "(NOTES item 9)."),)
+                               "(erratum E9)."),)
     dom = {"zeta": (0.2, 0.95), "wn": (0.3, 3.0), "a0": (0.5, 5.0), "gain": (0.5, 4.0)}
     funcs = (
         FunctionSpec(
@@ -1217,7 +1217,7 @@ def _mrac_dr_spec() -> ModuleSpec:
                                 ("gamma_d", tuple(dv.gamma_d), "Adaptation gains (Table IV: "
                                                                "[5, 5]).")),
             dv.d_hat_dot,
-            doc="Disturbance estimate d_hat' = gamma_d . e (Eq. 58, vector form, NOTES item 10).",
+            doc="Disturbance estimate d_hat' = gamma_d . e (Eq. 58, vector form, erratum E10).",
             returns="d_hat'.",
             derived_from=("derive.disturbance.disturbance_rejection",),
         ),

@@ -11,7 +11,7 @@ Variants (paper sections) and where their numbers come from:
 ``proportional`` (IV-A, Eq. 11-19)
     :func:`derive.specs.second_order_from_specs` and :func:`derive.placement.axis_state_feedback`
     on the decoupled axes of :func:`derive.linearize.decouple`; gains on the *design* inertia,
-    the scenario plant on ``scenario.proportional.plant_inertia`` (NOTES items 2-3).
+    the scenario plant on ``scenario.proportional.plant_inertia`` (errata E2, E3; I2).
 ``istr`` (IV-B, Eq. 20-29)
     :func:`derive.sampling.pulse_transfer_function` (ZOH), :func:`derive.specs.discrete_reference_model`
     and :func:`derive.diophantine.minimum_degree_pole_placement` at the nominal (Table I)
@@ -130,7 +130,7 @@ class ProportionalGains(_Entry, _AxisPlant):
     ``u = N u_c - K x`` with ``x = [angle, rate]``. ``K`` places the poles of the *design*
     plant (``inertia``) at ``-zeta wn +/- j wn sqrt(1 - zeta^2)`` (Eq. 12) for ``po_pct`` and
     ``ts_s`` (Eq. 11, minus sign restored); the scenario plant of Section V-A has
-    ``plant_inertia`` (NOTES item 3). ``N`` gives unity static gain on the design plant.
+    ``plant_inertia`` (erratum E3). ``N`` gives unity static gain on the design plant.
     """
 
     axis: str = _f("text")
@@ -300,8 +300,8 @@ class MRACOutputGains(_Entry, _AxisPlant):
     ``R = s + r1``, ``S = s0 s + s1``, ``T = t0 s + t1 = t0 A0``; ``theta = [r1', s0, s1, t0,
     t1]`` with ``r1' = r1 - a0`` (Eq. 54); ``theta0`` is the same at the initial inertia.
     Filters ``1/P`` with ``P = A0 Am`` (Eq. 51). ``b0_initial = 1/I0`` is the plant gain at
-    the initial inertia guess. ``wiring`` "authors" scales the regressor by ``wn^2`` (NOTES
-    item 9; see :mod:`derive.mrac_output`); the ideal RST parameters do not depend on it.
+    the initial inertia guess. ``wiring`` "authors" scales the regressor by ``wn^2`` (erratum
+    E9; see :mod:`derive.mrac_output`); the ideal RST parameters do not depend on it.
     """
 
     axis: str = _f("text")
@@ -353,7 +353,7 @@ class MRACDisturbanceGains(_Entry):
     """MRAC with disturbance rejection of one axis (Section IV-E, Table IV; Eq. 58-59).
 
     Built on the full-state MRAC (``base``). ``u_d = u - d_hat`` (Eq. 59) with ``d_hat' =``
-    ``law`` (Eq. 58, ``form`` "vector": ``gamma_d . e``, NOTES item 10; "btpe":
+    ``law`` (Eq. 58, ``form`` "vector": ``gamma_d . e``, erratum E10; "btpe":
     ``gamma_d[0] B^T P e``); the applied input passes a first-order low-pass of ``cutoff_hz``
     discretized by ZOH at the control period ``h``: ``uf+ = alpha uf + (1 - alpha) u``.
     The disturbance torque step (``disturbance_nm`` from ``disturbance_time_s``) is nonzero

@@ -9,8 +9,8 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec istr, derive sources derive/_checks.py,
 #   derive/diophantine.py, derive/estimation.py, derive/linearize.py, derive/rigid_body.py,
 #   derive/sampling.py, derive/symbols.py.
-# inputs-sha256: 11d95a73fa14587466e6415e7a5fbdade6f75905470b9980f730d7f4db809054
-# body-sha256: bca686d5f59ac01189bbfffd26c4e2f75cfeca27347eb322e3726e7e001d3b3b
+# inputs-sha256: 49d4a7e0d3b88f1623448b841508494a040e12f130921614fcb08aec996d3e50
+# body-sha256: 569b885a38f3a813928d5514fe315b5812d8d8845a21489548e8a1092d6d90cf
 """Indirect self-tuning regulator of one axis: RLS estimator and RST pole placement (Section IV-B,
 Eq. 20-29, 60-62).
 """
@@ -26,7 +26,7 @@ __all__ = [
 
 
 def regressor(y1, y2, u1, u2):
-    """Regressor of the second-order ARX model (Eq. 61 with the minus signs restored, NOTES item 6).
+    """Regressor of the second-order ARX model (Eq. 61 with the minus signs restored, erratum E6).
 
     Parameters
     ----------
@@ -128,7 +128,7 @@ def rst_cancel(a1, a2, b0, b1, am1, am2, bm0):
     """Minimum-degree pole placement cancelling the process zero (Eq. 24-29).
 
     B- = b0, B+ = q + b1/b0, A0 = 1: R = q + b1/b0, S = s0 q + s1 (Eq. 26), T = (bm0/b0) q (t1 =
-    0). Cancels q = -b1/b0, i.e. q = -1 for the sampled double integrator (NOTES item 5: a
+    0). Cancels q = -b1/b0, i.e. q = -1 for the sampled double integrator (erratum E5: a
     controller pole on the unit circle).
 
     Parameters
@@ -169,7 +169,7 @@ def rst_cancel(a1, a2, b0, b1, am1, am2, bm0):
 
 
 def rst_nocancel(a1, a2, b0, b1, am1, am2, ao):
-    """Minimum-degree pole placement without zero cancellation (Eq. 24-25, NOTES item 5).
+    """Minimum-degree pole placement without zero cancellation (Eq. 24-25, erratum E5).
 
     B+ = 1, B- = B, A0 = q - ao, Bm = beta B with beta = Am(1)/B(1) (unity static gain); solves
     A R + B S = A0 Am, T = beta A0.

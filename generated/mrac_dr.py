@@ -5,8 +5,8 @@
 #   derive.disturbance.input_lowpass
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_dr, derive sources
 #   derive/_checks.py, derive/disturbance.py, derive/sampling.py, derive/symbols.py.
-# inputs-sha256: 97f7b79f44c7e9aaf4e3556c6f2033fbdf85210ed0ba1f60f1289dc7f197f409
-# body-sha256: 021537b2e2ef0c80ad39ace93ab0525841c9175fe5446d9f93e63048dec846f9
+# inputs-sha256: 610f4db668cc59b610a00dac6402b3b007169434f4600938f5e4c4b4f6464435
+# body-sha256: 80fa66a3b194e97c65e907c8c36ff4191ce0fb73ba2ae6add4aa3d68d4a800e8
 """Disturbance estimation and rejection for the full-state MRAC, and the input low-pass filter
 (Section IV-E, V-E, Eq. 58-59).
 """
@@ -20,7 +20,7 @@ __all__ = [
 
 
 def disturbance_rhs(e, gamma_d):
-    """Disturbance estimate d_hat' = gamma_d . e (Eq. 58, vector form, NOTES item 10).
+    """Disturbance estimate d_hat' = gamma_d . e (Eq. 58, vector form, erratum E10).
 
     Parameters
     ----------

@@ -7,7 +7,7 @@
 #   derive.mrac.psi_regressor
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_fsf, derive sources
 #   derive/_checks.py, derive/mrac.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: 563d24fbee68a459201303ad2723ef48cb70b3f17eea80f1dca16fc8857761cc
+# inputs-sha256: 71b0cae7083b12e5fe11787d4d0719b1d5d389e28b84a8fd98dccb43a0886c1d
 # body-sha256: 2c4f1b5081c5b5380fada8b798b4d0ab6c26f629d0133890977e9d91c1d0cc0d
 """Full-state model-reference adaptive control of one axis by Lyapunov design (Section IV-C, Eq.
 30-43).

@@ -7,8 +7,8 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_of, derive sources
 #   derive/_checks.py, derive/diophantine.py, derive/mrac_output.py, derive/specs.py,
 #   derive/symbols.py.
-# inputs-sha256: 8dcb78bd661d0a53b4b05d32064cf8fa90865c3ce7b66be4306087a35e27eae6
-# body-sha256: 65a08dda25259f77f2f5a625a555501a54956357355619463e0e72a1af729d8b
+# inputs-sha256: c6b939f6c3f2d31f5afb5a08e9de2a3be2721a61507cc77a23216c1e927e3566
+# body-sha256: c603517759b22d0ba43bc3bce004b91e493df766153215a2269f4344e81ec5b7
 """Output-feedback MRAC with augmented error of one axis (Section IV-D, Eq. 44-57).
 """
 
@@ -147,7 +147,7 @@ def regressor(wu, wy, wuc, gain):
     wuc : sequence of 3 scalars
         Filter state of (1/P) uc. Elements: w_uc0, w_uc1, w_uc2.
     gain : scalar
-        Regressor gain: 1 as Eq. 53, wn^2 as the authors' wiring (NOTES item 9).
+        Regressor gain: 1 as Eq. 53, wn^2 as the authors' wiring (erratum E9).
 
     Returns
     -------
@@ -249,7 +249,7 @@ def augmented_error(theta, b0_hat, wu, wy, wuc, y, ym, a0, gain):
     a0 : scalar
         Observer root, A0 = s + a0.
     gain : scalar
-        Regressor gain: 1 as Eq. 53, wn^2 as the authors' wiring (NOTES item 9).
+        Regressor gain: 1 as Eq. 53, wn^2 as the authors' wiring (erratum E9).
 
     Returns
     -------

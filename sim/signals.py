@@ -1,7 +1,7 @@
 """Test signals on a time grid: square-wave reference, steps, and a drift-free time grid.
 
 Section V of the paper drives every axis with a square wave of amplitude 5 deg and period 20 s
-(starting high, NOTES "Interpretation choices") and, in Section V-E, adds a 1 N m step on the
+(starting high: interpretation I1 of ``hover-design errata``) and, in Section V-E, adds a 1 N m step on the
 pitch torque at t = 30 s.  All functions are NumPy-vectorized and take times in seconds; the
 values are in whatever unit the caller passes (radians for angles inside the simulation).
 
@@ -73,7 +73,7 @@ def square_wave(t, *, amplitude, period, start_high=True, offset=0.0):
     Notes
     -----
     Section V drives every axis with this wave, amplitude 5 deg (passed in radians:
-    ``math.radians(5)``) and period 20 s, starting high (NOTES "Interpretation choices").
+    ``math.radians(5)``) and period 20 s, starting high (interpretation I1).
     The value is in the unit of ``amplitude`` and ``offset``.
     """
     tt = _times(t)

@@ -165,6 +165,10 @@ def test_ids_cited_in_the_project_exist():
             if m.group(1) not in known:
                 unknown.setdefault(m.group(1), path.name)
     assert not unknown, unknown
+    # The README lists every discrepancy and every interpretation choice.
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    for id_ in {i.rstrip("abc") for i in ERRATUM_IDS if i.startswith("E")} | set(INTERPRETATION_IDS):
+        assert re.search(rf"^\| {id_}\b", readme, flags=re.M), id_
 
 
 def test_e1_overshoot_sign(errata):
