@@ -67,7 +67,7 @@ max_abs_input_nm
     Largest ``|u|`` (applied torque, after the input low-pass, before the disturbance).
 input_sign_changes_per_s
     Sign changes of ``u`` (exact zeros skipped) per second of run; about ``1/h`` for the STR's
-    alternating input (NOTES item 5), a few per period for the MRAC.
+    alternating input (erratum E5), a few per period for the MRAC.
 input_reversals
     Direction reversals of ``u`` on ``[t_s, t_s + H]`` larger than 5 % of the input jump at
     the switch.  A double integrator needs one (accelerate, then brake); more is ringing.

@@ -91,7 +91,7 @@ def test_eq26_fully_symbolic():
 
 
 def test_eq25_as_printed_is_not_the_closed_loop_identity():
-    """NOTES item 4: A R + B S = B+ A0 Am holds identically, the printed Eq. 25 does not."""
+    """Erratum E4: A R + B S = B+ A0 Am holds identically, the printed Eq. 25 does not."""
     d = minimum_degree_pole_placement(A_PAPER, B_PAPER, AM_SYM, bm0 * q)
     real = sp.expand(d.A * d.R + d.B * d.S - d.Bplus * d.A0 * d.Am)
     printed = sp.expand(d.A * d.R + d.B * d.S - d.A0 * d.Am)
@@ -175,7 +175,7 @@ def test_non_cancelling_design_paper_plant():
 
 
 def test_non_cancelling_controller_pole_inside_unit_circle():
-    """NOTES item 5: cancel='all' gives R = q + 1 (on the unit circle), 'none' does not."""
+    """Erratum E5: cancel='all' gives R = q + 1 (on the unit circle), 'none' does not."""
     am1_, am2_, _ = _discrete_model_formula(1, sp.Rational(7, 10), H)
     Am = q**2 + am1_ * q + am2_
     B = B_PAPER.subs(I_x, sp.Rational(552, 10000))

@@ -1,4 +1,4 @@
-"""Tests of derive.estimation (paper Eq. 60-62, NOTES item 6) against a plain numpy RLS."""
+"""Tests of derive.estimation (paper Eq. 60-62, erratum E6) against a plain numpy RLS."""
 
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ def double_integrator_data(n_steps, seed=7):
 
 
 def run_rls(step, u, y, *, signless=False, lam=0.95):
-    theta = np.array([-1.5, 0.5, 2.0, 2.0])  # authors' theta0 (NOTES, STR defaults)
+    theta = np.array([-1.5, 0.5, 2.0, 2.0])  # authors' theta0 (interpretation I3)
     P = 100.0 * np.eye(4)
     for k in range(2, len(y)):
         phi = np.array([-y[k - 1], -y[k - 2], u[k - 1], u[k - 2]])
@@ -155,7 +155,7 @@ def test_rls_recovers_double_integrator_parameters(step):
 
 
 def test_erratum_signless_regressor_does_not_converge_to_true_values(step):
-    """NOTES item 6: Eq. 61 as printed makes RLS estimate [-a1, -a2, b0, b1]."""
+    """Erratum E6: Eq. 61 as printed makes RLS estimate [-a1, -a2, b0, b1]."""
     u, y = double_integrator_data(300)
     theta, _ = run_rls(step, u, y, signless=True)
     assert abs(theta[0] - TRUE_THETA[0]) > 1.0

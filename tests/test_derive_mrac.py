@@ -106,7 +106,7 @@ def test_psi_is_eq39_and_matches_regressor(sym):
 
 
 def test_eq37_as_printed_is_wrong_by_u_vs_uc(sym):
-    """NOTES item 8: the last term of Eq. 37 multiplies u_c; with u the residual is not 0."""
+    """Erratum E8b: the last term of Eq. 37 multiplies u_c; with u the residual is not 0."""
     th1 = sym.theta[0]
     I = sym.inertia
     tt1 = th1 - sym.theta_ideal[0]

@@ -1,4 +1,4 @@
-"""State-feedback pole placement (Eq. 12-19) and the gain errata of NOTES item 2.
+"""State-feedback pole placement (Eq. 12-19) and the gain errata E2 (hover-design errata).
 
 Oracles: python-control ``place``/``acker`` at random parameters (fixed seed), exact
 characteristic-polynomial residuals, and the paper's printed gains where they are right
@@ -162,7 +162,7 @@ def test_axis_feedback_errors():
         full_state_feedback({**good, "heave": good["yaw"]})
 
 
-# --------------------------------------------------------------------------- errata (NOTES 2)
+# --------------------------------------------------------------------------- errata (E2)
 PRINTED_PITCH_ROLL = (2.527, 0.442)  # Eq. 14, 16
 PRINTED_YAW = (5.036, 0.88)  # Eq. 18
 

@@ -63,7 +63,7 @@ def test_eq11_round_trip_exact():
 
 
 def test_eq11_printed_formula_lacks_minus_sign():
-    """Errata (NOTES item 1): Eq. 11 as printed, PO = exp(+zeta pi/sqrt(1-zeta^2)), gives > 100 %."""
+    """Erratum E1: Eq. 11 as printed, PO = exp(+zeta pi/sqrt(1-zeta^2)), gives > 100 %."""
     zeta = damping_from_overshoot(20)
     printed = 100 * sp.exp(zeta * sp.pi / sp.sqrt(1 - zeta**2))
     assert f(printed) > 100

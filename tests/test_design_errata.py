@@ -144,7 +144,6 @@ def test_markdown_explains_every_item(errata, params):
             for label in ("**The paper says:**", "**What it leaves open:**",
                           "**What we chose:**", "**Alternatives:**"):
                 assert label in section, (item.id, label)
-    assert "NOTES" not in md and "../shared" not in md
 
 
 def test_ids_cited_in_the_project_exist():

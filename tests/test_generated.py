@@ -461,7 +461,7 @@ def test_proportional_gains_vs_scipy_place_poles():
 
     from generated import proportional, specs
 
-    zeta, wn = specs.second_order(10, 1)  # the authors' PO (NOTES item 2)
+    zeta, wn = specs.second_order(10, 1)  # the authors' PO (erratum E2, I2)
     for inertia, printed in ((0.0552, (2.527, 0.442)), (0.110, (5.036, 0.88))):
         k1, k2, n = proportional.gains(inertia, zeta, wn)
         A = np.array([[0.0, 1.0], [0.0, 0.0]])
