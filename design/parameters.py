@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
-from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_POS, axis_name, boolean, choice, fmt,
-                           integer, real, spd2, text, vector)
+from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
+                           choice, fmt, integer, positive, real, spd2, text, vector)
 
 __all__ = [
     "AXES",
@@ -236,17 +236,22 @@ _real, _integer, _boolean, _choice, _vector = real, integer, boolean, choice, ve
 _spd2, _axis_name, _fmt = spd2, axis_name, fmt
 _POS, _NONNEG, _PO, _TRIPLE_POS = POS, NONNEG, PO, TRIPLE_POS
 
+# Ranges (issue 8): physically sensible for a hover-like rig; see design.schema.
+_DURATION_S = real(gt=0, le=1e5)
+_NOISE_DEG = real(ge=0, le=90)
+
 _COMMON: dict[str, dict[str, Any]] = {
-    "plant": {"inertia": TRIPLE_POS},
-    "reference": {"amplitude_deg": real(), "period_s": POS, "start_high": boolean},
+    "plant": {"inertia": TRIPLE_INERTIA},
+    "reference": {"amplitude_deg": real(ge=-90, le=90), "period_s": positive(1e-3, 1e5),
+                  "start_high": boolean},
     "simulation": {
-        "duration_s": POS,
-        "rate_hz": POS,
-        "initial_state_deg": vector(6, real()),
-        "noise_std_deg": NONNEG,
-        "seed": integer(ge=0),
-        "max_angle_deg": POS,
-        "max_torque_nm": POS,
+        "duration_s": _DURATION_S,
+        "rate_hz": positive(1.0, 1e5),
+        "initial_state_deg": vector(6, real(ge=-1e4, le=1e4)),
+        "noise_std_deg": _NOISE_DEG,
+        "seed": integer(ge=0, le=2**63 - 1),
+        "max_angle_deg": real(gt=0, le=1e6),
+        "max_torque_nm": real(gt=0, le=1e8),
     },
 }
 
@@ -256,19 +261,19 @@ _SCHEMA: dict[str, dict[str, Any]] = {
     **{name: design_module(name).SECTION for name in CONTROLLER_NAMES},
 }
 
-_DISTURBANCE = {"axis": axis_name, "torque_nm": real(), "time_s": NONNEG}
+_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5)}
 
 #: Schema of one ``[scenario.<id>]`` table: key -> (validator or nested schema, required).
 SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "controller": (choice(*CONTROLLER_NAMES), True),
     "description": (text(), False),
     "plant": (choice(*PLANT_KINDS), False),
-    "plant_inertia": (TRIPLE_POS, False),
-    "plant_dt_s": (POS, False),
+    "plant_inertia": (TRIPLE_INERTIA, False),
+    "plant_dt_s": (positive(1e-5, 100.0), False),
     "design": (None, False),            # validated against the controller's section
     "disturbance": (_DISTURBANCE, False),
-    "noise_std_deg": (NONNEG, False),
-    "duration_s": (POS, False),
+    "noise_std_deg": (_NOISE_DEG, False),
+    "duration_s": (_DURATION_S, False),
     "figures": (None, False),
     "plot": (boolean, False),
     "supplementary": (boolean, False),
@@ -460,15 +465,49 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     return params
 
 
+#: ``reference.period_s`` spans at least this many control periods of every scenario.
+_REFERENCE_PERIODS = 4
+
+
 def _cross_checks(p: ParameterSet, problems: list) -> None:
     dt = 1.0 / p.simulation.rate_hz
     if p.simulation.duration_s < dt:
         problems.append(f"simulation.duration_s: must be >= one control period {dt}, got "
                         f"{p.simulation.duration_s}")
+    nyquist = p.simulation.rate_hz / 2.0
+    if "mrac_dr" in CONTROLLER_NAMES and p.controller("mrac_dr").cutoff_hz >= nyquist:
+        problems.append(f"mrac_dr.cutoff_hz: must be below the Nyquist frequency "
+                        f"simulation.rate_hz / 2 = {fmt(nyquist)} Hz, got "
+                        f"{fmt(p.controller('mrac_dr').cutoff_hz)}")
+    # the reference square wave must span several control periods (else no step is sampled)
+    periods = [(dt, "1 / simulation.rate_hz")]
     for name, s in p.scenarios:
         section = p.controller(s.controller)
         if s.design:
             section = replace(section, **dict(s.design))
+        period = design_module(s.controller).control_period(section, p.simulation)
+        if period != dt:
+            if "h_s" in dict(s.design):
+                src = f"scenario.{name}.design.h_s"
+            elif hasattr(section, "h_s"):
+                src = f"{s.controller}.h_s"
+            else:
+                src = f"the {s.controller} control period"
+            periods.append((period, src))
+    longest, what = max(periods, key=lambda x: x[0])
+    if p.reference.period_s < _REFERENCE_PERIODS * longest:
+        problems.append(f"reference.period_s: must be >= {_REFERENCE_PERIODS} control periods "
+                        f"({_REFERENCE_PERIODS} x {what} = {fmt(_REFERENCE_PERIODS * longest)} s), "
+                        f"got {fmt(p.reference.period_s)}")
+    for name, s in p.scenarios:
+        section = p.controller(s.controller)
+        if s.design:
+            section = replace(section, **dict(s.design))
+        cutoff = dict(s.design).get("cutoff_hz")
+        if cutoff is not None and cutoff >= nyquist:
+            problems.append(f"scenario.{name}.design.cutoff_hz: must be below the Nyquist "
+                            f"frequency simulation.rate_hz / 2 = {fmt(nyquist)} Hz, got "
+                            f"{fmt(cutoff)}")
         period = design_module(s.controller).control_period(section, p.simulation)
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s

@@ -31,6 +31,12 @@ __all__ = [
     "NONNEG",
     "PO",
     "TRIPLE_POS",
+    "positive",
+    "INERTIA",
+    "TRIPLE_INERTIA",
+    "SETTLING_S",
+    "GAIN",
+    "TRIPLE_GAIN",
 ]
 
 #: Axis names, in the order of every per-axis list: pitch (phi, I_x), roll (theta, I_y),
@@ -169,8 +175,8 @@ def vector(n: int, item: Validator) -> Validator:
 
 
 def spd2(path, value, problems):
-    """A symmetric positive-definite 2 x 2 matrix ``[[a, b], [b, d]]``."""
-    mat = vector(2, vector(2, real()))(path, value, problems)
+    """A symmetric positive-definite 2 x 2 matrix ``[[a, b], [b, d]]``, entries in [-1e6, 1e6]."""
+    mat = vector(2, vector(2, spd2.entry))(path, value, problems)
     if mat is None:
         return None
     (a, b), (c, d) = mat
@@ -184,6 +190,8 @@ def spd2(path, value, problems):
 
 
 spd2.kind = "spd2"
+#: The validator of each entry (its ``bounds`` are the entries' range).
+spd2.entry = real(ge=-1e6, le=1e6)
 
 
 def axis_name(path, value, problems):
@@ -202,3 +210,26 @@ NONNEG = real(ge=0)
 PO = real(open_interval=(0, 100))
 #: Three positive numbers (pitch, roll, yaw).
 TRIPLE_POS = vector(3, POS)
+
+
+def positive(lo: float, hi: float) -> Validator:
+    """A positive number in ``[lo, hi]``.
+
+    ``gt=0`` is checked first, so a non-positive value still reads ``must be > 0, got -1``; a
+    positive value outside the range reads ``must be >= lo`` or ``must be <= hi``.
+    """
+    return real(gt=0, ge=lo, le=hi)
+
+
+# Physically sensible ranges (issue 8): wide enough for any hover-like rig, narrow enough that
+# no design or simulation number overflows, underflows to zero or needs an absurd allocation.
+#: A moment of inertia (kg m^2): 1e-6 (a few grams at a centimetre) to 1e3.
+INERTIA = positive(1e-6, 1e3)
+#: Three inertias (pitch, roll, yaw).
+TRIPLE_INERTIA = vector(3, INERTIA)
+#: A settling time (s), 0.01 to 1000.
+SETTLING_S = positive(0.01, 1000.0)
+#: An adaptation or RLS gain, in (0, 1e6].
+GAIN = real(gt=0, le=1e6)
+#: Three gains (pitch, roll, yaw).
+TRIPLE_GAIN = vector(3, GAIN)

@@ -164,3 +164,70 @@ def test_cli_set_option(capsys):
     assert entry["design"] == "nocancel"
     assert main(["gains", "--set", "proportional.po_pct=120"]) == 2
     assert "proportional.po_pct: must be in (0, 100), got 120" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- ranges (issue 8)
+EXTREME = [
+    ({"proportional": {"ts_s": 1e-300}}, "proportional.ts_s: must be >= 0.01, got 1e-300"),
+    ({"proportional": {"ts_s": 1e300}}, "proportional.ts_s: must be <= 1000, got 1e+300"),
+    ({"proportional": {"design_inertia": [1e20, 0.05, 0.1]}},
+     "proportional.design_inertia[0]: must be <= 1000, got 1e+20"),
+    ({"scenario": {"proportional": {"plant_inertia": [1e-12, 0.05, 0.1]}}},
+     "scenario.proportional.plant_inertia[0]: must be >= 1e-06, got 1e-12"),
+    ({"istr": {"h_s": 1e300}}, "istr.h_s: must be <= 100, got 1e+300"),
+    ({"istr": {"h_s": 1e-300}}, "istr.h_s: must be >= 0.0001, got 1e-300"),
+    ({"mrac_fsf": {"ts_s": 1e300}}, "mrac_fsf.ts_s: must be <= 1000, got 1e+300"),
+    ({"mrac_fsf": {"gamma": [5, 5, 1e7]}}, "mrac_fsf.gamma[2]: must be <= 1000000, got 10000000"),
+    ({"mrac_fsf": {"q": [[1e300, 0], [0, 1]]}}, "mrac_fsf.q[0][0]: must be <= 1000000, got 1e+300"),
+    ({"simulation": {"rate_hz": 1e300}}, "simulation.rate_hz: must be <= 100000, got 1e+300"),
+    ({"simulation": {"rate_hz": 0.5}}, "simulation.rate_hz: must be >= 1, got 0.5"),
+    ({"simulation": {"duration_s": 1e9}}, "simulation.duration_s: must be <= 100000, got 1000000000"),
+    ({"reference": {"amplitude_deg": 100}}, "reference.amplitude_deg: must be <= 90, got 100"),
+    ({"reference": {"amplitude_deg": -100}}, "reference.amplitude_deg: must be >= -90, got -100"),
+    ({"mrac_dr": {"cutoff_hz": 1500}},
+     "mrac_dr.cutoff_hz: must be below the Nyquist frequency simulation.rate_hz / 2 = 1000 Hz"),
+    ({"scenario": {"mrac_dr": {"design": {"cutoff_hz": 1000}}}},
+     "scenario.mrac_dr.design.cutoff_hz: must be below the Nyquist frequency"),
+    ({"reference": {"period_s": 0.001}},
+     "reference.period_s: must be >= 4 control periods (4 x istr.h_s = 2 s), got 0.001"),
+]
+
+
+@pytest.mark.parametrize("data, message", EXTREME, ids=[m.split(":")[0] for _, m in EXTREME])
+def test_extreme_values_are_refused_naming_the_key(data, message):
+    with pytest.raises(ConfigError) as info:
+        parameters_from_dict(data)
+    assert any(line.startswith(message) for line in info.value.problems), info.value.problems
+
+
+def _real_leaves(schema, path=""):
+    for key, rule in schema.items():
+        where = f"{path}.{key}" if path else key
+        if isinstance(rule, dict):
+            yield from _real_leaves(rule, where)
+            continue
+        while getattr(rule, "kind", None) == "vector":
+            rule = rule.item
+        if getattr(rule, "kind", None) == "spd2":
+            rule = rule.entry
+        if getattr(rule, "kind", None) == "real":
+            yield where, rule
+
+
+def test_every_number_has_a_finite_range():
+    from design.parameters import _DISTURBANCE, _SCHEMA, SCENARIO_SCHEMA
+
+    leaves = list(_real_leaves(_SCHEMA)) + list(_real_leaves(_DISTURBANCE, "disturbance"))
+    leaves += [(k, r) for k, (r, _) in SCENARIO_SCHEMA.items() if getattr(r, "kind", "") == "real"]
+    assert len(leaves) > 30
+    for where, rule in leaves:
+        b = rule.bounds
+        assert {"gt", "ge"} & b.keys() and {"lt", "le"} & b.keys(), (where, b)
+        lo, hi = max(b.get("gt", -math.inf), b.get("ge", -math.inf)), min(
+            b.get("lt", math.inf), b.get("le", math.inf))
+        assert -1e8 <= lo < hi <= 1e8, (where, b)
+        # the bounds are the validator's: the ends are accepted (closed) or refused (open)
+        for end, closed in ((lo, "ge" in b and b["ge"] == lo), (hi, "le" in b and b["le"] == hi)):
+            problems = []
+            got = rule(where, end, problems)
+            assert (got is not None) == closed, (where, end, problems)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, POS, choice, real, vector
+from design.schema import AXES, GAIN, choice, positive, real, vector
 from generated import istr as _gistr
 from generated import specs as _gspecs
 
@@ -24,14 +24,14 @@ DESIGNS = ("cancel", "nocancel")
 
 #: Parameter section ``[istr]``.
 SECTION = {
-    "h_s": POS,
-    "omega": POS,
+    "h_s": positive(1e-4, 100.0),          # sampling period (s)
+    "omega": positive(1e-3, 1e4),          # natural frequency of the discrete model (rad/s)
     "zeta": real(open_interval=(0, 1)),
     "design": choice(*DESIGNS),
     "observer_pole": real(gt=-1, lt=1),
     "forgetting": real(gt=0, le=1),
-    "p0": POS,
-    "theta0": vector(3, vector(4, real())),
+    "p0": GAIN,
+    "theta0": vector(3, vector(4, real(ge=-1e6, le=1e6))),
 }
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from design.designs import mrac_fsf as _fsf
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, POS, choice, real, vector
+from design.schema import AXES, GAIN, choice, positive, real, vector
 from generated import specs as _gspecs
 
 __all__ = ["SECTION", "Params", "MRACDisturbanceDesign", "FORMS", "design", "true_values", "control_period"]
@@ -22,10 +22,10 @@ FORMS = ("vector", "btpe")
 
 #: Parameter section ``[mrac_dr]`` (the full-state part is ``[mrac_fsf]``).
 SECTION = {
-    "cutoff_hz": POS,
-    "d0": vector(3, real()),
+    "cutoff_hz": positive(1e-3, 5e4),      # and below the Nyquist rate_hz / 2 (cross-check)
+    "d0": vector(3, real(ge=-1e3, le=1e3)),  # N m
     "form": choice(*FORMS),
-    "gamma_d": vector(3, vector(2, POS)),
+    "gamma_d": vector(3, vector(2, GAIN)),
 }
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, PO, POS, TRIPLE_POS, choice, spd2
+from design.schema import AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, choice, spd2
 from generated import mrac_fsf as _gfsf
 from generated import specs as _gspecs
 
@@ -25,11 +25,11 @@ PSI_MODES = ("estimate", "absorbed")
 
 #: Parameter section ``[mrac_fsf]``.
 SECTION = {
-    "initial_inertia": TRIPLE_POS,
+    "initial_inertia": TRIPLE_INERTIA,
     "po_pct": PO,
-    "ts_s": POS,
+    "ts_s": SETTLING_S,
     "q": spd2,
-    "gamma": TRIPLE_POS,
+    "gamma": TRIPLE_GAIN,
     "psi": choice(*PSI_MODES),
 }
 

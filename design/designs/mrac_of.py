@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, PO, POS, TRIPLE_POS, choice
+from design.schema import AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, choice, positive, vector
 from generated import mrac_fsf as _gfsf
 from generated import mrac_of as _gof
 from generated import specs as _gspecs
@@ -24,12 +24,12 @@ WIRINGS = ("paper", "authors")
 
 #: Parameter section ``[mrac_of]``.
 SECTION = {
-    "initial_inertia": TRIPLE_POS,
+    "initial_inertia": TRIPLE_INERTIA,
     "po_pct": PO,
-    "ts_s": POS,
-    "a0": TRIPLE_POS,
-    "gamma1": TRIPLE_POS,
-    "gamma2": TRIPLE_POS,
+    "ts_s": SETTLING_S,
+    "a0": vector(3, positive(1e-3, 1e4)),   # observer A0 = s + a0 (rad/s)
+    "gamma1": TRIPLE_GAIN,
+    "gamma2": TRIPLE_GAIN,
     "wiring": choice(*WIRINGS),
 }
 

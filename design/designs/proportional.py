@@ -11,14 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, PO, POS, TRIPLE_POS
+from design.schema import AXES, PO, SETTLING_S, TRIPLE_INERTIA
 from generated import proportional as _gprop
 from generated import specs as _gspecs
 
 __all__ = ["SECTION", "Params", "ProportionalDesign", "design", "true_values", "control_period"]
 
 #: Parameter section ``[proportional]``.
-SECTION = {"po_pct": PO, "ts_s": POS, "design_inertia": TRIPLE_POS}
+SECTION = {"po_pct": PO, "ts_s": SETTLING_S, "design_inertia": TRIPLE_INERTIA}
 
 
 @dataclass(frozen=True)
