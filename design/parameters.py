@@ -338,16 +338,53 @@ def paper_parameters_path() -> Path:
     return Path(str(resources.files("design.params").joinpath("paper.toml")))
 
 
+#: Largest parameter file read (bytes); the paper's is about 6 kB.
+MAX_FILE_BYTES = 1_000_000
+
+
 def _read_toml(path: Path, what: str) -> dict:
+    """Parse a TOML file; every failure is one ConfigError line naming the file."""
+    import os
+    import stat
+
+    def fail(msg):
+        return ConfigError([f"{what}: {msg}: {path}"], source=str(path))
+
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise fail("file not found") from None
+    except PermissionError:
+        raise fail("permission denied") from None
+    except OSError as exc:
+        raise fail(f"cannot read ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ConfigError([f"{what}: is a directory, expected a TOML file: {path}"],
+                          source=str(path))
+    if not stat.S_ISREG(info.st_mode):
+        raise fail("not a regular file (a device or pipe?), expected a TOML file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise fail(f"{info.st_size} bytes, more than a parameter file can be "
+                   f"({MAX_FILE_BYTES} bytes)")
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError([f"{what}: file not found: {path}"], source=str(path)) from None
-    except IsADirectoryError:
-        raise ConfigError([f"{what}: is a directory, expected a TOML file: {path}"]) from None
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except PermissionError:
+        raise fail("permission denied") from None
+    except OSError as exc:
+        raise fail(f"cannot read ({exc.strerror or exc})") from None
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raise fail("starts with a UTF-8 byte-order mark; save it as UTF-8 without BOM")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise fail(f"not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"{what}: not valid TOML ({exc})"], source=str(path)) from None
+    except RecursionError:
+        raise fail("nested too deeply to be a parameter file") from None
 
 
 def _validate_scenario(name: str, data, sections: dict, problems: list):

@@ -122,6 +122,9 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     params = load_parameters() if params is None else _check_params(params)
     if not isinstance(name, str):
         raise TypeError(f"name: expected a scenario id (str), got {type(name).__name__}")
+    if name not in params.scenario_names:
+        raise ValueError(f"name: unknown scenario {name!r}; known: "
+                         f"{', '.join(params.scenario_names)}")
     rec = params.scenario(name)
     kind = rec.plant if plant is None else plant
     if kind not in PLANT_KINDS:
@@ -137,11 +140,35 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     period = control_period(design)
     plant_dt = period if rec.plant_dt_s is None else rec.plant_dt_s
     inertia = rec.plant_inertia or params.plant.inertia
+    from_cli = duration is not None
     duration = (rec.duration_s or params.simulation.duration_s) if duration is None else duration
+    _check_duration(duration, plant_dt, period, "--duration" if from_cli else
+                    (f"scenario.{name}.duration_s" if rec.duration_s else "simulation.duration_s"))
     from design.registry import law_module
 
     opts = check_options(law_module(rec.controller), options)
     return ScenarioRun(name, rec, sparams, design, kind, tuple(inertia), plant_dt, duration, opts)
+
+
+#: Largest trajectory record a run may allocate (bytes; about 64 float columns per sample).
+MAX_RECORD_BYTES = 2_000_000_000
+
+
+def _check_duration(duration, plant_dt: float, period: float, key: str) -> None:
+    """Refuse durations shorter than a period or whose record would not fit, before allocating."""
+    from design.parameters import ConfigError
+
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or \
+            not math.isfinite(duration) or duration <= 0:
+        raise ConfigError([f"{key}: must be a finite number of seconds > 0, got {duration!r}"])
+    if duration < max(2 * period, 3 * plant_dt):
+        raise ConfigError([f"{key}: must cover at least two control periods "
+                           f"({2 * period:g} s), got {duration:g}"])
+    rows = duration / plant_dt + 1
+    if rows * 64 * 8 > MAX_RECORD_BYTES:
+        raise ConfigError([f"{key}: {duration:g} s at a plant step of {plant_dt:g} s is "
+                           f"{rows:.3g} samples, more than a run records (at most "
+                           f"{MAX_RECORD_BYTES / 512:.3g} samples); shorten it"])
 
 
 def _loop(structure, design: Design, kind: str, plant_dt: float, options: tuple) -> ClosedLoop:
