@@ -2,7 +2,7 @@
 
 :func:`build_controller` turns a numeric design (:mod:`design.designs`) into an engine
 controller whose run-time parameters are the design's numbers.  The functions below the
-protocol (``proportional``, ``istr``, ``mrac_fsf``, ``mrac_of``, ``mrac_dr``,
+protocol (``proportional_controller``, ``istr_controller``, ... and
 :func:`controller_spec`) build a controller straight from a parameter set; the ``*_law``
 functions and :func:`continuous_loop` give the continuous-time laws for oracle tests (the
 controller integrated inside every RK4 stage of the plant).
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Mapping
 
 import casadi as ca
@@ -50,11 +51,11 @@ __all__ = [
     "mrac_of_law",
     "sampled_controller",
     "continuous_loop",
-    "proportional",
-    "istr",
-    "mrac_fsf",
-    "mrac_of",
-    "mrac_dr",
+    "proportional_controller",
+    "istr_controller",
+    "mrac_fsf_controller",
+    "mrac_of_controller",
+    "mrac_dr_controller",
     "controller_spec",
 ]
 
@@ -199,40 +200,53 @@ def _with_z0(ctrl: Controller, z0) -> Controller:
 
 
 def controller_spec(kind: str, params: ParameterSet, **options) -> ControllerSpec:
-    """Build the controller ``kind`` for ``params`` with the builders' keyword options.
+    """Build (cached per parameter set and options) the controller ``kind`` for ``params``.
 
     See :func:`controller_design` for the options.  The controller's ``z0`` is set from the
     design and ``simulation.initial_state_deg``.
     """
-    design, law_opts = controller_design(kind, params, **options)
+    params = _check_params(params)
+    key = tuple(sorted(options.items()))
+    try:
+        hash(key)
+    except TypeError:                   # e.g. theta0 as nested lists: build, do not cache
+        return _controller_spec(kind, params, key)
+    return _cached_controller_spec(kind, params, key)
+
+
+def _controller_spec(kind: str, params: ParameterSet, options: tuple) -> ControllerSpec:
+    design, law_opts = controller_design(kind, params, **dict(options))
     ctrl = build_controller(design, **law_opts)
     ctrl = _with_z0(ctrl, initial_state(design, _plant_x0(params)))
     tv = design_module(kind).true_values(design, params.plant.inertia)
     return ControllerSpec(kind, ctrl, tv, control_period(design), design)
 
 
-def proportional(params: ParameterSet) -> Controller:
+_cached_controller_spec = lru_cache(maxsize=64)(_controller_spec)
+
+
+def proportional_controller(params: ParameterSet) -> Controller:
     """Sampled (2 kHz) proportional controller (Section IV-A)."""
     return controller_spec("proportional", params).controller
 
 
-def istr(params: ParameterSet, *, design: str | None = None) -> Controller:
+def istr_controller(params: ParameterSet, *, design: str | None = None) -> Controller:
     """Indirect STR (Section IV-B); ``design`` 'cancel' or 'nocancel' (default ``istr.design``)."""
     return controller_spec("istr", params, design=design).controller
 
 
-def mrac_fsf(params: ParameterSet, *, psi: str | None = None, adapt: bool = True,
+def mrac_fsf_controller(params: ParameterSet, *, psi: str | None = None, adapt: bool = True,
              theta0=None) -> Controller:
     """Sampled (2 kHz) full-state MRAC (Section IV-C); see :func:`mrac_fsf_law`."""
     return controller_spec("mrac_fsf", params, psi=psi, adapt=adapt, theta0=theta0).controller
 
 
-def mrac_of(params: ParameterSet, *, wiring: str | None = None) -> Controller:
+def mrac_of_controller(params: ParameterSet, *, wiring: str | None = None) -> Controller:
     """Sampled (2 kHz) output-feedback MRAC (Section IV-D); ``wiring`` 'paper' or 'authors'."""
     return controller_spec("mrac_of", params, wiring=wiring).controller
 
 
-def mrac_dr(params: ParameterSet, *, form: str | None = None, psi: str | None = None,
+def mrac_dr_controller(params: ParameterSet, *, form: str | None = None, psi: str | None = None,
             adapt: bool = True, theta0=None) -> Controller:
     """Sampled (2 kHz) full-state MRAC with disturbance rejection (Section IV-E)."""
     return controller_spec("mrac_dr", params, form=form, psi=psi, adapt=adapt,
