@@ -17,12 +17,7 @@ _OUTSIDE = re.compile("|".join([re.escape("../" + "shared"), "NOT" + "ES(?: item
 
 #: Files whose owners still have to replace their citations (the external notes' item N is
 #: erratum E<N>; its interpretation choices are I1-I9). Delete an entry once its file is clean.
-PENDING = frozenset({
-    "design/params/paper.toml",
-    "derive/placement.py",
-    "tests/test_sim_controllers.py",
-    "tests/test_sim_scenarios.py",
-})
+PENDING = frozenset()
 
 
 def _files():
