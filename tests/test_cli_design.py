@@ -18,25 +18,49 @@ def run(capsys, *argv):
 
 
 def test_gains_all_formats(capsys):
-    code, out, err = run(capsys, "gains")
+    # --tables: the symbolic gain tables (design.gains, JSON v1)
+    code, out, err = run(capsys, "gains", "--tables")
     assert code == 0 and err == ""
     assert all(f"{v}:" in out for v in VARIANTS) and "K " in out
-    code, out, err = run(capsys, "gains", "--format", "json")
+    code, out, err = run(capsys, "gains", "--tables", "--format", "json")
     assert code == 0
     doc = json.loads(out)
     assert list(doc) == VARIANTS and all(list(doc[v]) == ["pitch", "roll", "yaw"] for v in VARIANTS)
     assert doc["proportional"]["pitch"]["K"][0] == pytest.approx(2.527, abs=5e-4)
+    code, out, _ = run(capsys, "gains", "--tables", "--format", "latex")
+    assert code == 0 and out.count(r"\begin{tabular}") == 5
+    # default: the numeric designs (design.designs, JSON schema_version 2)
+    code, out, err = run(capsys, "gains")
+    assert code == 0 and err == ""
+    assert all(v in out.splitlines() for v in VARIANTS) and "K " in out
+    code, out, err = run(capsys, "gains", "--format", "json")
+    assert code == 0
+    doc = json.loads(out)
+    assert list(doc) == ["schema_version", "source", "designs"]
+    assert doc["schema_version"] == 2 and doc["source"] == "paper.toml"
+    designs = doc["designs"]
+    assert list(designs) == VARIANTS
+    assert all(list(designs[v]) == ["pitch", "roll", "yaw"] for v in VARIANTS)
+    assert designs["proportional"]["pitch"]["K"][0] == pytest.approx(2.527, abs=5e-4)
     code, out, _ = run(capsys, "gains", "--format", "latex")
     assert code == 0 and out.count(r"\begin{tabular}") == 5
 
 
 def test_gains_filtering(capsys):
-    code, out, _ = run(capsys, "gains", "--variant", "mrac_of", "--axis", "roll", "--format", "json")
+    code, out, _ = run(capsys, "gains", "--tables", "--variant", "mrac_of", "--axis", "roll",
+                       "--format", "json")
     assert code == 0
     doc = json.loads(out)
     assert list(doc) == ["mrac_of"] and list(doc["mrac_of"]) == ["roll"]
-    code, out, _ = run(capsys, "gains", "--variant", "istr", "--axis", "yaw")
+    code, out, _ = run(capsys, "gains", "--tables", "--variant", "istr", "--axis", "yaw")
     assert code == 0 and "istr:" in out and "mrac_fsf" not in out and "pitch" not in out
+    code, out, _ = run(capsys, "gains", "--variant", "mrac_of", "--axis", "roll", "--format", "json")
+    assert code == 0
+    doc = json.loads(out)["designs"]
+    assert list(doc) == ["mrac_of"] and list(doc["mrac_of"]) == ["roll"]
+    code, out, _ = run(capsys, "gains", "--variant", "istr", "--axis", "yaw")
+    assert code == 0 and out.splitlines()[0] == "istr" and "mrac_fsf" not in out
+    assert "pitch" not in out
     code, _, err = run(capsys, "gains", "--variant", "pid")
     assert code == 2 and "invalid choice" in err
 

@@ -156,7 +156,7 @@ def test_proportional_gains_match_place(tables, params):
                                    rtol=1e-9)
         assert float(np.real(cl.dcgain())) == pytest.approx(1.0, rel=1e-9)
         # scenario loop: the same gains on the mismatched plant (Section V-A)
-        Ip = p.plant_inertia[i]
+        Ip = params.scenario("proportional").plant_inertia[i]
         eig = np.linalg.eigvals(A - np.array([[0.0], [1.0 / Ip]]) @ np.array([e.K]))
         got = np.array([complex(r, im) for r, im in e.plant_poles])
         np.testing.assert_allclose(srt(got), srt(eig), rtol=1e-9)
@@ -294,12 +294,14 @@ def test_mrac_of_eq50(tables, params):
 # ----------------------------------------------------------------------------- MRAC disturbance
 def test_mrac_dr(tables, params):
     d = params.mrac_dr
+    step = params.scenario("mrac_dr").disturbance
     h = 1 / params.simulation.rate_hz
     for i, a in enumerate(AXES):
         e = tables.mrac_dr[a]
         assert e.alpha == pytest.approx(math.exp(-2 * math.pi * d.cutoff_hz * h), rel=1e-12)
         assert e.gamma_d == d.gamma_d[i] and e.d0 == d.d0[i]
-        assert e.disturbance_nm == (d.disturbance.torque_nm if a == d.disturbance.axis else 0.0)
+        assert e.disturbance_nm == (step.torque_nm if a == step.axis else 0.0)
+        assert e.disturbance_axis == step.axis and e.disturbance_time_s == step.time_s
         assert e.law == "5*e_1 + 5*e_2"
         lp = e.lowpass_tf()
         assert lp.dt == h and float(np.real(lp.dcgain())) == pytest.approx(1.0)
@@ -309,7 +311,8 @@ def test_mrac_dr(tables, params):
 def test_inputs_recorded(tables, params):
     e = tables.proportional["yaw"]
     assert e.inputs == {"proportional.design_inertia[2]": params.proportional.design_inertia[2],
-                        "proportional.plant_inertia[2]": params.proportional.plant_inertia[2],
+                        "scenario.proportional.plant_inertia[2]":
+                            params.scenario("proportional").plant_inertia[2],
                         "proportional.po_pct": params.proportional.po_pct,
                         "proportional.ts_s": params.proportional.ts_s}
     assert tables.istr["roll"].inputs["istr.theta0[1]"] == list(params.istr.theta0[1])

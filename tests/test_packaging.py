@@ -58,3 +58,15 @@ def test_test_extra_covers_what_only_the_tests_import():
     imported = _imports(sorted((ROOT / "tests").glob("*.py")))
     assert imported - {"conftest"} <= runtime | test, sorted(imported - runtime - test)
     assert _requirement_names(extras["opt"]) == {"cvxpy"}
+
+
+def test_every_subpackage_is_listed_for_setuptools():
+    """``[tool.setuptools] packages`` is an explicit list: a subpackage missing from it is
+    missing from the wheel (the editable install maps whole top-level directories and would
+    not notice)."""
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+                 ["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts)
+             for pkg in PACKAGES for p in (ROOT / pkg).rglob("__init__.py")}
+    assert found == listed, (f"not listed: {sorted(found - listed)}; "
+                             f"listed but not a package: {sorted(listed - found)}")

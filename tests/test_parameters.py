@@ -27,7 +27,8 @@ def test_paper_set_matches_tables():
     # Table IV
     assert p.mrac_dr.cutoff_hz == 45.0
     assert p.mrac_dr.gamma_d == ((5.0, 5.0),) * 3
-    assert p.mrac_dr.disturbance.torque_nm == 1.0 and p.mrac_dr.disturbance.time_s == 30.0
+    dist = p.scenario("mrac_dr").disturbance
+    assert dist.torque_nm == 1.0 and dist.time_s == 30.0
     assert p.source == "paper.toml"
 
 
@@ -75,7 +76,8 @@ BAD = [
     ({"istr": {"theta0": [[1, 2, 3, 4]] * 2}}, "istr.theta0: expected 3 values, got 2"),
     ({"istr": {"p0": True}}, "istr.p0: expected a number, got bool True"),
     ({"reference": {"start_high": 1}}, "reference.start_high: expected true or false, got 1"),
-    ({"mrac_dr": {"disturbance": {"axis": "pich"}}}, "mrac_dr.disturbance.axis: must be one of"),
+    ({"scenario": {"mrac_dr": {"disturbance": {"axis": "pich"}}}},
+     "scenario.mrac_dr.disturbance.axis: must be one of"),
     ({"mrac_dr": {"gamma_d": [[5, 5], [5, 5], [5, 0]]}}, "mrac_dr.gamma_d[2][1]: must be > 0, got 0"),
     ({"simulation": {"seed": 1.5}}, "simulation.seed: expected an integer"),
     ({"scenario": {"istr_linear": {"plant_dt_s": 0.3}}},
@@ -160,6 +162,12 @@ def test_cli_set_option(capsys):
                  "--set", "istr.design=nocancel"]) == 0
     import json
 
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["source"] == "paper.toml --set istr.design=nocancel"
+    entry = doc["designs"]["istr"]["pitch"]
+    assert entry["design"] == "nocancel"
+    assert main(["gains", "--tables", "--variant", "istr", "--axis", "pitch", "--format", "json",
+                 "--set", "istr.design=nocancel"]) == 0
     entry = json.loads(capsys.readouterr().out)["istr"]["pitch"]
     assert entry["design"] == "nocancel"
     assert main(["gains", "--set", "proportional.po_pct=120"]) == 2

@@ -48,7 +48,7 @@ def test_scenario_ids_match_the_registry():
     assert tuple(SCENARIOS) == cli.SCENARIO_IDS
 
 
-@pytest.mark.parametrize("argv", [["run", "nope"], ["run"], ["frobnicate"],
+@pytest.mark.parametrize("argv", [["run"], ["frobnicate"],
                                   ["run", "mrac_fsf", "--duration", "-1"],
                                   ["run", "mrac_fsf", "--duration", "abc"],
                                   ["run", "mrac_fsf", "--plant", "wobbly"]])
@@ -56,6 +56,15 @@ def test_usage_errors_exit_2_without_traceback(argv, capsys):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and "error:" in err
+
+
+def test_unknown_scenario_exits_2_naming_the_known_ones(capsys):
+    # scenario ids come from the parameter set (--config may add some): checked after loading
+    # it, reported like a configuration problem (one line, no traceback)
+    assert cli.main(["run", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.splitlines()) == 1
+    assert "unknown scenario 'nope'" in err and all(name in err for name in SCENARIOS)
 
 
 def test_list(capsys):
@@ -71,7 +80,7 @@ def test_list(capsys):
 
 def test_run_writes_json_npz_csv_png(tmp_path, capsys):
     out = tmp_path / "fsf"
-    assert cli.main(["run", "mrac_fsf", "--duration", "2", "--out", str(out)]) == 0
+    assert cli.main(["run", "mrac_fsf", "--duration", "2", "--out", str(out), "--csv"]) == 0
     doc = json.loads(capsys.readouterr().out)
     m = doc["scenarios"]["mrac_fsf"]
     assert set(m) == {"pitch", "roll", "yaw"}
@@ -195,7 +204,7 @@ def _check_paper_outputs(out: Path, *, source: str):
         sup = SUPPLEMENTARY_SCENARIOS.get(name)
         assert bool(list((out / name).glob("fig*.png"))) == (sup is None or sup.figures), name
         assert (out / name / "trajectory.npz").exists()
-        assert (out / name / "trajectory.csv").exists()
+        assert not (out / name / "trajectory.csv").exists()      # CSV only with --csv
     report = (out / "report.md").read_text()
     assert "## Claims" in report and f"`{source}`" in report
     for c in CLAIMS:
@@ -216,7 +225,9 @@ def test_paper_short_run(tmp_path, capsys):
     assert cli.main(["paper", "--config", str(cfg), "--out", str(out)]) == 0
     captured = capsys.readouterr()
     progress = [ln for ln in captured.err.splitlines() if ln.startswith("[")]
-    assert len(progress) == len(SCENARIOS) + len(SUPPLEMENTARY_SCENARIOS)
+    # SCENARIOS holds every scenario of paper.toml, the supplementary ones included
+    assert set(SUPPLEMENTARY_SCENARIOS) <= set(SCENARIOS)
+    assert len(progress) == len(SCENARIOS)
     assert all("elapsed" in ln for ln in progress)
     assert "report.md" in captured.out
     doc, claims = _check_paper_outputs(out, source=str(cfg))

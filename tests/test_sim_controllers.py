@@ -28,6 +28,8 @@ from sim.engine import DivergenceError, build_closed_loop, simulate
 
 PARAMS = load_parameters()
 DT = 1.0 / PARAMS.simulation.rate_hz
+#: The hover state of Eq. 7 (the plant's state and sensor names).
+STATES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
 
 
 def _fsf_model(params=PARAMS):
@@ -58,12 +60,12 @@ def test_continuous_reference_model_is_the_textbook_one():
 
 
 def test_controllers_sample_at_the_papers_rates_and_name_logs_by_axis():
-    for ctrl in (C.proportional(PARAMS), C.mrac_fsf(PARAMS), C.mrac_of(PARAMS),
-                 C.mrac_dr(PARAMS)):
+    for ctrl in (C.proportional_controller(PARAMS), C.mrac_fsf_controller(PARAMS), C.mrac_of_controller(PARAMS),
+                 C.mrac_dr_controller(PARAMS)):
         assert ctrl.dt == pytest.approx(1 / 2000)
         assert all(n.split(".", 1)[0] in AXES for n in ctrl.log_names)
         assert {f"{a}.y_m" for a in AXES} <= set(ctrl.log_names)
-    stc = C.istr(PARAMS)
+    stc = C.istr_controller(PARAMS)
     assert stc.dt == PARAMS.istr.h_s == 0.5
     for key in ("a1", "a2", "b0", "b1", "eps", "inertia_hat", "y_m"):
         assert f"pitch.{key}" in stc.log_names
@@ -153,7 +155,7 @@ def _random_steps(t, seed=1, hold=1.0, max_deg=10.0):
 
 
 def _run_istr(params, *, design="cancel", duration=60.0, reference=_random_steps):
-    ctrl = C.istr(params, design=design)
+    ctrl = C.istr_controller(params, design=design)
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl,
                              plant_dt=params.scenario("istr_linear").plant_dt_s)
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=reference), loop
@@ -227,9 +229,10 @@ def test_istr_cancelling_design_puts_a_controller_pole_at_minus_one():
 def test_mrac_dr_estimate_converges_to_the_applied_step(form, tol):
     params = parameters_from_dict({
         "reference": {"amplitude_deg": 0.0},
-        "mrac_dr": {"form": form, "disturbance": {"axis": "roll", "torque_nm": 0.5,
-                                                  "time_s": 1.0}}})
-    ctrl = C.mrac_dr(params)
+        "mrac_dr": {"form": form},
+        "scenario": {"mrac_dr": {"disturbance": {"axis": "roll", "torque_nm": 0.5,
+                                                 "time_s": 1.0}}}})
+    ctrl = C.mrac_dr_controller(params)
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl, plant_dt=DT)
     dist = lambda t: signals.step(t, t0=1.0, value=[0.0, 0.5, -0.2])  # noqa: E731
     tr = simulate(loop, x0=np.zeros(6), duration=30.0, reference=0.0, disturbance=dist)
@@ -242,7 +245,7 @@ def test_mrac_dr_estimate_converges_to_the_applied_step(form, tol):
 # ----------------------------------------------------------------------------- plants
 def _run_fsf(plant, amplitude_deg, inertia=None, duration=5.0):
     params = PARAMS if inertia is None else parameters_from_dict({"plant": {"inertia": inertia}})
-    loop = build_closed_loop(plant(params.plant.inertia), C.mrac_fsf(params), plant_dt=DT)
+    loop = build_closed_loop(plant(params.plant.inertia), C.mrac_fsf_controller(params), plant_dt=DT)
     ref = lambda t: _square(t) * amplitude_deg / 5.0  # noqa: E731
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=ref).x
 
@@ -272,7 +275,11 @@ def test_plant_rhs_is_the_emitted_model():
     rng = np.random.default_rng(3)
     x, u, d = rng.normal(size=6), rng.normal(size=3), rng.normal(size=3)
     inertia = (0.0552, 0.0552, 0.1104)
-    nl = np.asarray(P.nonlinear_plant(inertia).rhs(x, u, d)).ravel()
+    plant = P.nonlinear_plant(inertia)
+    assert plant.state_names == STATES
+    assert plant.parameter_names == ("inertia[0]", "inertia[1]", "inertia[2]")
+    np.testing.assert_array_equal(plant.p0, inertia)
+    nl = np.asarray(plant.rhs(x, u, d, plant.p0)).ravel()
     # Eq. 6 written out (independent of the generated code)
     phi_d, th_d, psi_d = x[1], x[3], x[5]
     Ix, Iy, Iz = inertia
@@ -280,7 +287,8 @@ def test_plant_rhs_is_the_emitted_model():
                 th_d, ((Iz - Ix) * phi_d * psi_d + u[1] + d[1]) / Iy,
                 psi_d, ((Ix - Iy) * phi_d * th_d + u[2] + d[2]) / Iz]
     np.testing.assert_allclose(nl, expected, rtol=1e-13)
-    lin = np.asarray(P.linear_plant(inertia).rhs(x, u, d)).ravel()
+    lin_plant = P.linear_plant(inertia)
+    lin = np.asarray(lin_plant.rhs(x, u, d, lin_plant.p0)).ravel()
     np.testing.assert_allclose(lin, [phi_d, (u[0] + d[0]) / Ix, th_d, (u[1] + d[1]) / Iy,
                                      psi_d, (u[2] + d[2]) / Iz], rtol=1e-13)
 
@@ -449,15 +457,15 @@ def _random_state(ctrl, rng):
 
 
 CASES = [
-    ("proportional", lambda: C.proportional(PARAMS), _float_proportional),
-    ("mrac_fsf-estimate", lambda: C.mrac_fsf(PARAMS, psi="estimate"), _float_fsf("estimate")),
-    ("mrac_fsf-absorbed", lambda: C.mrac_fsf(PARAMS, psi="absorbed"), _float_fsf("absorbed")),
-    ("mrac_of-paper", lambda: C.mrac_of(PARAMS, wiring="paper"), _float_of("paper")),
-    ("mrac_of-authors", lambda: C.mrac_of(PARAMS, wiring="authors"), _float_of("authors")),
-    ("mrac_dr-vector", lambda: C.mrac_dr(PARAMS, form="vector"), _float_dr("vector")),
-    ("mrac_dr-btpe", lambda: C.mrac_dr(PARAMS, form="btpe"), _float_dr("btpe")),
-    ("istr-cancel", lambda: C.istr(PARAMS, design="cancel"), _float_istr("cancel")),
-    ("istr-nocancel", lambda: C.istr(PARAMS, design="nocancel"), _float_istr("nocancel")),
+    ("proportional", lambda: C.proportional_controller(PARAMS), _float_proportional),
+    ("mrac_fsf-estimate", lambda: C.mrac_fsf_controller(PARAMS, psi="estimate"), _float_fsf("estimate")),
+    ("mrac_fsf-absorbed", lambda: C.mrac_fsf_controller(PARAMS, psi="absorbed"), _float_fsf("absorbed")),
+    ("mrac_of-paper", lambda: C.mrac_of_controller(PARAMS, wiring="paper"), _float_of("paper")),
+    ("mrac_of-authors", lambda: C.mrac_of_controller(PARAMS, wiring="authors"), _float_of("authors")),
+    ("mrac_dr-vector", lambda: C.mrac_dr_controller(PARAMS, form="vector"), _float_dr("vector")),
+    ("mrac_dr-btpe", lambda: C.mrac_dr_controller(PARAMS, form="btpe"), _float_dr("btpe")),
+    ("istr-cancel", lambda: C.istr_controller(PARAMS, design="cancel"), _float_istr("cancel")),
+    ("istr-nocancel", lambda: C.istr_controller(PARAMS, design="nocancel"), _float_istr("nocancel")),
 ]
 
 
@@ -467,10 +475,13 @@ def test_casadi_step_equals_float_composition_of_the_emitted_equations(case, bui
     rng = np.random.default_rng(zlib.crc32(case.encode()))
     for _ in range(3):
         z = _random_state(ctrl, rng)
-        meas = 0.1 * rng.normal(size=6)
+        x = 0.1 * rng.normal(size=6)           # the plant state (Eq. 7 order)
         ref = 0.1 * rng.normal(size=3)
-        z_next, u, log = (np.asarray(v, dtype=float).ravel() for v in ctrl.step(z, meas, ref))
-        z_exp, u_exp, log_exp = oracle(z, meas, ref)
+        # the controller reads its measurements by name (MRAC-OF and the STR: angles only)
+        meas = [x[STATES.index(n)] for n in ctrl.measurement_names]
+        z_next, u, log = (np.asarray(v, dtype=float).ravel()
+                          for v in ctrl.step(z, meas, ref, ctrl.p0))
+        z_exp, u_exp, log_exp = oracle(z, x, ref)
         np.testing.assert_allclose(z_next, z_exp, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(u, u_exp, rtol=1e-12, atol=1e-12)
         for name, value in log_exp.items():
@@ -483,7 +494,7 @@ def test_unstable_mrac_raises_divergence_error_naming_time_signal_axis():
     """Negative effective gain on pitch only (theta2 < 0: positive position feedback)."""
     theta = [list(t) for t in _ideal_theta()]
     theta[0][1] = -0.5
-    ctrl = C.mrac_fsf(PARAMS, adapt=False, theta0=theta)
+    ctrl = C.mrac_fsf_controller(PARAMS, adapt=False, theta0=theta)
     loop = build_closed_loop(P.nonlinear_plant(PARAMS.plant.inertia), ctrl, plant_dt=DT)
     with pytest.raises(DivergenceError) as info:
         simulate(loop, x0=np.zeros(6), duration=10.0, reference=_square,
@@ -496,7 +507,7 @@ def test_unstable_mrac_raises_divergence_error_naming_time_signal_axis():
 
 def test_enormous_adaptation_gain_diverges():
     params = parameters_from_dict({"mrac_fsf": {"gamma": [1e9, 5.0, 10.0]}})
-    loop = build_closed_loop(P.nonlinear_plant(params.plant.inertia), C.mrac_fsf(params),
+    loop = build_closed_loop(P.nonlinear_plant(params.plant.inertia), C.mrac_fsf_controller(params),
                              plant_dt=DT)
     with pytest.raises(DivergenceError) as info:
         simulate(loop, x0=np.zeros(6), duration=5.0, reference=_square,
@@ -507,22 +518,22 @@ def test_enormous_adaptation_gain_diverges():
 # ----------------------------------------------------------------------------- option checks
 def test_builder_options_are_validated():
     with pytest.raises(ValueError, match=r"^psi:"):
-        C.mrac_fsf(PARAMS, psi="guess")
+        C.mrac_fsf_controller(PARAMS, psi="guess")
     with pytest.raises(ValueError, match=r"^design:"):
-        C.istr(PARAMS, design="bogus")
+        C.istr_controller(PARAMS, design="bogus")
     with pytest.raises(ValueError, match=r"^wiring:"):
-        C.mrac_of(PARAMS, wiring="spaghetti")
+        C.mrac_of_controller(PARAMS, wiring="spaghetti")
     with pytest.raises(ValueError, match=r"^form:"):
-        C.mrac_dr(PARAMS, form="matrix")
+        C.mrac_dr_controller(PARAMS, form="matrix")
     with pytest.raises(ValueError, match=r"^theta0:"):
-        C.mrac_fsf(PARAMS, theta0=[[1, 2, 3]])
+        C.mrac_fsf_controller(PARAMS, theta0=[[1, 2, 3]])
     with pytest.raises(TypeError, match=r"^params:"):
-        C.proportional({"plant": {}})
+        C.proportional_controller({"plant": {}})
     with pytest.raises(TypeError, match=r"^adapt:"):
-        C.mrac_fsf(PARAMS, adapt="yes")
+        C.mrac_fsf_controller(PARAMS, adapt="yes")
 
 
 def test_builders_are_cached_per_parameter_set():
-    assert C.mrac_fsf(PARAMS) is C.mrac_fsf(PARAMS)
+    assert C.mrac_fsf_controller(PARAMS) is C.mrac_fsf_controller(PARAMS)
     other = parameters_from_dict({"mrac_fsf": {"gamma": [1.0, 1.0, 1.0]}})
-    assert C.mrac_fsf(other) is not C.mrac_fsf(PARAMS)
+    assert C.mrac_fsf_controller(other) is not C.mrac_fsf_controller(PARAMS)

@@ -93,6 +93,7 @@ def test_proportional_linear_plant_equals_python_control_sampled_loop():
     plant inertias (Section V-A): y(t_k) equals the ZOH closed loop of python-control."""
     params = parameters_from_dict({"reference": {"period_s": 2.0}})
     p = params.proportional
+    plant_inertia = params.scenario("proportional").plant_inertia
     r = run_scenario("proportional", params, plant="linear", duration=3.0)
     amp = math.radians(params.reference.amplitude_deg)
     # the scenario drives all axes with the square wave (independent construction)
@@ -104,7 +105,7 @@ def test_proportional_linear_plant_equals_python_control_sampled_loop():
         design = _axis_ss(p.design_inertia[i])
         K = control.place(design.A, design.B, poles)
         N = K[0, 0]  # double integrator: N = k1 (static gain 1)
-        cl = _sampled_state_feedback(p.plant_inertia[i], K, N, r.dt_plant)
+        cl = _sampled_state_feedback(plant_inertia[i], K, N, r.dt_plant)
         y = _discrete_response(cl, r.u_c[:, i])
         assert np.abs(y).max() > 0.5 * amp
         np.testing.assert_allclose(r.y[:, i], y, rtol=0, atol=1e-12)
@@ -131,7 +132,7 @@ def test_frozen_ideal_mrac_fsf_equals_python_control_and_continuous_reference_mo
     (c) since the ideal loop realizes G_m only in continuous time, y - y_m is O(dt), not 0.
     """
     zeta, wn, theta = _fsf_ideal(PARAMS)
-    ctrl = C.mrac_fsf(PARAMS, adapt=False, theta0=theta)
+    ctrl = C.mrac_fsf_controller(PARAMS, adapt=False, theta0=theta)
     loop = build_closed_loop(P.linear_plant(PARAMS.plant.inertia), ctrl, plant_dt=DT)
     t = _grid(12.0)
     amp = math.radians(5.0)
@@ -273,7 +274,7 @@ def test_istr_with_known_parameters_equals_independent_rst_loop(design, rls):
 def _run_fsf_engine(plant_kind, ref, inertia, duration):
     params = parameters_from_dict({"plant": {"inertia": list(inertia)}})
     plant = P.make_plant(plant_kind, params.plant.inertia)
-    loop = build_closed_loop(plant, C.mrac_fsf(params), plant_dt=DT)
+    loop = build_closed_loop(plant, C.mrac_fsf_controller(params), plant_dt=DT)
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=ref)
 
 
@@ -351,9 +352,9 @@ def test_mrac_dr_linear_plant_steady_state_cancels_the_step():
     d_hat = +1 N m on pitch; the other axes stay at rest."""
     params = parameters_from_dict({
         "reference": {"amplitude_deg": 0.0},
-        "mrac_dr": {"disturbance": {"time_s": 1.0}}})
+        "scenario": {"mrac_dr": {"disturbance": {"time_s": 1.0}}}})
     r = run_scenario("mrac_dr", params, plant="linear", duration=12.0)
-    d = params.mrac_dr.disturbance.torque_nm
+    d = params.scenario("mrac_dr").disturbance.torque_nm
     np.testing.assert_allclose(r.d[-1], [d, 0.0, 0.0])
     np.testing.assert_allclose(r.estimates["d_hat"][-1], [d, 0.0, 0.0], rtol=0, atol=1e-4)
     np.testing.assert_allclose(r.u[-1], [-d, 0.0, 0.0], rtol=0, atol=1e-4)
@@ -368,7 +369,7 @@ def test_mrac_dr_frozen_equilibrium_with_nonzero_command():
     # I s^3 + theta3 s^2 + (theta2 + gd1) s + gd1 has poles -0.31 +/- 9.6j: too slow for a test)
     theta = [[1.3 * row[0], row[1], 1.0] for row in ideal]
     params = parameters_from_dict({"mrac_dr": {"d0": [0.0, 0.0, 0.0]}})
-    ctrl = C.mrac_dr(params, adapt=False, theta0=theta)
+    ctrl = C.mrac_dr_controller(params, adapt=False, theta0=theta)
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl, plant_dt=DT)
     uc = np.array([0.05, -0.03, 0.02])
     d = np.array([1.0, -0.5, 0.2])
@@ -395,12 +396,12 @@ def test_lowpass_step_response_is_the_zoh_of_wc_over_s_plus_wc():
     (python-control), ADVANCED by one sample -- the filter output that includes u_d(k) is
     applied over [t_k, t_k+1), i.e. H(q) = (1 - alpha) q / (q - alpha)."""
     params = parameters_from_dict({"mrac_dr": {"d0": [-1.0, -1.0, -1.0]}})
-    ctrl = C.mrac_dr(params)
+    ctrl = C.mrac_dr_controller(params)
     n = 200
     z = np.array(ctrl.z0)
     u = np.empty((n, 3))
     for k in range(n):
-        z, uk, _ = ctrl.step(z, np.zeros(6), np.zeros(3))
+        z, uk, _ = ctrl.step(z, np.zeros(len(ctrl.measurement_names)), np.zeros(3), ctrl.p0)
         u[k] = np.asarray(uk).ravel()
     g, _, _ = _lowpass_zoh(params, ctrl.dt)
     y = np.asarray(control.step_response(g, T=np.arange(n + 1) * ctrl.dt).outputs).ravel()
@@ -417,7 +418,7 @@ def test_frozen_mrac_dr_equals_independent_discrete_loop():
     u_d = theta1 u_c - theta2 x1 - theta3 x2 - d_hat (Eq. 33, 59) through the ZOH low-pass
     applied with its one-sample advance (see the low-pass test)."""
     zeta, wn, theta = _fsf_ideal(PARAMS)
-    ctrl = C.mrac_dr(PARAMS, adapt=False, theta0=theta)
+    ctrl = C.mrac_dr_controller(PARAMS, adapt=False, theta0=theta)
     loop = build_closed_loop(P.linear_plant(PARAMS.plant.inertia), ctrl, plant_dt=DT)
     t = _grid(3.0)
     ref = np.column_stack([_square(t, a, 2.0) for a in (0.1, -0.05, 0.02)])
@@ -457,7 +458,7 @@ def test_frozen_mrac_dr_equals_independent_discrete_loop():
 def test_mrac_dr_scenario_applied_torque_is_low_passed_u_d():
     """Whole scenario (adaptive, square wave, 1 N m step): u = (1 - alpha) q / (q - alpha) u_d
     with the ZOH coefficients of python-control (scipy.signal.lfilter)."""
-    params = parameters_from_dict({"mrac_dr": {"disturbance": {"time_s": 1.0}},
+    params = parameters_from_dict({"scenario": {"mrac_dr": {"disturbance": {"time_s": 1.0}}},
                                    "reference": {"period_s": 2.0}})
     r = run_scenario("mrac_dr", params, plant="linear", duration=3.0)
     _, num, den = _lowpass_zoh(params, r.dt_control)

@@ -250,7 +250,10 @@ def test_claims_cover_sections_v_and_vi():
         assert set(c.scenario.split("+")) <= SCENARIO_IDS, c.id
     # every scenario of Section V is the subject of some claim
     used = {s for c in rp.CLAIMS for s in c.scenario.split("+")}
-    assert set(SCENARIOS) <= used
+    section_v = set(SCENARIOS) - set(rp.SUPPLEMENTARY_SCENARIOS)
+    assert section_v == {"proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
+                         "mrac_of", "mrac_dr"}
+    assert section_v <= used
     # the brief's key statements are in the table
     text = " ".join(c.paper for c in rp.CLAIMS)
     for phrase in ("overshoot for all responses", "between 10 and -10", "no ringing",

@@ -19,16 +19,21 @@ AMP = math.radians(PARAMS.reference.amplitude_deg)
 
 def test_registry_lists_the_six_section_v_scenarios():
     assert tuple(SCENARIOS) == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
-                                "mrac_of", "mrac_dr")
+                                "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear")
+    section_v = tuple(k for k, s in SCENARIOS.items() if not s.supplementary)
+    assert section_v == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
+                         "mrac_of", "mrac_dr")
     figures = {k: s.figures for k, s in SCENARIOS.items()}
     assert figures["proportional"] == tuple(range(4, 13))
     assert figures["istr_linear"] == figures["istr_nonlinear"] == (13, 14, 15)
     assert figures["mrac_fsf"] == (16, 17, 18, 19)
     assert figures["mrac_of"] == (20, 21, 22, 23)
     assert figures["mrac_dr"] == (24, 25, 26, 27, 28)
+    assert figures["mrac_of_authors"] == figures["mrac_of"]
     plants = {k: s.plant for k, s in SCENARIOS.items()}
-    assert plants["istr_linear"] == "linear"
-    assert all(v == "nonlinear" for k, v in plants.items() if k != "istr_linear")
+    assert plants["istr_linear"] == plants["proportional_linear"] == "linear"
+    assert all(v == "nonlinear" for k, v in plants.items()
+               if k not in ("istr_linear", "proportional_linear"))
     assert all(s.description for s in SCENARIOS.values())
 
 
@@ -55,7 +60,7 @@ def test_short_run_has_the_contract_shapes_and_finite_values(name):
     assert set(r.true_values) <= set(r.estimates)
     for key, value in r.true_values.items():
         assert len(value) == 3 and all(isinstance(v, float) for v in value)
-    if name != "proportional":
+    if SCENARIOS[name].controller != "proportional":
         assert "inertia_hat" in r.estimates
         np.testing.assert_allclose(r.true_values["inertia_hat"], PARAMS.plant.inertia)
     assert r.params_source == PARAMS.source
@@ -70,8 +75,9 @@ def test_proportional_y_m_is_the_command_and_the_plant_has_the_wrong_inertias():
     n_gain = np.array(PARAMS.proportional.design_inertia) * wn**2
     np.testing.assert_allclose(r.u[0], n_gain * AMP, rtol=1e-12)
     acc = r.x[1, [1, 3, 5]] / r.dt_plant
-    np.testing.assert_allclose(acc, n_gain * AMP / np.array(PARAMS.proportional.plant_inertia),
-                               rtol=1e-3)
+    plant_inertia = PARAMS.scenario("proportional").plant_inertia
+    assert plant_inertia == (0.0235, 0.0494, 0.6121)      # Section V-A (erratum E3)
+    np.testing.assert_allclose(acc, n_gain * AMP / np.array(plant_inertia), rtol=1e-3)
 
 
 def _step_response(zeta, wn, t):
@@ -133,9 +139,13 @@ def test_default_duration_plant_override_and_errors():
 
 
 def test_closed_loops_are_cached_per_scenario_and_parameters():
-    a = scenario_loop("mrac_fsf", PARAMS)
-    assert scenario_loop("mrac_fsf", PARAMS) is a
-    assert scenario_loop("mrac_fsf", PARAMS, plant="linear") is not a
+    a, spec = scenario_loop("mrac_fsf", PARAMS)
+    assert spec.controller is a.controller
+    assert scenario_loop("mrac_fsf", PARAMS)[0] is a
+    assert scenario_loop("mrac_fsf", PARAMS, plant="linear")[0] is not a
+    # cached by structure: other numbers (p at simulate time) share the loop
+    other = parameters_from_dict({"mrac_fsf": {"gamma": [1.0, 2.0, 3.0]}})
+    assert scenario_loop("mrac_fsf", other)[0] is a
 
 
 def test_measurement_noise_is_seeded():
@@ -163,7 +173,8 @@ def test_divergence_limits_come_from_the_parameters():
 def test_mismatched_plant_makes_the_proportional_loop_diverge():
     """Design on the nominal inertias, plant 1e4 times lighter: the 2 kHz sampled loop is
     unstable (|1 - k2 dt / I| > 1), reported with time, signal and axis."""
-    params = parameters_from_dict({"proportional": {"plant_inertia": [1e-6, 0.0494, 0.6121]}})
+    params = parameters_from_dict(
+        {"scenario": {"proportional": {"plant_inertia": [1e-6, 0.0494, 0.6121]}}})
     with pytest.raises(DivergenceError) as info:
         run_scenario("proportional", params, duration=2.0)
     err = info.value
