@@ -2,16 +2,25 @@
 
 Commands
 --------
-``run SCENARIO [--config F] [--duration S] [--plant nonlinear|linear] [--out DIR] [--no-figures]``
+``run SCENARIO [--config F] [--duration S] [--plant nonlinear|linear] [--out DIR] [--no-figures]
+[--full-rate] [--csv]``
     Simulate one scenario; print its metrics as JSON on stdout
     (``{"schema_version": 2, "scenarios": {SCENARIO: {axis: {metric: value}}}, ...}``;
-    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.results`) and write the paper's figures, ``trajectory.npz`` / ``trajectory.csv`` and
-    ``metrics.json`` in DIR (default ``out/<SCENARIO>``).
-``paper [--config F] [--out DIR] [--no-figures] [--quiet]``
+    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.results`) and write the
+    paper's figures, ``trajectory.npz`` and ``metrics.json`` in DIR (default
+    ``out/runs/<SCENARIO>``, so that a run never overwrites the figures of a ``paper`` run in
+    ``out/<SCENARIO>``).
+``paper [--config F] [--out DIR] [--no-figures] [--quiet] [--full-rate] [--csv]``
     Run every scenario, write ``metrics.json``, ``claims.json``, ``report.md``, the figures and
     trajectories in DIR (default ``out``); one progress line per scenario on stderr.
 ``list``
     The scenario ids with their descriptions.
+
+Trajectories: ``trajectory.npz`` is compressed and decimated to
+:data:`sim.trajectory_files.NPZ_RATE_HZ` rows per second (``--full-rate``: every plant step);
+``--csv`` also writes ``trajectory.csv``.  ``--out`` is checked before anything is simulated
+(a file, not writable, cannot be created: one line, exit 2); each scenario's files are moved
+into place only when complete, and a diverged scenario leaves none (see :mod:`sim.paper`).
 
 Exit codes: 0 success; 1 internal error (one line naming the exception type; ``HOVER_DEBUG=1``
 re-raises it for a traceback); 2 bad usage or bad configuration (one line per problem on
@@ -72,9 +81,17 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--set", metavar="KEY=VALUE", action="append", dest="overrides",
                         help="override one parameter, e.g. --set istr.design=nocancel (repeatable)")
 
+    def add_files(sp):
+        sp.add_argument("--full-rate", action="store_true",
+                        help="store every plant step in trajectory.npz (default: compressed, "
+                             "decimated to 100 Hz)")
+        sp.add_argument("--csv", action="store_true",
+                        help="also write trajectory.csv (degrees, N m; 100 Hz)")
+
     p = sub.add_parser("run", help="simulate one scenario, print its metrics as JSON",
-                       description="Simulate one scenario; metrics JSON on stdout, figures and "
-                                   "trajectories (.npz, .csv) in --out.")
+                       description="Simulate one scenario; metrics JSON on stdout, figures, "
+                                   "metrics.json and trajectory.npz (.csv with --csv) in "
+                                   "--out (default out/runs/<SCENARIO>).")
     p.add_argument("scenario", metavar="SCENARIO",
                    help="a scenario id of the parameter set: " + ", ".join(SCENARIO_IDS)
                         + " (or one of your --config file's [scenario.<id>] tables)")
@@ -82,8 +99,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_duration, metavar="S",
                    help="simulated time in s (default: simulation.duration_s of the config)")
     p.add_argument("--plant", choices=PLANTS, help="plant model (default: the scenario's)")
-    p.add_argument("--out", metavar="DIR", help="output directory (default: out/<SCENARIO>)")
+    p.add_argument("--out", metavar="DIR",
+                   help="output directory (default: out/runs/<SCENARIO>, apart from the "
+                        "figures of 'hover-sim paper' in out/<SCENARIO>)")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    add_files(p)
 
     p = sub.add_parser("paper", help="run every scenario and write the reproduction report",
                        description="Run every scenario; write metrics.json, claims.json, "
@@ -92,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="out", help="output directory (default: out)")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_files(p)
 
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
@@ -106,7 +127,7 @@ def _load(args):
 
 
 def _cmd_run(args) -> int:
-    from sim.paper import metrics_to_json, run_one
+    from sim.paper import check_out_dir, metrics_to_json, run_one
 
     from design.parameters import ConfigError
 
@@ -114,29 +135,29 @@ def _cmd_run(args) -> int:
     if args.scenario not in params.scenario_names:
         raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
                            f"{', '.join(params.scenario_names)}"])
-    out = Path(args.out) if args.out else Path("out") / args.scenario
+    out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
     outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
-                         plant=args.plant, figures=not args.no_figures)
+                         plant=args.plant, figures=not args.no_figures,
+                         full_rate=args.full_rate, csv=args.csv, write_metrics=True)
     if outcome.diverged:
         print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
         return EXIT_DIVERGED
     text = metrics_to_json({args.scenario: outcome.metrics}, diverged={})
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(text)
     sys.stdout.write(text)
     return 0
 
 
 def _cmd_paper(args) -> int:
-    from sim.paper import run_paper
+    from sim.paper import check_out_dir, run_paper
 
     params = _load(args)
+    out = check_out_dir(args.out)
 
     def progress(line):
         print(line, file=sys.stderr, flush=True)
 
-    result = run_paper(params, out=Path(args.out), progress=None if args.quiet else progress,
-                       figures=not args.no_figures)
+    result = run_paper(params, out=out, progress=None if args.quiet else progress,
+                       figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv)
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "

@@ -10,13 +10,22 @@
     claims.json                  the judged claims of Sections V-VI (sim.report.CLAIMS)
     report.md                    header, claims table, metrics per scenario, figure links
     <scenario>/figNN_*.png       the paper's figures (Fig. 4-28) for that scenario
-    <scenario>/trajectory.npz    trajectory, SI units (rad, rad/s, N m), versioned
+    <scenario>/trajectory.npz    trajectory, SI units (rad, rad/s, N m), versioned, compressed,
+                                 at NPZ_RATE_HZ (``full_rate``: every plant step)
                                  (sim.trajectory_files; read back: read_trajectory)
-    <scenario>/trajectory.csv    the same decimated to ``csv_rate_hz`` (degrees, N m)
+    <scenario>/trajectory.csv    only with ``csv``: decimated to 100 Hz (degrees, N m)
 
 :func:`run_one` does the same for one scenario (the ``hover-sim run`` command).  A scenario that
 diverges (:class:`sim.engine.DivergenceError`) is recorded with its message and gets neither
 metrics nor figures: nothing is ever plotted from a diverged run.
+
+Outputs a user can keep: each scenario's files are written into a temporary folder next to
+the target and moved into place only when all of them are written, replacing the files of an
+earlier run (figures, trajectories, ``metrics.json``; other files are left alone); a diverged
+scenario's earlier files are removed (an empty folder is removed too).  ``metrics.json``,
+``claims.json`` and ``report.md`` are written atomically, and those of an earlier run are
+removed when a paper run starts.  :func:`check_out_dir` checks an output folder before any
+simulation starts.
 """
 
 from __future__ import annotations
@@ -24,6 +33,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,6 +60,7 @@ __all__ = [
     "metrics_to_json",
     "variant_parameters",
     "MAX_PLOT_POINTS",
+    "check_out_dir",
 ]
 
 from design.schema import AXES  # noqa: E402  (the one definition of the axes)
@@ -408,14 +420,119 @@ def _scenario_info(name: str) -> dict:
             "plant": getattr(spec, "plant", None) or getattr(spec, "default_plant", "")}
 
 
-def _render(name: str, result, out: Path, figures: bool, trajectories: bool):
-    """Figures and trajectory files of one result (runs in a worker process or inline)."""
-    t0 = time.perf_counter()
-    figs = scenario_figures(result, Path(out), name=name) if figures else ()
-    t1 = time.perf_counter()
-    trajs = write_trajectories(result, Path(out)) if trajectories else ()
-    t2 = time.perf_counter()
-    return tuple(figs), tuple(trajs), t1 - t0, t2 - t1
+#: The files a scenario run writes into its folder (glob patterns); only these are ever
+#: replaced or removed there.
+RESULT_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "fig[0-9][0-9]_*.png",
+                "supp_*.png")
+#: The files of a paper run at the top of its folder.
+PAPER_FILES = ("metrics.json", "claims.json", "report.md")
+
+
+def check_out_dir(path) -> Path:
+    """Check (and create) an output folder before anything is simulated.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The folder (created with its parents when missing).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    design.parameters.ConfigError
+        One line naming the path: it is a file, it is not writable, or it cannot be created.
+    """
+    from design.parameters import ConfigError
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigError([f"--out: {out}: exists and is not a directory"])
+    if not out.exists():
+        anc = out.absolute().parent
+        while not anc.exists() and anc != anc.parent:
+            anc = anc.parent
+        if not anc.is_dir():
+            raise ConfigError([f"--out: {out}: cannot be created ({anc} is not a directory)"])
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError([f"--out: {out}: cannot be created "
+                               f"({exc.strerror or exc})"]) from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigError([f"--out: {out}: directory is not writable"])
+    try:  # os.access is not the whole truth (root, read-only mounts, ACLs)
+        probe = Path(tempfile.mkdtemp(prefix=".hover-write-check-", dir=out))
+        probe.rmdir()
+    except OSError as exc:
+        raise ConfigError([f"--out: {out}: directory is not writable "
+                           f"({exc.strerror or exc})"]) from None
+    return out
+
+
+def _result_files(folder: Path):
+    if not folder.is_dir():
+        return []
+    return sorted({p for pat in RESULT_FILES for p in folder.glob(pat) if p.is_file()})
+
+
+def _clear_results(folder: Path, keep=()) -> None:
+    """Remove the files of an earlier run from ``folder`` (all but ``keep`` names); remove the
+    folder when it is left empty."""
+    folder = Path(folder)
+    for p in _result_files(folder):
+        if p.name not in keep:
+            p.unlink()
+    if not keep and folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")   # normal permissions (umask)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _render(name: str, result, out: Path, figures: bool, trajectories: bool,
+            full_rate: bool = False, csv: bool = False, extra: Mapping[str, str] | None = None):
+    """Figures and trajectory files of one result (runs in a worker process or inline).
+
+    Everything is written into a temporary folder next to ``out`` and moved into ``out`` when
+    complete; the result files of an earlier run that this one does not write are removed."""
+    out = Path(out)
+    real = out.absolute()
+    real.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{real.name or 'out'}.tmp-", dir=real.parent))
+    try:
+        t0 = time.perf_counter()
+        figs = scenario_figures(result, tmp, name=name) if figures else ()
+        t1 = time.perf_counter()
+        trajs = ()
+        if trajectories:
+            trajs = tuple(p for p in write_trajectories(
+                result, tmp, npz_rate_hz=None if full_rate else NPZ_RATE_HZ, csv=csv)
+                if p is not None)
+        for fname, text in (extra or {}).items():
+            (tmp / fname).write_text(text, encoding="utf-8")
+        t2 = time.perf_counter()
+        written = [p.name for p in tmp.iterdir()]
+        real.mkdir(parents=True, exist_ok=True)
+        _clear_results(real, keep=written)
+        for fname in written:
+            os.replace(tmp / fname, real / fname)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return (tuple(out / p.name for p in figs), tuple(out / p.name for p in trajs),
+            t1 - t0, t2 - t1)
 
 
 def _simulate(name: str, params, *, duration, plant, base):
@@ -435,7 +552,8 @@ def _simulate(name: str, params, *, duration, plant, base):
 
 def run_one(name: str, params, *, out: Path | None, duration: float | None = None,
             plant: str | None = None, figures: bool = True, trajectories: bool = True,
-            base: str | None = None) -> tuple[ScenarioOutcome, object | None]:
+            base: str | None = None, full_rate: bool = False, csv: bool = False,
+            write_metrics: bool = False) -> tuple[ScenarioOutcome, object | None]:
     """Run one scenario: simulate, measure, plot, save; returns ``(outcome, SimResult|None)``.
 
     ``base`` names the :data:`SCENARIOS` entry to run when ``name`` is a variant id.  A
@@ -457,6 +575,11 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         Draw the figures / write the trajectory files (default True).
     base : str, optional
         The :data:`SCENARIOS` entry to run when ``name`` is a variant id.
+    full_rate, csv : bool
+        Keep every plant step in ``trajectory.npz`` (default: :data:`NPZ_RATE_HZ`) / also
+        write ``trajectory.csv`` (default False).
+    write_metrics : bool
+        Also write ``metrics.json`` (``{"scenarios": {name: ...}, "diverged": {}}``) in ``out``.
 
     Returns
     -------
@@ -472,11 +595,15 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
     result, metrics, div, ts, tm = _simulate(name, params, duration=duration, plant=plant,
                                              base=base)
     if result is None:
+        if out is not None:
+            _clear_results(Path(out))
         kind = plant or _scenario_info(base or name).get("plant", "")
         return ScenarioOutcome(name=name, plant=str(kind), metrics=None, diverged=div,
                                sim_seconds=ts), None
+    extra = {"metrics.json": metrics_to_json({name: metrics}, diverged={})} \
+        if write_metrics else None
     figs, trajs, tf, tt = ((), (), 0.0, 0.0) if out is None else \
-        _render(name, result, Path(out), figures, trajectories)
+        _render(name, result, Path(out), figures, trajectories, full_rate, csv, extra)
     return (ScenarioOutcome(name=name, plant=str(result.plant), metrics=metrics, diverged=None,
                             figures=figs, trajectories=trajs, sim_seconds=ts,
                             metrics_seconds=tm, figure_seconds=tf, trajectory_seconds=tt),
@@ -494,7 +621,8 @@ def _divergence_text(exc) -> str:
 
 def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,
               figures: bool = True, trajectories: bool = True, supplementary: bool = True,
-              scenarios: Sequence[str] | None = None, workers: int | None = None) -> PaperResult:
+              scenarios: Sequence[str] | None = None, workers: int | None = None,
+              full_rate: bool = False, csv: bool = False) -> PaperResult:
     """Run every scenario of Section V with ``params`` and write the reproduction under ``out``.
 
     The simulations run one after the other in this process; the figures and trajectory files
@@ -517,6 +645,9 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         Subset of :data:`SCENARIOS` (default all, in registry order).
     workers : int, optional
         Worker processes for figures and files (default ``min(2, cpu_count)``; 0 = inline).
+    full_rate, csv : bool
+        Keep every plant step in the ``trajectory.npz`` files (default:
+        :data:`NPZ_RATE_HZ`) / also write ``trajectory.csv`` (default False).
 
     Returns
     -------
@@ -535,6 +666,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    for fname in PAPER_FILES:  # an earlier run's report must not outlive a failed run
+        (out / fname).unlink(missing_ok=True)
     say = progress or (lambda _line: None)
     main = [n for n, rec in params.scenarios if not rec.supplementary]
     names = main if scenarios is None else list(scenarios)
@@ -569,12 +702,14 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 _scenario_info(base or name).get("plant", ""))
             partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
                                  sim_seconds=ts, metrics_seconds=tm)
-            if result is not None and (figs_on or trajectories):
-                if pool is not None:
-                    pending[name] = pool.submit(_render, name, result, out / name, figs_on,
-                                                trajectories)
-                else:
-                    pending[name] = _render(name, result, out / name, figs_on, trajectories)
+            if result is None:
+                _clear_results(out / name)     # no stale files of an earlier run
+            elif pool is not None:
+                pending[name] = pool.submit(_render, name, result, out / name, figs_on,
+                                            trajectories, full_rate, csv)
+            else:
+                pending[name] = _render(name, result, out / name, figs_on, trajectories,
+                                        full_rate, csv)
             status = div if div else f"sim {ts:5.2f} s, metrics {tm:4.2f} s"
             say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
                 f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
@@ -607,10 +742,10 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     timings["total_s"] = time.perf_counter() - t_start
 
     metrics_path = out / "metrics.json"
-    metrics_path.write_text(metrics_to_json(metrics, diverged=diverged))
+    _write_text_atomic(metrics_path, metrics_to_json(metrics, diverged=diverged))
     claims_path = out / "claims.json"
-    claims_path.write_text(json.dumps({"claims": [a.to_dict() for a in assessments]},
-                                      indent=2, allow_nan=False) + "\n")
+    _write_text_atomic(claims_path, json.dumps({"claims": [a.to_dict() for a in assessments]},
+                                               indent=2, allow_nan=False) + "\n")
     sim = params.simulation
     header = {
         "Parameter set": f"`{params.source}`",
@@ -629,9 +764,11 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                    f"{timings['figures_s']:.2f} s and files {timings['trajectories_s']:.2f} s "
                    f"(CPU time in {timings['workers']} worker process(es)), wall-clock total "
                    f"{timings['total_s']:.2f} s"),
-        "Files": "`metrics.json` (\"nan\" = not measurable, \"inf\" = not settled / never "
-                 "recovered; only the metric families that apply), `claims.json`, "
-                 "`<scenario>/trajectory.npz|csv`",
+        "Files": ("`metrics.json` (\"nan\" = not measurable, \"inf\" = not settled / never "
+                  "recovered; only the metric families that apply), `claims.json`, "
+                  + ("`<scenario>/trajectory.npz` (every plant step)" if full_rate else
+                     f"`<scenario>/trajectory.npz` ({NPZ_RATE_HZ:g} Hz, compressed)")
+                  + (" and `trajectory.csv`" if csv else "")),
     }
     infos = {}
     for o in outcomes:
@@ -647,7 +784,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                            scenarios=infos, figures={o.name: o.figures for o in outcomes},
                            diverged=diverged, out_dir=out, metric_order=METRIC_NAMES)
     report_path = out / "report.md"
-    report_path.write_text(report)
+    _write_text_atomic(report_path, report)
     timings["total_s"] = time.perf_counter() - t_start
     return PaperResult(out=out, outcomes=tuple(outcomes), metrics=metrics,
                        assessments=assessments, metrics_path=metrics_path,

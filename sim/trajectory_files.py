@@ -1,6 +1,7 @@
-"""Trajectory files of a scenario run: ``<stem>.npz`` (SI units, versioned) and ``<stem>.csv``.
+"""Trajectory files of a scenario run: ``<stem>.npz`` (SI units, versioned, compressed) and,
+on request, ``<stem>.csv``.
 
-:func:`write_trajectories` writes both; :func:`read_trajectory` reads the ``.npz`` back into a
+:func:`write_trajectories` writes them; :func:`read_trajectory` reads the ``.npz`` back into a
 :class:`sim.results.SimResult` with the same arrays, names, true values and metadata.
 
 NPZ layout, schema version :data:`TRAJECTORY_SCHEMA_VERSION`
@@ -37,8 +38,11 @@ __all__ = [
 
 #: Version of the ``.npz`` layout (files written before versioning have no ``schema_version``).
 TRAJECTORY_SCHEMA_VERSION = 1
-#: Default row rate of the saved ``.npz`` trajectories (Hz); ``None`` = every plant step.
-NPZ_RATE_HZ = 1000.0
+#: Default row rate of the saved ``.npz`` trajectories (Hz); ``None`` = every plant step.  The
+#: figures and metrics are computed from the in-memory result, never from these files; 100 Hz
+#: (the CSV's rate) resolves the closed loops (time constants of 1-5 s) and keeps every 0.5 s
+#: STR sample, at about 1 MB per 60 s scenario (``full_rate``: every plant step, 2 kHz).
+NPZ_RATE_HZ = 100.0
 
 _DEG = 180.0 / math.pi
 _ARRAYS = ("t", "x", "y", "y_m", "u_c", "u", "d", "e", "sample_mask")
@@ -68,12 +72,14 @@ def _check_rate(name: str, rate, allow_none: bool):
 
 def write_trajectories(result, out_dir, *, stem: str = "trajectory",
                        csv_rate_hz: float = 100.0,
-                       npz_rate_hz: float | None = NPZ_RATE_HZ) -> tuple[Path, Path]:
-    """Write ``<stem>.npz`` (SI units) and ``<stem>.csv`` (degrees, N m) of one result.
+                       npz_rate_hz: float | None = NPZ_RATE_HZ,
+                       csv: bool = False) -> tuple[Path, Path | None]:
+    """Write ``<stem>.npz`` (SI units, compressed) and, with ``csv``, ``<stem>.csv`` (degrees,
+    N m) of one result.
 
-    The NPZ keeps at most ``npz_rate_hz`` rows per second (default 1 kHz: every plant step of
-    the STR runs, every other one of the 2 kHz runs, about 20 MB per scenario instead of 50);
-    ``npz_rate_hz=None`` keeps every plant step.  The last sample is always kept.
+    The NPZ (``np.savez_compressed``) keeps at most ``npz_rate_hz`` rows per second (default
+    :data:`NPZ_RATE_HZ`, 0.5-1.5 MB per 60 s scenario); ``npz_rate_hz=None`` keeps every plant
+    step.  The last sample is always kept.
 
     Parameters
     ----------
@@ -87,11 +93,13 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
         Largest CSV row rate (Hz).
     npz_rate_hz : float or None
         Largest NPZ row rate (Hz, default :data:`NPZ_RATE_HZ`); None = every plant step.
+    csv : bool
+        Also write the CSV (default False).
 
     Returns
     -------
-    tuple of (Path, Path)
-        The ``.npz`` and ``.csv`` paths.
+    tuple of (Path, Path or None)
+        The ``.npz`` path and the ``.csv`` path (None when ``csv`` is false).
 
     Raises
     ------
@@ -133,7 +141,9 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
             "estimate_names": np.array(est_names, dtype=str),
             "true_value_names": np.array(true_names, dtype=str)}
     npz = out_dir / f"{stem}.npz"
-    np.savez(npz, **arrays, **{k: np.asarray(v) for k, v in meta.items()})
+    np.savez_compressed(npz, **arrays, **{k: np.asarray(v) for k, v in meta.items()})
+    if not csv:
+        return npz, None
 
     rows = _decimation(t.size, dt, csv_rate_hz)
     cols, names = [t[rows]], ["t_s"]
@@ -159,10 +169,10 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
             names.append(f"{ax}_{k}")
     cols.append(np.asarray(result.sample_mask, dtype=float)[rows])
     names.append("sample")
-    csv = out_dir / f"{stem}.csv"
-    np.savetxt(csv, np.column_stack(cols), delimiter=",", header=",".join(names), comments="",
-               fmt="%.10g")
-    return npz, csv
+    csv_path = out_dir / f"{stem}.csv"
+    np.savetxt(csv_path, np.column_stack(cols), delimiter=",", header=",".join(names),
+               comments="", fmt="%.10g")
+    return npz, csv_path
 
 
 def read_trajectory(path) -> SimResult:

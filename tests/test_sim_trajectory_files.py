@@ -50,7 +50,7 @@ def _assert_same(a: SimResult, b: SimResult, rows=slice(None)):
 @pytest.mark.parametrize("u_cmd", [False, True])
 def test_write_then_read_round_trips_every_array_name_and_value(tmp_path, u_cmd):
     r = _result(u_cmd=u_cmd)
-    npz, csv = TF.write_trajectories(r, tmp_path / "out", npz_rate_hz=None)
+    npz, csv = TF.write_trajectories(r, tmp_path / "out", npz_rate_hz=None, csv=True)
     assert npz == tmp_path / "out" / "trajectory.npz" and csv.suffix == ".csv"
     back = TF.read_trajectory(npz)
     assert isinstance(back, SimResult)
@@ -63,13 +63,25 @@ def test_write_then_read_round_trips_every_array_name_and_value(tmp_path, u_cmd)
 
 
 def test_decimated_file_reads_back_the_decimated_rows(tmp_path):
-    r = _result(n=201, dt=0.0005)                      # 2 kHz, written at 1 kHz
-    npz, _ = TF.write_trajectories(r, tmp_path, stem="run")
-    rows = np.unique(np.concatenate([np.arange(0, 201, 2), [200]]))
+    r = _result(n=205, dt=0.0005)                      # 2 kHz, written at the default 100 Hz
+    assert TF.NPZ_RATE_HZ == 100.0
+    npz, csv = TF.write_trajectories(r, tmp_path, stem="run")
+    assert csv is None and not (tmp_path / "run.csv").exists()     # no CSV by default
+    rows = np.unique(np.concatenate([np.arange(0, 205, 20), [204]]))  # the last one kept
     back = TF.read_trajectory(npz)
     _assert_same(r, back, rows)
     with np.load(npz) as data:
-        assert int(data["row_stride"]) == 2
+        assert int(data["row_stride"]) == 20
+
+
+def test_npz_is_compressed(tmp_path):
+    import zipfile
+
+    npz, _ = TF.write_trajectories(_result(n=2001, dt=0.0005), tmp_path, npz_rate_hz=None)
+
+    with zipfile.ZipFile(npz) as z:
+        assert {i.compress_type for i in z.infolist()} == {zipfile.ZIP_DEFLATED}
+    assert TF.read_trajectory(npz).x.shape == (2001, 6)
 
 
 def test_metrics_of_the_read_result_equal_those_of_the_run(tmp_path):
@@ -89,7 +101,7 @@ def test_metrics_of_the_read_result_equal_those_of_the_run(tmp_path):
 
 def test_csv_columns_are_unchanged_and_u_cmd_is_added_when_distinct(tmp_path):
     r = _result()
-    _, csv = TF.write_trajectories(r, tmp_path / "a")
+    _, csv = TF.write_trajectories(r, tmp_path / "a", csv=True)
     header = csv.read_text().splitlines()[0].split(",")
     expected = ["t_s"] + [f"{a}_{k}_{u}" for k, u in (("y", "deg"), ("y_m", "deg"),
                                                        ("u_c", "deg"), ("e", "deg"),
@@ -97,7 +109,7 @@ def test_csv_columns_are_unchanged_and_u_cmd_is_added_when_distinct(tmp_path):
     expected += [f"{a}_rate_degps" for a in AXES]
     expected += [f"{a}_{k}" for k in r.estimates for a in AXES] + ["sample"]
     assert header == expected
-    _, csv2 = TF.write_trajectories(_result(u_cmd=True), tmp_path / "b")
+    _, csv2 = TF.write_trajectories(_result(u_cmd=True), tmp_path / "b", csv=True)
     header2 = csv2.read_text().splitlines()[0].split(",")
     assert [h for h in header2 if "u_cmd" in h] == [f"{a}_u_cmd_nm" for a in AXES]
 
