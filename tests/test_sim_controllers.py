@@ -210,7 +210,7 @@ def test_istr_with_true_parameters_follows_the_discrete_model_at_the_samples(des
 
 
 def test_istr_cancelling_design_puts_a_controller_pole_at_minus_one():
-    """NOTES item 5: R = q + b1/b0 -> q + 1; u alternates sign nearly every sample, unlike the
+    """erratum E5: R = q + b1/b0 -> q + 1; u alternates sign nearly every sample, unlike the
     non-cancelling design."""
     fractions = {}
     for design in ("cancel", "nocancel"):
