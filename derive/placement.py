@@ -144,7 +144,7 @@ def axis_state_feedback(axis: AxisModel, *, zeta, wn, inertia=None) -> AxisState
     Returns
     -------
     AxisStateFeedback
-        With the paper's PO 10 %, Ts 1 s (the value its script uses, NOTES item 2) and
+        With the paper's PO 10 %, Ts 1 s (the value its script uses, erratum E2) and
         ``I = 0.0552`` this gives ``K = [2.527, 0.442]`` (Eq. 14); with PO 20 % (the stated
         spec, Eq. 12) ``K = [4.248, 0.442]``.
 

@@ -230,6 +230,6 @@ TRIPLE_INERTIA = vector(3, INERTIA)
 #: A settling time (s), 0.01 to 1000.
 SETTLING_S = positive(0.01, 1000.0)
 #: An adaptation or RLS gain, in (0, 1e6].
-GAIN = real(gt=0, le=1e6)
+GAIN = real(gt=0, le=1e12)
 #: Three gains (pitch, roll, yaw).
 TRIPLE_GAIN = vector(3, GAIN)

@@ -140,9 +140,9 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     period = control_period(design)
     plant_dt = period if rec.plant_dt_s is None else rec.plant_dt_s
     inertia = rec.plant_inertia or params.plant.inertia
-    from_cli = duration is not None
+    given = duration is not None
     duration = (rec.duration_s or params.simulation.duration_s) if duration is None else duration
-    _check_duration(duration, plant_dt, period, "--duration" if from_cli else
+    _check_duration(duration, plant_dt, period, "duration" if given else
                     (f"scenario.{name}.duration_s" if rec.duration_s else "simulation.duration_s"))
     from design.registry import law_module
 
@@ -155,20 +155,28 @@ MAX_RECORD_BYTES = 2_000_000_000
 
 
 def _check_duration(duration, plant_dt: float, period: float, key: str) -> None:
-    """Refuse durations shorter than a period or whose record would not fit, before allocating."""
+    """Refuse durations shorter than a period or whose record would not fit, before allocating.
+
+    Raises :class:`sim._checks.ArgumentError` (``duration: ...``, the keyword / ``--duration``)
+    or :class:`design.parameters.ConfigError` (naming the parameter-file key).
+    """
     from design.parameters import ConfigError
+    from sim._checks import ArgumentError
+
+    def fail(msg):
+        return ArgumentError(msg) if key == "duration" else ConfigError([msg])
 
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or \
             not math.isfinite(duration) or duration <= 0:
-        raise ConfigError([f"{key}: must be a finite number of seconds > 0, got {duration!r}"])
+        raise fail(f"{key}: must be a finite number of seconds > 0, got {duration!r}")
     if duration < max(2 * period, 3 * plant_dt):
-        raise ConfigError([f"{key}: must cover at least two control periods "
-                           f"({2 * period:g} s), got {duration:g}"])
+        raise fail(f"{key}: must cover at least two control periods ({2 * period:g} s), got "
+                   f"{duration:g}")
     rows = duration / plant_dt + 1
     if rows * 64 * 8 > MAX_RECORD_BYTES:
-        raise ConfigError([f"{key}: {duration:g} s at a plant step of {plant_dt:g} s is "
-                           f"{rows:.3g} samples, more than a run records (at most "
-                           f"{MAX_RECORD_BYTES / 512:.3g} samples); shorten it"])
+        raise fail(f"{key}: {duration:g} s at a plant step of {plant_dt:g} s is {rows:.3g} "
+                   f"samples, more than a run records (at most {MAX_RECORD_BYTES / 512:.3g} "
+                   f"samples); shorten it")
 
 
 def _loop(structure, design: Design, kind: str, plant_dt: float, options: tuple) -> ClosedLoop:

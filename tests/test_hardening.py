@@ -64,7 +64,7 @@ def test_durations_that_cannot_run_are_refused_before_allocating(tmp_path, capsy
                                                                   expect):
     _one_line_exit_2(capsys, scli.main, ["run", "mrac_fsf", "--duration", duration,
                                          "--no-figures", "--out", str(tmp_path)],
-                     expect=f"--duration: ")
+                     expect="duration: ")
     _one_line_exit_2(capsys, scli.main, ["run", "mrac_fsf", "--duration", duration,
                                          "--no-figures", "--out", str(tmp_path)], expect=expect)
 
