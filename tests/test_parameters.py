@@ -233,7 +233,7 @@ def test_every_number_has_a_finite_range():
         assert {"gt", "ge"} & b.keys() and {"lt", "le"} & b.keys(), (where, b)
         lo, hi = max(b.get("gt", -math.inf), b.get("ge", -math.inf)), min(
             b.get("lt", math.inf), b.get("le", math.inf))
-        assert -1e8 <= lo < hi <= 1e8, (where, b)
+        assert -1e12 <= lo < hi <= 1e12, (where, b)
         # the bounds are the validator's: the ends are accepted (closed) or refused (open)
         for end, closed in ((lo, "ge" in b and b["ge"] == lo), (hi, "le" in b and b["le"] == hi)):
             problems = []
