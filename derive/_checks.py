@@ -7,6 +7,8 @@ in the style of python-control.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import operator
 
 import sympy as sp
@@ -25,6 +27,9 @@ __all__ = [
     "check_matrix",
     "check_polynomial",
     "check_nonnegative_int",
+    "rationalize_floats",
+    "float_result",
+    "float_fields",
 ]
 
 
@@ -314,3 +319,118 @@ def check_nonnegative_int(name: str, value, *, error=DegreeError) -> int:
     if value < 0:
         raise error(f"{name}: must be >= 0, got {value}")
     return value
+
+
+# --------------------------------------------------------------------------- float inputs
+def _float_to_rational(value: sp.Float) -> sp.Rational:
+    """The rational a Float prints as (``0.3 -> 3/10``, ``1e-14 -> 1/10**14``).
+
+    The decimal digits of the Float's own precision (15 for a Python float), so that data
+    typed as decimals keeps its exact meaning and float round-off in the 16th-17th digit
+    (``0.1 + 0.2``) is dropped. The relative change is below ``10**-precision``.
+    """
+    return sp.Rational(str(value))
+
+
+def _digits(value: sp.Float) -> int:
+    return max(15, sp.Float(value)._prec * 3 // 10)
+
+
+def _rationalize(value, found: list):
+    """``value`` with every float replaced (nested lists, tuples, matrices, Poly, expressions)."""
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, float):  # also numpy.float64
+        if not math.isfinite(value):
+            return value  # nan/inf: left to the caller's validation
+        f = sp.Float(value)
+        found.append(_digits(f))
+        return _float_to_rational(f)
+    if isinstance(value, (list, tuple)):
+        items = [_rationalize(v, found) for v in value]
+        return type(value)(items) if isinstance(value, tuple) else items
+    if isinstance(value, sp.Poly):
+        expr = value.as_expr()
+        return _rationalize(expr, found) if expr.has(sp.Float) else value
+    if isinstance(value, sp.MatrixBase):
+        if not value.has(sp.Float):
+            return value
+        return value.applyfunc(lambda e: _rationalize(e, found))
+    if isinstance(value, sp.Basic):
+        floats = value.atoms(sp.Float)
+        if not floats:
+            return value
+        found.extend(_digits(f) for f in floats)
+        return value.xreplace({f: _float_to_rational(f) for f in floats})
+    if hasattr(value, "tolist") and hasattr(value, "dtype"):  # numpy arrays and scalars
+        if getattr(value.dtype, "kind", "") == "f":
+            return _rationalize(value.tolist(), found)
+        return value
+    return value
+
+
+def rationalize_floats(*values):
+    """Replace every float in ``values`` by the rational it prints as.
+
+    Parameters
+    ----------
+    *values : object
+        Arguments of a public ``derive`` function: numbers, SymPy expressions, matrices,
+        polynomials, nested sequences or NumPy arrays (anything else is passed through, so
+        that the function's own validation reports it).
+
+    Returns
+    -------
+    values : tuple
+        The arguments with floats replaced by rationals (an argument without floats is
+        returned unchanged, the same object).
+    digits : int or None
+        ``None`` when no argument holds a float (exact inputs: nothing was changed);
+        otherwise the number of significant digits of the results (the largest precision of
+        the floats, at least 15).
+
+    Notes
+    -----
+    ``derive`` solves float problems exactly: the floats are read as the decimals they print
+    as, the problem is solved in exact arithmetic, and :func:`float_result` rounds the exact
+    answer back to floats. A repeated root or a common factor that is exact in the decimal
+    data is then exact in the computation, instead of being split by round-off.
+    """
+    found: list = []
+    out = tuple(_rationalize(v, found) for v in values)
+    return out, (max(found) if found else None)
+
+
+def float_result(value, digits: int):
+    """The exact result ``value`` rounded to ``digits`` significant digits (Floats).
+
+    Expressions, matrices, tuples and lists are converted elementwise; other objects (ints,
+    symbols, strings) are returned unchanged. A numeric value whose imaginary part is
+    round-off of an exactly real expression (conjugate ``CRootOf`` terms) is returned real.
+    """
+    if isinstance(value, sp.MatrixBase):
+        return value.applyfunc(lambda e: float_result(e, digits))
+    if isinstance(value, (list, tuple)):
+        items = [float_result(v, digits) for v in value]
+        return type(value)(items) if isinstance(value, tuple) else items
+    if not isinstance(value, sp.Expr) or isinstance(value, sp.Symbol):
+        return value
+    out = value.evalf(digits)
+    if out.is_number and out.has(sp.I):
+        re, im = out.as_real_imag()
+        if abs(im) <= sp.Float(10) ** (5 - digits) * abs(re):
+            out = re
+    return out
+
+
+def float_fields(result, digits: int):
+    """A frozen dataclass ``result`` with its expressions and matrices rounded to ``digits``.
+
+    Symbols, strings, dicts and other fields are kept as they are.
+    """
+    changes = {}
+    for f in dataclasses.fields(result):
+        value = getattr(result, f.name)
+        if isinstance(value, (sp.Expr, sp.MatrixBase, tuple)) and not isinstance(value, sp.Symbol):
+            changes[f.name] = float_result(value, digits)
+    return dataclasses.replace(result, **changes)

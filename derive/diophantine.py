@@ -3,7 +3,12 @@
 Polynomials are SymPy expressions in one variable ``var`` (the forward-shift
 operator ``q`` for the sampled self-tuning regulator of Section IV-B, the Laplace
 variable ``s`` for the output-feedback MRAC of Section IV-D).  Coefficients may be
-numbers or SymPy symbols/expressions; results are exact SymPy expressions.
+numbers or SymPy symbols/expressions; results are exact SymPy expressions.  Float
+coefficients are read as the decimals they print as (``0.3 = 3/10``), the design is done
+exactly and its coefficients are rounded back to floats, so a common factor or a remainder
+that is exact in the data is exact in the design; with float data, roots of ``A`` and ``B``
+that agree to a relative ``NEAR_ROOT_RTOL`` (split by round-off) also raise
+:class:`CoprimeError`.
 
 Conventions (Åström & Wittenmark, *Adaptive Control*, 2nd ed., Sec. 3.2-3.3):
 the process is ``A y = B u``, the controller ``R u = T u_c - S y`` (Eq. 24/47) and
@@ -32,6 +37,9 @@ from derive._checks import (
     check_number_or_symbol,
     check_polynomial,
     check_positive,
+    float_fields,
+    float_result,
+    rationalize_floats,
     SpecificationError,
 )
 from derive.symbols import q, s
@@ -153,6 +161,52 @@ def _common_factor(A: sp.Expr, B: sp.Expr, var: sp.Symbol):
     return None
 
 
+#: Relative distance below which a root of A and a root of B count as common (float data).
+NEAR_ROOT_RTOL = 1e-9
+
+
+def _numeric_roots(poly: sp.Poly) -> list:
+    """Roots (30 digits) of a polynomial with rational coefficients, each distinct root once."""
+    from mpmath.libmp.libhyper import NoConvergence  # SymPy's dependency: its error class
+
+    roots = []
+    for factor, _ in poly.sqf_list()[1]:
+        if factor.degree() > 0:
+            try:  # square-free: simple roots, on which nroots converges
+                roots.extend(factor.nroots(n=30, maxsteps=500))
+            except NoConvergence:  # pragma: no cover
+                roots.extend(r.evalf(30) for r in factor.all_roots())
+    return roots
+
+
+def _check_near_common_root(A: sp.Expr, B: sp.Expr, var: sp.Symbol, names=("A", "B")) -> None:
+    """CoprimeError when float data put a root of ``A`` and one of ``B`` within rounding.
+
+    Float coefficients are read as exact decimals, so a common factor that is exact in the
+    decimals is found exactly; this catches the one that float round-off has split (e.g.
+    coefficients computed from roots). Roots ``a`` of A and ``b`` of B with
+    ``|a - b| <= NEAR_ROOT_RTOL max(1, |a|, |b|)`` count as common: a solution would then be
+    of the order of ``1 / |a - b|``, numbers that carry no digit of the data.
+    """
+    try:
+        pa, pb = sp.Poly(A, var), sp.Poly(B, var)
+    except sp.PolynomialError:  # pragma: no cover - checked polynomials
+        return
+    if not all(p.domain.is_QQ or p.domain.is_ZZ for p in (pa, pb)):
+        return  # symbolic coefficients: only the exact gcd applies
+    if pa.degree() < 1 or pb.degree() < 1:
+        return
+    tol = sp.Float(NEAR_ROOT_RTOL, 30)
+    for ra in _numeric_roots(pa):
+        for rb in _numeric_roots(pb):
+            if sp.Abs(ra - rb) <= tol * sp.Max(1, sp.Abs(ra), sp.Abs(rb)):
+                raise CoprimeError(
+                    f"{names[0]}, {names[1]}: must be coprime, {names[0]} has a root at "
+                    f"{var} = {sp.N(ra, 12)} and {names[1]} one at {sp.N(rb, 12)} (equal to "
+                    f"a relative {NEAR_ROOT_RTOL:g}): a common factor up to float round-off"
+                )
+
+
 def _ratio(num: sp.Expr, den: sp.Expr, var: sp.Symbol) -> sp.Expr:
     """``num / den`` with common factors cancelled and a monic denominator in ``var``."""
     frac = sp.cancel(sp.expand(num) / sp.expand(den), var, extension=True)
@@ -190,7 +244,9 @@ def solve_diophantine(A, B, Ac, *, var=q, deg_R=None, deg_S=None) -> tuple[sp.Ex
     Returns
     -------
     R, S : sympy.Expr
-        Polynomials in ``var`` (coefficients collected and simplified).
+        Polynomials in ``var`` (coefficients collected and simplified). Float coefficients
+        in the data give float coefficients: the exact solution for the decimals the
+        floats print as, rounded to their precision.
 
     Raises
     ------
@@ -198,13 +254,16 @@ def solve_diophantine(A, B, Ac, *, var=q, deg_R=None, deg_S=None) -> tuple[sp.Ex
         An argument is not a polynomial in ``var`` or a degree is not an int.
     CoprimeError
         ``A, B: must be coprime ...`` when they share a nonconstant factor (then
-        the system is singular, or unsolvable when the factor does not divide Ac).
+        the system is singular, or unsolvable when the factor does not divide Ac); with
+        float data also when a root of ``A`` and one of ``B`` agree to a relative
+        ``NEAR_ROOT_RTOL`` (a common factor split by round-off).
     DegreeError
         Impossible degrees; the message names ``deg_R``, ``deg_S``, ``Ac`` or ``A``.
     """
     A = check_polynomial("A", A, var)
     B = check_polynomial("B", B, var)
     Ac = check_polynomial("Ac", Ac, var)
+    (A, B, Ac), digits = rationalize_floats(A, B, Ac)
     dA, dB, dAc = _checked_degrees(A, B, Ac, "Ac", var)
     user_R, user_S = deg_R is not None, deg_S is not None
     dS = dA - 1 if deg_S is None else check_nonnegative_int("deg_S", deg_S)
@@ -221,11 +280,14 @@ def solve_diophantine(A, B, Ac, *, var=q, deg_R=None, deg_S=None) -> tuple[sp.Ex
     g = _common_factor(A, B, var)
     if g is not None:
         divides = _divides(g, Ac, var) is not None
+        shown = g if digits is None else float_result(g, digits)
         raise CoprimeError(
-            f"A, B: must be coprime, common factor {g} "
+            f"A, B: must be coprime, common factor {shown} "
             + ("divides Ac, so the solution is not unique (singular Sylvester system)"
                if divides else "does not divide Ac, so A R + B S = Ac has no solution")
         )
+    if digits is not None:
+        _check_near_common_root(A, B, var)
 
     n_eq = max(dA + dR, dB + dS, dAc) + 1
     a = _coeffs_ascending(A, var, n_eq)
@@ -265,6 +327,8 @@ def solve_diophantine(A, B, Ac, *, var=q, deg_R=None, deg_S=None) -> tuple[sp.Ex
         )
     R = _from_coeffs(values[: dR + 1], var)
     S = _from_coeffs(values[dR + 1:], var)
+    if digits is not None:
+        return float_result(R, digits), float_result(S, digits)
     return R, S
 
 
@@ -336,6 +400,13 @@ def _factor_B(B, var, cancel, Bplus):
         return sp.Integer(1), _normal(B, var), "stable"
     Bp, Bm_ = _split_stable(B, var)
     return Bp, Bm_, "stable"
+
+
+def _hidden_mode_error(g: sp.Expr) -> CoprimeError:
+    return CoprimeError(
+        f"A, B: must be coprime, common factor {g} (a cancelled common factor "
+        f"would be a hidden closed-loop mode)"
+    )
 
 
 # --------------------------------------------------------------------------- pole placement
@@ -456,6 +527,20 @@ def minimum_degree_pole_placement(
         raise TypeError(f"cancel: expected one of {_CANCEL_CHOICES}, got {type(cancel).__name__}")
     if cancel not in _CANCEL_CHOICES:
         raise DeriveError(f"cancel: must be one of {_CANCEL_CHOICES}, got {cancel!r}")
+    exact, digits = rationalize_floats(A, B, Am, Bm, Bplus, A0)
+    if digits is not None:
+        # Float data: solve exactly for the decimals the floats print as, round at the end.
+        A_x = _normal(check_polynomial("A", exact[0], var), var)
+        B_x = _normal(check_polynomial("B", exact[1], var), var)
+        g = _common_factor(A_x, B_x, var)
+        if g is not None:
+            raise _hidden_mode_error(float_result(g, digits))
+        _check_near_common_root(A_x, B_x, var)
+        design = minimum_degree_pole_placement(
+            *exact[:4], var=var, cancel=cancel, Bplus=exact[4], A0=exact[5],
+            continuous=continuous,
+        )
+        return float_fields(design, digits)
     A = _normal(check_polynomial("A", A, var), var)
     B = _normal(check_polynomial("B", B, var), var)
     Am = _normal(check_polynomial("Am", Am, var), var)
@@ -470,10 +555,7 @@ def minimum_degree_pole_placement(
         )
     g = _common_factor(A, B, var)
     if g is not None:
-        raise CoprimeError(
-            f"A, B: must be coprime, common factor {g} (a cancelled common factor "
-            f"would be a hidden closed-loop mode)"
-        )
+        raise _hidden_mode_error(g)
 
     Bplus, Bminus, label = _factor_B(B, var, cancel, Bplus)
     dBp, dBmi = _degree(Bplus, var), _degree(Bminus, var)
@@ -618,6 +700,11 @@ def continuous_output_feedback_design(*, b0, zeta, wn, a0) -> OutputFeedbackDesi
     zeta = check_positive("zeta", zeta)
     wn = check_positive("wn", wn)
     a0 = check_positive("a0", a0)
+    exact, digits = rationalize_floats(b0, zeta, wn, a0)
+    if digits is not None:
+        b0_x, zeta_x, wn_x, a0_x = exact
+        design = continuous_output_feedback_design(b0=b0_x, zeta=zeta_x, wn=wn_x, a0=a0_x)
+        return float_fields(design, digits)
     A = s**2
     A0 = s + a0
     Am = _normal(s**2 + 2 * zeta * wn * s + wn**2, s)

@@ -12,7 +12,15 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ._checks import DeriveError, SpecificationError, check_matrix, check_positive
+from ._checks import (
+    DeriveError,
+    SpecificationError,
+    check_matrix,
+    check_positive,
+    float_fields,
+    float_result,
+    rationalize_floats,
+)
 from .linearize import AxisModel
 from .symbols import AXES, s
 
@@ -40,7 +48,8 @@ def ackermann(A, B, characteristic_coeffs) -> sp.Matrix:
     sympy.Matrix
         1 x n ``K = [0 ... 0 1] W_c^-1 p(A)`` with ``W_c = [B, A B, ..., A^(n-1) B]`` and
         ``p(A) = A^n + c1 A^(n-1) + ... + cn I``, so that
-        ``det(s I - (A - B K)) = s^n + c1 s^(n-1) + ... + cn``.
+        ``det(s I - (A - B K)) = s^n + c1 s^(n-1) + ... + cn``. Float data give the exact
+        gain for the decimals the floats print as, rounded to floats.
 
     Raises
     ------
@@ -72,6 +81,11 @@ def ackermann(A, B, characteristic_coeffs) -> sp.Matrix:
         raise SpecificationError(
             f"characteristic_coeffs: must be monic (leading coefficient 1), got {coeffs[0]}"
         )
+    (A_x, B_x, coeffs_x), digits = rationalize_floats(A, B, coeffs)
+    if digits is not None:
+        # Float data: exact for the decimals the floats print as (an uncontrollable pair
+        # then has det W_c = 0 exactly instead of round-off), rounded at the end.
+        return float_result(ackermann(A_x, B_x, list(coeffs_x)), digits)
     Wc = sp.zeros(n, n)
     col = B
     for k in range(n):
@@ -159,6 +173,10 @@ def axis_state_feedback(axis: AxisModel, *, zeta, wn, inertia=None) -> AxisState
         raise TypeError(f"axis: expected an AxisModel, got {type(axis).__name__}")
     zeta = check_positive("zeta", zeta)
     wn = check_positive("wn", wn)
+    (zeta_x, wn_x, inertia_x), digits = rationalize_floats(zeta, wn, inertia)
+    if digits is not None:
+        exact = axis_state_feedback(axis, zeta=zeta_x, wn=wn_x, inertia=inertia_x)
+        return float_fields(exact, digits)
     if inertia is None:
         inertia = axis.inertia
         A, B = axis.A, axis.B

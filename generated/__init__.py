@@ -4,7 +4,7 @@
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
 #   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
 #   derive/rigid_body.py, derive/sampling.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: 0f941c67fa8b53ba80ca1732d1a94560e96ebba73a01b1fc092d87a735d3707a
+# inputs-sha256: eb81abe6d658c4a787ecb8584a334041b59992714a50b37e828b6fa5e1148e28
 # body-sha256: 70d5b12d985209e427b0dbe1311f713da035154903114e6d2aac9a61ca7c5f7d
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 

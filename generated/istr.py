@@ -9,7 +9,7 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec istr, derive sources derive/_checks.py,
 #   derive/diophantine.py, derive/estimation.py, derive/linearize.py, derive/rigid_body.py,
 #   derive/sampling.py, derive/symbols.py.
-# inputs-sha256: 49d4a7e0d3b88f1623448b841508494a040e12f130921614fcb08aec996d3e50
+# inputs-sha256: 363ffc8d4a8a9f629bdcfbeec43f34b1f35f1a7ecf2b26ffc108d28cfab640cc
 # body-sha256: 569b885a38f3a813928d5514fe315b5812d8d8845a21489548e8a1092d6d90cf
 """Indirect self-tuning regulator of one axis: RLS estimator and RST pole placement (Section IV-B,
 Eq. 20-29, 60-62).

@@ -5,7 +5,7 @@
 #   derive.disturbance.input_lowpass
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_dr, derive sources
 #   derive/_checks.py, derive/disturbance.py, derive/sampling.py, derive/symbols.py.
-# inputs-sha256: 610f4db668cc59b610a00dac6402b3b007169434f4600938f5e4c4b4f6464435
+# inputs-sha256: c4476f8f2c4cba045fbb9a5499d87f2961de051cbcb45aa9ac276ebadcbab935
 # body-sha256: 80fa66a3b194e97c65e907c8c36ff4191ce0fb73ba2ae6add4aa3d68d4a800e8
 """Disturbance estimation and rejection for the full-state MRAC, and the input low-pass filter
 (Section IV-E, V-E, Eq. 58-59).

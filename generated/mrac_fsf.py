@@ -7,7 +7,7 @@
 #   derive.mrac.psi_regressor
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_fsf, derive sources
 #   derive/_checks.py, derive/mrac.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: 71b0cae7083b12e5fe11787d4d0719b1d5d389e28b84a8fd98dccb43a0886c1d
+# inputs-sha256: aed34aea83bedf7adaaa69e71e7586f69c1322ab4bed41e1b7c6a6a66a93b1d3
 # body-sha256: 2c4f1b5081c5b5380fada8b798b4d0ab6c26f629d0133890977e9d91c1d0cc0d
 """Full-state model-reference adaptive control of one axis by Lyapunov design (Section IV-C, Eq.
 30-43).

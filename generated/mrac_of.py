@@ -7,7 +7,7 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_of, derive sources
 #   derive/_checks.py, derive/diophantine.py, derive/mrac_output.py, derive/specs.py,
 #   derive/symbols.py.
-# inputs-sha256: c6b939f6c3f2d31f5afb5a08e9de2a3be2721a61507cc77a23216c1e927e3566
+# inputs-sha256: 49f5c85f639ea53b0aee08f70816718abfdb9b57316a75dd7a0a91d35a01fe53
 # body-sha256: c603517759b22d0ba43bc3bce004b91e493df766153215a2269f4344e81ec5b7
 """Output-feedback MRAC with augmented error of one axis (Section IV-D, Eq. 44-57).
 """

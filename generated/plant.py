@@ -5,7 +5,7 @@
 #   derive.linearize.linearize
 # Inputs: generator version 2, SymPy 1.14.0, module spec plant, derive sources
 #   derive/_checks.py, derive/linearize.py, derive/rigid_body.py, derive/symbols.py.
-# inputs-sha256: 7c15ccf0d89de36f452874024eb3a41bb82a2e01f9c5dbcd0d1505fbea872e67
+# inputs-sha256: 11190e10634647c435435f3346d001bb069f122659b18910cf24490e9bc07ca4
 # body-sha256: 6c7eefa985c87863f63b1147a7aabd951375f44e870e769f250fc39c8a2e1926
 """Rigid-body model of the 3 DOF Hover: nonlinear (Eq. 6) and linearized (Eq. 10) right-hand sides.
 

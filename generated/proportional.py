@@ -6,7 +6,7 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec proportional, derive sources
 #   derive/_checks.py, derive/linearize.py, derive/placement.py, derive/rigid_body.py,
 #   derive/symbols.py.
-# inputs-sha256: acaa51a1367b7d918eaeefc6e5f7f98390f7f81049322d8ce760a010c5c8d570
+# inputs-sha256: 528921fdb192298cc0bebcabe275535173c1d47a7af11f737a5ade9b7df9c687
 # body-sha256: 1489ef2fc362a6bfe8e415c8734fd700deb8626f787bfbda6b2b0ba344811aa1
 """Proportional (state-feedback) controller of one decoupled axis (Section IV-A, Eq. 12-19).
 """

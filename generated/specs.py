@@ -8,7 +8,7 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec specs, derive sources
 #   derive/_checks.py, derive/disturbance.py, derive/sampling.py, derive/specs.py,
 #   derive/symbols.py.
-# inputs-sha256: 5b99e75e4c4fff21c13d16d3827102f047b6bc36f994199e749fa1927f2ddc9e
+# inputs-sha256: 8235ff8cdd6c57c8da4c6715bfc37bd13a7e737afc57bb43ad8064997041deb1
 # body-sha256: ccd13c27415d6bc56fdcec899fae36a771d34d3c04b42782117e245add413016
 """Design-time specification helpers (floats only, uses math): Eq. 11-12, 22-23 and the input
 low-pass pole.
