@@ -48,6 +48,12 @@ def test_cli_check_up_to_date():
     assert main(["generate", "--check"]) == 0
 
 
+def _replace(text, old, new):
+    """``text`` with ``old`` replaced by ``new``; fails when ``old`` is absent (no edit made)."""
+    assert old in text, f"test setup: {old!r} not found, the edit would change nothing"
+    return text.replace(old, new)
+
+
 def test_check_names_stale_missing_and_extra_files(tmp_path, capsys):
     from design.cli import main
 
@@ -57,7 +63,7 @@ def test_check_names_stale_missing_and_extra_files(tmp_path, capsys):
     assert main(["generate", "--check", "--out", str(tmp_path)]) == 0
 
     istr = tmp_path / "istr.py"
-    istr.write_text(istr.read_text().replace("return -r1*u1", "return +r1*u1"))
+    istr.write_text(_replace(istr.read_text(), "return -r1*u1", "return +r1*u1"))
     assert check_generated(out=tmp_path) == ["istr.py"]
     capsys.readouterr()
     assert main(["generate", "--check", "--out", str(tmp_path)]) == 1
@@ -151,7 +157,7 @@ def test_check_says_inputs_changed_without_regenerating(tmp_path, capsys, monkey
     fsf = tmp_path / "mrac_fsf.py"
     text = fsf.read_text(encoding="utf-8")
     recorded = codegen.input_fingerprint("mrac_fsf").sha256
-    fsf.write_text(text.replace(recorded, "0" * 64), encoding="utf-8")
+    fsf.write_text(_replace(text, recorded, "0" * 64), encoding="utf-8")
 
     def no_regeneration():
         raise AssertionError("the headers sufficed: nothing may be regenerated")
@@ -166,7 +172,7 @@ def test_check_says_inputs_changed_without_regenerating(tmp_path, capsys, monkey
     monkeypatch.undo()
 
     # An old-style header (no fingerprints) and a file without any header are stale too.
-    fsf.write_text(text.replace("# inputs-sha256: ", "# inputs sha256: "), encoding="utf-8")
+    fsf.write_text(_replace(text, "# inputs-sha256: ", "# inputs sha256: "), encoding="utf-8")
     (tmp_path / "plant.py").write_text("x = 1\n", encoding="utf-8")
     reasons = {f.name: f.reason for f in codegen.stale_files(out=tmp_path, compare="never")}
     assert reasons["mrac_fsf.py"].startswith("no generated header (no inputs-sha256")
@@ -182,7 +188,7 @@ def test_check_falls_back_to_the_text(tmp_path, capsys, monkeypatch):
     write_generated(out=tmp_path)
     path = tmp_path / "istr.py"
     header, body = _header_lines(path.read_text(encoding="utf-8"))
-    body = body.replace("return -r1*u1", "return -u1*r1")
+    body = _replace(body, "return -r1*u1", "return -u1*r1")
     import hashlib
 
     header = [ln if not ln.startswith("# body-sha256: ") else

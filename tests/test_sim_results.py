@@ -85,7 +85,9 @@ def test_result_from_trajectory_errors_name_the_argument():
         R.result_from_trajectory(traj, steps_per_period=0, **kw)
     with pytest.raises(TypeError, match=r"^true_values"):
         R.result_from_trajectory(traj, steps_per_period=1, **{**kw, "true_values": [1, 2]})
-    traj.log_names = tuple(n.replace("y_m", "ym") for n in traj.log_names)
+    renamed = tuple(n.replace("y_m", "ym") for n in traj.log_names)
+    assert renamed != traj.log_names, "test setup: no 'y_m' log to rename"
+    traj.log_names = renamed
     with pytest.raises(ValueError, match=r"^traj: no reference-model output"):
         R.result_from_trajectory(traj, steps_per_period=1, **kw)
 
