@@ -942,23 +942,18 @@ def _e_tables(params):
 # ============================================================================ parameter access
 def _proportional_plant_inertia(params) -> tuple:
     """Inertias of the plant the proportional scenario simulates (Section V-A, E3)."""
-    p = params.proportional
-    if hasattr(p, "plant_inertia"):  # parameter layout with the key in [proportional]
-        return tuple(p.plant_inertia)
-    scenario = params.scenario("proportional")
-    inertia = getattr(scenario, "plant_inertia", None)
+    _, rec = params.scenario_of("proportional")
+    inertia = rec.plant_inertia if rec is not None else None
     return tuple(inertia) if inertia is not None else tuple(params.plant.inertia)
 
 
 def _disturbance_text(params) -> str:
     """The Section V-E disturbance of the parameter set, e.g. ``1 N m on pitch at t = 30 s``."""
-    d = getattr(params.mrac_dr, "disturbance", None)
-    if d is None and hasattr(params, "scenario"):
-        d = getattr(params.scenario("mrac_dr"), "disturbance", None)
+    _, rec = params.scenario_of("mrac_dr")
+    d = rec.disturbance if rec is not None else None
     if d is None:
         return "no disturbance"
-    get = d.get if isinstance(d, dict) else (lambda k: getattr(d, k))
-    return f"{get('torque_nm'):g} N m on the {get('axis')} torque at t = {get('time_s'):g} s"
+    return f"{d.torque_nm:g} N m on the {d.axis} torque at t = {d.time_s:g} s"
 
 
 def _list(values) -> str:

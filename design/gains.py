@@ -739,19 +739,11 @@ def _inputs(section: str, params: ParameterSet, index: int, *, per_axis=(), shar
     return out
 
 
-def _scenario_of(params: ParameterSet, controller: str):
-    """``(id, record)`` of the first scenario running ``controller`` (None, None when none)."""
-    for name, rec in params.scenarios:
-        if rec.controller == controller:
-            return name, rec
-    return None, None
-
-
 def _proportional(params: ParameterSet) -> dict:
     import sympy as sp
 
     p = params.proportional
-    scen, rec = _scenario_of(params, "proportional")
+    scen, rec = params.scenario_of("proportional")
     plant_inertia = (rec.plant_inertia if rec is not None and rec.plant_inertia
                      else params.plant.inertia)
     key = f"scenario.{scen}.plant_inertia" if rec is not None and rec.plant_inertia \
@@ -941,7 +933,7 @@ def _mrac_dr(params: ParameterSet, fsf: dict) -> dict:
                 (dist.P[0, 1], dist.P[1, 1], dist.P[0, 0]), (base.P[0][1], base.P[1][1], base.P[0][0]))})
         law = sp.sympify(dist.d_hat_dot).xreplace(law_subs)
         law = str(law if p.form == "vector" else sp.N(law, 6))
-        scen, rec = _scenario_of(params, "mrac_dr")
+        scen, rec = params.scenario_of("mrac_dr")
         step = rec.disturbance if rec is not None and rec.disturbance is not None else \
             DisturbanceStep(axis=name, torque_nm=0.0, time_s=0.0)
         out[name] = MRACDisturbanceGains(

@@ -195,6 +195,13 @@ class ParameterSet:
         raise ValueError(f"scenario: unknown scenario {name!r}; known: "
                          f"{', '.join(self.scenario_names)}")
 
+    def scenario_of(self, controller: str) -> tuple[str | None, ScenarioParams | None]:
+        """``(id, record)`` of the first scenario running ``controller`` (``(None, None)``)."""
+        for key, value in self.scenarios:
+            if value.controller == controller:
+                return key, value
+        return None, None
+
     def with_controller(self, name: str, **changes) -> "ParameterSet":
         """A copy with keys of controller section ``name`` changed (values already validated)."""
         section = replace(self.controller(name), **changes)

@@ -179,20 +179,17 @@ def _check_duration(duration, plant_dt: float, period: float, key: str) -> None:
                    f"samples); shorten it")
 
 
-def _loop(structure, design: Design, kind: str, plant_dt: float, options: tuple) -> ClosedLoop:
-    ctrl = build_controller(design, **dict(options))
-    return build_closed_loop(make_plant(kind, (1.0, 1.0, 1.0)), ctrl, plant_dt=plant_dt)
-
-
 def _cached_loop(run: ScenarioRun) -> ClosedLoop:
-    # keyed by structure only: the design's numbers and the inertias are run-time parameters
-    key = (run.design.structure(), run.plant, float(run.plant_dt),
-           tuple(sorted(run.options.items())))
-    hit = _LOOPS.get(key)
-    if hit is None:
-        hit = _LOOPS[key] = _loop(key, run.design, run.plant, run.plant_dt,
-                                  tuple(sorted(run.options.items())))
-    return hit
+    """The loop of ``run``'s structure, built once per process: the design's numbers and the
+    inertias are run-time parameters, so every scenario of the same structure shares it."""
+    options = tuple(sorted(run.options.items()))
+    key = (run.design.structure(), run.plant, float(run.plant_dt), options)
+    loop = _LOOPS.get(key)
+    if loop is None:
+        ctrl = build_controller(run.design, **dict(options))
+        loop = _LOOPS[key] = build_closed_loop(make_plant(run.plant, (1.0, 1.0, 1.0)), ctrl,
+                                               plant_dt=run.plant_dt)
+    return loop
 
 
 _LOOPS: dict = {}

@@ -103,40 +103,23 @@ def sampled_step(law: AxisLaw, dt: float, *, name: str = "axis") -> AxisStep:
 
     def step(z, meas, uc):
         u = law.output(z, meas, uc)
-        if nz:
-            kinds = sorted(meas)
-            zs = ca.SX.sym("zs", nz)
-            w = ca.SX.sym("w", len(kinds) + 2)
-            mm = {k: w[j] for j, k in enumerate(kinds)}
-            zdot = vcat(law.rhs(split(zs), mm, w[len(kinds)], w[len(kinds) + 1]))
-            # a Function of (z, w) only: the design symbols stay free inside the expression
-            f_expr = ca.densify(zdot)
-            f = _FreeFunction(zs, w, f_expr)
-            wv = vcat([meas[k] for k in kinds] + [uc, u])
-            z_next = split(f.rk4(vcat(z), wv, dt))
-        else:
-            z_next = []
+        if not nz:
+            return [], u, law.logs(z, meas, uc)
+        kinds = sorted(meas)
+        zs = ca.SX.sym("zs", nz)
+        w = ca.SX.sym("w", len(kinds) + 2)
+        mm = {k: w[j] for j, k in enumerate(kinds)}
+        zdot = ca.densify(vcat(law.rhs(split(zs), mm, w[len(kinds)], w[len(kinds) + 1])))
+        # the design's symbols stay free in zdot: they become the rhs's parameter input
+        own = ca.vertcat(zs, w)
+        free = [v for v in ca.symvar(zdot) if not ca.depends_on(v, own)]
+        pf = vcat(free)
+        f = ca.Function("axis_rhs", [zs, w, ca.SX(0, 1), pf], [zdot])
+        wv = vcat([meas[k] for k in kinds] + [uc, u])
+        z_next = split(rk4_step(f, vcat(z), wv, ca.SX(0, 1), dt, p=pf))
         return z_next, u, law.logs(z, meas, uc)
 
     return AxisStep(law.state_names, step)
-
-
-class _FreeFunction:
-    """RK4 of ``zdot(z, w)`` by substitution (keeps free design symbols in the expression)."""
-
-    def __init__(self, z, w, expr):
-        self.z, self.w, self.expr = z, w, expr
-
-    def __call__(self, z, w):
-        return ca.substitute([self.expr], [self.z, self.w], [z, w])[0]
-
-    def rk4(self, z, w, dt):
-        h = dt
-        k1 = self(z, w)
-        k2 = self(z + (h / 2) * k1, w)
-        k3 = self(z + (h / 2) * k2, w)
-        k4 = self(z + h * k3, w)
-        return z + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def _axis_step(module, d, options) -> AxisStep:
