@@ -24,7 +24,9 @@ into place only when complete, and a diverged scenario leaves none (see :mod:`si
 
 Exit codes: 0 success; 1 internal error (one line naming the exception type; ``HOVER_DEBUG=1``
 re-raises it for a traceback); 2 bad usage or bad configuration (one line per problem on
-stderr, never a traceback); 3 a simulation diverged (one line: time, signal, axis).
+stderr, never a traceback; for ``paper``: some scenario could not be run on these values,
+the others are written and the report says which failed); 3 a simulation diverged (one line:
+time, signal, axis).
 ``import sim`` and ``hover-sim --help`` load neither SymPy nor CasADi.
 """
 
@@ -160,8 +162,12 @@ def _cmd_paper(args) -> int:
                        figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv)
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
+    for name, msg in result.failed.items():
+        print(f"hover-sim: {name}: not run: {msg}", file=sys.stderr)
     print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "
           f"({result.timings['total_s']:.1f} s)")
+    if result.failed:
+        return EXIT_USAGE
     return EXIT_DIVERGED if result.diverged else 0
 
 

@@ -63,6 +63,7 @@ __all__ = [
     "check_out_dir",
 ]
 
+from design.parameters import ConfigError  # noqa: E402
 from design.schema import AXES  # noqa: E402  (the one definition of the axes)
 _LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
 _INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
@@ -126,6 +127,10 @@ class ScenarioOutcome:
         ``{axis: {metric: float}}``; None when the run diverged.
     diverged : str or None
         The :class:`DivergenceError` message (time, signal, axis) when it diverged.
+    failed : str or None
+        Why the scenario could not be run at all (a design or set-up failure on these
+        parameter values, e.g. :class:`design.parameters.ConfigError` or an arithmetic error),
+        naming the keys involved; None when it ran.
     figures, trajectories : tuple of Path
         The PNG figures and the trajectory files (``.npz``, ``.csv``) written.
     sim_seconds, metrics_seconds, figure_seconds, trajectory_seconds : float
@@ -142,6 +147,7 @@ class ScenarioOutcome:
     plant: str
     metrics: dict | None
     diverged: str | None
+    failed: str | None = None
     figures: tuple[Path, ...] = ()
     trajectories: tuple[Path, ...] = ()
     sim_seconds: float = 0.0
@@ -188,6 +194,16 @@ class PaperResult:
         dict of str -> str
         """
         return {o.name: o.diverged for o in self.outcomes if o.diverged}
+
+    @property
+    def failed(self) -> dict[str, str]:
+        """Scenario name -> why it could not be run (design or set-up failure).
+
+        Returns
+        -------
+        dict of str -> str
+        """
+        return {o.name: o.failed for o in self.outcomes if o.failed}
 
 
 # --------------------------------------------------------------------------------------------
@@ -610,6 +626,15 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
             result)
 
 
+def _failure_text(exc) -> str:
+    """One line: why a scenario could not be run (the problems of a ConfigError, joined)."""
+    from design.parameters import ConfigError
+
+    if isinstance(exc, ConfigError):
+        return "; ".join(" ".join(str(p).split()) for p in exc.problems)
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
+
 def _divergence_text(exc) -> str:
     """One line: time, signal, axis, value (and the bound when one applied)."""
     axis = f" on axis {exc.axis}" if getattr(exc, "axis", None) else ""
@@ -696,12 +721,18 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     pending, partial = {}, {}
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
-            result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
-                                                     base=base)
+            try:
+                result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
+                                                         base=base)
+                fail = None
+            except (ConfigError, ArithmeticError) as exc:  # this scenario only; go on
+                result = metrics = div = None
+                ts = tm = 0.0
+                fail = _failure_text(exc)
             kind = str(result.plant) if result is not None else str(
                 _scenario_info(base or name).get("plant", ""))
             partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
-                                 sim_seconds=ts, metrics_seconds=tm)
+                                 failed=fail, sim_seconds=ts, metrics_seconds=tm)
             if result is None:
                 _clear_results(out / name)     # no stale files of an earlier run
             elif pool is not None:
@@ -710,7 +741,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
             else:
                 pending[name] = _render(name, result, out / name, figs_on, trajectories,
                                         full_rate, csv)
-            status = div if div else f"sim {ts:5.2f} s, metrics {tm:4.2f} s"
+            status = f"failed: {fail}" if fail else div if div else f"sim {ts:5.2f} s, metrics {tm:4.2f} s"
             say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
                 f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
         t_sims = time.perf_counter()
@@ -733,6 +764,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
             f"{time.perf_counter() - t_start:5.1f} s)")
     metrics = {o.name: o.metrics for o in outcomes if o.metrics is not None}
     diverged = {o.name: o.diverged for o in outcomes if o.diverged}
+    failed = {o.name: o.failed for o in outcomes if o.failed}
     assessments = assess_all(metrics)
     timings = {"simulation_s": sum(o.sim_seconds for o in outcomes),
                "metrics_s": sum(o.metrics_seconds for o in outcomes),
@@ -742,7 +774,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     timings["total_s"] = time.perf_counter() - t_start
 
     metrics_path = out / "metrics.json"
-    _write_text_atomic(metrics_path, metrics_to_json(metrics, diverged=diverged))
+    _write_text_atomic(metrics_path, metrics_to_json(metrics, diverged=diverged,
+                                                     extra={"failed": failed} if failed else None))
     claims_path = out / "claims.json"
     _write_text_atomic(claims_path, json.dumps({"claims": [a.to_dict() for a in assessments]},
                                                indent=2, allow_nan=False) + "\n")
@@ -782,7 +815,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         infos[o.name] = info
     report = render_report(metrics=metrics, assessments=assessments, header=header,
                            scenarios=infos, figures={o.name: o.figures for o in outcomes},
-                           diverged=diverged, out_dir=out, metric_order=METRIC_NAMES)
+                           diverged=diverged, failed=failed, out_dir=out,
+                           metric_order=METRIC_NAMES)
     report_path = out / "report.md"
     _write_text_atomic(report_path, report)
     timings["total_s"] = time.perf_counter() - t_start

@@ -1120,6 +1120,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
                   header: Mapping[str, str], scenarios: Mapping[str, Mapping[str, object]],
                   figures: Mapping[str, Sequence[Path]] | None = None,
                   diverged: Mapping[str, str] | None = None,
+                  failed: Mapping[str, str] | None = None,
                   out_dir: Path | None = None, metric_order: Sequence[str] | None = None) -> str:
     """The markdown report.
 
@@ -1137,6 +1138,8 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
         Scenario id -> PNG paths (linked relative to ``out_dir``).
     diverged : dict, optional
         Scenario id -> divergence message.
+    failed : dict, optional
+        Scenario id -> why it could not be run (design or set-up failure).
     out_dir : Path, optional
         Directory the report is written to (for relative links).
     metric_order : sequence of str, optional
@@ -1155,6 +1158,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
     base = Path(out_dir) if out_dir is not None else Path(".")
     figures = figures or {}
     diverged = diverged or {}
+    failed = failed or {}
     lines = ["# Adaptive control of the Quanser 3 DOF Hover: reproduction report", ""]
     lines += ["Claims of Sections V and VI of Daoud, Haddad and Khalife, measured on our "
               "simulations (`hover-sim paper`).", ""]
@@ -1206,6 +1210,9 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
             lines += ["- " + "; ".join(meta), ""]
         if name in diverged:
             lines += [f"**Diverged**: {diverged[name]} (no metrics, no figures).", ""]
+            continue
+        if name in failed:
+            lines += [f"**Failed**: {failed[name]} (not run: no metrics, no figures).", ""]
             continue
         sm = metrics.get(name)
         if sm:

@@ -78,3 +78,47 @@ def test_closed_pipe_is_quiet():
                          capture_output=True, text=True)
     assert res.stdout.startswith("proportional")
     assert res.stderr == "", res.stderr
+
+
+def _failing_design(params):
+    raise ZeroDivisionError("float division by zero")
+
+
+def test_design_arithmetic_failure_names_the_section(monkeypatch):
+    """An arithmetic failure inside a design becomes a ConfigError naming its keys."""
+    from design.designs import design_for
+    from design.designs import mrac_of as mod
+    from design.parameters import ConfigError, load_parameters
+
+    monkeypatch.setattr(mod, "design", _failing_design)
+    with pytest.raises(ConfigError) as info:
+        design_for("mrac_of", load_parameters())
+    (line,) = info.value.problems
+    assert line.startswith("mrac_of: the design cannot be computed from mrac_of.")
+    assert "simulation.rate_hz = 2000.0" in line and "float division by zero" in line
+
+
+def test_paper_run_records_a_failed_scenario_and_writes_the_rest(tmp_path, capsys,
+                                                                   monkeypatch):
+    """`hover-sim paper`: a scenario whose design fails is reported; the others are written."""
+    import json
+
+    from design.designs import mrac_of as mod
+
+    monkeypatch.setattr(mod, "design", _failing_design)
+    out = tmp_path / "paper"
+    code = scli.main(["paper", "--set", "simulation.duration_s=2", "--no-figures", "--quiet",
+                      "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "Traceback" not in err
+    failed_lines = [ln for ln in err.splitlines() if "not run" in ln]
+    assert {ln.split(":")[1].strip() for ln in failed_lines} == {"mrac_of", "mrac_of_authors"}
+    doc = json.loads((out / "metrics.json").read_text())
+    assert set(doc["failed"]) == {"mrac_of", "mrac_of_authors"}
+    assert "mrac_of" not in doc["scenarios"]
+    assert {"proportional", "istr_linear", "mrac_fsf", "mrac_dr"} <= set(doc["scenarios"])
+    report = (out / "report.md").read_text()
+    assert "**Failed**: mrac_of: the design cannot be computed" in report
+    assert not (out / "mrac_of" / "trajectory.npz").exists()
+    assert (out / "mrac_fsf" / "trajectory.npz").exists()

@@ -26,15 +26,28 @@ def design_for(controller: str, params) -> Design:
     Raises
     ------
     ValueError
-        Unknown controller, or the parameter set gives a non-finite design number (the message
-        names the axis and the field).
+        Unknown controller.
+    design.parameters.ConfigError
+        The arithmetic of the design fails on these values (overflow, division by zero, a
+        non-finite design number): the message names the section, its values and the failure.
     """
-    from design.parameters import ParameterSet
+    from design.parameters import ConfigError, ParameterSet
 
     if not isinstance(params, ParameterSet):
         raise TypeError(f"params: expected a design.parameters.ParameterSet, got "
                         f"{type(params).__name__}")
-    return design_module(controller).design(params)
+    module = design_module(controller)
+    try:
+        return module.design(params)
+    except ConfigError:
+        raise
+    except (ArithmeticError, ValueError) as exc:
+        section = params.controller(controller)
+        keys = ", ".join(f"{controller}.{k} = {getattr(section, k)!r}" for k in module.SECTION)
+        raise ConfigError([f"{controller}: the design cannot be computed from {keys} "
+                           f"(simulation.rate_hz = {params.simulation.rate_hz!r}): "
+                           f"{' '.join(str(exc).split()) or type(exc).__name__}"],
+                          source=params.source) from exc
 
 
 def design_all(params) -> dict[str, Design]:
