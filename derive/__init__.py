@@ -13,6 +13,7 @@ Submodules (one topic each) are loaded on first attribute access:
 ``mrac``        full-state MRAC, error equation, Lyapunov design (Eq. 30-43)
 ``mrac_output`` output-feedback MRAC with augmented error (Eq. 44-57)
 ``disturbance`` disturbance estimation and rejection, input low-pass (Eq. 58-59)
+``rig``         motor voltages, mixing and allocation, the voltage-driven rig model
 ``catalog``     every result labelled with its equation number (``hover-design derive``)
 """
 
@@ -22,7 +23,7 @@ import importlib
 
 __all__ = [
     "rigid_body", "linearize", "specs", "sampling", "placement", "diophantine",
-    "estimation", "mrac", "mrac_output", "disturbance", "catalog", "symbols",
+    "estimation", "mrac", "mrac_output", "disturbance", "rig", "catalog", "symbols",
 ]
 
 

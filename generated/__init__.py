@@ -3,9 +3,9 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec __init__, derive sources
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
 #   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
-#   derive/rigid_body.py, derive/sampling.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: eb81abe6d658c4a787ecb8584a334041b59992714a50b37e828b6fa5e1148e28
-# body-sha256: 70d5b12d985209e427b0dbe1311f713da035154903114e6d2aac9a61ca7c5f7d
+#   derive/rig.py, derive/rigid_body.py, derive/sampling.py, derive/specs.py, derive/symbols.py.
+# inputs-sha256: fcd6be8d687a21fbf02186d75915684a2592accf08290cecea8a5d897aee112e
+# body-sha256: 3cde17b087b1a7fb50ae60be510ccf7f0d937ea5186160ecf4d489c50e18909e
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 
 Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.
@@ -17,6 +17,9 @@ Modules
 plant
     Rigid-body model of the 3 DOF Hover: nonlinear (Eq. 6) and linearized (Eq. 10) right-hand
     sides.
+rig
+    The real rig: motor voltages (F, B, R, L), their mixing into torques, the allocation and the
+    voltage-driven model with restoring moment and damping (beyond the paper).
 specs
     Design-time specification helpers (floats only, uses math): Eq. 11-12, 22-23 and the input
     low-pass pole.
@@ -37,6 +40,7 @@ mrac_dr
 
 __all__ = [
     "plant",
+    "rig",
     "specs",
     "proportional",
     "istr",

@@ -312,32 +312,64 @@ class Plant:
 
 @dataclass(frozen=True, eq=False)
 class Sensor:
-    """Plant-side measurement ``y = h(x, noise, p)`` with named outputs.
+    """Plant-side measurement ``y = h(x, noise, xs, p)``, sampled once per control period.
+
+    A sensor may have its own discrete state ``xs`` (e.g. the previous encoder reading and the
+    filtered rate of a derivative filter), advanced once per control period at the sampling
+    instant: ``(y, xs_next) = measure(x, noise, xs, p)``.
 
     Parameters
     ----------
     name : str
     measure : casadi.Function
-        ``(x[nx], noise[nv], p[np_plant]) -> y[ny]``; ``p`` are the plant's run-time parameters
-        (a function without ``p`` is accepted).
+        ``(x[nx], noise[nv], xs[ns], p[np_plant]) -> (y[ny], xs_next[ns])``, or the stateless
+        forms ``(x, noise, p) -> y`` and ``(x, noise) -> y``; ``p`` are the plant's run-time
+        parameters.  Stored in the stateful form.
     measurement_names : tuple of str
         One unique name per entry of ``y``; controllers select their measurements by name.
+    xs0 : array_like (ns,), optional
+        Initial sensor state (default zeros).
+    state_names : tuple of str, optional
+        Names of the ``ns`` sensor states.
     """
 
     name: str
     measure: ca.Function
     measurement_names: tuple[str, ...]
+    xs0: np.ndarray = ()
+    state_names: tuple[str, ...] = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "measure", _with_parameters("measure", self.measure, 3, 1))
+        fn = self.measure
+        if isinstance(fn, ca.Function) and fn.n_out() == 1 and fn.n_in() in (2, 3):
+            fn = _with_parameters("measure", fn, 3, 1)
+            sym = ca.MX if fn.is_a("MXFunction") else ca.SX
+            args = [sym.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(3)]
+            xs = sym.sym("xs", 0)
+            fn = ca.Function(fn.name(), [args[0], args[1], xs, args[2]],
+                             [fn(*args), sym(0, 1)], ["x", "noise", "xs", "p"], ["y", "xs_next"])
+        _check_function("measure", fn, 4, 2)
+        ns = fn.numel_in(2)
+        if fn.numel_out(1) != ns:
+            raise ValueError(f"measure: xs_next has {fn.numel_out(1)} entries, xs has {ns}")
+        object.__setattr__(self, "measure", fn)
         object.__setattr__(self, "measurement_names",
                            _names("measurement_names", self.measurement_names,
-                                  self.measure.numel_out(0)))
+                                  fn.numel_out(0)))
+        xs0 = np.zeros(ns) if len(self.xs0) == 0 and ns else self.xs0
+        object.__setattr__(self, "xs0", _parameter_values("xs0", xs0, ns))
+        names = self.state_names or tuple(f"xs[{i}]" for i in range(ns))
+        object.__setattr__(self, "state_names", _names("state_names", names, ns))
 
     @property
     def n_noise(self) -> int:
         """Size of the noise input."""
         return self.measure.numel_in(1)
+
+    @property
+    def ns(self) -> int:
+        """Number of sensor states."""
+        return self.measure.numel_in(2)
 
 
 def identity_sensor(plant: Plant) -> Sensor:
@@ -350,15 +382,17 @@ def identity_sensor(plant: Plant) -> Sensor:
 
 @dataclass(frozen=True, eq=False)
 class Actuator:
-    """Plant-side actuator ``(u_cmd, xa, p) -> (u_applied, xa_next)`` advanced once per period.
+    """Plant-side actuator ``(u_cmd, xa, p) -> (u_applied, xa_next)`` advanced every plant step.
 
     Parameters
     ----------
     name : str
     step : casadi.Function
-        ``(u_cmd[nc], xa[na], p[np_plant]) -> (u_applied[nu], xa_next[na])``: ``u_cmd`` is the
-        controller's output at the period start, ``u_applied`` what the plant receives over the
-        period (mixing, saturation, lag, delay); ``p`` the plant's run-time parameters.
+        ``(u_cmd[nc], xa[na], p[np_plant]) -> (u_applied[nu], xa_next[na])``, called once per
+        plant step ``plant_dt``: ``u_cmd`` is the controller's output held over the control
+        period (zero-order hold), ``u_applied`` what the plant receives over this plant step
+        (mixing, saturation, transport delay as a shift register of plant steps), ``xa_next``
+        the actuator state at the next plant step; ``p`` the plant's run-time parameters.
     xa0 : array_like (na,)
         Initial actuator state.
     state_names : tuple of str
@@ -587,8 +621,8 @@ class ClosedLoop:
     steps_per_period : int
         ``M``.
     period_function : casadi.Function
-        ``F(s, w[nw x M], p) -> (s_next, y[n_out x M])`` with ``s = [z; xa; x]`` (controller
-        state, actuator state, plant state), ``w`` rows ``[ref (nr); d (nd); noise (nv)]``, one
+        ``F(s, w[nw x M], p) -> (s_next, y[n_out x M])`` with ``s = [z; xa; xs; x]`` (controller
+        state, actuator state, sensor state, plant state), ``w`` rows ``[ref (nr); d (nd); noise (nv)]``, one
         column per plant step of the period, ``p = [p_plant; p_controller]`` the run-time
         parameters, and ``y`` rows ``[x (before the step); u_applied; log; u_cmd]``.
     output_names : tuple of str
@@ -625,9 +659,14 @@ class ClosedLoop:
         return 0 if self.actuator is None else self.actuator.na
 
     @property
+    def ns(self) -> int:
+        """Number of sensor states."""
+        return 0 if self.sensor is None else self.sensor.ns
+
+    @property
     def n_state(self) -> int:
-        """Size of the closed-loop state ``s = [z; xa; x]``."""
-        return self.controller.nz + self.na + self.plant.nx
+        """Size of the closed-loop state ``s = [z; xa; xs; x]``."""
+        return self.controller.nz + self.na + self.ns + self.plant.nx
 
     @property
     def n_noise(self) -> int:
@@ -707,7 +746,7 @@ def _jit_options() -> dict:
 
 
 def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
-    """``(fn(x, noise, p_plant) -> meas, nv, sensor)`` for the controller's measurement input."""
+    """``(fn(x, noise, xs, p_plant) -> (meas, xs_next), nv, sensor)`` for the controller."""
     nx, nm = plant.nx, controller.nm
     if controller.measure is not None:
         if sensor is not None:
@@ -717,13 +756,13 @@ def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
             raise ValueError(f"controller: measure expects x of size "
                              f"{controller.measure.numel_in(0)}, plant has {nx} states")
         m = controller.measure
-        return (lambda x, v, pp: m(x, v)), m.numel_in(1), None
+        return (lambda x, v, xs, pp: (m(x, v), xs)), m.numel_in(1), None
     sensor = identity_sensor(plant) if sensor is None else sensor
     if not isinstance(sensor, Sensor):
         raise TypeError(f"sensor: expected a Sensor, got {type(sensor).__name__}")
-    if sensor.measure.numel_in(0) != nx or sensor.measure.numel_in(2) != plant.np:
+    if sensor.measure.numel_in(0) != nx or sensor.measure.numel_in(3) != plant.np:
         raise ValueError(f"sensor: expects x of size {sensor.measure.numel_in(0)} and "
-                         f"{sensor.measure.numel_in(2)} plant parameters; plant "
+                         f"{sensor.measure.numel_in(3)} plant parameters; plant "
                          f"'{plant.name}' has {nx} states and {plant.np} parameters")
     names = sensor.measurement_names
     if controller.measurement_names:
@@ -732,12 +771,16 @@ def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
             raise ValueError(f"controller: measurements {missing} are not provided by sensor "
                              f"'{sensor.name}' (it measures {', '.join(names)})")
         idx = [names.index(n) for n in controller.measurement_names]
-        return (lambda x, v, pp: sensor.measure(x, v, pp)[idx]), sensor.n_noise, sensor
+
+        def pick(x, v, xs, pp):
+            y, xs_next = sensor.measure(x, v, xs, pp)
+            return y[idx], xs_next
+        return pick, sensor.n_noise, sensor
     if len(names) != nm:
         raise ValueError(f"controller: measures {nm} values but the plant has {nx} states; "
                          f"give controller.measurement_names (sensor '{sensor.name}' measures "
                          f"{len(names)} values)")
-    return sensor.measure, sensor.n_noise, sensor
+    return (lambda x, v, xs, pp: tuple(sensor.measure(x, v, xs, pp))), sensor.n_noise, sensor
 
 
 def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: int = 1,
@@ -759,9 +802,9 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     n_sub : int, keyword-only
         RK4 sub-steps per plant step.
     sensor : Sensor, optional
-        Plant-side measurement (default: every state plus noise).
+        Plant-side measurement sampled once per period (default: every state plus noise).
     actuator : Actuator, optional
-        Plant-side actuator advanced once per period (default: none, ``u_applied = u_cmd``).
+        Plant-side actuator advanced every plant step (default: none, ``u_applied = u_cmd``).
     jit : bool, keyword-only
         Compile the period function with CasADi's JIT (shell compiler, needs a C compiler).
 
@@ -802,6 +845,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
                              f"plant '{plant.name}' has {n_pp}")
         na, cmd_names = actuator.na, actuator.command_names
     measure, nv, sensor = _measurement(plant, controller, sensor)
+    ns = 0 if sensor is None else sensor.ns
     output_names = plant.state_names + plant.input_names + controller.log_names + cmd_names
     if len(set(output_names)) != len(output_names):
         dup = sorted({n for n in output_names if output_names.count(n) > 1})
@@ -811,35 +855,46 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     opts = _jit_options() if jit else {}
 
     def build(sym, unroll):
-        s = sym.sym("s", nz + na + nx)
+        s = sym.sym("s", nz + na + ns + nx)
         W = sym.sym("w", nr + nd + nv, M)
         P = sym.sym("p", n_pp + n_pc)
         pp, pc = P[:n_pp], P[n_pp:]
-        z, xa, x = s[:nz], s[nz:nz + na], s[nz + na:]
+        z, xa, xs, x = (s[:nz], s[nz:nz + na], s[nz + na:nz + na + ns], s[nz + na + ns:])
         w0 = W[:, 0]
         ref, noise = w0[:nr], w0[nr + nd:]
-        meas = measure(x, noise, pp)
+        meas, xs_next = measure(x, noise, xs, pp)
         z_next, u_cmd, lg = controller.step(z, meas, ref, pc)
-        if actuator is None:
-            u, xa_next = u_cmd, xa
-        else:
-            u, xa_next = actuator.step(u_cmd, xa, pp)
         if unroll:
-            cols, xj = [], x
+            cols, xj, xaj = [], x, xa
             for j in range(M):
-                cols.append(ca.vertcat(xj, u, lg, u_cmd))
-                xj = rk4_step(plant.rhs, xj, u, W[nr:nr + nd, j], plant_dt, n_sub=n_sub, p=pp)
-            Y, x_end = ca.horzcat(*cols), xj
+                uj = u_cmd
+                if actuator is not None:
+                    uj, xaj = actuator.step(u_cmd, xaj, pp)
+                cols.append(ca.vertcat(xj, uj, lg, u_cmd))
+                xj = rk4_step(plant.rhs, xj, uj, W[nr:nr + nd, j], plant_dt, n_sub=n_sub, p=pp)
+            Y, x_end, xa_next = ca.horzcat(*cols), xj, xaj
         else:
             G = rk4_function(plant.rhs, plant_dt, n_sub=n_sub,
                              name=_identifier(f"{plant.name}_rk4"))
-            X = G.mapaccum("plant_steps", M)(x, ca.repmat(u, 1, M), W[nr:nr + nd, :],
-                                             ca.repmat(pp, 1, M))
+            if actuator is None:
+                X = G.mapaccum("plant_steps", M)(x, ca.repmat(u_cmd, 1, M), W[nr:nr + nd, :],
+                                                 ca.repmat(pp, 1, M))
+                U, xa_next = ca.repmat(u_cmd, 1, M), xa
+            else:
+                xg, xag = ca.MX.sym("x", nx), ca.MX.sym("xa", na)
+                ug, dg, pg = ca.MX.sym("u_cmd", controller.nu), ca.MX.sym("d", nd), \
+                    ca.MX.sym("p", n_pp)
+                ua, xa1 = actuator.step(ug, xag, pg)
+                H = ca.Function(_identifier(f"{plant.name}_actuated_step"),
+                                [xg, xag, ug, dg, pg], [G(xg, ua, dg, pg), xa1, ua])
+                X, XA, U = H.mapaccum("plant_steps", M, 2)(
+                    x, xa, ca.repmat(u_cmd, 1, M), W[nr:nr + nd, :], ca.repmat(pp, 1, M))
+                xa_next = XA[:, M - 1]
             Xb = ca.horzcat(x, X[:, :M - 1]) if M > 1 else x
-            Y = ca.vertcat(Xb, ca.repmat(u, 1, M), ca.repmat(lg, 1, M), ca.repmat(u_cmd, 1, M))
+            Y = ca.vertcat(Xb, U, ca.repmat(lg, 1, M), ca.repmat(u_cmd, 1, M))
             x_end = X[:, M - 1]
         return ca.Function(_identifier(f"{controller.name}_{plant.name}_period"),
-                           [s, W, P], [ca.densify(ca.vertcat(z_next, xa_next, x_end)),
+                           [s, W, P], [ca.densify(ca.vertcat(z_next, xa_next, xs_next, x_end)),
                                        ca.densify(Y)],
                            ["s", "w", "p"], ["s_next", "y"], opts)
 
@@ -1055,7 +1110,7 @@ class _Runner:
 
 
 def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noise=None,
-             z0=None, xa0=None, p=None, chunk_periods: int | None = None,
+             z0=None, xa0=None, xs0=None, p=None, chunk_periods: int | None = None,
              limits=None) -> Trajectory:
     """Simulate a :class:`ClosedLoop` from ``x0`` over ``[0, duration]``.
 
@@ -1076,6 +1131,8 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         Controller initial state (default ``loop.controller.z0``).
     xa0 : array_like (na,), optional
         Actuator initial state (default ``loop.actuator.xa0``).
+    xs0 : array_like (ns,), optional
+        Sensor initial state (default ``loop.sensor.xs0``).
     p : array_like (n_p,) or dict, optional
         Run-time parameters (plant's then controller's, :attr:`ClosedLoop.parameter_names`):
         a whole vector or ``{name: value}`` overrides of ``loop.p0``.  One built loop serves
@@ -1134,6 +1191,8 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     z0 = c.z0 if z0 is None else vector("z0", z0, c.nz)
     xa0 = (np.zeros(0) if loop.actuator is None else loop.actuator.xa0) if xa0 is None else \
         vector("xa0", xa0, loop.na)
+    xs0 = (np.zeros(0) if loop.sensor is None else loop.sensor.xs0) if xs0 is None else \
+        vector("xs0", xs0, loop.ns)
     pvec = loop.parameters(pv)
     R = _sequence("reference", reference, t, c.nr, default_zero=c.nr == 0)
     D = _sequence("disturbance", disturbance, t, p.nd, default_zero=True)
@@ -1151,7 +1210,7 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     W[:N + 1] = np.hstack([R, D, V])
     W[N + 1:] = W[N]                    # padding beyond the horizon (its outputs are discarded)
     Y = np.empty((rows, loop.n_out))
-    s = np.concatenate([z0, xa0, x0])
+    s = np.concatenate([z0, xa0, xs0, x0])
     runners: dict[int, _Runner] = {}
     period = 0
     while period < P:
