@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
+from design.robust import SECTION as _ROBUST_SECTION
+from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
                            choice, fmt, integer, positive, real, spd2, text, vector)
 
@@ -29,6 +31,8 @@ __all__ = [
     "ParameterSet",
     "PlantParams",
     "ReferenceParams",
+    "RobustParams",
+    "RigParams",
     "SimulationParams",
     "DisturbanceStep",
     "ScenarioParams",
@@ -57,6 +61,31 @@ class PlantParams:
     """``[plant]``: true inertias ``(I_x, I_y, I_z)`` in kg m^2 (Table I)."""
 
     inertia: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class RigParams:
+    """``[rig]``: the real rig behind ``--plant rig`` (motors, amplifier, body, encoders).
+
+    Motors F, B, R, L give ``tau = M V`` (:mod:`generated.rig`); torque commands are
+    allocated to voltages ``V = v_bias + M^+ tau`` and clipped to ``[v_min, v_max]`` by the
+    amplifier.  Per axis the body adds ``-k angle - c rate``.  Encoders quantize the angles to
+    ``counts_per_rev`` (0: no quantization); rates come from a filtered derivative of the
+    quantized angles with cut-off ``rate_filter_hz``.
+    """
+
+    kf_n_per_v: float
+    kt_nm_per_v: float
+    arm_m: float
+    v_min: float
+    v_max: float
+    v_bias: float
+    delay_s: float
+    motor_lag_s: float
+    stiffness_nm_per_rad: tuple[float, float, float]
+    damping_nms_per_rad: tuple[float, float, float]
+    counts_per_rev: int
+    rate_filter_hz: float
 
 
 @dataclass(frozen=True)
@@ -151,6 +180,8 @@ class ParameterSet:
     plant: PlantParams
     reference: ReferenceParams
     simulation: SimulationParams
+    rig: RigParams
+    robust: RobustParams
     controllers: tuple
     scenarios: tuple
     source: str = "paper.toml"
@@ -210,8 +241,7 @@ class ParameterSet:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (tuples as lists) in the file's layout, e.g. for JSON output."""
-        out = {"plant": _to_plain(self.plant), "reference": _to_plain(self.reference),
-               "simulation": _to_plain(self.simulation)}
+        out = {name: _to_plain(getattr(self, name)) for name in _COMMON}
         out.update({k: _to_plain(v) for k, v in self.controllers})
         scen = {}
         for k, s in self.scenarios:
@@ -260,6 +290,22 @@ _COMMON: dict[str, dict[str, Any]] = {
         "max_angle_deg": real(gt=0, le=1e6),
         "max_torque_nm": real(gt=0, le=1e8),
     },
+    "rig": {
+        "kf_n_per_v": positive(1e-4, 10.0),
+        "kt_nm_per_v": positive(1e-6, 1.0),
+        "arm_m": positive(1e-3, 10.0),
+        "v_min": real(ge=-100, le=100),
+        "v_max": real(gt=0, le=1000),
+        "v_bias": real(ge=-100, le=100),
+        "delay_s": real(ge=0, le=1.0),
+        "motor_lag_s": real(ge=0, le=10.0),
+        "stiffness_nm_per_rad": vector(3, real(ge=0, le=1e3)),
+        "damping_nms_per_rad": vector(3, real(ge=0, le=1e3)),
+        "counts_per_rev": integer(ge=0, le=2**31),
+        "rate_filter_hz": positive(1e-2, 1e5),
+    },
+    # robust proportional gains over an inertia interval (design.robust; not a controller)
+    "robust": _ROBUST_SECTION,
 }
 
 #: Schema: section -> {key: validator | nested schema}; controller sections from the registry.
@@ -288,6 +334,7 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
 }
 
 _CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
+            "rig": RigParams, "robust": RobustParams,
             **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
 
 
@@ -515,6 +562,17 @@ _REFERENCE_PERIODS = 4
 
 def _cross_checks(p: ParameterSet, problems: list) -> None:
     dt = 1.0 / p.simulation.rate_hz
+    rig = p.rig
+    if not rig.v_min < rig.v_max:
+        problems.append(f"rig.v_max: must be > rig.v_min = {rig.v_min:g}, got {rig.v_max:g}")
+    elif not rig.v_min <= rig.v_bias <= rig.v_max:
+        problems.append(f"rig.v_bias: must lie in [rig.v_min, rig.v_max] = [{rig.v_min:g}, "
+                        f"{rig.v_max:g}], got {rig.v_bias:g}")
+    for i, axis in enumerate(AXES):
+        lo, hi = p.robust.inertia_min[i], p.robust.inertia_max[i]
+        if lo > hi:
+            problems.append(f"robust.inertia_min[{i}]: must be <= robust.inertia_max[{i}] = "
+                            f"{fmt(hi)} ({axis}), got {fmt(lo)}")
     if p.simulation.duration_s < dt:
         problems.append(f"simulation.duration_s: must be >= one control period {dt}, got "
                         f"{p.simulation.duration_s}")

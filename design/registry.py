@@ -61,8 +61,9 @@ CONTROLLERS: tuple[ControllerEntry, ...] = (
 #: Controller names, in registry order.
 CONTROLLER_NAMES: tuple[str, ...] = tuple(c.name for c in CONTROLLERS)
 
-#: Plant kinds the simulator builds (:mod:`sim.plants`): Eq. 6 and its linearization Eq. 10.
-PLANT_KINDS: tuple[str, ...] = ("nonlinear", "linear")
+#: Plant kinds the simulator builds (:mod:`sim.plants`): Eq. 6, its linearization Eq. 10 and
+#: the voltage-driven rig (:mod:`sim.rig`: amplifier limits, delay, encoders).
+PLANT_KINDS: tuple[str, ...] = ("nonlinear", "linear", "rig")
 
 
 def controller_entry(name: str) -> ControllerEntry:

@@ -108,6 +108,11 @@ input_before_disturbance_nm, input_after_disturbance_nm
 inertia_estimate_at_disturbance, inertia_estimate_min_after_disturbance,
 inertia_estimate_drop_pct
     ``I_hat(t_d)``, ``min I_hat`` on ``[t_d, t_d + H]`` and the drop in % of ``I_hat(t_d)``.
+saturated_fraction, max_voltage
+    Rig plant only (``result.voltages``): the share of samples at which any motor serving the
+    axis (pitch: front and back; roll: right and left; yaw: all four) sits at an amplifier
+    limit (within 1e-9 V of ``v_min`` or ``v_max``), and the largest voltage of those motors
+    (V).
 """
 
 from __future__ import annotations
@@ -167,6 +172,7 @@ METRIC_NAMES = (
     "input_before_disturbance_nm", "input_after_disturbance_nm",
     "inertia_estimate_at_disturbance", "inertia_estimate_min_after_disturbance",
     "inertia_estimate_drop_pct",
+    "saturated_fraction", "max_voltage",
 )
 
 #: Metric families, family -> its keys (a partition of :data:`METRIC_NAMES`).  The first
@@ -198,7 +204,12 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
     "inertia_at_disturbance": ("inertia_estimate_at_disturbance",
                                "inertia_estimate_min_after_disturbance",
                                "inertia_estimate_drop_pct"),
+    "actuator": ("saturated_fraction", "max_voltage"),
 }
+
+#: Motors (columns of ``voltages``: F, B, R, L) serving each axis.
+AXIS_MOTORS: Mapping[str, tuple[int, ...]] = {"pitch": (0, 1), "roll": (2, 3),
+                                              "yaw": (0, 1, 2, 3)}
 
 _STR_PARAMS = ("a1", "a2", "b0", "b1")
 _EPS_KEYS = ("eps", "epsilon", "estimation_error")
@@ -351,7 +362,8 @@ def metric_families(result) -> tuple[str, ...]:
           estimates one (``'d_hat'``: a run too short to reach the step still has the family,
           with nan values = not measurable);
         * ``'disturbance_estimate'``: ``'disturbance'`` and a ``'d_hat'`` estimate;
-        * ``'inertia_at_disturbance'``: ``'disturbance'`` and ``'inertia'``.
+        * ``'inertia_at_disturbance'``: ``'disturbance'`` and ``'inertia'``;
+        * ``'actuator'``: motor voltages are recorded (rig plant).
 
     Notes
     -----
@@ -369,7 +381,8 @@ def metric_families(result) -> tuple[str, ...]:
            "estimation_error": any(k in est for k in _EPS_KEYS),
            "disturbance": disturbance,
            "disturbance_estimate": disturbance and "d_hat" in est,
-           "inertia_at_disturbance": disturbance and inertia}
+           "inertia_at_disturbance": disturbance and inertia,
+           "actuator": getattr(result, "voltages", None) is not None}
     return tuple(f for f in METRIC_FAMILIES if has[f])
 
 
@@ -590,4 +603,13 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
                 lo = float(np.min(ih[wd]))
                 m["inertia_estimate_min_after_disturbance"] = lo
                 m["inertia_estimate_drop_pct"] = 100.0 * (i_d - lo) / i_d if i_d else _NAN
+
+    # ---- actuator (rig plant)
+    volts = getattr(r, "voltages", None)
+    if volts is not None:
+        v = np.asarray(volts, dtype=float)[:, list(AXIS_MOTORS[axis])]
+        lo, hi = r.voltage_limits
+        at_limit = np.any((np.abs(v - lo) <= 1e-9) | (np.abs(v - hi) <= 1e-9), axis=1)
+        m["saturated_fraction"] = float(np.mean(at_limit))
+        m["max_voltage"] = float(np.max(v))
     return m

@@ -1,4 +1,5 @@
-"""Hover plants for the simulator: the nonlinear rigid body (Eq. 6) and its linearization (Eq. 10).
+"""Hover plants for the simulator: the nonlinear rigid body (Eq. 6), its linearization (Eq. 10)
+and the voltage-driven rig (:mod:`sim.rig`), each with its sensor and actuator slots.
 
 Both are :class:`sim.engine.Plant` objects built from the emitted right-hand sides
 :func:`generated.plant.nonlinear_rhs` and :func:`generated.plant.linear_rhs`, evaluated once on
@@ -20,14 +21,16 @@ from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
 from typing import Sequence
 
 import casadi as ca
+import numpy as np
 
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
 from design.schema import AXES
 from generated import plant as _gplant
-from sim.engine import Plant
+from sim.engine import Actuator, Plant, Sensor
 
 __all__ = [
     "STATE_NAMES",
@@ -38,6 +41,8 @@ __all__ = [
     "nonlinear_plant",
     "linear_plant",
     "make_plant",
+    "PlantSetup",
+    "plant_setup",
 ]
 
 #: Plant state names (Eq. 7; paper symbols, so that :func:`sim.engine.signal_axis` maps them).
@@ -123,9 +128,103 @@ def linear_plant(inertia) -> Plant:
 
 
 def make_plant(kind: str, inertia) -> Plant:
-    """:func:`nonlinear_plant` or :func:`linear_plant` by name (``'nonlinear'``/``'linear'``)."""
+    """:func:`nonlinear_plant` or :func:`linear_plant` by name (``'nonlinear'``/``'linear'``;
+    the rig needs its parameters: :func:`plant_setup`)."""
     if kind == "nonlinear":
         return nonlinear_plant(inertia)
     if kind == "linear":
         return linear_plant(inertia)
-    raise ValueError(f"plant: must be one of {PLANT_KINDS}, got {kind!r}")
+    raise ValueError(f"plant: must be one of 'nonlinear', 'linear' (the rig: plant_setup), got "
+                     f"{kind!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantSetup:
+    """A plant kind made concrete: plant, sensor and actuator slots and parameter values.
+
+    Attributes
+    ----------
+    kind : str
+        :data:`PLANT_KINDS` entry.
+    plant : sim.engine.Plant
+    p : ndarray
+        Values of the plant's run-time parameters (``plant.parameter_names``).
+    sensor, actuator : sim.engine.Sensor, sim.engine.Actuator or None
+        None: every state measured (plus noise), the torque command applied as it is.
+    structure : tuple
+        What a built loop depends on besides the run-time parameters (cache key).
+    rig : design.parameters.RigParams or None
+        The rig's values (``kind == 'rig'``).
+    """
+
+    kind: str
+    plant: Plant
+    p: np.ndarray
+    sensor: Sensor | None = None
+    actuator: Actuator | None = None
+    structure: tuple = ()
+    rig: object = None
+
+    def x0(self, body) -> np.ndarray:
+        """Full initial plant state from the hover state of Eq. 7 (motor states at the bias)."""
+        body = np.asarray(body, dtype=float).reshape(-1)
+        extra = self.plant.nx - body.size
+        if extra <= 0:
+            return body
+        return np.concatenate([body, np.full(extra, float(self.rig.v_bias))])
+
+    def xs0(self, x0) -> np.ndarray | None:
+        """Initial sensor state for plant state ``x0`` (None: the sensor's default)."""
+        if self.kind != "rig":
+            return None
+        from sim.rig import sensor_initial_state
+
+        return sensor_initial_state(x0, self.rig)
+
+    def torques(self, x, u) -> np.ndarray:
+        """Per-axis torque the plant receives (N, 3) from the recorded state and input."""
+        if self.kind != "rig":
+            return u
+        from sim.rig import motor_torques
+
+        volts = x[:, 6:10] if self.plant.nx == 10 else u
+        return motor_torques(volts, self.rig)
+
+
+def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
+                control_dt: float | None = None) -> PlantSetup:
+    """The :class:`PlantSetup` of plant ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        ``'nonlinear'``, ``'linear'`` (torque-driven, ideal measurement) or ``'rig'``
+        (:mod:`sim.rig`: voltages, amplifier limits, delay, encoders, filtered rates).
+    inertia : sequence of 3 floats, keyword-only
+        Inertias of the simulated body (kg m^2).
+    rig : design.parameters.RigParams, keyword-only
+        Required for ``'rig'``.
+    plant_dt, control_dt : float, keyword-only
+        Plant step and control period (s); required for ``'rig'`` (delay in plant steps,
+        derivative filter at the control period).
+    """
+    inertia = _inertia(inertia)
+    if kind in ("nonlinear", "linear"):
+        return PlantSetup(kind, make_plant(kind, (1.0, 1.0, 1.0)), np.asarray(inertia, float),
+                          structure=(kind,))
+    if kind != "rig":
+        raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
+                         f"{kind!r}")
+    if rig is None or plant_dt is None or control_dt is None:
+        raise TypeError("plant_setup: the rig needs rig=, plant_dt= and control_dt=")
+    from sim import rig as _rig
+
+    lag = rig.motor_lag_s > 0
+    quantize = rig.counts_per_rev > 0
+    n_delay = _rig.delay_steps(rig.delay_s, plant_dt)
+    plant = _rig.rig_plant(rig, inertia, motor_lag=lag)
+    sensor = _rig.rig_sensor(control_dt=control_dt, quantize=quantize, nx=plant.nx)
+    actuator = _rig.rig_actuator(delay=n_delay, v_bias=rig.v_bias)
+    return PlantSetup("rig", plant, _rig.rig_parameter_values(rig, inertia), sensor=sensor,
+                      actuator=actuator,
+                      structure=("rig", lag, quantize, n_delay, float(control_dt)), rig=rig)

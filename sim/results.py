@@ -108,6 +108,11 @@ class SimResult:
         Command of the controller before the plant-side actuator (``nc = 3`` torques unless
         an actuator takes other commands).  Default None: the same array as ``u`` (no
         actuator), which the attribute then holds.
+    voltages : ndarray (N, 4), optional
+        Rig plant (:mod:`sim.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L`` (V);
+        ``u`` then holds the torques the motors produce, ``M V`` per axis.  None otherwise.
+    voltage_limits : (float, float), optional
+        The amplifier range ``(v_min, v_max)`` (V) with ``voltages``.
 
     Notes
     -----
@@ -134,6 +139,8 @@ class SimResult:
     dt_control: float
     params_source: str
     u_cmd: np.ndarray | None = None
+    voltages: np.ndarray | None = None
+    voltage_limits: tuple[float, float] | None = None
 
     def __post_init__(self):
         if self.u_cmd is None:

@@ -30,7 +30,7 @@ from sim import signals
 from sim.controllers import ControllerSpec, build_controller, initial_state
 from sim.controllers._base import check_options, control_period
 from sim.engine import ClosedLoop, build_closed_loop, simulate
-from sim.plants import make_plant
+from sim.plants import PlantSetup, plant_setup
 from sim.results import SimResult, result_from_trajectory  # SimResult: re-exported
 
 __all__ = [
@@ -88,9 +88,19 @@ class ScenarioRun:
         self.duration, self.options = duration, options
 
     @property
+    def setup(self) -> PlantSetup:
+        """The plant with its sensor, actuator and run-time parameter values."""
+        if getattr(self, "_setup", None) is None:
+            self._setup = plant_setup(self.plant, inertia=self.inertia, rig=self.params.rig,
+                                      plant_dt=self.plant_dt,
+                                      control_dt=control_period(self.design))
+        return self._setup
+
+    @property
     def p(self) -> np.ndarray:
-        """Run-time parameters ``[inertias; design numbers]``."""
-        return np.concatenate([np.asarray(self.inertia, float), np.asarray(self.design.vector())])
+        """Run-time parameters ``[plant parameters (inertias, rig values); design numbers]``."""
+        return np.concatenate([np.asarray(self.setup.p, float),
+                               np.asarray(self.design.vector())])
 
     @property
     def true_values(self) -> dict:
@@ -183,12 +193,13 @@ def _cached_loop(run: ScenarioRun) -> ClosedLoop:
     """The loop of ``run``'s structure, built once per process: the design's numbers and the
     inertias are run-time parameters, so every scenario of the same structure shares it."""
     options = tuple(sorted(run.options.items()))
-    key = (run.design.structure(), run.plant, float(run.plant_dt), options)
+    setup = run.setup
+    key = (run.design.structure(), setup.structure, float(run.plant_dt), options)
     loop = _LOOPS.get(key)
     if loop is None:
         ctrl = build_controller(run.design, **dict(options))
-        loop = _LOOPS[key] = build_closed_loop(make_plant(run.plant, (1.0, 1.0, 1.0)), ctrl,
-                                               plant_dt=run.plant_dt)
+        loop = _LOOPS[key] = build_closed_loop(setup.plant, ctrl, plant_dt=run.plant_dt,
+                                               sensor=setup.sensor, actuator=setup.actuator)
     return loop
 
 
@@ -209,8 +220,12 @@ def scenario_loop(name: str, params: ParameterSet | None = None, *, plant: str |
     return loop, spec
 
 
-def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray) -> dict:
-    """Reference ``(N, 3)``, disturbance ``(N, 3)``, noise ``(N, 6)`` and limits of a scenario.
+def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: int = 6
+                    ) -> dict:
+    """Reference ``(N, 3)``, disturbance ``(N, 3)``, noise ``(N, n_noise)`` and limits.
+
+    ``n_noise`` is the loop's noise width (6 for the ideal sensor: every state; 3 for the rig's
+    encoders: the angles).
 
     * reference: ``square_wave(amplitude_deg, period_s, start_high)`` (rad) on all three axes;
     * disturbance: the record's torque step (``disturbance``), else zero (N m);
@@ -237,7 +252,7 @@ def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray) -> dict:
     std = sim.noise_std_deg if rec.noise_std_deg is None else rec.noise_std_deg
     if std > 0:
         rng = np.random.default_rng(sim.seed)
-        noise = rng.normal(0.0, math.radians(std), size=(t.size, 6))
+        noise = rng.normal(0.0, math.radians(std), size=(t.size, int(n_noise)))
     else:
         noise = None
     max_angle = math.radians(sim.max_angle_deg)
@@ -284,12 +299,24 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
     loop = _cached_loop(run)
     n = signals.step_count(run.duration, loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
-    inputs = scenario_inputs(name, run.params, t)
-    x0 = [math.radians(v) for v in run.params.simulation.initial_state_deg]
+    inputs = scenario_inputs(name, run.params, t, n_noise=loop.n_noise)
+    body = [math.radians(v) for v in run.params.simulation.initial_state_deg]
+    setup = run.setup
+    x0 = setup.x0(body)
     traj = simulate(loop, x0=x0, duration=run.duration, reference=inputs["reference"],
                     disturbance=inputs["disturbance"], noise=inputs["noise"],
-                    limits=inputs["limits"], z0=initial_state(run.design, x0), p=run.p)
-    return result_from_trajectory(traj, scenario=name, plant=run.plant,
-                                  true_values=run.true_values,
-                                  steps_per_period=loop.steps_per_period,
-                                  params_source=run.params.source)
+                    limits=inputs["limits"], z0=initial_state(run.design, body),
+                    xs0=setup.xs0(x0), p=run.p)
+    result = result_from_trajectory(traj, scenario=name, plant=run.plant,
+                                    true_values=run.true_values,
+                                    steps_per_period=loop.steps_per_period,
+                                    params_source=run.params.source)
+    if setup.kind != "rig":
+        return result
+    import dataclasses
+
+    x = np.asarray(traj.x)
+    rig = setup.rig
+    return dataclasses.replace(result, x=x[:, :6], u=setup.torques(x, np.asarray(traj.u)),
+                               voltages=np.asarray(traj.u),
+                               voltage_limits=(rig.v_min, rig.v_max))
