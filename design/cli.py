@@ -12,6 +12,12 @@ Commands
 ``errata [--config F] [--format table|json|markdown]``
     Each discrepancy of the paper (ids E1..., checks C1...), computed live from ``derive``, and
     each interpretation choice (I1...); ``markdown`` explains each.
+``robust [--config F] [--set K=V] [--axis A] [--format text|json] [--plot FILE.png] [--plant rig]``
+    Robust proportional gains by LMIs (:mod:`design.robust`): per axis the gains, the region
+    guaranteed for every inertia of ``[robust]``'s interval, the worst case over it and the
+    solver status; ``--plot`` draws the closed-loop poles over the interval with the region;
+    ``--plant rig`` takes the input bounds from ``[rig]``.  Requirements that cannot be met
+    exit 2 naming the requirement and the closest feasible value.
 ``generate [--check [--full]] [--out DIR]``
     Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files and why: the
     recorded inputs fingerprint is compared first, without deriving; the regenerated text
@@ -72,6 +78,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="markdown explains each item: what the paper prints, what follows, "
                         "what we chose")
 
+    p = sub.add_parser("robust", help="robust proportional gains by LMIs: guaranteed PO and Ts "
+                                      "for every inertia of an interval ([robust])")
+    add_config(p)
+    p.add_argument("--axis", choices=AXES, help="only this axis")
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="draw the closed-loop poles over the inertia interval with the region")
+    p.add_argument("--plant", choices=("rig",),
+                   help="rig: the input bound |u| per axis from [rig] (pitch/roll l Kf "
+                        "(v_max - v_bias), yaw 2 Kt (v_max - v_bias)) instead of "
+                        "robust.max_torque_nm")
+
     p = sub.add_parser("generate", help="write generated/ from the derivations")
     p.add_argument("--check", action="store_true",
                    help="do not write; exit 1 naming each stale file and why (inputs changed, "
@@ -127,6 +145,33 @@ def _cmd_errata(args) -> int:
     return 0
 
 
+def _cmd_robust(args) -> int:
+    from design.parameters import ConfigError
+    from design.robust import (RobustInfeasibleError, plot_robust, render_robust,
+                               rig_torque_bounds, robust_gains)
+
+    if args.plot and not args.plot.lower().endswith(".png"):
+        raise ConfigError([f"--plot: expected a .png file, got {args.plot!r}"])
+    params = _load(args)
+    torque = None
+    if args.plant == "rig":
+        if not hasattr(params, "rig"):
+            raise ConfigError(["--plant rig: the parameter set has no [rig] section"])
+        torque = rig_torque_bounds(params.rig)
+    try:
+        gains = robust_gains(params, axes=[args.axis] if args.axis else None,
+                             max_torque_nm=torque, torque_source="[rig]")
+    except RobustInfeasibleError as exc:
+        raise ConfigError(exc.problems, source=params.source) from None
+    source = params.source + (" with the [rig] torque bounds" if torque else "")
+    print(render_robust(gains, source=source, fmt=args.format))
+    if args.plot:
+        plot_robust(gains, args.plot)
+        if args.format == "text":
+            print(f"\nwrote {args.plot}")
+    return 0
+
+
 def _cmd_generate(args) -> int:
     from design.codegen import stale_files, write_generated
 
@@ -151,6 +196,7 @@ _COMMANDS = {
     "gains": _cmd_gains,
     "polynomials": _cmd_polynomials,
     "errata": _cmd_errata,
+    "robust": _cmd_robust,
     "generate": _cmd_generate,
 }
 
