@@ -31,6 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
+from design.schema import AXES
+
 __all__ = [
     "REPRODUCED",
     "PARTLY",
@@ -47,6 +49,7 @@ __all__ = [
     "assess",
     "assess_all",
     "render_report",
+    "rig_section",
     "format_value",
     "GOOD_TRACKING",
     "FAIR_TRACKING",
@@ -1000,6 +1003,16 @@ OBSERVATIONS: tuple[Observation, ...] = (
                 _measure(*[(f"{s}.{a}", s, a, "overshoot_pct")
                            for s in ("proportional", "proportional_linear")
                            for a in ("pitch", "roll", "yaw")]), "%"),
+    Observation("O.7", "proportional+proportional_robust",
+                "Proportional controller with the robust LMI gains of [robust] (design.robust: "
+                "PO and Ts guaranteed for every inertia of an interval holding the design and "
+                "the Section V-A inertias) against the nominal gains, on the same mismatched "
+                "plant: overshoot (%) and 2 % settling time (s) on the 10 deg switch",
+                _measure(*[(f"{s}.{a}.{k}", s, a, key)
+                           for s in ("proportional", "proportional_robust")
+                           for a in ("pitch", "roll", "yaw")
+                           for k, key in (("PO", "overshoot_pct"), ("Ts", "settling_time_s"))]),
+                ""),
 )
 
 
@@ -1121,7 +1134,8 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
                   figures: Mapping[str, Sequence[Path]] | None = None,
                   diverged: Mapping[str, str] | None = None,
                   failed: Mapping[str, str] | None = None,
-                  out_dir: Path | None = None, metric_order: Sequence[str] | None = None) -> str:
+                  out_dir: Path | None = None, metric_order: Sequence[str] | None = None,
+                  sections: Sequence[str] = ()) -> str:
     """The markdown report.
 
     Parameters
@@ -1144,6 +1158,8 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
         Directory the report is written to (for relative links).
     metric_order : sequence of str, optional
         Row order of the metric tables (default: insertion order).
+    sections : sequence of str, optional
+        Further markdown sections, inserted after the claims (e.g. :func:`rig_section`).
 
     Returns
     -------
@@ -1185,6 +1201,9 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
                      f"{_md(_measured_text(a))} | {_md(c.criterion)} | **{a.verdict}** | "
                      f"{_md(a.reason)} |")
     lines.append("")
+
+    for section in sections:
+        lines += [section.rstrip("\n"), ""]
 
     # observations
     lines += ["## Observations not stated in the paper", "",
@@ -1231,3 +1250,70 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
             lines += ["Figures: " + ", ".join(f"[{Path(p).name}]({_rel(p, base)})"
                                                for p in figs), ""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+def rig_section(params, outcomes) -> str:
+    """The "On the rig" section of a ``hover-sim paper --plant rig`` report (markdown).
+
+    Per scenario: whether it stayed stable (or where it diverged), RMS tracking error and
+    overshoot per axis, the share of samples with a motor of the axis at an amplifier limit and
+    the largest voltage; then the motors' torque authority per axis against each disturbance
+    step: the share of the step the motors can reject at all.
+
+    Parameters
+    ----------
+    params : design.parameters.ParameterSet
+    outcomes : sequence of sim.paper.ScenarioOutcome
+    """
+    from sim.rig import max_axis_torques
+
+    rig = params.rig
+    tmax = max_axis_torques(rig)
+    lines = ["## On the rig", "",
+             f"Every controller unchanged on the voltage-driven rig (`[rig]`: K_f = "
+             f"{rig.kf_n_per_v:g} N/V, K_t = {rig.kt_nm_per_v:g} N m/V, l = {rig.arm_m:g} m, "
+             f"amplifier [{rig.v_min:g}, {rig.v_max:g}] V, bias {rig.v_bias:g} V, delay "
+             f"{rig.delay_s * 1e3:g} ms, motor lag {rig.motor_lag_s * 1e3:g} ms, stiffness "
+             f"{list(rig.stiffness_nm_per_rad)} N m/rad, damping {list(rig.damping_nms_per_rad)}"
+             f" N m s/rad, {rig.counts_per_rev} counts/rev, rate filter "
+             f"{rig.rate_filter_hz:g} Hz). Torque authority of the motors alone: pitch and "
+             f"roll {tmax[0]:.3g} N m, yaw {tmax[2]:.3g} N m.", "",
+             "| scenario | controller | stable | RMS error (deg) p/r/y | overshoot (%) p/r/y | "
+             "saturated (% of samples) p/r/y | max voltage (V) |",
+             "|---|---|---|---|---|---|---|"]
+
+    def trio(m, key, scale=1.0):
+        return " / ".join(format_value(m[a].get(key, float("nan")) * scale) for a in AXES)
+
+    for o in outcomes:
+        rec = params.scenario(o.name)
+        if o.failed or o.diverged:
+            why = o.failed or o.diverged
+            lines.append(f"| {o.name} | {rec.controller} | **no**: {_md(why)} | - | - | - | - |")
+            continue
+        m = o.metrics or {}
+        if not m or "saturated_fraction" not in next(iter(m.values())):
+            continue
+        vmax = max(m[a].get("max_voltage", float("nan")) for a in AXES)
+        lines.append(f"| {o.name} | {rec.controller} | yes | {trio(m, 'rms_error_deg')} | "
+                     f"{trio(m, 'overshoot_pct')} | {trio(m, 'saturated_fraction', 100.0)} | "
+                     f"{format_value(vmax)} |")
+    lines.append("")
+    for name, rec in params.scenarios:
+        if rec.disturbance is None or name not in {o.name for o in outcomes}:
+            continue
+        dist = rec.disturbance
+        j = AXES.index(dist.axis)
+        share = min(1.0, tmax[j] / abs(dist.torque_nm)) if dist.torque_nm else 1.0
+        k = rig.stiffness_nm_per_rad[j]
+        rest = abs(dist.torque_nm) - tmax[j]
+        tail = (f" The remaining {rest:.3g} N m can only be balanced by the body's restoring "
+                f"moment: a steady deflection of at least {math.degrees(rest / k):.3g} deg "
+                f"(k = {k:g} N m/rad)." if rest > 0 and k > 0 else
+                " The rest is not balanced at all (no restoring moment on this axis)."
+                if rest > 0 else "")
+        lines.append(f"- **{name}**: the {dist.torque_nm:g} N m {dist.axis} disturbance step at "
+                     f"t = {dist.time_s:g} s against at most {tmax[j]:.3g} N m of motor torque "
+                     f"on that axis: the motors can reject at most {100 * share:.0f} % of the "
+                     f"step." + tail)
+    return "\n".join(lines) + "\n"
