@@ -717,13 +717,37 @@ class ClosedLoop:
             return out
         return _parameter_values("p", values, self.n_p)
 
-    def chunk_function(self, n_periods: int) -> ca.Function:
-        """``period_function.mapaccum`` over ``n_periods`` periods (built once, cached).
+    def chunk_function(self, n_periods: int, *, engine: str = "sx") -> ca.Function:
+        """The loop advanced by ``n_periods`` control periods in one call (built once, cached).
 
-        ``C(s0, W[nw x n_periods M], P[np x n_periods]) -> (S[ns x n_periods], Y[n_out x
-        n_periods M])``.
+        Parameters
+        ----------
+        n_periods : int
+            Control periods ``K`` per call.
+        engine : {'sx', 'compiled'}, keyword-only
+            ``'sx'``: ``period_function.mapaccum`` over ``K`` periods, evaluated by CasADi's
+            virtual machine, ``C(s0, W[nw x K M], P[np x K]) -> (S[ns x K], Y[n_out x K M])``
+            (``S`` the state after each period).  ``'compiled'``: the same periods in C
+            (:func:`sim.compiled.compiled_chunk`: generated, compiled and cached on disk),
+            ``C(s0, W[nw x K M], p[np], lim[n_out]) -> (s_end[ns], Y[n_out x K M], status[2])``
+            with every output row checked against ``|y| <= lim`` in the loop.
+
+        Raises
+        ------
+        sim.compiled.CompileError
+            ``engine='compiled'`` without a working C compiler.
         """
         n_periods = _integer("n_periods", n_periods)
+        if engine == "compiled":
+            key = ("compiled", n_periods)
+            fn = self._chunks.get(key)
+            if fn is None:
+                from sim.compiled import compiled_chunk
+
+                fn = self._chunks[key] = compiled_chunk(self, n_periods)[0]
+            return fn
+        if engine != "sx":
+            raise ValueError(f"engine: expected 'sx' or 'compiled', got {engine!r}")
         fn = self._chunks.get(n_periods)
         if fn is None:
             fn = self.period_function.mapaccum(f"{self.period_function.name()}_x{n_periods}",
@@ -1078,40 +1102,185 @@ def _axis_of_row(loop: ClosedLoop, j: int) -> str | None:
     return signal_axis(name)
 
 
-class _Runner:
-    """Evaluate a chunk function on NumPy buffers (no DM conversion) when CasADi allows it."""
+#: ``engine='auto'`` compiles (:mod:`sim.compiled`) only runs of at least this many plant steps
+#: (10 s at 2 kHz; the paper's 60 s runs have 120 000): a first build of a loop structure costs
+#: about 0.2-1 s of C compilation (cached on disk afterwards), the SX engine about 2 us per
+#: step, so shorter runs stay on SX unless the loop already holds its compiled chunk.
+AUTO_MIN_STEPS = 20_000
 
-    def __init__(self, fn: ca.Function, n_periods: int, n_state: int, p: np.ndarray):
-        self.fn = fn
-        self.S = np.zeros((n_periods, n_state))  # col-major (ns x K) == C-order (K x ns)
-        self.P = np.ascontiguousarray(np.repeat(np.asarray(p, dtype=float).reshape(1, -1),
-                                                n_periods, axis=0))
+
+def _first_offence(block: np.ndarray, lim_cmp: np.ndarray):
+    """``(row, column)`` of the first entry of ``block`` with ``not |v| <= lim``, or None.
+
+    Two column reductions (no temporaries of the block's size) decide; only a failing block is
+    searched element by element.  NaN fails every comparison.
+    """
+    if block.size == 0:
+        return None
+    if np.all(block.max(axis=0) <= lim_cmp) and np.all(-block.min(axis=0) <= lim_cmp):
+        return None
+    bad = ~(np.abs(block) <= lim_cmp)
+    i, j = (int(a[0]) for a in np.nonzero(bad))
+    return i, j
+
+
+class _Runner:
+    """Evaluate one chunk function on NumPy buffers (no DM conversion, no per-step objects).
+
+    ``engine='sx'``: the ``mapaccum`` chunk (``P`` repeated per period), checked afterwards with
+    :func:`_first_offence`; ``engine='compiled'``: the compiled chunk, checked in C as written
+    (``status``).  ``run(s, W, Y)`` writes the outputs into ``Y`` (C-order ``(K M, n_out)``)
+    and returns the state after the chunk; ``offence(n_rows)`` the first offending
+    ``(row, column)`` among the first ``n_rows`` rows of the last call, or None.
+    """
+
+    def __init__(self, fn: ca.Function, n_periods: int, n_state: int, p: np.ndarray, *,
+                 engine: str = "sx", lim_cmp: np.ndarray | None = None):
+        self.fn, self.engine = fn, engine
+        p = np.asarray(p, dtype=float).reshape(1, -1)
+        self.lim = None if lim_cmp is None else np.ascontiguousarray(lim_cmp, dtype=float)
+        self.Y = None
+        if engine == "compiled":
+            self.S = np.zeros((1, n_state))
+            self.P = np.ascontiguousarray(p)
+            self.status = np.full(2, -1.0)
+            if self.lim is None:
+                self.lim = np.full(fn.numel_in(3), np.finfo(float).max)
+        else:
+            self.S = np.zeros((n_periods, n_state))  # col-major (ns x K) == C-order (K x ns)
+            self.P = np.ascontiguousarray(np.repeat(p, n_periods, axis=0))
         try:
             self.buf, self.trig = fn.buffer()
         except (AttributeError, NotImplementedError, RuntimeError):  # pragma: no cover
             self.buf = None
 
     def __call__(self, s: np.ndarray, W: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        self.Y = Y
+        s = np.ascontiguousarray(s, dtype=float)
         if self.buf is not None:
-            s = np.ascontiguousarray(s, dtype=float)
-            self.buf.set_arg(0, memoryview(s))
-            self.buf.set_arg(1, memoryview(W))
-            self.buf.set_arg(2, memoryview(self.P))
-            self.buf.set_res(0, memoryview(self.S))
-            self.buf.set_res(1, memoryview(Y))
+            b = self.buf
+            b.set_arg(0, memoryview(s))
+            b.set_arg(1, memoryview(W))
+            b.set_arg(2, memoryview(self.P))
+            b.set_res(0, memoryview(self.S))
+            b.set_res(1, memoryview(Y))
+            if self.engine == "compiled":
+                b.set_arg(3, memoryview(self.lim))
+                b.set_res(2, memoryview(self.status))
             self.trig()
-            if self.buf.ret() != 0:  # pragma: no cover
+            if b.ret() != 0:  # pragma: no cover
                 raise RuntimeError(f"casadi evaluation of {self.fn.name()} failed")
+        elif self.engine == "compiled":  # pragma: no cover - old CasADi
+            S, Yd, st = self.fn(s, W.T, self.P.T, self.lim)
+            self.S[...] = np.asarray(S).T
+            Y[...] = np.asarray(Yd).T
+            self.status[...] = np.asarray(st).ravel()
         else:  # pragma: no cover - old CasADi
             S, Yd = self.fn(s, W.T, self.P.T)
             self.S[...] = np.asarray(S).T
             Y[...] = np.asarray(Yd).T
         return self.S[-1].copy()
 
+    def offence(self, n_rows: int):
+        if self.engine == "compiled":
+            i = int(self.status[0])
+            return (i, int(self.status[1])) if 0 <= i < n_rows else None
+        return _first_offence(self.Y[:n_rows], self.lim)
+
+
+def _vector(name, value, size):
+    """A finite float vector of ``size`` entries (``(1, size)`` and ``(size, 1)`` accepted)."""
+    if value is None:
+        raise TypeError(f"{name}: required")
+    try:
+        v = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}: expected {size} numbers") from exc
+    if v.ndim > 1 and v.size == size:
+        v = v.reshape(-1)
+    if v.shape != (size,):
+        raise ValueError(f"{name}: expected {size} values, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: must be finite")
+    return v
+
+
+def _step_count(loop: ClosedLoop, duration) -> int:
+    """``N = duration / plant_dt`` (a positive integer, relative tolerance 1e-9)."""
+    dt = loop.plant_dt
+    duration = _real("duration", duration, positive=True)
+    ratio = duration / dt
+    N = int(round(ratio))
+    if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"duration: must be a positive integer multiple of plant_dt = {dt!r}, "
+                         f"got {duration!r}")
+    return N
+
+
+def _initial_state(loop: ClosedLoop, x0, z0=None, xa0=None, xs0=None, *, where: str = ""
+                   ) -> np.ndarray:
+    """The closed-loop state ``s = [z; xa; xs; x]`` at ``t = 0`` (defaults from the loop).
+
+    ``where`` is appended to the argument names in messages (``'x0[3]'`` for a batch run).
+    """
+    c = loop.controller
+    x0 = _vector(f"x0{where}", x0, loop.plant.nx)
+    z0 = c.z0 if z0 is None else _vector(f"z0{where}", z0, c.nz)
+    xa0 = (np.zeros(0) if loop.actuator is None else loop.actuator.xa0) if xa0 is None else \
+        _vector(f"xa0{where}", xa0, loop.na)
+    xs0 = (np.zeros(0) if loop.sensor is None else loop.sensor.xs0) if xs0 is None else \
+        _vector(f"xs0{where}", xs0, loop.ns)
+    return np.concatenate([z0, xa0, xs0, x0])
+
+
+def _chunk_periods(loop: ClosedLoop, chunk_periods) -> int:
+    if chunk_periods is None:
+        return max(1, -(-DEFAULT_CHUNK_STEPS // loop.steps_per_period))
+    return _integer("chunk_periods", chunk_periods)
+
+
+def _choose_engine(loop: ClosedLoop, engine, steps: int, n_periods: int) -> str:
+    """``'sx'`` or ``'compiled'`` for ``engine`` and a run of ``steps`` plant steps."""
+    from sim.compiled import resolve_engine
+
+    if engine == "auto" and steps < AUTO_MIN_STEPS and \
+            ("compiled", n_periods) not in loop._chunks:
+        return resolve_engine("sx")
+    return resolve_engine(engine)
+
+
+def _compiled_or_sx(loop: ClosedLoop, engine: str, chosen: str, n_periods: int):
+    """The compiled chunk function, or None (SX) when ``'auto'`` cannot build it."""
+    if chosen != "compiled":
+        return None
+    from sim.compiled import CompileError, _notice
+
+    try:
+        return loop.chunk_function(n_periods, engine="compiled")
+    except (CompileError, RuntimeError, NotImplementedError) as exc:
+        if engine == "compiled":
+            if isinstance(exc, CompileError):
+                raise
+            raise CompileError(f"engine: the loop cannot be compiled: {exc}") from exc
+        _notice("build", f"hover-adaptive: compiled engine unavailable ("
+                         f"{' '.join(str(exc).split())[:200]}); simulating with the SX engine")
+        return None
+
+
+def _record_rows(n: int, every: int) -> np.ndarray | None:
+    """Rows kept by ``record_every`` (None = all): every ``every``-th sample and the last, the
+    rule of the trajectory files (:func:`sim.trajectory_files._decimation` at a rate of one row
+    per ``every`` plant steps)."""
+    if every == 1:
+        return None
+    from sim.trajectory_files import _decimation
+
+    return _decimation(n, 1.0, 1.0 / every)
+
 
 def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noise=None,
              z0=None, xa0=None, xs0=None, p=None, chunk_periods: int | None = None,
-             limits=None) -> Trajectory:
+             limits=None, engine: str = "auto", record_every: int = 1) -> Trajectory:
     """Simulate a :class:`ClosedLoop` from ``x0`` over ``[0, duration]``.
 
     Parameters
@@ -1138,17 +1307,29 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         a whole vector or ``{name: value}`` overrides of ``loop.p0``.  One built loop serves
         every value.
     chunk_periods : int, optional
-        Control periods per ``mapaccum`` chunk (default: about DEFAULT_CHUNK_STEPS plant steps).
-        Results do not depend on it.
+        Control periods per chunk (default: about DEFAULT_CHUNK_STEPS plant steps).  Results
+        do not depend on it.
     limits : dict, optional
         Divergence bounds ``|value| <= limit`` merged over :data:`DEFAULT_LIMITS`.  Keys:
         ``'x'``, ``'u'``, ``'log'`` (whole group), a signal name (``'tau_x'``), or a dotted
         prefix (``'pitch'`` bounds ``'pitch.theta1'``, ...); most specific key wins; ``inf``
         removes a bound.  Non-finite values are always divergence.
+    engine : {'auto', 'sx', 'compiled'}
+        ``'sx'``: CasADi's virtual machine evaluates the ``mapaccum`` chunks; ``'compiled'``:
+        the chunk loop in C, built once per loop structure and cached on disk
+        (:mod:`sim.compiled`; agrees with ``'sx'`` to rounding, about 10x faster); no C
+        compiler: a one-line :class:`sim.compiled.CompilerNotice` and ``'sx'``.  ``'auto'``
+        (default): ``'compiled'`` for runs of at least :data:`AUTO_MIN_STEPS` plant steps or
+        when the loop already holds its compiled chunk, else ``'sx'``.
+    record_every : int
+        Keep every ``record_every``-th sample (rows ``0, k, 2k, ...`` and always the last, as
+        the trajectory files decimate); divergence is still checked on every sample.  Default
+        1 (every plant step).
 
     Returns
     -------
     Trajectory
+        With ``record_every > 1`` its arrays hold the kept rows only (``t`` gives their times).
 
     Raises
     ------
@@ -1157,6 +1338,8 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         time, signal and axis (the simulation stops there).
     ValueError, TypeError
         Bad arguments; the message starts with the argument name.
+    sim.compiled.CompileError
+        ``engine='compiled'`` and the compiler fails on the generated code.
     """
     if not isinstance(loop, ClosedLoop):
         raise TypeError(f"loop: expected a ClosedLoop (see build_closed_loop), got "
@@ -1164,73 +1347,61 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     pv, c = p, loop.controller
     p = loop.plant
     M, dt = loop.steps_per_period, loop.plant_dt
-    duration = _real("duration", duration, positive=True)
-    ratio = duration / dt
-    N = int(round(ratio))
-    if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
-        raise ValueError(f"duration: must be a positive integer multiple of plant_dt = {dt!r}, "
-                         f"got {duration!r}")
+    N = _step_count(loop, duration)
     t = np.arange(N + 1) * dt
-
-    def vector(name, value, size):
-        if value is None:
-            raise TypeError(f"{name}: required")
-        try:
-            v = np.array(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"{name}: expected {size} numbers") from exc
-        if v.ndim > 1 and v.size == size:
-            v = v.reshape(-1)
-        if v.shape != (size,):
-            raise ValueError(f"{name}: expected {size} values, got shape {v.shape}")
-        if not np.all(np.isfinite(v)):
-            raise ValueError(f"{name}: must be finite")
-        return v
-
-    x0 = vector("x0", x0, p.nx)
-    z0 = c.z0 if z0 is None else vector("z0", z0, c.nz)
-    xa0 = (np.zeros(0) if loop.actuator is None else loop.actuator.xa0) if xa0 is None else \
-        vector("xa0", xa0, loop.na)
-    xs0 = (np.zeros(0) if loop.sensor is None else loop.sensor.xs0) if xs0 is None else \
-        vector("xs0", xs0, loop.ns)
+    s = _initial_state(loop, x0, z0, xa0, xs0)
     pvec = loop.parameters(pv)
     R = _sequence("reference", reference, t, c.nr, default_zero=c.nr == 0)
     D = _sequence("disturbance", disturbance, t, p.nd, default_zero=True)
     V = _sequence("noise", noise, t, loop.n_noise, default_zero=True)
-    if chunk_periods is None:
-        K = max(1, -(-DEFAULT_CHUNK_STEPS // M))
-    else:
-        K = _integer("chunk_periods", chunk_periods)
+    K = _chunk_periods(loop, chunk_periods)
     lim, groups = _limit_vector(limits, loop)
     lim_cmp = np.where(np.isfinite(lim), lim, np.finfo(float).max)
+    every = _integer("record_every", record_every)
+    fn_c = _compiled_or_sx(loop, engine, _choose_engine(loop, engine, N, K), K)
 
     P = N // M + 1                      # periods needed to reach sample N (row N included)
+    if fn_c is not None:                # one compiled chunk length: pad the last chunk
+        P = -(-P // K) * K
     rows = P * M
     W = np.empty((rows, loop.n_w))
-    W[:N + 1] = np.hstack([R, D, V])
+    nr, nd = R.shape[1], D.shape[1]
+    W[:N + 1, :nr], W[:N + 1, nr:nr + nd], W[:N + 1, nr + nd:] = R, D, V
     W[N + 1:] = W[N]                    # padding beyond the horizon (its outputs are discarded)
-    Y = np.empty((rows, loop.n_out))
-    s = np.concatenate([z0, xa0, xs0, x0])
+    keep = _record_rows(N + 1, every)
+    if keep is None:
+        Y = np.empty((rows, loop.n_out))
+    else:
+        Y = np.empty((keep.size, loop.n_out))
+        Yc = np.empty((K * M, loop.n_out))  # one chunk, reused
     runners: dict[int, _Runner] = {}
     period = 0
     while period < P:
-        k = min(K, P - period)
+        k = K if fn_c is not None else min(K, P - period)
         run = runners.get(k)
         if run is None:
-            run = runners[k] = _Runner(loop.chunk_function(k), k, loop.n_state, pvec)
+            run = runners[k] = _Runner(fn_c if fn_c is not None else loop.chunk_function(k), k,
+                                       loop.n_state, pvec, lim_cmp=lim_cmp,
+                                       engine="sx" if fn_c is None else "compiled")
         r0, r1 = period * M, (period + k) * M
-        s = run(s, W[r0:r1], Y[r0:r1])
         r1c = min(r1, N + 1)
-        block = Y[r0:r1c]
-        bad = ~(np.abs(block) <= lim_cmp)
-        if bad.any():
-            i, j = (int(a[0]) for a in np.nonzero(bad))
+        out = Y[r0:r1] if keep is None else Yc[:r1 - r0]
+        s = run(s, W[r0:r1], out)
+        bad = run.offence(r1c - r0)
+        if bad is not None:
+            i, j = bad
             raise DivergenceError(time=t[r0 + i], signal=loop.output_names[j],
-                                  axis=_axis_of_row(loop, j), value=block[i, j],
+                                  axis=_axis_of_row(loop, j), value=out[i, j],
                                   limit=lim[j], group=groups[j])
+        if keep is not None:
+            a, b = np.searchsorted(keep, (r0, r1c))
+            Y[a:b] = out[keep[a:b] - r0]
         period += k
 
-    Y = Y[:N + 1]
+    if keep is None:
+        Y = Y[:N + 1]
+    else:
+        t, R, D = t[keep], R[keep], D[keep]
     Y.setflags(write=False)             # x, u, log are read-only column views of one block
     nx, nu, nl = p.nx, p.nu, c.nl
     return Trajectory(
