@@ -319,6 +319,18 @@ def test_rig_torque_bounds_follow_the_motor_map():
     assert rb.rig_torque_bounds(rig) == pytest.approx((pitch, roll, yaw), rel=1e-12)
 
 
+def test_plant_rig_takes_the_input_bound_from_the_rig(capsys):
+    if not hasattr(PARAMS, "rig"):
+        pytest.skip("no [rig] section")
+    bound = rb.rig_torque_bounds(PARAMS.rig)[2]
+    need = rb.robust_gains(PARAMS)["yaw"].worst_case.peak_input_bound_nm
+    assert bound < need                     # the rig's yaw motors cannot give the interval's K
+    assert main(["robust", "--axis", "yaw", "--plant", "rig"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("hover-design: the [rig] yaw input bound: ")
+    assert _number_after(line, "the [rig] yaw input bound") == pytest.approx(need, rel=2e-3)
+
+
 # ------------------------------------------------------------------- design and simulation
 def test_gains_robust_fills_the_proportional_design():
     params = load_parameters(overrides=["proportional.gains=robust"])
