@@ -264,7 +264,7 @@ def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: 
 
 def run_scenario(name: str, params: ParameterSet | None = None, *, duration: float | None = None,
                  plant: str | None = None, design: Design | None = None,
-                 **options) -> SimResult:
+                 engine: str = "auto", **options) -> SimResult:
     """Run a scenario of ``params`` (default: the paper's set).
 
     Parameters
@@ -280,6 +280,9 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
         Override the record's plant.
     design : design.designs.Design, optional
         Simulate this numeric design instead of the parameter set's (e.g. a changed Gamma).
+    engine : {'auto', 'sx', 'compiled'}
+        Simulation engine (:func:`sim.engine.simulate`; 'auto': compiled C for long runs when
+        a C compiler exists).
     **options
         Law options (``adapt=False``).
 
@@ -306,7 +309,7 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
     traj = simulate(loop, x0=x0, duration=run.duration, reference=inputs["reference"],
                     disturbance=inputs["disturbance"], noise=inputs["noise"],
                     limits=inputs["limits"], z0=initial_state(run.design, body),
-                    xs0=setup.xs0(x0), p=run.p)
+                    xs0=setup.xs0(x0), p=run.p, engine=engine)
     result = result_from_trajectory(traj, scenario=name, plant=run.plant,
                                     true_values=run.true_values,
                                     steps_per_period=loop.steps_per_period,
