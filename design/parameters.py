@@ -287,7 +287,7 @@ _COMMON: dict[str, dict[str, Any]] = {
         "initial_state_deg": vector(6, real(ge=-1e4, le=1e4)),
         "noise_std_deg": _NOISE_DEG,
         "seed": integer(ge=0, le=2**63 - 1),
-        "max_angle_deg": real(gt=0, le=1e6),
+        "max_angle_deg": positive(1e-6, 1e6),     # > 0 in radians too (no underflow)
         "max_torque_nm": real(gt=0, le=1e8),
     },
     "rig": {
@@ -338,10 +338,16 @@ _CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": Si
             **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
 
 
+def _key_name(key: str) -> str:
+    """``key`` as written in a message: quoted when it is empty or has spaces or control
+    characters (a key ``"a\\nb"`` must not break the one-line-per-problem output)."""
+    return key if key.isprintable() and key and not any(c.isspace() for c in key) else repr(key)
+
+
 def _unknown(path: str, key: str, known) -> str:
     close = difflib.get_close_matches(key, list(known), n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
-    where = f"{path}.{key}" if path else key
+    where = f"{path}.{_key_name(key)}" if path else _key_name(key)
     return f"{where}: unknown key{hint}"
 
 
@@ -436,7 +442,7 @@ def _read_toml(path: Path, what: str) -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{what}: not valid TOML ({exc})"], source=str(path)) from None
+        raise fail(f"not valid TOML ({exc})") from None
     except RecursionError:
         raise fail("nested too deeply to be a parameter file") from None
 
@@ -490,10 +496,11 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
                 problems.append(f"{where}: expected a table, got {type(value).__name__}")
                 continue
             got = _validate(rule, value, where, problems)
-            out[key] = DisturbanceStep(**got) if None not in got.values() else None
+            complete = len(got) == len(rule) and None not in got.values()
+            out[key] = DisturbanceStep(**got) if complete else None
         else:
             out[key] = rule(where, value, problems)
-    if any(v is None for v in out.values()):
+    if "controller" not in out or any(v is None for v in out.values()):
         return None
     return ScenarioParams(**out)
 
@@ -538,7 +545,8 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     else:
         for name, entry in scen_data.items():
             if not name.replace("_", "").isalnum() or not name[:1].isalpha():
-                problems.append(f"scenario.{name}: scenario ids are letters, digits and '_', "
+                problems.append(f"scenario.{_key_name(name)}: scenario ids are letters, digits "
+                                f"and '_', "
                                 f"starting with a letter")
                 continue
             got = _validate_scenario(name, entry, values, problems)
@@ -655,6 +663,9 @@ def parse_overrides(items) -> dict:
             value = tomllib.loads(f"v = {text.strip()}")["v"]
         except tomllib.TOMLDecodeError:
             value = text.strip()
+        except RecursionError:
+            problems.append(f"--set {key.strip()}: value nested too deeply")
+            continue
         node = out
         for k in path[:-1]:
             node = node.setdefault(k, {})

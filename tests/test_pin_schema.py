@@ -77,7 +77,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "simulation.initial_state_deg[*]": Range(ge=-1e4, le=1e4),
     "simulation.noise_std_deg": Range(ge=0, le=90),
     "simulation.seed": Range(ge=0, le=2**63 - 1, integer=True),
-    "simulation.max_angle_deg": Range(gt=0, le=1e6),
+    "simulation.max_angle_deg": _positive(1e-6, 1e6),
     "simulation.max_torque_nm": Range(gt=0, le=1e8),
     "proportional.po_pct": PO,
     "proportional.ts_s": SETTLING,
