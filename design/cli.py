@@ -22,6 +22,13 @@ Commands
     Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files and why: the
     recorded inputs fingerprint is compared first, without deriving; the regenerated text
     when the fingerprints match, or always with ``--full``).
+``identify LOG --axis A [--model double-integrator|pendulum] [--columns time=..,input=..,angle=..]
+[--input-units V|Nm] [--angle-units deg|rad|counts] [--counts-per-rev N] [--max-delay S]
+[--format text|json] [--plot FILE.png] [--snippet FILE.toml]``
+    Identify one axis from a logged step or PRBS experiment (:mod:`design.identify`): input
+    gain b = g/J, damping a1 = c/J, stiffness a0 = k/J and dead time tau of
+    ``theta'' = -a1 theta' - a0 theta + b u(t - tau)``, with 95 % intervals, the fit of the
+    simulated angle and a TOML snippet.  A bad log exits 2 with one line.
 
 Exit codes: 0 success, 1 check failed or internal error (one line naming the exception type;
 ``HOVER_DEBUG=1`` re-raises it for a traceback), 2 bad usage or bad configuration (one line
@@ -97,6 +104,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--full", action="store_true",
                    help="with --check: also regenerate and compare the text of every file")
     p.add_argument("--out", metavar="DIR", help="target directory (default: the generated package)")
+
+    # choices as in design.identify (MODELS, INPUT_UNITS, ANGLE_UNITS; not imported here so
+    # that building the parser loads no NumPy; a test checks they agree)
+    p = sub.add_parser("identify", help="identify one axis (input gain, damping, stiffness, "
+                                        "dead time) from a logged step or PRBS experiment")
+    p.add_argument("log", metavar="LOG", help="CSV with a header row, or a hover-sim "
+                                              "trajectory .npz")
+    p.add_argument("--axis", choices=AXES, required=True)
+    p.add_argument("--model", choices=("double-integrator", "pendulum"),
+                   default="double-integrator",
+                   help="double-integrator: a0 = a1 = 0 (Eq. 10/44); pendulum: fit both")
+    p.add_argument("--columns", metavar="ROLE=NAME,...",
+                   help="column names (CSV) or keys (.npz) of the roles time, input, angle "
+                        "(default time,input,angle; .npz: t,u,y)")
+    p.add_argument("--input-units", choices=("V", "Nm"), default="Nm",
+                   help="the input's unit; input_gain is per this unit (default Nm)")
+    p.add_argument("--angle-units", choices=("deg", "rad", "counts"),
+                   help="the angle's unit, converted to rad (default rad)")
+    p.add_argument("--counts-per-rev", type=float, default=8192, metavar="N",
+                   help="encoder counts per revolution for --angle-units counts (default 8192)")
+    p.add_argument("--max-delay", type=float, default=0.2, metavar="S",
+                   help="upper end of the dead-time search in s (default 0.2)")
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--plot", metavar="FILE.png", help="write measured vs fitted angle")
+    p.add_argument("--snippet", metavar="FILE.toml", help="write the TOML snippet")
     return parser
 
 
@@ -191,6 +223,54 @@ def _cmd_generate(args) -> int:
     return 0
 
 
+def _parse_columns(text):
+    from design.parameters import ConfigError
+
+    columns = {}
+    for item in (text or "").split(","):
+        role, eq, name = item.partition("=")
+        role, name = role.strip(), name.strip()
+        if not eq or role not in ("time", "input", "angle") or not name or role in columns:
+            raise ConfigError([f"--columns: expected ROLE=NAME[,ROLE=NAME...] with each ROLE "
+                               f"once of time, input, angle, got {text!r}"])
+        columns[role] = name
+    return columns
+
+
+def _cmd_identify(args) -> int:
+    import os
+
+    from design.identify import (identify, plot_identification, read_log,
+                                 render_identification, render_snippet)
+    from design.parameters import ConfigError
+
+    for option, path in (("--plot", args.plot), ("--snippet", args.snippet)):
+        folder = os.path.dirname(os.path.abspath(path)) if path else None
+        if folder and not os.path.isdir(folder):
+            raise ConfigError([f"{option}: no such directory {folder}"])
+    log = read_log(args.log, axis=args.axis,
+                   columns=_parse_columns(args.columns) if args.columns is not None else None,
+                   input_units=args.input_units, angle_units=args.angle_units or "rad",
+                   counts_per_rev=args.counts_per_rev)
+    try:
+        ident = identify(log.t, log.u, log.y, model=args.model, max_delay=args.max_delay,
+                         input_units=log.input_units, axis=log.axis)
+    except ConfigError as exc:  # name the options, not the API's arguments
+        raise ConfigError([line.replace("max_delay:", "--max-delay:", 1)
+                           for line in exc.problems]) from None
+    print(render_identification(ident, fmt=args.format, source=args.log))
+    if args.plot:
+        plot_identification(ident, args.plot)
+    if args.snippet:
+        with open(args.snippet, "w", encoding="utf-8") as fh:
+            fh.write(render_snippet(ident, source=args.log))
+    if args.format == "text":
+        for path in (args.plot, args.snippet):
+            if path:
+                print(f"wrote {path}")
+    return 0
+
+
 _COMMANDS = {
     "derive": _cmd_derive,
     "gains": _cmd_gains,
@@ -198,6 +278,7 @@ _COMMANDS = {
     "errata": _cmd_errata,
     "robust": _cmd_robust,
     "generate": _cmd_generate,
+    "identify": _cmd_identify,
 }
 
 
