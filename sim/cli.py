@@ -22,6 +22,9 @@ Trajectories: ``trajectory.npz`` is compressed and decimated to
 (a file, not writable, cannot be created: one line, exit 2); each scenario's files are moved
 into place only when complete, and a diverged scenario leaves none (see :mod:`sim.paper`).
 
+Every command takes ``--engine compiled|sx|auto`` (default ``auto``; see
+:func:`sim.engine.simulate` and :mod:`sim.compiled`).
+
 Exit codes: 0 success; 1 internal error (one line naming the exception type; ``HOVER_DEBUG=1``
 re-raises it for a traceback); 2 bad usage or bad configuration (one line per problem on
 stderr, never a traceback; for ``paper``: some scenario could not be run on these values,
@@ -39,6 +42,7 @@ from typing import Sequence
 
 from design._cli import EXIT_USAGE
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
+from sim.compiled import ENGINES  # stdlib only: --help stays free of CasADi
 
 __all__ = ["SCENARIO_IDS", "PLANTS", "EXIT_USAGE", "EXIT_DIVERGED", "build_parser", "main",
            "main_entry"]
@@ -82,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="parameter set (TOML) overlaid on the paper's; default: the paper's")
         sp.add_argument("--set", metavar="KEY=VALUE", action="append", dest="overrides",
                         help="override one parameter, e.g. --set istr.design=nocancel (repeatable)")
+        sp.add_argument("--engine", choices=ENGINES, default="auto",
+                        help="simulation engine: 'compiled' (C, built once per loop structure "
+                             "and cached; about 10x faster), 'sx' (CasADi's virtual machine) "
+                             "or 'auto' (compiled for long runs when a C compiler exists; "
+                             "default)")
 
     def add_files(sp):
         sp.add_argument("--full-rate", action="store_true",
@@ -140,7 +149,8 @@ def _cmd_run(args) -> int:
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
     outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
                          plant=args.plant, figures=not args.no_figures,
-                         full_rate=args.full_rate, csv=args.csv, write_metrics=True)
+                         full_rate=args.full_rate, csv=args.csv, write_metrics=True,
+                         engine=args.engine)
     if outcome.diverged:
         print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
         return EXIT_DIVERGED
@@ -159,7 +169,8 @@ def _cmd_paper(args) -> int:
         print(line, file=sys.stderr, flush=True)
 
     result = run_paper(params, out=out, progress=None if args.quiet else progress,
-                       figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv)
+                       figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
+                       engine=args.engine)
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     for name, msg in result.failed.items():

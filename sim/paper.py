@@ -551,14 +551,15 @@ def _render(name: str, result, out: Path, figures: bool, trajectories: bool,
             t1 - t0, t2 - t1)
 
 
-def _simulate(name: str, params, *, duration, plant, base):
+def _simulate(name: str, params, *, duration, plant, base, engine="auto"):
     """``(result or None, metrics or None, divergence text or None, sim_s, metrics_s)``."""
     from sim.engine import DivergenceError
     from sim.scenarios import run_scenario
 
     t0 = time.perf_counter()
     try:
-        result = run_scenario(base or name, params, duration=duration, plant=plant)
+        result = run_scenario(base or name, params, duration=duration, plant=plant,
+                              engine=engine)
     except DivergenceError as exc:
         return None, None, _divergence_text(exc), time.perf_counter() - t0, 0.0
     t1 = time.perf_counter()
@@ -569,7 +570,8 @@ def _simulate(name: str, params, *, duration, plant, base):
 def run_one(name: str, params, *, out: Path | None, duration: float | None = None,
             plant: str | None = None, figures: bool = True, trajectories: bool = True,
             base: str | None = None, full_rate: bool = False, csv: bool = False,
-            write_metrics: bool = False) -> tuple[ScenarioOutcome, object | None]:
+            write_metrics: bool = False, engine: str = "auto"
+            ) -> tuple[ScenarioOutcome, object | None]:
     """Run one scenario: simulate, measure, plot, save; returns ``(outcome, SimResult|None)``.
 
     ``base`` names the :data:`SCENARIOS` entry to run when ``name`` is a variant id.  A
@@ -596,6 +598,8 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         write ``trajectory.csv`` (default False).
     write_metrics : bool
         Also write ``metrics.json`` (``{"scenarios": {name: ...}, "diverged": {}}``) in ``out``.
+    engine : {'auto', 'sx', 'compiled'}
+        Simulation engine (:func:`sim.engine.simulate`).
 
     Returns
     -------
@@ -609,7 +613,7 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         duration); a :class:`DivergenceError` is not raised but recorded.
     """
     result, metrics, div, ts, tm = _simulate(name, params, duration=duration, plant=plant,
-                                             base=base)
+                                             base=base, engine=engine)
     if result is None:
         if out is not None:
             _clear_results(Path(out))
@@ -647,7 +651,8 @@ def _divergence_text(exc) -> str:
 def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,
               figures: bool = True, trajectories: bool = True, supplementary: bool = True,
               scenarios: Sequence[str] | None = None, workers: int | None = None,
-              full_rate: bool = False, csv: bool = False) -> PaperResult:
+              full_rate: bool = False, csv: bool = False, engine: str = "auto"
+              ) -> PaperResult:
     """Run every scenario of Section V with ``params`` and write the reproduction under ``out``.
 
     The simulations run one after the other in this process; the figures and trajectory files
@@ -673,6 +678,9 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     full_rate, csv : bool
         Keep every plant step in the ``trajectory.npz`` files (default:
         :data:`NPZ_RATE_HZ`) / also write ``trajectory.csv`` (default False).
+    engine : {'auto', 'sx', 'compiled'}
+        Simulation engine of every scenario (:func:`sim.engine.simulate`; 'auto': compiled C
+        for long runs when a C compiler exists).
 
     Returns
     -------
@@ -723,7 +731,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
             try:
                 result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
-                                                         base=base)
+                                                         base=base, engine=engine)
                 fail = None
             except (ConfigError, ArithmeticError) as exc:  # this scenario only; go on
                 result = metrics = div = None
