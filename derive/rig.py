@@ -39,7 +39,7 @@ __all__ = [
     "K_f", "K_t", "arm", "V_bias", "V_F", "V_B", "V_R", "V_L", "VOLTAGES",
     "STIFFNESS", "DAMPING",
     "mixing_matrix", "allocation_matrix", "allocation", "RigModel", "rig_model",
-    "voltage_model",
+    "voltage_model", "lqr_torque_gain",
 ]
 
 #: Thrust per volt (N/V), yaw reaction torque per volt (N m/V), arm (m), bias voltage (V).
@@ -134,3 +134,23 @@ def voltage_model(*, inertia=INERTIAS, stiffness=STIFFNESS, damping=DAMPING):
     A = model.rhs.jacobian(x).subs(at).applyfunc(sp.simplify)
     B = model.rhs.jacobian(v).subs(at).applyfunc(sp.simplify)
     return A, B
+
+
+def lqr_torque_gain(K=None, kf=K_f, kt=K_t, l=arm) -> sp.Matrix:
+    """The torque form ``K_tau = M K`` (3 x 6) of a voltage feedback ``dV = -K (x - x_ref)``.
+
+    A voltage gain whose columns lie in the row space of ``M`` (every LQR gain of
+    :func:`voltage_model` with ``R = r I``: ``K = R^-1 B^T P`` and ``B = [0; J^-1 M]``) is
+    recovered from its torque form by the allocation, ``M^+ M K = K``, so a law that outputs
+    ``tau = -K_tau (x - x_ref)`` and the rig's allocation apply exactly ``V = V_bias 1 + dV``.
+
+    Parameters
+    ----------
+    K : sympy.Matrix (4 x 6), optional
+        Voltage gain (rows F, B, R, L; columns in the state order of Eq. 7); default symbols
+        ``K_ij``.
+    """
+    if K is None:
+        K = sp.Matrix(4, 6, lambda i, j: sp.Symbol(f"K_{i}{j}", real=True))
+    return (mixing_matrix(kf, kt, l) * K).applyfunc(sp.expand)
+

@@ -147,7 +147,14 @@ def _cmd_derive(args) -> int:
 
 def _cmd_gains(args) -> int:
     if args.tables:
+        from design.gains import VARIANTS as TABLE_VARIANTS
         from design.gains import design_all, render_gains
+        from design.parameters import ConfigError
+
+        if args.variant is not None and args.variant not in TABLE_VARIANTS:
+            raise ConfigError([f"--variant: the symbolic tables cover the paper's controllers "
+                               f"({', '.join(TABLE_VARIANTS)}); {args.variant!r} has none "
+                               f"(drop --tables for its numeric design)"])
 
         tables = design_all(_load(args))
         print(render_gains(tables, variant=args.variant, axis=args.axis, fmt=args.format))

@@ -42,7 +42,7 @@ from functools import lru_cache
 from typing import Any
 
 from design.parameters import AXES, DisturbanceStep, ParameterSet
-from design.registry import CONTROLLER_NAMES
+from design.registry import PAPER_CONTROLLER_NAMES
 
 __all__ = [
     "VARIANTS",
@@ -58,8 +58,9 @@ __all__ = [
     "format_polynomial",
 ]
 
-#: Controller variants, in the paper's order (top-level keys of the JSON output): the registry's.
-VARIANTS = CONTROLLER_NAMES
+#: Controller variants, in the paper's order (top-level keys of the JSON output): the registry's
+#: paper controllers (Quanser's LQR has no symbolic table).
+VARIANTS = PAPER_CONTROLLER_NAMES
 
 
 # ============================================================================ field metadata

@@ -20,6 +20,7 @@ __all__ = [
     "ControllerEntry",
     "CONTROLLERS",
     "CONTROLLER_NAMES",
+    "PAPER_CONTROLLER_NAMES",
     "PLANT_KINDS",
     "controller_entry",
     "design_module",
@@ -39,14 +40,18 @@ class ControllerEntry:
         Human-readable title (tables, figures, reports).
     paper : str
         Where the paper treats it (sections, equations, tables).
+    in_paper : bool
+        One of the paper's controllers (it then has symbolic gain tables in
+        :mod:`design.gains`, claims in the report and runs in ``hover-sim paper``).
     """
 
     name: str
     title: str
     paper: str
+    in_paper: bool = True
 
 
-#: The five controllers of the paper, in its order.
+#: The five controllers of the paper, in its order, then Quanser's LQR baseline.
 CONTROLLERS: tuple[ControllerEntry, ...] = (
     ControllerEntry("proportional", "Proportional state feedback", "Sec. IV-A, V-A; Eq. 11-19"),
     ControllerEntry("istr", "Indirect self-tuning regulator", "Sec. IV-B, V-B; Eq. 20-29, 60-62"),
@@ -56,10 +61,16 @@ CONTROLLERS: tuple[ControllerEntry, ...] = (
                     "Sec. IV-D, V-D; Eq. 44-57; Table III"),
     ControllerEntry("mrac_dr", "MRAC with disturbance rejection",
                     "Sec. IV-E, V-E; Eq. 58-59; Table IV"),
+    ControllerEntry("lqr", "LQR on the voltage model (Quanser's baseline)",
+                    "beyond the paper: Quanser's shipped controller on the rig model",
+                    in_paper=False),
 )
 
 #: Controller names, in registry order.
 CONTROLLER_NAMES: tuple[str, ...] = tuple(c.name for c in CONTROLLERS)
+
+#: The paper's controllers (symbolic gain tables, claims), in registry order.
+PAPER_CONTROLLER_NAMES: tuple[str, ...] = tuple(c.name for c in CONTROLLERS if c.in_paper)
 
 #: Plant kinds the simulator builds (:mod:`sim.plants`): Eq. 6, its linearization Eq. 10 and
 #: the voltage-driven rig (:mod:`sim.rig`: amplifier limits, delay, encoders).

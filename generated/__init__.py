@@ -4,8 +4,8 @@
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
 #   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
 #   derive/rig.py, derive/rigid_body.py, derive/sampling.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: fcd6be8d687a21fbf02186d75915684a2592accf08290cecea8a5d897aee112e
-# body-sha256: 3cde17b087b1a7fb50ae60be510ccf7f0d937ea5186160ecf4d489c50e18909e
+# inputs-sha256: dad6742d7e8a7eaa9f089b07c00b49d653ee081ac80182c537451a784130f2d0
+# body-sha256: 2a68b4f9b3563f35205dfb7612a809b01309d22db1f34e17d400e9c9fcab85ba
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 
 Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.
@@ -36,6 +36,9 @@ mrac_of
 mrac_dr
     Disturbance estimation and rejection for the full-state MRAC, and the input low-pass filter
     (Section IV-E, V-E, Eq. 58-59).
+lqr
+    Quanser's baseline controller: LQR on the voltage-driven rig model, in torque form (beyond
+    the paper).
 """
 
 __all__ = [
@@ -47,4 +50,5 @@ __all__ = [
     "mrac_fsf",
     "mrac_of",
     "mrac_dr",
+    "lqr",
 ]

@@ -7,7 +7,7 @@
 #   derive.rig.voltage_model
 # Inputs: generator version 2, SymPy 1.14.0, module spec rig, derive sources derive/_checks.py,
 #   derive/rig.py, derive/rigid_body.py, derive/symbols.py.
-# inputs-sha256: 38b2238c14efef5bd5dfedc41d6c795518460814adaa1318044af9a8d369e482
+# inputs-sha256: bc32cccaab1461fccae37253941e916e0cde3a18c3ed7c1d1955e1b8896db461
 # body-sha256: 81b5e7a766483863defc543ba4c43dcff1825b5c0ab215cdcdd1ee423ffdd906
 """The real rig: motor voltages (F, B, R, L), their mixing into torques, the allocation and the
 voltage-driven model with restoring moment and damping (beyond the paper).

@@ -120,7 +120,11 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run every scenario; write metrics.json, claims.json, "
                                    "report.md, figures and trajectories in --out.")
     add_config(p)
-    p.add_argument("--out", metavar="DIR", default="out", help="output directory (default: out)")
+    p.add_argument("--out", metavar="DIR",
+                   help="output directory (default: out; with --plant: out/<PLANT>)")
+    p.add_argument("--plant", choices=PLANTS,
+                   help="run every scenario on this plant (rig: also Quanser's lqr, and the "
+                        "report adds a rig section); default: each scenario's own")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     add_files(p)
@@ -163,14 +167,14 @@ def _cmd_paper(args) -> int:
     from sim.paper import check_out_dir, run_paper
 
     params = _load(args)
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out or (Path("out") / args.plant if args.plant else "out"))
 
     def progress(line):
         print(line, file=sys.stderr, flush=True)
 
     result = run_paper(params, out=out, progress=None if args.quiet else progress,
                        figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
-                       engine=args.engine)
+                       plant=args.plant, engine=args.engine)
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     for name, msg in result.failed.items():

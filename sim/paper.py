@@ -43,7 +43,8 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from sim.evaluate import METRIC_NAMES
-from sim.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report)
+from sim.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
+                        rig_section)
 from sim.results import metrics_to_json
 from sim.trajectory_files import NPZ_RATE_HZ, write_trajectories
 
@@ -64,6 +65,7 @@ __all__ = [
 ]
 
 from design.parameters import ConfigError  # noqa: E402
+from design.registry import PLANT_KINDS  # noqa: E402
 from design.schema import AXES  # noqa: E402  (the one definition of the axes)
 _LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
 _INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
@@ -651,8 +653,8 @@ def _divergence_text(exc) -> str:
 def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,
               figures: bool = True, trajectories: bool = True, supplementary: bool = True,
               scenarios: Sequence[str] | None = None, workers: int | None = None,
-              full_rate: bool = False, csv: bool = False, engine: str = "auto"
-              ) -> PaperResult:
+              full_rate: bool = False, csv: bool = False,
+              plant: str | None = None, engine: str = "auto") -> PaperResult:
     """Run every scenario of Section V with ``params`` and write the reproduction under ``out``.
 
     The simulations run one after the other in this process; the figures and trajectory files
@@ -678,6 +680,10 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     full_rate, csv : bool
         Keep every plant step in the ``trajectory.npz`` files (default:
         :data:`NPZ_RATE_HZ`) / also write ``trajectory.csv`` (default False).
+    plant : str, optional
+        Run every scenario on this plant kind instead of its own (``'rig'``: the voltage-driven
+        rig of :mod:`sim.rig`; the supplementary scenarios whose own plant is this kind, e.g.
+        Quanser's ``lqr``, run too, and the report adds a rig section).
     engine : {'auto', 'sx', 'compiled'}
         Simulation engine of every scenario (:func:`sim.engine.simulate`; 'auto': compiled C
         for long runs when a C compiler exists).
@@ -708,12 +714,16 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         if n not in params.scenario_names:
             raise ValueError(f"scenarios: unknown scenario {n!r}; known: "
                              f"{', '.join(params.scenario_names)}")
-    jobs = [(n, None, params, None, figures and params.scenario(n).plot) for n in names]
+    if plant is not None and plant not in PLANT_KINDS:
+        raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
+                         f"{plant!r}")
+    jobs = [(n, None, params, plant, figures and params.scenario(n).plot) for n in names]
     if supplementary:
         chosen = {params.scenario(n).controller for n in names}
         for n, rec in params.scenarios:
-            if rec.supplementary and n not in names and rec.controller in chosen:
-                jobs.append((n, None, params, None, figures and rec.plot))
+            if rec.supplementary and n not in names and (
+                    rec.controller in chosen or (plant is not None and rec.plant == plant)):
+                jobs.append((n, None, params, plant, figures and rec.plot))
     if workers is None:
         workers = min(2, os.cpu_count() or 1)
     render = figures or trajectories
@@ -738,7 +748,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 ts = tm = 0.0
                 fail = _failure_text(exc)
             kind = str(result.plant) if result is not None else str(
-                _scenario_info(base or name).get("plant", ""))
+                plant or _scenario_info(base or name).get("plant", ""))
             partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
                                  failed=fail, sim_seconds=ts, metrics_seconds=tm)
             if result is None:
@@ -821,10 +831,16 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         info["plant"] = o.plant
         info["sim_seconds"] = o.sim_seconds
         infos[o.name] = info
+    if plant is not None:
+        header["Plant"] = (f"every scenario on the '{plant}' plant (the paper's claims below are "
+                           f"judged on it, not on the paper's model)")
+    extra_sections = ()
+    if plant == "rig":
+        extra_sections = (rig_section(params, outcomes),)
     report = render_report(metrics=metrics, assessments=assessments, header=header,
                            scenarios=infos, figures={o.name: o.figures for o in outcomes},
                            diverged=diverged, failed=failed, out_dir=out,
-                           metric_order=METRIC_NAMES)
+                           metric_order=METRIC_NAMES, sections=extra_sections)
     report_path = out / "report.md"
     _write_text_atomic(report_path, report)
     timings["total_s"] = time.perf_counter() - t_start

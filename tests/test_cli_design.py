@@ -36,14 +36,15 @@ def test_gains_all_formats(capsys):
     code, out, err = run(capsys, "gains", "--format", "json")
     assert code == 0
     doc = json.loads(out)
-    assert list(doc) == ["schema_version", "source", "designs"]
+    assert list(doc) == ["schema_version", "source", "designs", "matrices"]
+    assert list(doc["matrices"]) == ["lqr"]          # the LQR's 4 x 6 voltage gain
     assert doc["schema_version"] == 2 and doc["source"] == "paper.toml"
     designs = doc["designs"]
-    assert list(designs) == VARIANTS
-    assert all(list(designs[v]) == ["pitch", "roll", "yaw"] for v in VARIANTS)
+    assert list(designs) == VARIANTS + ["lqr"]
+    assert all(list(designs[v]) == ["pitch", "roll", "yaw"] for v in VARIANTS + ["lqr"])
     assert designs["proportional"]["pitch"]["K"][0] == pytest.approx(2.527, abs=5e-4)
     code, out, _ = run(capsys, "gains", "--format", "latex")
-    assert code == 0 and out.count(r"\begin{tabular}") == 5
+    assert code == 0 and out.count(r"\begin{tabular}") == 6
 
 
 def test_gains_filtering(capsys):

@@ -192,7 +192,9 @@ def test_run_does_not_load_sympy(tmp_path):
 
 def _check_paper_outputs(out: Path, *, source: str):
     doc = json.loads((out / "metrics.json").read_text())
-    expected = set(SCENARIOS) | set(SUPPLEMENTARY_SCENARIOS)
+    from design.registry import PAPER_CONTROLLER_NAMES
+
+    expected = {n for n, s in SCENARIOS.items() if s.controller in PAPER_CONTROLLER_NAMES}
     assert set(doc["scenarios"]) | set(doc["diverged"]) == expected
     for name, axes in doc["scenarios"].items():
         assert set(axes) == {"pitch", "roll", "yaw"}
@@ -225,9 +227,14 @@ def test_paper_short_run(tmp_path, capsys):
     assert cli.main(["paper", "--config", str(cfg), "--out", str(out)]) == 0
     captured = capsys.readouterr()
     progress = [ln for ln in captured.err.splitlines() if ln.startswith("[")]
-    # SCENARIOS holds every scenario of paper.toml, the supplementary ones included
+    # SCENARIOS holds every scenario of paper.toml, the supplementary ones included; the paper
+    # run is every scenario of the paper's controllers (Quanser's lqr runs with --plant rig)
+    from design.registry import PAPER_CONTROLLER_NAMES
+
     assert set(SUPPLEMENTARY_SCENARIOS) <= set(SCENARIOS)
-    assert len(progress) == len(SCENARIOS)
+    ran = [n for n, s in SCENARIOS.items() if s.controller in PAPER_CONTROLLER_NAMES]
+    assert "lqr" in SCENARIOS and "lqr" not in ran
+    assert [ln.split()[1] for ln in progress] == ran
     assert all("elapsed" in ln for ln in progress)
     assert "report.md" in captured.out
     doc, claims = _check_paper_outputs(out, source=str(cfg))

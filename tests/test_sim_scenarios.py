@@ -19,7 +19,8 @@ AMP = math.radians(PARAMS.reference.amplitude_deg)
 
 def test_registry_lists_the_six_section_v_scenarios():
     assert tuple(SCENARIOS) == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
-                                "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear")
+                                "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear",
+                                "proportional_robust", "lqr")
     section_v = tuple(k for k, s in SCENARIOS.items() if not s.supplementary)
     assert section_v == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
                          "mrac_of", "mrac_dr")
@@ -32,8 +33,9 @@ def test_registry_lists_the_six_section_v_scenarios():
     assert figures["mrac_of_authors"] == figures["mrac_of"]
     plants = {k: s.plant for k, s in SCENARIOS.items()}
     assert plants["istr_linear"] == plants["proportional_linear"] == "linear"
+    assert plants["lqr"] == "rig"
     assert all(v == "nonlinear" for k, v in plants.items()
-               if k not in ("istr_linear", "proportional_linear"))
+               if k not in ("istr_linear", "proportional_linear", "lqr"))
     assert all(s.description for s in SCENARIOS.values())
 
 
@@ -60,7 +62,7 @@ def test_short_run_has_the_contract_shapes_and_finite_values(name):
     assert set(r.true_values) <= set(r.estimates)
     for key, value in r.true_values.items():
         assert len(value) == 3 and all(isinstance(v, float) for v in value)
-    if SCENARIOS[name].controller != "proportional":
+    if SCENARIOS[name].controller not in ("proportional", "lqr"):   # the adaptive ones
         assert "inertia_hat" in r.estimates
         np.testing.assert_allclose(r.true_values["inertia_hat"], PARAMS.plant.inertia)
     assert r.params_source == PARAMS.source

@@ -5,7 +5,10 @@ JSON contract, ``schema_version`` 2::
     {"schema_version": 2, "source": "<parameter set>",
      "designs": {"<variant>": {"<axis>": {"<field>": value, ...}}}}
 
-where every field of the per-axis design dataclass (:mod:`design.designs`) appears: numbers,
+plus, for variants whose design module has ``matrices(design)`` (the LQR), ``"matrices":
+{"<variant>": {"K": [[...]], ...}}`` (the LQR's 4 x 6 voltage gain, rows F, B, R, L, columns in
+Quanser's state order), where every field of the per-axis design dataclass
+(:mod:`design.designs`) appears: numbers,
 lists for vectors, nested lists for matrices, strings for structural choices; the
 disturbance-rejection design nests its full-state ``base``.  (Version 1, the symbolic tables
 with polynomials, is ``hover-design gains --tables``.)
@@ -37,8 +40,23 @@ def designs_to_dict(designs: dict[str, Design], *, variant: str | None = None,
     """The JSON document (``schema_version`` 2) of ``{variant: Design}``."""
     variants, axes = _select(designs, variant, axis)
     source = next(iter(designs.values())).source if designs else ""
-    return {"schema_version": DESIGN_SCHEMA_VERSION, "source": source,
-            "designs": {v: {a: designs[v][a].to_dict() for a in axes} for v in variants}}
+    doc = {"schema_version": DESIGN_SCHEMA_VERSION, "source": source,
+           "designs": {v: {a: designs[v][a].to_dict() for a in axes} for v in variants}}
+    mats = {v: m for v in variants if (m := _matrices(designs[v])) is not None}
+    if mats:
+        doc["matrices"] = mats
+    return doc
+
+
+def _matrices(d: Design):
+    """The variant's whole-controller matrices (``matrices(design)`` of its design module, e.g.
+    the LQR's 4 x 6 voltage gain ``K``), or None."""
+    from design.registry import CONTROLLER_NAMES, design_module
+
+    if d.controller not in CONTROLLER_NAMES:
+        return None
+    fn = getattr(design_module(d.controller), "matrices", None)
+    return None if fn is None else fn(d)
 
 
 def _g(x) -> str:
@@ -110,5 +128,13 @@ def render_designs(designs: dict[str, Design], *, variant: str | None = None,
         rows = [line.format("quantity", *axes).rstrip(),
                 line.format(*("-" * w for w in width)).rstrip()]
         rows += [line.format(k, *(cols[a][k] for a in axes)).rstrip() for k in keys]
+        mats = _matrices(designs[v])
+        for key, value in (mats or {}).items():
+            if isinstance(value, list) and value and isinstance(value[0], list):
+                rows.append(f"{key} ({mats.get('input_order') and 'rows ' + ', '.join(mats['input_order'])}; "
+                            f"columns {', '.join(mats.get('state_order', []))}):")
+                rows += ["  " + "  ".join(f"{x:10.4f}" for x in row) for row in value]
+            elif key == "law":
+                rows.append(f"law: {value}")
         blocks.append(f"{v}\n" + "\n".join(rows))
     return "\n\n".join(blocks)
