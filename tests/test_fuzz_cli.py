@@ -8,8 +8,9 @@ exit 3 (documented: a simulation diverged), with one line naming the scenario.
 
 The files are mutations of the shipped ``design/params/paper.toml``, drawn from
 ``numpy.random.default_rng([SEED, index])`` so that each case depends only on its seed and
-index (the test id shows both, e.g. ``seed=20240611-case=17/300-key-mrac_fsf.q``; rebuild it
-with ``_case(SEED, 17, scope="all")``):
+index: the test id shows both (``seed=20240611-case=17/300``), a failure message also what the
+case did (``...-key-mrac_fsf.q+1``), and ``_case(20240611, 17, scope="all")`` rebuilds it
+(``scope="mrac_fsf"`` for the simulator's cases):
 
 * ``key``: one to four keys set to a wrong type (string, bool, list, table, date, a list of the
   wrong length, nested lists), an extreme number (0, -0.0, negative, 1e-300, 1e300, inf, nan,
@@ -18,6 +19,7 @@ with ``_case(SEED, 17, scope="all")``):
   winning). The keys are walked from the schema (``design.parameters._SCHEMA`` and
   ``SCENARIO_SCHEMA``, every controller's keys also as a scenario's ``design`` override), and
   the first cases visit every key once (:func:`test_the_cases_cover_every_schema_key`);
+* ``extreme``: every key of one section or scenario at once at an accepted, extreme value;
 * ``doc``: unknown keys and sections, sections or scenarios that are not tables, new scenarios
   without ``controller``, bad scenario ids, bad ``design`` / ``disturbance`` tables;
 * ``text``: broken TOML syntax (truncation, inserted or deleted characters, duplicate lines and
@@ -25,7 +27,8 @@ with ``_case(SEED, 17, scope="all")``):
 * ``set``: malformed or conflicting ``--set`` items.
 
 The default runs are :data:`N_DESIGN` design-CLI and :data:`N_SIM` simulator cases (the
-simulator's keys restricted to those its ``mrac_fsf`` run reads); ``-m slow`` adds
+simulator's keys restricted to the sections its ``mrac_fsf`` run reads and that scenario's
+table); ``-m slow`` adds
 :data:`N_SLOW` more of each. :data:`REGRESSIONS` replays files that once failed.
 """
 
@@ -354,6 +357,19 @@ def _key_case(rng, leaves, first: Leaf | None):
             n, tuple(leaf.name for leaf in chosen))
 
 
+def _extreme_case(rng, leaves):
+    """Every key of one section (or scenario table) at once at a value the schema accepts,
+    biased to its bounds: the physically extreme corner."""
+    doc = copy.deepcopy(PAPER)
+    prefix = _pick(rng, sorted({leaf.path[:-1] if leaf.path[0] != "scenario" else leaf.path[:2]
+                                for leaf in leaves}))
+    chosen = [leaf for leaf in leaves if leaf.path[:len(prefix)] == prefix]
+    for leaf in chosen:
+        _set(doc, leaf.path, mutate_value(rng, leaf.rule, _get(doc, leaf.path), valid=True)[1])
+    return ("extreme", ".".join(prefix), toml_dumps(doc).encode(), (), len(chosen),
+            tuple(leaf.name for leaf in chosen))
+
+
 def _doc_case(rng):
     doc = copy.deepcopy(PAPER)
     sections = [k for k in doc if k != "scenario"]
@@ -496,7 +512,8 @@ def _case(seed: int, index: int, *, scope: str, total: int = 0) -> Case:
         parts = _key_case(rng, leaves, leaves[index])
     else:
         r = rng.random()
-        parts = (_key_case(rng, leaves, None) if r < 0.6 else _doc_case(rng) if r < 0.75
+        parts = (_key_case(rng, leaves, None) if r < 0.55 else _extreme_case(rng, leaves)
+                 if r < 0.63 else _doc_case(rng) if r < 0.75
                  else _text_case(rng) if r < 0.92 else _set_case(rng))
     kind, what, content, sets, n, leaves_hit = parts
     return Case(seed, index, total, kind, what, content, sets, n, leaves_hit)
