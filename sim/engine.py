@@ -47,6 +47,7 @@ from sim._checks import integer as _integer
 __all__ = [
     "AXES",
     "DEFAULT_CHUNK_STEPS",
+    "AUTO_MIN_STEPS",
     "DEFAULT_LIMITS",
     "DivergenceError",
     "Plant",
