@@ -386,8 +386,12 @@ _load_lock = threading.Lock()
 
 def _compile(cc, flags, src: str, so: Path) -> float:
     """Compile ``src`` into ``so`` through a temporary file renamed into place; seconds."""
-    so.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=so.parent))
+    try:
+        so.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=so.parent))
+    except OSError as exc:
+        raise CompileError(f"cache: cannot write in {so.parent} ({exc.strerror or exc}); set "
+                           f"HOVER_CACHE_DIR to a writable folder") from exc
     try:
         c_file = tmp / (so.stem + ".c")
         c_file.write_text(src, encoding="utf-8")

@@ -312,3 +312,18 @@ def test_auto_compiles_long_runs_only():
     before = set(loop._chunks)
     simulate(loop, x0=[0.0, 0.0], duration=1.0, reference=0.1)  # built once: reused
     assert set(loop._chunks) == before
+
+
+@needs_cc
+def test_unwritable_cache_is_a_compile_error_and_auto_falls_back(monkeypatch, tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("HOVER_CACHE_DIR", str(blocker / "cache"))
+    monkeypatch.setattr(compiled, "_noticed", set())
+    loop = build_closed_loop(_plant(), _pd(1e-3, 0.7, 0.2), plant_dt=1e-3)
+    with pytest.raises(CompileError, match=r"^cache: cannot write in .*HOVER_CACHE_DIR"):
+        compiled_chunk(loop, 20)
+    kwargs = dict(x0=[0.05, 0.0], duration=AUTO_MIN_STEPS * 1e-3, reference=0.1)
+    with pytest.warns(CompilerNotice, match=r"compiled engine unavailable \(cache: cannot"):
+        tr = simulate(loop, engine="auto", **kwargs)
+    np.testing.assert_array_equal(tr.x, simulate(loop, engine="sx", **kwargs).x)
