@@ -402,6 +402,12 @@ def simulate_batch(loop: ClosedLoop, *, duration, x0, reference=None, disturbanc
     for k in ("reference", "disturbance", "noise"):
         cols.append((slice(off, off + widths[k]), seqs[k], counts[k] is not None))
         off += widths[k]
+    W_shared = None
+    if not any(per_run for _, _, per_run in cols):   # one padded block, copied per chunk
+        W_shared = np.empty((P * M, loop.n_w))
+        for sl, arr, _ in cols:
+            W_shared[:N + 1, sl] = arr
+        W_shared[N + 1:] = W_shared[N]
 
     keep = _record_rows(N + 1, every)
     n_rec = N + 1 if keep is None else keep.size
@@ -415,7 +421,9 @@ def simulate_batch(loop: ClosedLoop, *, duration, x0, reference=None, disturbanc
         r0, r1 = period * M, (period + K) * M
         r1c = min(r1, N + 1)
         h = r1c - r0
-        for sl, arr, per_run in cols:   # inputs of this chunk, padded with the last sample
+        if W_shared is not None:
+            Wc[...] = W_shared[r0:r1]
+        for sl, arr, per_run in cols if W_shared is None else ():  # padded with sample N
             if per_run:
                 Wc[:, :h, sl] = arr[:, r0:r1c]
                 if h < KM:
