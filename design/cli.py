@@ -30,6 +30,13 @@ Commands
     ``theta'' = -a1 theta' - a0 theta + b u(t - tau)``, with 95 % intervals, the fit of the
     simulated angle and a TOML snippet.  A bad log exits 2 with one line.
 
+``tune VARIANT [--scenario S] [--cost ise|itae] [--effort-weight RHO] [--inertias N]
+[--bounds LO:HI] [--duration S] [--max-iterations N] [--seed S] [--format text|json]
+[--snippet FILE.toml] [--plot FILE.png]``
+    Adaptation gains (Gamma, gamma1/gamma2, gamma_d, the RLS forgetting factor) tuned through
+    the simulated closed loop by CasADi's NLP solver with exact gradients (:mod:`sim.tune`):
+    cost and metrics before and after on training and held-out runs, and a parameter-file
+    snippet.  (A front end of the simulator: ``sim`` is imported lazily inside the command.)
 Exit codes: 0 success, 1 check failed or internal error (one line naming the exception type;
 ``HOVER_DEBUG=1`` re-raises it for a traceback), 2 bad usage or bad configuration (one line
 per problem on stderr, never a traceback).
@@ -104,6 +111,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--full", action="store_true",
                    help="with --check: also regenerate and compare the text of every file")
     p.add_argument("--out", metavar="DIR", help="target directory (default: the generated package)")
+
+    p = sub.add_parser("tune", help="tune the adaptation gains of an adaptive variant through "
+                                    "the simulated closed loop (CasADi NLP, exact gradients)")
+    p.add_argument("variant", metavar="VARIANT",
+                   help="mrac_fsf (Gamma), mrac_of (gamma1, gamma2), mrac_dr (gamma_d) or istr "
+                        "(forgetting factor)")
+    add_config(p)
+    p.add_argument("--scenario", metavar="S", help="training scenario (default: the variant's)")
+    p.add_argument("--cost", choices=("ise", "itae"), default="ise",
+                   help="tracking cost: int e^2 dt (ise) or int t |e| dt (itae)")
+    p.add_argument("--effort-weight", type=float, default=0.0, metavar="RHO",
+                   help="weight of int u^2 dt (default 0)")
+    p.add_argument("--inertias", type=int, default=0, metavar="N",
+                   help="robust tuning over N sampled inertia triples (default 0: the "
+                        "scenario's plant)")
+    p.add_argument("--bounds", default="0.1:10", metavar="LO:HI",
+                   help="factors on the starting gains (default 0.1:10)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="training horizon in s (default: the scenario's)")
+    p.add_argument("--max-iterations", type=int, default=20, metavar="N",
+                   help="IPOPT iterations (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sampled inertias")
+    p.add_argument("--no-heldout", action="store_true", help="skip the held-out runs")
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--snippet", metavar="FILE", help="also write the tuned gains as TOML")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="tracking error with the paper's and the tuned gains (training run)")
 
     # choices as in design.identify (MODELS, INPUT_UNITS, ANGLE_UNITS; not imported here so
     # that building the parser loads no NumPy; a test checks they agree)
@@ -278,6 +312,41 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _cmd_tune(args) -> int:
+    import math
+    from pathlib import Path
+
+    from design.parameters import ConfigError
+
+    try:
+        lo, hi = (float(x) for x in str(args.bounds).split(":"))
+    except ValueError:
+        raise ConfigError([f"--bounds: expected LO:HI (factors, e.g. 0.1:10), got "
+                           f"{args.bounds!r}"]) from None
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise ConfigError([f"--duration: must be a finite number of seconds > 0, got "
+                           f"{args.duration!r}"])
+    if args.max_iterations < 1:
+        raise ConfigError([f"--max-iterations: must be >= 1, got {args.max_iterations}"])
+    for target in (args.snippet, args.plot):
+        if target and not Path(target).absolute().parent.is_dir():
+            raise ConfigError([f"{target}: its folder does not exist"])
+    params = _load(args)
+    from sim.tune import plot_tune, render_tune, tune  # the simulator, lazily (see docstring)
+
+    result = tune(args.variant, params, scenario=args.scenario, cost=args.cost,
+                  effort_weight=args.effort_weight, inertias=args.inertias, bounds=(lo, hi),
+                  duration=args.duration, seed=args.seed, max_iterations=args.max_iterations,
+                  heldout=not args.no_heldout,
+                  progress=lambda line: print(line, file=sys.stderr, flush=True))
+    print(render_tune(result, fmt=args.format))
+    if args.snippet:
+        Path(args.snippet).write_text(result.snippet, encoding="utf-8")
+    if args.plot:
+        plot_tune(result, params, args.plot)
+    return 0
+
+
 _COMMANDS = {
     "derive": _cmd_derive,
     "gains": _cmd_gains,
@@ -286,6 +355,7 @@ _COMMANDS = {
     "robust": _cmd_robust,
     "generate": _cmd_generate,
     "identify": _cmd_identify,
+    "tune": _cmd_tune,
 }
 
 
