@@ -22,6 +22,9 @@ Commands
     Write ``generated/`` (or, with ``--check``, exit 1 naming the stale files and why: the
     recorded inputs fingerprint is compared first, without deriving; the regenerated text
     when the fingerprints match, or always with ``--full``).
+``generate --c DIR [--config F] [--set K=V]``
+    Write the C99 code of every controller for deployment (:mod:`sim.ccode`): per variant
+    ``hover_<v>.c``, ``hover_<v>.h`` and ``README_<v>.txt`` into ``DIR``.
 ``identify LOG --axis A [--model double-integrator|pendulum] [--columns time=..,input=..,angle=..]
 [--input-units V|Nm] [--angle-units deg|rad|counts] [--counts-per-rev N] [--max-delay S]
 [--format text|json] [--plot FILE.png] [--snippet FILE.toml]``
@@ -104,10 +107,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "(v_max - v_bias), yaw 2 Kt (v_max - v_bias)) instead of "
                         "robust.max_torque_nm")
 
-    p = sub.add_parser("generate", help="write generated/ from the derivations")
-    p.add_argument("--check", action="store_true",
-                   help="do not write; exit 1 naming each stale file and why (inputs changed, "
-                        "edited by hand, ...), from the file headers when they suffice")
+    p = sub.add_parser("generate", help="write generated/ from the derivations (--c DIR: "
+                                        "the controllers as C99 code for deployment)")
+    what = p.add_mutually_exclusive_group()
+    what.add_argument("--check", action="store_true",
+                      help="do not write; exit 1 naming each stale file and why (inputs "
+                           "changed, edited by hand, ...), from the file headers when they "
+                           "suffice")
+    what.add_argument("--c", metavar="DIR", dest="c_dir",
+                      help="write hover_<v>.c, hover_<v>.h and README_<v>.txt per controller "
+                           "into DIR (C99, CasADi code of the controller step; the design's "
+                           "numbers are the run-time input p)")
+    add_config(p)
     p.add_argument("--full", action="store_true",
                    help="with --check: also regenerate and compare the text of every file")
     p.add_argument("--out", metavar="DIR", help="target directory (default: the generated package)")
@@ -246,6 +257,23 @@ def _cmd_robust(args) -> int:
 
 
 def _cmd_generate(args) -> int:
+    from design.parameters import ConfigError
+
+    if args.c_dir is not None:
+        if args.out is not None or args.full:
+            raise ConfigError([f"{'--out' if args.out is not None else '--full'}: applies to "
+                               f"generated/, not to --c DIR"])
+        # The CLI front end calling the deployment step: the C export needs the simulator's
+        # CasADi controller, so sim.ccode is imported here, in the handler. The design layer's
+        # own data flow stays derive -> design -> generated -> sim (design never imports sim).
+        from sim.ccode import write_c
+
+        for path in write_c(args.c_dir, _load(args)):
+            print(f"wrote {path}")
+        return 0
+    if args.config is not None or args.overrides:
+        raise ConfigError([f"{'--config' if args.config is not None else '--set'}: applies to "
+                           f"--c DIR (generated/ does not depend on a parameter set)"])
     from design.codegen import stale_files, write_generated
 
     if args.check:
