@@ -32,14 +32,14 @@ Commands
     gain b = g/J, damping a1 = c/J, stiffness a0 = k/J and dead time tau of
     ``theta'' = -a1 theta' - a0 theta + b u(t - tau)``, with 95 % intervals, the fit of the
     simulated angle and a TOML snippet.  A bad log exits 2 with one line.
-
 ``tune VARIANT [--scenario S] [--cost ise|itae] [--effort-weight RHO] [--inertias N]
-[--bounds LO:HI] [--duration S] [--max-iterations N] [--seed S] [--format text|json]
+[--bounds LO:HI] [--duration S] [--plant P] [--max-iterations N] [--seed S] [--format text|json]
 [--snippet FILE.toml] [--plot FILE.png]``
     Adaptation gains (Gamma, gamma1/gamma2, gamma_d, the RLS forgetting factor) tuned through
     the simulated closed loop by CasADi's NLP solver with exact gradients (:mod:`sim.tune`):
     cost and metrics before and after on training and held-out runs, and a parameter-file
     snippet.  (A front end of the simulator: ``sim`` is imported lazily inside the command.)
+
 Exit codes: 0 success, 1 check failed or internal error (one line naming the exception type;
 ``HOVER_DEBUG=1`` re-raises it for a traceback), 2 bad usage or bad configuration (one line
 per problem on stderr, never a traceback).
@@ -52,6 +52,7 @@ import sys
 from typing import Sequence
 
 from design.registry import CONTROLLER_NAMES as VARIANTS
+from design.registry import PLANT_KINDS
 from design.parameters import AXES
 
 __all__ = ["main", "main_entry", "build_parser"]
@@ -143,6 +144,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="training horizon in s (default: the scenario's)")
     p.add_argument("--max-iterations", type=int, default=20, metavar="N",
                    help="IPOPT iterations (default 20)")
+    p.add_argument("--plant", choices=PLANT_KINDS,
+                   help="train on this plant kind (default: the scenario's; rig: voltages, "
+                        "limits, delay, encoders)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampled inertias")
     p.add_argument("--no-heldout", action="store_true", help="skip the held-out runs")
     p.add_argument("--format", choices=("text", "json"), default="text")
@@ -364,7 +368,8 @@ def _cmd_tune(args) -> int:
 
     result = tune(args.variant, params, scenario=args.scenario, cost=args.cost,
                   effort_weight=args.effort_weight, inertias=args.inertias, bounds=(lo, hi),
-                  duration=args.duration, seed=args.seed, max_iterations=args.max_iterations,
+                  duration=args.duration, plant=args.plant, seed=args.seed,
+                  max_iterations=args.max_iterations,
                   heldout=not args.no_heldout,
                   progress=lambda line: print(line, file=sys.stderr, flush=True))
     print(render_tune(result, fmt=args.format))

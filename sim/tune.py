@@ -127,6 +127,8 @@ class TuneResult:
         design=...)``).
     snippet : str
         Parameter-file lines with the tuned gains.
+    plant : str
+        The plant kind trained on.
     """
 
     variant: str
@@ -148,6 +150,7 @@ class TuneResult:
     seconds: float
     design: Design
     snippet: str
+    plant: str = ""
 
     def to_dict(self) -> dict:
         """JSON-able form."""
@@ -155,7 +158,8 @@ class TuneResult:
             return [{"name": r.name, "inertia": list(r.inertia), "cost_before": r.cost_before,
                      "cost_after": r.cost_after, "rms_error_deg_before": r.rms_error_deg_before,
                      "rms_error_deg_after": r.rms_error_deg_after} for r in rs]
-        return {"variant": self.variant, "scenario": self.scenario, "cost": self.cost,
+        return {"variant": self.variant, "scenario": self.scenario, "plant": self.plant,
+                "cost": self.cost,
                 "effort_weight": self.effort_weight, "duration_s": self.duration,
                 "gains": {v.name: {"before": b, "after": a, "bounds": [v.lower, v.upper]}
                           for v, b, a in zip(self.variables, self.before, self.after)},
@@ -585,7 +589,7 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
         heldout=tuple(held), status=str(stats.get("return_status", "")),
         iterations=int(stats.get("iter_count", 0)), evaluations=counter["evals"],
         failed_points=counter["failed"], seconds=time.perf_counter() - t_start,
-        design=tuned, snippet=_snippet(run.design, variables, after))
+        design=tuned, snippet=_snippet(run.design, variables, after), plant=str(run.plant))
 
 
 def render_tune(result: TuneResult, *, fmt: str = "text") -> str:
@@ -595,7 +599,7 @@ def render_tune(result: TuneResult, *, fmt: str = "text") -> str:
     if fmt == "json":
         return json.dumps(result.to_dict(), indent=2, allow_nan=False, default=str)
     r = result
-    lines = [f"tune {r.variant} on scenario {r.scenario} ({r.cost}, effort weight "
+    lines = [f"tune {r.variant} on scenario {r.scenario}, {r.plant} plant ({r.cost}, effort weight "
              f"{r.effort_weight:g}, {r.duration:g} s per run)",
              f"solver: IPOPT {r.status}, {r.iterations} iterations, {r.evaluations} cost "
              f"evaluations, {r.failed_points} failed (diverged) points, {r.seconds:.1f} s",
@@ -631,7 +635,8 @@ def plot_tune(result: TuneResult, params, path):
     runs = {"paper gains": design_for(result.variant, params), "tuned gains": result.design}
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for label, d in runs.items():
-        r = run_scenario(result.scenario, params, duration=result.duration, design=d)
+        r = run_scenario(result.scenario, params, duration=result.duration, design=d,
+                         plant=result.plant or None)
         for j, axis in enumerate(AXES):
             axes[j].plot(r.t, np.degrees(r.e[:, j]), lw=0.9, label=label)
             axes[j].set_ylabel(f"{axis} e (deg)")
