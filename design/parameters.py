@@ -626,6 +626,18 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
                     f"scenario.{name}.plant_dt_s: must divide the {s.controller} control period "
                     f"{fmt(period)} s into a whole number of steps, got {fmt(s.plant_dt_s)}")
 
+    # a controller section's own cross-checks (design module ``cross_check``), also on every
+    # scenario's overrides of it (e.g. the robust adaptation's bounds)
+    for cname in CONTROLLER_NAMES:
+        check = getattr(design_module(cname), "cross_check", None)
+        if check is None:
+            continue
+        check(p.controller(cname), p, cname, problems)
+        for name, s in p.scenarios:
+            if s.controller == cname and s.design:
+                check(replace(p.controller(cname), **dict(s.design)), p,
+                      f"scenario.{name}.design", problems)
+
 
 def parse_overrides(items) -> dict:
     """Turn ``["istr.design=nocancel", "plant.inertia=[0.06, 0.06, 0.12]"]`` into a nested dict.

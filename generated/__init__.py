@@ -3,9 +3,10 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec __init__, derive sources
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
 #   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
-#   derive/rig.py, derive/rigid_body.py, derive/sampling.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: dad6742d7e8a7eaa9f089b07c00b49d653ee081ac80182c537451a784130f2d0
-# body-sha256: 2a68b4f9b3563f35205dfb7612a809b01309d22db1f34e17d400e9c9fcab85ba
+#   derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py, derive/sampling.py,
+#   derive/specs.py, derive/symbols.py.
+# inputs-sha256: 324f1902f49c7a01dbce58fc847ad5b50835da06e029d89f7f1691a3ff75c8f8
+# body-sha256: 75ad76f62ea483582623b7b797c67f464debc9e018b64cf6dac2c001ac4f04ed
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 
 Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.
@@ -39,6 +40,10 @@ mrac_dr
 lqr
     Quanser's baseline controller: LQR on the voltage-driven rig model, in torque form (beyond
     the paper).
+robust_adaptation
+    Robust adaptive laws (beyond the paper; Ioannou & Sun 1996, ch. 8): sigma- and
+    e-modification, dead zone and parameter projection of the gradient laws, and the trace bound
+    and covariance resetting of the RLS.
 """
 
 __all__ = [
@@ -51,4 +56,5 @@ __all__ = [
     "mrac_of",
     "mrac_dr",
     "lqr",
+    "robust_adaptation",
 ]

@@ -82,6 +82,14 @@ inertia_true, inertia_estimate_initial, inertia_estimate_final
 inertia_rel_error_final, inertia_estimate_change, inertia_estimate_drift_last_period
     ``(final - true)/true``, ``(final - initial)/initial`` and
     ``(I_hat(T) - I_hat(T - P))/true`` (still moving at the end?).
+inertia_estimate_mid, inertia_estimate_min, inertia_estimate_max
+    ``I_hat(T/2)`` (with the initial and final values: the estimate at 0, T/2 and T) and the
+    extremes of ``I_hat`` over the run (a projection keeps them in its bounds; a minimum near
+    0 is the burst of the Psi that divides by it).
+theta_norm_initial, theta_norm_mid, theta_norm_max, theta_norm_final
+    Euclidean norm of the adapted parameters (``theta1, theta2, ...`` of the MRAC; the STR's
+    ``a1, a2, b0, b1``) at 0, ``T/2``, its maximum over the run and at ``T``: parameter drift
+    shows as a norm still growing at the end.
 parameter_change_max, parameter_rel_error_final
     STR (estimates 'a1', 'a2', 'b0', 'b1'): largest ``|theta_i(T) - theta_i(0)|`` and largest
     ``|theta_i(T) - theta_i,true| / |theta_i,true|``.
@@ -118,6 +126,7 @@ saturated_fraction, max_voltage
 from __future__ import annotations
 
 import math
+import re
 from typing import Any, Mapping
 
 import numpy as np
@@ -163,6 +172,8 @@ METRIC_NAMES = (
     "input_reversals", "intersample_ripple_deg",
     "inertia_true", "inertia_estimate_initial", "inertia_estimate_final",
     "inertia_rel_error_final", "inertia_estimate_change", "inertia_estimate_drift_last_period",
+    "inertia_estimate_mid", "inertia_estimate_min", "inertia_estimate_max",
+    "theta_norm_initial", "theta_norm_mid", "theta_norm_max", "theta_norm_final",
     "parameter_change_max", "parameter_rel_error_final",
     "estimation_error_max", "estimation_error_max_late",
     "disturbance_time_s", "peak_error_after_disturbance_deg", "recovery_time_s",
@@ -192,7 +203,9 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
     "intersample": ("intersample_ripple_deg",),
     "inertia": ("inertia_true", "inertia_estimate_initial", "inertia_estimate_final",
                 "inertia_rel_error_final", "inertia_estimate_change",
-                "inertia_estimate_drift_last_period"),
+                "inertia_estimate_drift_last_period", "inertia_estimate_mid",
+                "inertia_estimate_min", "inertia_estimate_max", "theta_norm_initial",
+                "theta_norm_mid", "theta_norm_max", "theta_norm_final"),
     "str_parameters": ("parameter_change_max", "parameter_rel_error_final"),
     "estimation_error": ("estimation_error_max", "estimation_error_max_late"),
     "disturbance": ("disturbance_time_s", "peak_error_after_disturbance_deg", "recovery_time_s",
@@ -212,6 +225,7 @@ AXIS_MOTORS: Mapping[str, tuple[int, ...]] = {"pitch": (0, 1), "roll": (2, 3),
                                               "yaw": (0, 1, 2, 3)}
 
 _STR_PARAMS = ("a1", "a2", "b0", "b1")
+_THETA_KEY = re.compile(r"theta\d+")
 _EPS_KEYS = ("eps", "epsilon", "estimation_error")
 
 
@@ -551,6 +565,16 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         m["inertia_estimate_change"] = (ih[-1] - ih[0]) / ih[0] if ih[0] != 0 else _NAN
         if math.isfinite(P) and T - P >= t[0] - 1e-9:
             m["inertia_estimate_drift_last_period"] = (ih[-1] - _interp_at(t, ih, T - P)) / i_true
+        t_mid = 0.5 * (float(t[0]) + T)
+        m["inertia_estimate_mid"] = _interp_at(t, ih, t_mid)
+        m["inertia_estimate_min"], m["inertia_estimate_max"] = float(ih.min()), float(ih.max())
+        names = sorted((k for k in est if _THETA_KEY.fullmatch(k)), key=lambda k: int(k[5:]))
+        names = names or [k for k in _STR_PARAMS if k in est]
+        if names:
+            norm = np.sqrt(sum(np.asarray(est[k], dtype=float)[:, j] ** 2 for k in names))
+            m["theta_norm_initial"], m["theta_norm_final"] = float(norm[0]), float(norm[-1])
+            m["theta_norm_mid"] = _interp_at(t, norm, t_mid)
+            m["theta_norm_max"] = float(norm.max())
     if all(k in est for k in _STR_PARAMS):
         th = np.stack([np.asarray(est[k], dtype=float)[:, j] for k in _STR_PARAMS], axis=1)
         m["parameter_change_max"] = float(np.max(np.abs(th[-1] - th[0])))

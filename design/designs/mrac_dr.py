@@ -4,18 +4,24 @@
 our reading of Table IV's ``gamma_d = [5 5]``; ``'btpe'``: ``gamma_d[0] B^T P e``), and a
 first-order low-pass of ``cutoff_hz`` on the applied input (Section V-E), ZOH-sampled at the
 control period: ``uf+ = alpha uf + (1 - alpha) u_d``, ``alpha = exp(-2 pi fc dt)``.
+
+The robust-adaptation keys (``robust``, ``sigma``, ``nu``, ``deadzone_deg``, ``inertia_min``,
+``inertia_max``; :data:`design.designs.mrac_fsf.ROBUST_SECTION`) are this section's own: they
+replace those of ``[mrac_fsf]`` in the full-state base, so the disturbance-rejection run can use
+a robust law while ``mrac_fsf`` keeps the paper's.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from design.designs import mrac_fsf as _fsf
 from design.designs._base import AxisDesign, Design, informational, number, structural
 from design.schema import AXES, GAIN, choice, positive, real, vector
 from generated import specs as _gspecs
 
-__all__ = ["SECTION", "Params", "MRACDisturbanceDesign", "FORMS", "design", "true_values", "control_period"]
+__all__ = ["SECTION", "Params", "MRACDisturbanceDesign", "FORMS", "design", "true_values",
+           "cross_check", "control_period"]
 
 #: Readings of Eq. 58.
 FORMS = ("vector", "btpe")
@@ -26,6 +32,7 @@ SECTION = {
     "d0": vector(3, real(ge=-1e3, le=1e3)),  # N m
     "form": choice(*FORMS),
     "gamma_d": vector(3, vector(2, GAIN)),
+    **_fsf.ROBUST_SECTION,
 }
 
 
@@ -37,6 +44,12 @@ class Params:
     d0: tuple[float, float, float]
     form: str
     gamma_d: tuple[tuple[float, float], ...]
+    robust: str
+    sigma: tuple[float, float, float]
+    nu: tuple[float, float, float]
+    deadzone_deg: tuple[float, float, float]
+    inertia_min: tuple[float, float, float]
+    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -75,11 +88,22 @@ def design(params) -> Design:
     dt = 1.0 / params.simulation.rate_hz
     alpha = float(_gspecs.lowpass_alpha(dr.cutoff_hz, dt))
     axes = tuple(
-        MRACDisturbanceDesign(axis=axis, base=_fsf.axis_design(params, i), form=dr.form,
+        MRACDisturbanceDesign(axis=axis, base=_robust_base(params, dr, i), form=dr.form,
                               gamma_d=tuple(dr.gamma_d[i]), d0=dr.d0[i], cutoff_hz=dr.cutoff_hz,
                               alpha=alpha, dt=dt)
         for i, axis in enumerate(AXES))
     return Design("mrac_dr", axes, params.source)
+
+
+def _robust_base(params, dr, i: int):
+    """Table II's full-state design of axis ``i`` with this section's robust law."""
+    base = _fsf.axis_design(params, i)
+    return replace(base, **_fsf.robust_fields(dr, i, base.bm0))
+
+
+def cross_check(section, params, where: str, problems: list) -> None:
+    """Cross-checks of ``[mrac_dr]``: the robust keys, with ``[mrac_fsf]``'s initial guess."""
+    _fsf.check_robust(section, params.controller("mrac_fsf").initial_inertia, where, problems)
 
 
 def true_values(design: Design, inertia) -> dict:

@@ -6,22 +6,48 @@ theta3 x2`` (Eq. 33); the adaptation law of Eq. 43 with ``Gamma = gamma I3``;
 ``theta(0) = I0 [bm0, am2, am1]`` (Eq. 36 at the initial inertia guess).  ``psi`` chooses how
 the unknown ``1/I`` of Psi (Eq. 39) is replaced: ``'estimate'`` (``I_hat = theta1 / bm0``),
 ``'absorbed'`` (1, absorbed into Gamma) or ``'true'`` (the true inertia; oracle tests only).
+
+``robust`` (beyond the paper; :mod:`derive.robust_adaptation`, Ioannou & Sun 1996, ch. 8)
+modifies Eq. 43: ``'none'`` (the paper's law), ``'projection'`` (``theta1 = bm0 I_hat`` kept in
+``bm0 [inertia_min, inertia_max]``, so the inertia estimate that Psi divides by never reaches
+zero), ``'sigma'`` (leakage ``-sigma Gamma (theta - theta(0))``), ``'emod'`` (leakage ``-nu |e|
+Gamma (theta - theta(0))``, Narendra & Annaswamy 1987) or ``'deadzone'`` (no adaptation while
+``|e| = sqrt(e1^2 + e2^2) <= deadzone_deg``, in rad and rad/s); ``'<law>+projection'``
+combines one of the last three with the projection (Ioannou & Sun Sec. 8.5.6: the leakage or
+dead zone bounds the drift, the projection keeps ``I_hat`` away from zero meanwhile).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, choice, spd2
+from design.schema import (AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, choice, fmt, real,
+                           spd2, vector)
 from generated import mrac_fsf as _gfsf
 from generated import specs as _gspecs
 
-__all__ = ["SECTION", "Params", "MRACFullStateDesign", "PSI_MODES", "design", "axis_design", "control_period",
-           "true_values"]
+__all__ = ["SECTION", "Params", "MRACFullStateDesign", "PSI_MODES", "ROBUST_LAWS",
+           "ROBUST_SECTION", "RobustParams", "design", "axis_design", "robust_fields",
+           "check_robust", "cross_check", "control_period", "true_values"]
 
 #: Psi choices of the parameter file (the builder also accepts 'true').
 PSI_MODES = ("estimate", "absorbed")
+
+#: Robust modifications of the adaptation law (:mod:`derive.robust_adaptation`).
+ROBUST_LAWS = ("none", "projection", "sigma", "emod", "deadzone", "sigma+projection",
+               "emod+projection", "deadzone+projection")
+
+#: The robust-adaptation keys, shared by ``[mrac_fsf]``, ``[mrac_dr]`` and ``[mrac_of]``.
+ROBUST_SECTION = {
+    "robust": choice(*ROBUST_LAWS),
+    "sigma": vector(3, real(ge=0, le=1e6)),          # 1/s
+    "nu": vector(3, real(ge=0, le=1e6)),
+    "deadzone_deg": vector(3, real(ge=0, le=90)),    # deg (and deg/s)
+    "inertia_min": TRIPLE_INERTIA,                   # kg m^2
+    "inertia_max": TRIPLE_INERTIA,
+}
 
 #: Parameter section ``[mrac_fsf]``.
 SECTION = {
@@ -31,7 +57,20 @@ SECTION = {
     "q": spd2,
     "gamma": TRIPLE_GAIN,
     "psi": choice(*PSI_MODES),
+    **ROBUST_SECTION,
 }
+
+
+@dataclass(frozen=True)
+class RobustParams:
+    """The robust-adaptation keys (:data:`ROBUST_SECTION`)."""
+
+    robust: str
+    sigma: tuple[float, float, float]
+    nu: tuple[float, float, float]
+    deadzone_deg: tuple[float, float, float]
+    inertia_min: tuple[float, float, float]
+    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -44,6 +83,12 @@ class Params:
     q: tuple[tuple[float, float], tuple[float, float]]
     gamma: tuple[float, float, float]
     psi: str
+    robust: str
+    sigma: tuple[float, float, float]
+    nu: tuple[float, float, float]
+    deadzone_deg: tuple[float, float, float]
+    inertia_min: tuple[float, float, float]
+    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -69,7 +114,19 @@ class MRACFullStateDesign(AxisDesign):
     initial_inertia : float
         Initial guess ``I0`` (informational; it sets ``theta0``).
     theta0 : tuple of 3 floats
-        ``theta(0)`` (Eq. 36 at ``I0``).
+        ``theta(0)`` (Eq. 36 at ``I0``); also the prior ``theta_bar`` the leakage pulls to.
+    robust : {'none', 'projection', 'sigma', 'emod', 'deadzone'}
+        Modification of Eq. 43 (see the module docstring).
+    sigma : float
+        sigma-modification leakage rate (1/s).
+    nu : float
+        e-modification gain.
+    deadzone : float
+        Dead-zone size ``e0`` of ``|e|`` (rad, rad/s).
+    theta1_bounds : tuple of 2 floats
+        Projection bounds ``bm0 [inertia_min, inertia_max]`` of ``theta1``.
+    inertia_bounds : tuple of 2 floats
+        ``[inertia_min, inertia_max]`` (informational).
     dt : float
         Control period (s).
     """
@@ -88,7 +145,67 @@ class MRACFullStateDesign(AxisDesign):
     inertia: float = number()
     initial_inertia: float = informational()
     theta0: tuple = number()
+    robust: str = structural()
+    sigma: float = number()
+    nu: float = number()
+    deadzone: float = number()
+    theta1_bounds: tuple = number()
+    inertia_bounds: tuple = informational()
     dt: float = structural()
+
+
+def robust_fields(section, i: int, bm0: float) -> dict:
+    """The robust-adaptation design fields of axis ``i`` from a section with the robust keys.
+
+    Parameters
+    ----------
+    section : RobustParams-like
+        ``[mrac_fsf]``, ``[mrac_dr]`` or ``[mrac_of]`` (keys of :data:`ROBUST_SECTION`).
+    i : int
+        Axis index.
+    bm0 : float
+        Factor from the inertia to the bounded parameter (``theta1 = bm0 I``, Eq. 36).
+
+    Returns
+    -------
+    dict
+        ``robust, sigma, nu, deadzone, theta1_bounds, inertia_bounds``.
+    """
+    lo, hi = float(section.inertia_min[i]), float(section.inertia_max[i])
+    return dict(robust=section.robust, sigma=float(section.sigma[i]), nu=float(section.nu[i]),
+                deadzone=math.radians(section.deadzone_deg[i]),
+                theta1_bounds=(bm0 * lo, bm0 * hi), inertia_bounds=(lo, hi))
+
+
+def check_robust(section, initial_inertia, where: str, problems: list) -> None:
+    """Cross-checks of the robust keys: ``inertia_min < inertia_max``, and with projection
+    the initial guess inside the bounds (its ``theta(0)`` must be admissible).
+
+    Parameters
+    ----------
+    section : RobustParams-like
+    initial_inertia : tuple of 3 floats or None
+        The initial inertia guesses the law starts from.
+    where : str
+        Key prefix of the messages (``'mrac_fsf'`` or ``'scenario.<id>.design'``).
+    problems : list of str
+        Appended to, one line per problem.
+    """
+    for i, axis in enumerate(AXES):
+        lo, hi = section.inertia_min[i], section.inertia_max[i]
+        if not lo < hi:
+            problems.append(f"{where}.inertia_min[{i}]: must be < {where}.inertia_max[{i}] = "
+                            f"{fmt(hi)} ({axis}), got {fmt(lo)}")
+        elif ("projection" in section.robust and initial_inertia is not None
+              and not lo <= initial_inertia[i] <= hi):
+            problems.append(f"{where}.inertia_min[{i}], {where}.inertia_max[{i}]: the initial "
+                            f"inertia {fmt(initial_inertia[i])} ({axis}) must lie in the "
+                            f"projection bounds [{fmt(lo)}, {fmt(hi)}]")
+
+
+def cross_check(section, params, where: str, problems: list) -> None:
+    """Cross-checks of ``[mrac_fsf]`` (or a scenario's overrides of it, ``where``)."""
+    check_robust(section, section.initial_inertia, where, problems)
 
 
 def axis_design(params, i: int) -> MRACFullStateDesign:
@@ -103,7 +220,7 @@ def axis_design(params, i: int) -> MRACFullStateDesign:
         axis=AXES[i], po_pct=m.po_pct, ts_s=m.ts_s, zeta=zeta, wn=wn, bm0=bm0, am1=am1, am2=am2,
         Q=tuple(tuple(r) for r in m.q), P=((p11, p12), (p12, p22)), Gamma=(m.gamma[i],) * 3,
         psi=m.psi, inertia=params.plant.inertia[i], initial_inertia=m.initial_inertia[i],
-        theta0=theta0, dt=1.0 / params.simulation.rate_hz)
+        theta0=theta0, **robust_fields(m, i, bm0), dt=1.0 / params.simulation.rate_hz)
 
 
 def design(params) -> Design:

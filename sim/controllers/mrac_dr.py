@@ -5,7 +5,9 @@ Per period: ``u = theta1 u_c - theta2 x1 - theta3 x2`` (Eq. 33), ``u_d = u - d_h
 applied torque is ``uf_next``, held over the period.  ``theta``, ``xm`` follow
 :mod:`sim.controllers.mrac_fsf` and ``d_hat`` Eq. 58 (``form`` 'vector': ``gamma_d . [e1,
 e2]``; 'btpe': ``gamma_d[0] B^T P e`` with ``B = [0, 1/inertia_used]``), advanced together by
-one RK4 step with the measurement held.  Logs ``y_m, e, theta1..3, inertia_hat, d_hat, u_mrac
+one RK4 step with the measurement held; the base's ``robust`` law (``[mrac_dr]``'s own keys)
+modifies ``theta'`` as in :mod:`sim.controllers.mrac_fsf` (with projection, ``theta1`` is clamped
+after the step).  Logs ``y_m, e, theta1..3, inertia_hat, d_hat, u_mrac
 (Eq. 33), u_d (Eq. 59)``.
 """
 
@@ -32,6 +34,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
     b = d.base
     th_xm_rhs, out, lg, inertia_used = _fsf.pieces(b, adapt=adapt)
     p12, p22 = b.P[0][1], b.P[1][1]
+    project = _fsf.projector(b) if adapt else None
 
     def rhs(z, m, uc, u):
         th, xm = z[0:3], z[3:5]
@@ -53,6 +56,8 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
         u_d = _gdr.applied_input(u_mrac, d_hat)             # Eq. 59
         uf_next = _gdr.lowpass_step(uf, u_d, d.alpha)       # 45 Hz low-pass (Section V-E)
         zc_next, _, _ = inner.step(z[0:6], m, uc)
+        if project is not None:                             # robust = 'projection'
+            zc_next = [project(zc_next[0])] + list(zc_next[1:])
         logs = dict(lg(theta, xm, m))
         logs.update({"d_hat": d_hat, "u_mrac": u_mrac, "u_d": u_d})
         return list(zc_next) + [uf_next], uf_next, logs

@@ -4,15 +4,27 @@ State per axis ``[theta1, theta2, theta3, xm1, xm2]``: ``theta'`` by the adaptat
 Eq. 43 (Psi of Eq. 39 with the inertia chosen by ``psi``), ``xm' = Am xm + Bm u_c`` (Eq. 32),
 ``u = theta1 u_c - theta2 x1 - theta3 x2`` (Eq. 33).  ``theta(0) = d.theta0``, ``xm(0)`` = the
 plant's initial angle and rate.  Logs ``y_m, e, theta1..3, inertia_hat (= theta1 / bm0)``.
+
+``d.robust`` modifies Eq. 43 per parameter with the laws of :mod:`generated.robust_adaptation`
+(derived in :mod:`derive.robust_adaptation`; Ioannou & Sun 1996, ch. 8): ``'sigma'`` and
+``'emod'`` add the leakage towards ``theta(0)`` (``|e| = sqrt(e1^2 + e2^2)``), ``'deadzone'``
+stops adapting while ``|e| <= d.deadzone``, ``'projection'`` removes ``theta1``'s rate on the
+boundary of ``d.theta1_bounds`` when it points out (continuous projection, in every RK4 stage)
+and clamps ``theta1`` after each step (the discrete projection), so ``I_hat = theta1 / bm0``
+stays in ``[inertia_min, inertia_max]``; ``'<law>+projection'`` projects the modified rate.  ``'none'`` is the paper's law, evaluated exactly as
+before.  The indicators (``chi``) are CasADi ``if_else`` of the emitted conditions.
 """
 
 from __future__ import annotations
 
-from generated import mrac_fsf as _gfsf
-from sim.controllers._base import AxisLaw
+import casadi as ca
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "PSI_MODES", "axis_law", "initial_state",
-           "pieces"]
+from generated import mrac_fsf as _gfsf
+from generated import robust_adaptation as _gra
+from sim.controllers._base import AxisLaw, AxisStep, sampled_step
+
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "PSI_MODES", "ROBUST_LAWS", "axis_law",
+           "initial_state", "pieces", "robust_rates", "projector"]
 
 #: ``adapt=False`` freezes theta (``theta' = 0``).
 OPTIONS = {"adapt": True}
@@ -22,6 +34,67 @@ FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
 #: How Psi (Eq. 39) replaces the unknown 1/I: the estimate theta1/bm0, 1 (absorbed into
 #: Gamma), or the true inertia (oracle tests).
 PSI_MODES = ("estimate", "absorbed", "true")
+#: Robust modifications of Eq. 43 (``design.designs.mrac_fsf.ROBUST_LAWS``).
+ROBUST_LAWS = ("none", "projection", "sigma", "emod", "deadzone", "sigma+projection",
+               "emod+projection", "deadzone+projection")
+
+
+def _indicator(cond):
+    return ca.if_else(cond, 1.0, 0.0)
+
+
+def robust_rates(d, rates, theta, e, *, bounded: int = 0) -> list:
+    """``rates`` (the nominal law's, one per parameter) modified by ``d.robust``.
+
+    Parameters
+    ----------
+    d : design with ``robust, sigma, nu, deadzone, theta1_bounds, theta0, Gamma``
+        (``MRACFullStateDesign``; the output-feedback MRAC passes an adapter).
+    rates, theta : list
+        Nominal rates ``Gamma y`` and the current estimates.
+    e : list
+        The tracking error whose size drives e-modification and the dead zone.
+    bounded : int
+        Index of the projected parameter.
+    """
+    if d.robust == "none":
+        return list(rates)
+    if d.robust not in ROBUST_LAWS:
+        raise ValueError(f"robust: must be one of {', '.join(map(repr, ROBUST_LAWS))}, got "
+                         f"{d.robust!r}")
+    law, _, proj = d.robust.partition("+")
+    gamma, prior = tuple(d.Gamma), tuple(d.theta0)
+    out = list(rates)
+    if law == "sigma":
+        out = [_gra.sigma_modification(r, th, tb, g, d.sigma)
+               for r, th, tb, g in zip(out, theta, prior, gamma, strict=True)]
+    elif law in ("emod", "deadzone"):
+        e_sq = _gra.error_norm_squared(e) if len(e) == 2 else e[0] * e[0]
+        if law == "emod":
+            e_norm = ca.sqrt(e_sq)
+            out = [_gra.e_modification(r, th, tb, g, d.nu, e_norm)
+                   for r, th, tb, g in zip(out, theta, prior, gamma, strict=True)]
+        else:
+            chi = _indicator(e_sq > d.deadzone * d.deadzone)
+            out = [_gra.dead_zone(r, chi) for r in out]
+    if "projection" in (law, proj):  # projection last: it bounds the modified rate
+        lo, hi = d.theta1_bounds
+        g, outward = _gra.projection_condition(theta[bounded], out[bounded], lo, hi)
+        chi = _indicator(ca.logic_and(g >= 0, outward > 0))
+        out[bounded] = _gra.projected_rate(out[bounded], chi)
+    return out
+
+
+def projector(d):
+    """``v -> v`` clamped to ``d.theta1_bounds`` (the discrete projection), or None."""
+    if "projection" not in d.robust:
+        return None
+    lo, hi = d.theta1_bounds
+
+    def project(v):
+        return _gra.discrete_projection(v, lo, hi, _indicator(v < lo), _indicator(v > hi))
+
+    return project
 
 
 def pieces(d, *, adapt: bool = True):
@@ -31,6 +104,9 @@ def pieces(d, *, adapt: bool = True):
     """
     if d.psi not in PSI_MODES:
         raise ValueError(f"psi: must be one of {', '.join(map(repr, PSI_MODES))}, got {d.psi!r}")
+    if d.robust not in ROBUST_LAWS:
+        raise ValueError(f"robust: must be one of {', '.join(map(repr, ROBUST_LAWS))}, got "
+                         f"{d.robust!r}")
     p = (d.P[0][0], d.P[0][1], d.P[1][1])
     gamma = tuple(d.Gamma)
 
@@ -45,6 +121,8 @@ def pieces(d, *, adapt: bool = True):
         x = [meas["angle"], meas["rate"]]
         if adapt:
             th_dot = list(_gfsf.adaptation_rhs(theta, x, xm, uc, p, gamma, inertia_used(theta)))
+            if d.robust != "none":
+                th_dot = robust_rates(d, th_dot, theta, [x[0] - xm[0], x[1] - xm[1]])
         else:
             th_dot = [0.0, 0.0, 0.0]
         return th_dot + list(_gfsf.reference_model_rhs(xm, uc, d.bm0, d.am1, d.am2))
@@ -60,13 +138,27 @@ def pieces(d, *, adapt: bool = True):
     return theta_xm_rhs, output, logs, inertia_used
 
 
-def axis_law(d, *, adapt: bool = True) -> AxisLaw:
-    """The continuous law of one axis for design ``d`` (an MRACFullStateDesign)."""
+def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
+    """The law of one axis for design ``d`` (an MRACFullStateDesign).
+
+    A continuous :class:`AxisLaw`; with ``robust = 'projection'`` (and adaptation on) the
+    sampled :class:`AxisStep` that clamps ``theta1`` after each step.
+    """
     th_xm_rhs, out, lg, _ = pieces(d, adapt=adapt)
-    return AxisLaw(state_names=("theta1", "theta2", "theta3", "xm1", "xm2"),
-                   rhs=lambda z, m, uc, u: th_xm_rhs(z[:3], z[3:5], m, uc),
-                   output=lambda z, m, uc: out(z[:3], m, uc),
-                   logs=lambda z, m, uc: lg(z[:3], z[3:5], m))
+    law = AxisLaw(state_names=("theta1", "theta2", "theta3", "xm1", "xm2"),
+                  rhs=lambda z, m, uc, u: th_xm_rhs(z[:3], z[3:5], m, uc),
+                  output=lambda z, m, uc: out(z[:3], m, uc),
+                  logs=lambda z, m, uc: lg(z[:3], z[3:5], m))
+    project = projector(d) if adapt else None
+    if project is None:
+        return law
+    inner = sampled_step(law, d.dt)
+
+    def step(z, m, uc):
+        z_next, u, logs = inner.step(z, m, uc)
+        return [project(z_next[0])] + list(z_next[1:]), u, logs
+
+    return AxisStep(law.state_names, step)
 
 
 def initial_state(d, angle: float, rate: float) -> tuple:
