@@ -89,6 +89,8 @@ PINNED_RANGES: dict[str, Range | str] = {
     "istr.forgetting": Range(gt=0, le=1),
     "istr.p0": GAIN,
     "istr.theta0[*][*]": Range(ge=-1e6, le=1e6),
+    "istr.trace_max": GAIN,
+    "istr.trace_min": GAIN,
     "mrac_fsf.initial_inertia[*]": INERTIA,
     "mrac_fsf.po_pct": PO,
     "mrac_fsf.ts_s": SETTLING,
@@ -104,7 +106,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "mrac_dr.d0[*]": Range(ge=-1e3, le=1e3),
     "mrac_dr.gamma_d[*][*]": GAIN,
     # robust adaptation (derive/robust_adaptation.py), the same keys in each MRAC section
-    **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_dr") for key, rng in (
+    **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_of", "mrac_dr") for key, rng in (
         ("sigma[*]", Range(ge=0, le=1e6)), ("nu[*]", Range(ge=0, le=1e6)),
         ("deadzone_deg[*]", Range(ge=0, le=90)), ("inertia_min[*]", INERTIA),
         ("inertia_max[*]", INERTIA))},
@@ -310,6 +312,8 @@ CROSS = [
      "inertia_min below inertia_max"),
     ("mrac_fsf.inertia_min[0]", PAPER["mrac_fsf"]["inertia_max"][0], False,
      "inertia_min = inertia_max"),
+    ("istr.trace_min", PAPER["istr"]["trace_max"], False, "trace_min = trace_max"),
+    ("istr.trace_min", PAPER["istr"]["trace_max"] * (1 - 1e-6), True, "trace_min < trace_max"),
     ("mrac_dr.inertia_min[2]", PAPER["mrac_dr"]["inertia_max"][2] * (1 + 1e-6), False,
      "inertia_min above inertia_max"),
 ] + [c for p in PLANT_DT for c in (

@@ -6,6 +6,12 @@ restored), then minimum-degree pole placement ``R u = T u_c - S y`` (Eq. 24-27) 
 discrete model ``Am ym = Bm uc`` (Eq. 22-23).  ``design = 'cancel'`` is the paper's (B+ = q +
 b1/b0 cancelled, a controller pole near the unit circle); ``'nocancel'`` keeps the process zero
 with observer ``A0 = q - observer_pole`` and ``Bm = beta B``.
+
+``robust`` guards the RLS covariance (beyond the paper; :mod:`derive.robust_adaptation`,
+Goodwin & Sin 1984): ``'none'`` (Eq. 62 as is), ``'trace'`` (``P`` scaled back to ``trace_max``
+whenever its trace exceeds it: the forgetting factor cannot wind ``P`` up without bound) or
+``'reset'`` (``P = p0 I`` whenever ``tr P < trace_min``: covariance resetting keeps the estimator
+alert).
 """
 
 from __future__ import annotations
@@ -13,14 +19,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, GAIN, choice, positive, real, vector
+from design.schema import AXES, GAIN, choice, fmt, positive, real, vector
 from generated import istr as _gistr
 from generated import specs as _gspecs
 
-__all__ = ["SECTION", "Params", "ISTRDesign", "DESIGNS", "design", "true_values", "control_period"]
+__all__ = ["SECTION", "Params", "ISTRDesign", "DESIGNS", "RLS_GUARDS", "design", "true_values",
+           "cross_check", "control_period"]
 
 #: MDPP variants.
 DESIGNS = ("cancel", "nocancel")
+
+#: RLS covariance guards (:func:`derive.robust_adaptation.rls_guards`).
+RLS_GUARDS = ("none", "trace", "reset")
 
 #: Parameter section ``[istr]``.
 SECTION = {
@@ -32,6 +42,9 @@ SECTION = {
     "forgetting": real(gt=0, le=1),
     "p0": GAIN,
     "theta0": vector(3, vector(4, real(ge=-1e6, le=1e6))),
+    "robust": choice(*RLS_GUARDS),
+    "trace_max": GAIN,
+    "trace_min": GAIN,
 }
 
 
@@ -47,6 +60,9 @@ class Params:
     forgetting: float
     p0: float
     theta0: tuple[tuple[float, float, float, float], ...]
+    robust: str
+    trace_max: float
+    trace_min: float
 
 
 @dataclass(frozen=True)
@@ -74,6 +90,11 @@ class ISTRDesign(AxisDesign):
         RLS start ``[a1, a2, b0, b1]``.
     b0_unit : float
         ``b0`` at unit inertia (``h^2 / 2``), so that ``inertia_hat = b0_unit / b0_hat``.
+    robust : {'none', 'trace', 'reset'}
+        RLS covariance guard.
+    trace_max, trace_min : float
+        Trace bound (``'trace'``) and the trace below which ``P`` is reset to ``p0 I``
+        (``'reset'``).
     """
 
     design: str = structural()
@@ -90,6 +111,9 @@ class ISTRDesign(AxisDesign):
     p0: float = number()
     theta0: tuple = number()
     b0_unit: float = number()
+    robust: str = structural()
+    trace_max: float = number()
+    trace_min: float = number()
 
 
 def design(params) -> Design:
@@ -105,7 +129,8 @@ def design(params) -> Design:
     axes = tuple(
         ISTRDesign(axis=axis, design=s.design, h=s.h_s, omega=s.omega, zeta=s.zeta, am1=am1,
                    am2=am2, bm0=bm0, c0=c0, c1=c1, observer_pole=s.observer_pole,
-                   forgetting=s.forgetting, p0=s.p0, theta0=tuple(s.theta0[i]), b0_unit=b0n)
+                   forgetting=s.forgetting, p0=s.p0, theta0=tuple(s.theta0[i]), b0_unit=b0n,
+                   robust=s.robust, trace_max=s.trace_max, trace_min=s.trace_min)
         for i, axis in enumerate(AXES))
     return Design("istr", axes, params.source)
 
@@ -118,6 +143,13 @@ def true_values(design: Design, inertia) -> dict:
     out["inertia_hat"] = tuple(float(v) for v in inertia)
     out["eps"] = (0.0, 0.0, 0.0)
     return out
+
+
+def cross_check(section, params, where: str, problems: list) -> None:
+    """``trace_min < trace_max`` (``where``: ``'istr'`` or ``'scenario.<id>.design'``)."""
+    if not section.trace_min < section.trace_max:
+        problems.append(f"{where}.trace_min: must be < {where}.trace_max = "
+                        f"{fmt(section.trace_max)}, got {fmt(section.trace_min)}")
 
 
 def control_period(section, simulation) -> float:

@@ -102,8 +102,8 @@ def _robust_base(params, dr, i: int):
 
 
 def cross_check(section, params, where: str, problems: list) -> None:
-    """Cross-checks of ``[mrac_dr]``: the robust keys, with ``[mrac_fsf]``'s initial guess."""
-    _fsf.check_robust(section, params.controller("mrac_fsf").initial_inertia, where, problems)
+    """Cross-checks of ``[mrac_dr]``: the robust keys (:func:`mrac_fsf.check_robust`)."""
+    _fsf.check_robust(section, where, problems)
 
 
 def true_values(design: Design, inertia) -> dict:

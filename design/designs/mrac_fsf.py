@@ -177,15 +177,15 @@ def robust_fields(section, i: int, bm0: float) -> dict:
                 theta1_bounds=(bm0 * lo, bm0 * hi), inertia_bounds=(lo, hi))
 
 
-def check_robust(section, initial_inertia, where: str, problems: list) -> None:
-    """Cross-checks of the robust keys: ``inertia_min < inertia_max``, and with projection
-    the initial guess inside the bounds (its ``theta(0)`` must be admissible).
+def check_robust(section, where: str, problems: list) -> None:
+    """Cross-check of the robust keys: ``inertia_min < inertia_max`` on every axis.
+
+    (An initial guess outside the projection bounds is not an error: the discrete projection
+    moves it onto the nearest bound at the first step.)
 
     Parameters
     ----------
     section : RobustParams-like
-    initial_inertia : tuple of 3 floats or None
-        The initial inertia guesses the law starts from.
     where : str
         Key prefix of the messages (``'mrac_fsf'`` or ``'scenario.<id>.design'``).
     problems : list of str
@@ -196,16 +196,11 @@ def check_robust(section, initial_inertia, where: str, problems: list) -> None:
         if not lo < hi:
             problems.append(f"{where}.inertia_min[{i}]: must be < {where}.inertia_max[{i}] = "
                             f"{fmt(hi)} ({axis}), got {fmt(lo)}")
-        elif ("projection" in section.robust and initial_inertia is not None
-              and not lo <= initial_inertia[i] <= hi):
-            problems.append(f"{where}.inertia_min[{i}], {where}.inertia_max[{i}]: the initial "
-                            f"inertia {fmt(initial_inertia[i])} ({axis}) must lie in the "
-                            f"projection bounds [{fmt(lo)}, {fmt(hi)}]")
 
 
 def cross_check(section, params, where: str, problems: list) -> None:
     """Cross-checks of ``[mrac_fsf]`` (or a scenario's overrides of it, ``where``)."""
-    check_robust(section, section.initial_inertia, where, problems)
+    check_robust(section, where, problems)
 
 
 def axis_design(params, i: int) -> MRACFullStateDesign:

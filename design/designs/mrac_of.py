@@ -5,11 +5,20 @@ s1, t0, t1]`` (Eq. 54, ``r1' = r1 - a0``); ``b0_hat`` and ``theta`` adapted with
 ``gamma1``, ``gamma2`` (Eq. 56-57).  ``wiring = 'paper'`` uses the regressor of Eq. 53 (gain
 1); ``'authors'`` the authors' Simulink wiring with an extra ``wn^2`` (then ``b0_hat``
 estimates ``b0 / wn^2``).
+
+The robust-adaptation keys (:data:`design.designs.mrac_fsf.ROBUST_SECTION`; beyond the paper)
+modify Eq. 56-57 per parameter (``b0_hat`` and ``theta``, priors ``b0_initial`` and ``theta0``):
+sigma- or e-modification (``|e| = |eps|``), a dead zone on ``|eps|`` (Eq. 55), and the projection
+of ``b0_hat`` onto ``[1 / (inertia_max gain), 1 / (inertia_min gain)]``, so that
+``inertia_hat = 1 / b0_hat`` stays in ``[inertia_min, inertia_max]``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+from design.designs import mrac_fsf as _fsf
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
 from design.schema import AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, choice, positive, vector
@@ -17,7 +26,8 @@ from generated import mrac_fsf as _gfsf
 from generated import mrac_of as _gof
 from generated import specs as _gspecs
 
-__all__ = ["SECTION", "Params", "MRACOutputDesign", "WIRINGS", "design", "true_values", "control_period"]
+__all__ = ["SECTION", "Params", "MRACOutputDesign", "WIRINGS", "design", "true_values",
+           "cross_check", "control_period"]
 
 #: Regressor wirings.
 WIRINGS = ("paper", "authors")
@@ -31,6 +41,7 @@ SECTION = {
     "gamma1": TRIPLE_GAIN,
     "gamma2": TRIPLE_GAIN,
     "wiring": choice(*WIRINGS),
+    **_fsf.ROBUST_SECTION,
 }
 
 
@@ -45,6 +56,12 @@ class Params:
     gamma1: tuple[float, float, float]
     gamma2: tuple[float, float, float]
     wiring: str
+    robust: str
+    sigma: tuple[float, float, float]
+    nu: tuple[float, float, float]
+    deadzone_deg: tuple[float, float, float]
+    inertia_min: tuple[float, float, float]
+    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -70,6 +87,16 @@ class MRACOutputDesign(AxisDesign):
         ``b0_hat(0) = 1 / I0``.
     theta0 : tuple of 5 floats
         ``theta(0)``: the ideal parameters (Eq. 50) at ``b0 = 1 / I0``.
+    robust : str
+        One of :data:`design.designs.mrac_fsf.ROBUST_LAWS`.
+    sigma, nu : float
+        Leakage rate (1/s) and e-modification gain.
+    deadzone : float
+        Dead-zone size of ``|eps|`` (rad).
+    b0_bounds : tuple of 2 floats
+        Projection bounds of ``b0_hat``: ``1 / (gain [inertia_max, inertia_min])``.
+    inertia_bounds : tuple of 2 floats
+        ``[inertia_min, inertia_max]`` (informational).
     dt : float
         Control period (s).
     """
@@ -86,6 +113,12 @@ class MRACOutputDesign(AxisDesign):
     initial_inertia: float = informational()
     b0_initial: float = number()
     theta0: tuple = number()
+    robust: str = structural()
+    sigma: float = number()
+    nu: float = number()
+    deadzone: float = number()
+    b0_bounds: tuple = number()
+    inertia_bounds: tuple = informational()
     dt: float = structural()
 
 
@@ -103,6 +136,10 @@ def design(params) -> Design:
             axis=axis, wiring=m.wiring, po_pct=m.po_pct, ts_s=m.ts_s, zeta=zeta, wn=wn,
             a0=m.a0[i], gain=gain, gamma1=m.gamma1[i], gamma2=m.gamma2[i],
             initial_inertia=m.initial_inertia[i], b0_initial=b0, theta0=theta0,
+            robust=m.robust, sigma=m.sigma[i], nu=m.nu[i],
+            deadzone=math.radians(m.deadzone_deg[i]),
+            b0_bounds=(1.0 / (gain * m.inertia_max[i]), 1.0 / (gain * m.inertia_min[i])),
+            inertia_bounds=(m.inertia_min[i], m.inertia_max[i]),
             dt=1.0 / params.simulation.rate_hz))
     return Design("mrac_of", tuple(axes), params.source)
 
@@ -115,6 +152,11 @@ def true_values(design: Design, inertia) -> dict:
            "inertia_hat": tuple(float(v) for v in inertia)}
     out.update({f"theta{k + 1}": tuple(t[k] for t in ideal) for k in range(5)})
     return out
+
+
+def cross_check(section, params, where: str, problems: list) -> None:
+    """Cross-checks of ``[mrac_of]``: the robust keys (:func:`mrac_fsf.check_robust`)."""
+    _fsf.check_robust(section, where, problems)
 
 
 def control_period(section, simulation) -> float:

@@ -5,12 +5,20 @@ minus signs); RLS with forgetting (Eq. 62, ``P(0) = p0 I``); RST from the curren
 ('cancel': Eq. 26-27, a controller pole at ``q = -b1/b0 ~ -1``; 'nocancel': ``A0 = q -
 observer_pole``, ``T = beta A0``); ``u = (T uc - S y) / R`` (Eq. 24); the discrete reference
 model ``Am ym = Bm uc`` (``Bm = c0 q + c1``).  Logs ``y_m, e (sampled), a1, a2, b0, b1, eps,
-inertia_hat (= b0_unit / b0_hat, via Eq. 20-21), r1, s0, s1, t0, t1``.
+inertia_hat (= b0_unit / b0_hat, via Eq. 20-21), r1, s0, s1, t0, t1, p_trace`` (``tr P``
+after the update).
+
+``d.robust`` guards the updated covariance with :mod:`generated.robust_adaptation`:
+``'trace'`` scales ``P`` back to ``tr P = trace_max`` when it exceeds it, ``'reset'`` sets ``P =
+p0 I`` when ``tr P < trace_min`` (Goodwin & Sin 1984); ``'none'`` is Eq. 62 as is.
 """
 
 from __future__ import annotations
 
+import casadi as ca
+
 from generated import istr as _gistr
+from generated import robust_adaptation as _gra
 from sim.controllers._base import AxisStep
 
 __all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
@@ -37,6 +45,8 @@ def axis_law(d) -> AxisStep:
     """The discrete law of one axis for design ``d`` (an ISTRDesign)."""
     if d.design not in ("cancel", "nocancel"):
         raise ValueError(f"design: must be 'cancel' or 'nocancel', got {d.design!r}")
+    if d.robust not in ("none", "trace", "reset"):
+        raise ValueError(f"robust: must be 'none', 'trace' or 'reset', got {d.robust!r}")
 
     def step(z, meas, uc):
         theta, p = z[0:4], z[4:14]
@@ -44,6 +54,13 @@ def axis_law(d) -> AxisStep:
         y = meas["angle"]
         phi = _gistr.regressor(y1, y2, u1, u2)                             # Eq. 61
         theta_n, p_n, eps = _gistr.rls_update(theta, p, phi, y, d.forgetting)  # Eq. 62
+        if d.robust != "none":                                             # P guards
+            tr = _gra.covariance_trace(p_n)
+            if d.robust == "trace":
+                p_n = _gra.covariance_trace_bound(p_n, d.trace_max,
+                                                  ca.if_else(tr > d.trace_max, 1.0, 0.0))
+            else:
+                p_n = _gra.covariance_reset(p_n, d.p0, ca.if_else(tr < d.trace_min, 1.0, 0.0))
         a1, a2, b0, b1 = theta_n
         if d.design == "cancel":
             rst = _gistr.rst_cancel(a1, a2, b0, b1, d.am1, d.am2, d.bm0)  # Eq. 26-27
@@ -55,7 +72,7 @@ def axis_law(d) -> AxisStep:
         z_next = list(theta_n) + list(p_n) + [y, y1, u, u1, uc, uc1, ym, ym1]
         logs = {"y_m": ym, "e": y - ym, "a1": a1, "a2": a2, "b0": b0, "b1": b1, "eps": eps,
                 "inertia_hat": d.b0_unit / b0, "r1": r1, "s0": s0, "s1": s1, "t0": t0,
-                "t1": t1}
+                "t1": t1, "p_trace": _gra.covariance_trace(p_n)}
         return z_next, u, logs
 
     return AxisStep(STATE_NAMES, step)

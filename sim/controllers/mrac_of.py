@@ -5,12 +5,20 @@ State per axis (17): filters ``wu, wy, wuc`` of ``1/P``, ``P = (s + a0) Am`` (Eq
 t0, t1]`` (Eq. 54).  ``u = -theta^T P1 phi`` (Eq. 54); ``eta, eps`` (Eq. 53, 55);
 ``b0_hat' = -gamma1 eta eps``, ``theta' = gamma2 phi eps`` (Eq. 56-57).  Only the angle is
 measured.  Logs ``y_m, e, b0_hat, theta1..theta5, inertia_hat (= 1/b0_hat), eta, eps``.
+
+``d.robust`` modifies the six rates ``[b0_hat', theta']`` as the full-state MRAC's
+(:func:`sim.controllers.mrac_fsf.robust_rates`, ``|e| = |eps|``, priors ``b0_initial`` and
+``theta0``, gains ``gamma1``, ``gamma2``); the projection bounds ``b0_hat`` (clamped after each
+step too).
 """
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from generated import mrac_of as _gof
-from sim.controllers._base import AxisLaw
+from sim.controllers._base import AxisLaw, AxisStep, sampled_step
+from sim.controllers.mrac_fsf import ROBUST_LAWS, projector, robust_rates
 
 __all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
 
@@ -26,20 +34,38 @@ def _parts(z):
     return z[0:3], z[3:6], z[6:9], z[9:11], z[11], z[12:17]
 
 
-def axis_law(d) -> AxisLaw:
-    """The continuous law of one axis for design ``d`` (an MRACOutputDesign)."""
+def _robust_view(d):
+    """``d``'s robust settings in the form of :func:`robust_rates` (parameters [b0_hat, theta])."""
+    return SimpleNamespace(robust=d.robust, sigma=d.sigma, nu=d.nu, deadzone=d.deadzone,
+                           theta1_bounds=d.b0_bounds, theta0=(d.b0_initial,) + tuple(d.theta0),
+                           Gamma=(d.gamma1,) + (d.gamma2,) * 5)
+
+
+def axis_law(d) -> AxisLaw | AxisStep:
+    """The law of one axis for design ``d`` (an MRACOutputDesign).
+
+    A continuous :class:`AxisLaw`; with a projection the sampled :class:`AxisStep` that clamps
+    ``b0_hat`` after each step.
+    """
+    if d.robust not in ROBUST_LAWS:
+        raise ValueError(f"robust: must be one of {', '.join(map(repr, ROBUST_LAWS))}, got "
+                         f"{d.robust!r}")
     a0, zeta, wn, gain = d.a0, d.zeta, d.wn, d.gain
+    view = _robust_view(d)
 
     def rhs(z, meas, uc, u):
         wu, wy, wuc, xm, b0h, th = _parts(z)
         y = meas["angle"]
         eta, eps = _gof.augmented_error(th, b0h, wu, wy, wuc, y, xm[0], a0, gain)
         phi = _gof.regressor(wu, wy, wuc, gain)
+        rates = list(_gof.adaptation_rhs(th, b0h, phi, eta, eps, d.gamma1, d.gamma2))
+        if d.robust != "none":
+            rates = robust_rates(view, rates, [b0h] + list(th), [eps])
         return (list(_gof.filter_rhs(wu, u, a0, zeta, wn))
                 + list(_gof.filter_rhs(wy, y, a0, zeta, wn))
                 + list(_gof.filter_rhs(wuc, uc, a0, zeta, wn))
                 + list(_gof.reference_model_rhs(xm, uc, zeta, wn))
-                + list(_gof.adaptation_rhs(th, b0h, phi, eta, eps, d.gamma1, d.gamma2)))
+                + rates)
 
     def output(z, meas, uc):
         wu, wy, wuc, _, _, th = _parts(z)
@@ -53,7 +79,20 @@ def axis_law(d) -> AxisLaw:
         out.update({"inertia_hat": 1 / b0h, "eta": eta, "eps": eps})
         return out
 
-    return AxisLaw(state_names=STATE_NAMES, rhs=rhs, output=output, logs=logs)
+    law = AxisLaw(state_names=STATE_NAMES, rhs=rhs, output=output, logs=logs)
+    project = projector(view)
+    if project is None:
+        return law
+    inner = sampled_step(law, d.dt)
+    k = STATE_NAMES.index("b0_hat")
+
+    def step(z, m, uc):
+        z_next, u, lg = inner.step(z, m, uc)
+        z_next = list(z_next)
+        z_next[k] = project(z_next[k])
+        return z_next, u, lg
+
+    return AxisStep(STATE_NAMES, step)
 
 
 def initial_state(d, angle: float, rate: float) -> tuple:
