@@ -35,6 +35,7 @@ __all__ = [
     "RigParams",
     "SimulationParams",
     "DisturbanceStep",
+    "MonteCarloParams",
     "ScenarioParams",
     "SCENARIO_SCHEMA",
     "load_parameters",
@@ -111,6 +112,44 @@ class SimulationParams:
 
 
 @dataclass(frozen=True)
+class MonteCarloParams:
+    """``[montecarlo]``: distributions of ``hover-sim montecarlo`` (:mod:`sim.montecarlo`).
+
+    Attributes
+    ----------
+    distribution : {'uniform', 'lognormal'}
+        Shape of the relative spreads: factor uniform in ``[1 - s, 1 + s]``, or
+        ``ln(factor) ~ N(0, s^2)``.
+    inertia_rel_spread : tuple of 3 floats
+        Relative spread ``s`` of the true inertias around the scenario's (pitch, roll, yaw).
+    disturbance_scale : (float, float)
+        Range of the factor on the scenario's disturbance torque (uniform).
+    disturbance_time_s : (float, float)
+        Range of the disturbance time (s, uniform).
+    noise_std_deg : (float, float)
+        Range of the measurement-noise standard deviation (deg, uniform).
+    initial_estimate_rel_spread : float
+        Relative spread of the adaptive controllers' initial estimates.
+    max_rms_error_deg : float
+        Requirement: ``rms_error_deg`` of every axis at most this (deg; 0 = none).
+    require_settled : bool
+        Requirement: every axis settled (2 %) after the last switch.
+    runs_per_task : int
+        Runs simulated together in one task (a batch).
+    """
+
+    distribution: str
+    inertia_rel_spread: tuple[float, float, float]
+    disturbance_scale: tuple[float, float]
+    disturbance_time_s: tuple[float, float]
+    noise_std_deg: tuple[float, float]
+    initial_estimate_rel_spread: float
+    max_rms_error_deg: float
+    require_settled: bool
+    runs_per_task: int
+
+
+@dataclass(frozen=True)
 class DisturbanceStep:
     """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E)."""
 
@@ -182,6 +221,7 @@ class ParameterSet:
     simulation: SimulationParams
     rig: RigParams
     robust: RobustParams
+    montecarlo: MonteCarloParams
     controllers: tuple
     scenarios: tuple
     source: str = "paper.toml"
@@ -306,6 +346,18 @@ _COMMON: dict[str, dict[str, Any]] = {
     },
     # robust proportional gains over an inertia interval (design.robust; not a controller)
     "robust": _ROBUST_SECTION,
+    # hover-sim montecarlo (sim.montecarlo): distributions of the draws and requirements
+    "montecarlo": {
+        "distribution": choice("uniform", "lognormal"),
+        "inertia_rel_spread": vector(3, real(ge=0, le=0.9)),
+        "disturbance_scale": vector(2, real(ge=0, le=10)),
+        "disturbance_time_s": vector(2, real(ge=0, le=1e5)),
+        "noise_std_deg": vector(2, _NOISE_DEG),
+        "initial_estimate_rel_spread": real(ge=0, le=0.9),
+        "max_rms_error_deg": real(ge=0, le=1e4),
+        "require_settled": boolean,
+        "runs_per_task": integer(ge=1, le=10000),
+    },
 }
 
 #: Schema: section -> {key: validator | nested schema}; controller sections from the registry.
@@ -334,7 +386,7 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
 }
 
 _CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
-            "rig": RigParams, "robust": RobustParams,
+            "rig": RigParams, "robust": RobustParams, "montecarlo": MonteCarloParams,
             **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
 
 
@@ -576,6 +628,11 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
     elif not rig.v_min <= rig.v_bias <= rig.v_max:
         problems.append(f"rig.v_bias: must lie in [rig.v_min, rig.v_max] = [{rig.v_min:g}, "
                         f"{rig.v_max:g}], got {rig.v_bias:g}")
+    for key in ("disturbance_scale", "disturbance_time_s", "noise_std_deg"):
+        lo, hi = getattr(p.montecarlo, key)
+        if lo > hi:
+            problems.append(f"montecarlo.{key}: a range [low, high] whose low end does not "
+                            f"exceed its high end, got [{fmt(lo)}, {fmt(hi)}]")
     for i, axis in enumerate(AXES):
         lo, hi = p.robust.inertia_min[i], p.robust.inertia_max[i]
         if lo > hi:

@@ -15,6 +15,13 @@ Commands
     trajectories in DIR (default ``out``); one progress line per scenario on stderr.
 ``list``
     The scenario ids with their descriptions.
+``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
+[--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
+[--no-figures]``
+    N runs with inertias, disturbance, noise and initial estimates drawn from
+    ``[montecarlo]`` (:mod:`sim.montecarlo`); percentiles of every metric per axis, failures
+    and throughput on stdout and in ``summary.json`` (default ``out/montecarlo/<SCENARIO>``),
+    box plots in ``boxplots.png``; a progress bar on stderr when it is a terminal.
 
 Trajectories: ``trajectory.npz`` is compressed and decimated to
 :data:`sim.trajectory_files.NPZ_RATE_HZ` rows per second (``--full-rate``: every plant step);
@@ -129,6 +136,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     add_files(p)
 
+    p = sub.add_parser("montecarlo", help="N runs with drawn inertias, disturbance, noise and "
+                                          "initial estimates; percentiles and failures",
+                       description="Monte Carlo runs of one scenario: the draws of "
+                                   "[montecarlo], simulated in batches on worker processes or "
+                                   "a Dask cluster; summary.json and box plots in --out.")
+    p.add_argument("scenario", metavar="SCENARIO", help="a scenario id of the parameter set")
+    add_config(p)
+    p.add_argument("--n", required=True, metavar="N", help="number of runs (>= 1)")
+    p.add_argument("--seed", metavar="S",
+                   help="seed of the draws (default: simulation.seed); the same seed gives the "
+                        "same summary whatever the workers and executor")
+    p.add_argument("--workers", default="1", metavar="W",
+                   help="worker processes (default 1: inline); with --executor dask, the "
+                        "LocalCluster's")
+    p.add_argument("--executor", default="process", metavar="process|dask",
+                   help="'process' (a process pool, default) or 'dask' (dask.distributed: "
+                        "--scheduler, or a LocalCluster of --workers processes)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 (with --executor dask)")
+    p.add_argument("--duration", type=_duration, metavar="S",
+                   help="simulated time of every run in s (default: the scenario's)")
+    p.add_argument("--plant", choices=PLANTS, help="plant model (default: the scenario's)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: "
+                                                "out/montecarlo/<SCENARIO>)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="stdout: a text summary (default) or summary.json")
+    p.add_argument("--no-figures", action="store_true", help="do not draw boxplots.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
     add_config(p)
@@ -194,7 +230,14 @@ def _cmd_list(args) -> int:
     return 0
 
 
-_COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list}
+def _cmd_montecarlo(args) -> int:
+    from sim.montecarlo import command
+
+    return command(args)
+
+
+_COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,
+             "montecarlo": _cmd_montecarlo}
 
 
 def _divergence(exc):
