@@ -185,6 +185,9 @@ class ScenarioParams:
         Whether ``hover-sim paper`` draws its figures.
     supplementary : bool
         A supplementary run (checks a claim; not one of the paper's Section V runs).
+    paper_run : bool
+        Whether ``hover-sim paper`` runs it (default true; false for long studies such as the
+        600 s drift runs, which ``hover-sim run <id>`` runs on their own).
     purpose : str
         What it checks (shown in the report).
     """
@@ -201,6 +204,7 @@ class ScenarioParams:
     figures: tuple[int, ...] = ()
     plot: bool = True
     supplementary: bool = False
+    paper_run: bool = True
     purpose: str = ""
 
     def design_overrides(self) -> dict:
@@ -382,6 +386,7 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "figures": (None, False),
     "plot": (boolean, False),
     "supplementary": (boolean, False),
+    "paper_run": (boolean, False),
     "purpose": (text(), False),
 }
 

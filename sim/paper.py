@@ -721,7 +721,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     if supplementary:
         chosen = {params.scenario(n).controller for n in names}
         for n, rec in params.scenarios:
-            if rec.supplementary and n not in names and (
+            if rec.supplementary and rec.paper_run and n not in names and (
                     rec.controller in chosen or (plant is not None and rec.plant == plant)):
                 jobs.append((n, None, params, plant, figures and rec.plot))
     if workers is None:
@@ -809,7 +809,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         "Variants": (f"STR design '{params.istr.design}', MRAC Psi '{params.mrac_fsf.psi}', "
                      f"OF wiring '{params.mrac_of.wiring}', DR form '{params.mrac_dr.form}'"),
         "Supplementary runs": "; ".join(f"{v} = {sup.describe()} ({sup.purpose})" for v, sup
-                                        in SUPPLEMENTARY_SCENARIOS.items()) if supplementary
+                                        in SUPPLEMENTARY_SCENARIOS.items()
+                                        if v in {o.name for o in outcomes}) if supplementary
         else "none",
         "Timing": (f"simulations {timings['simulation_s']:.2f} s, figures "
                    f"{timings['figures_s']:.2f} s and files {timings['trajectories_s']:.2f} s "

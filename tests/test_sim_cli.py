@@ -194,7 +194,8 @@ def _check_paper_outputs(out: Path, *, source: str):
     doc = json.loads((out / "metrics.json").read_text())
     from design.registry import PAPER_CONTROLLER_NAMES
 
-    expected = {n for n, s in SCENARIOS.items() if s.controller in PAPER_CONTROLLER_NAMES}
+    expected = {n for n, s in SCENARIOS.items()
+                if s.controller in PAPER_CONTROLLER_NAMES and s.paper_run}
     assert set(doc["scenarios"]) | set(doc["diverged"]) == expected
     for name, axes in doc["scenarios"].items():
         assert set(axes) == {"pitch", "roll", "yaw"}
@@ -229,11 +230,13 @@ def test_paper_short_run(tmp_path, capsys):
     progress = [ln for ln in captured.err.splitlines() if ln.startswith("[")]
     # SCENARIOS holds every scenario of paper.toml, the supplementary ones included; the paper
     # run is every scenario of the paper's controllers (Quanser's lqr runs with --plant rig)
+    # but the long studies marked paper_run = false (the 600 s drift runs)
     from design.registry import PAPER_CONTROLLER_NAMES
 
     assert set(SUPPLEMENTARY_SCENARIOS) <= set(SCENARIOS)
-    ran = [n for n, s in SCENARIOS.items() if s.controller in PAPER_CONTROLLER_NAMES]
-    assert "lqr" in SCENARIOS and "lqr" not in ran
+    ran = [n for n, s in SCENARIOS.items()
+           if s.controller in PAPER_CONTROLLER_NAMES and s.paper_run]
+    assert "lqr" in SCENARIOS and "lqr" not in ran and "drift" not in ran
     assert [ln.split()[1] for ln in progress] == ran
     assert all("elapsed" in ln for ln in progress)
     assert "report.md" in captured.out
