@@ -58,7 +58,6 @@ This module loads NumPy and the simulator; Dask and matplotlib only when asked f
 from __future__ import annotations
 
 import concurrent.futures as _cf
-import importlib
 import json
 import math
 import os
@@ -468,7 +467,9 @@ def _dask():
     """``dask.distributed``, or a ConfigError naming the ``dist`` extra."""
     try:
         # dask is the optional extra 'dist' (pyproject), imported only when asked for
-        return importlib.import_module("dask.distributed")
+        import dask.distributed
+
+        return dask.distributed
     except ImportError as exc:
         raise ConfigError([f"--executor dask: dask.distributed is not installed ({exc}); "
                            f"install it with pip install 'hover-adaptive[dist]'"]) from None

@@ -23,16 +23,26 @@ def _requirement_names(requirements):
     return {re.split(r"[<>=!~\[; ]", req, maxsplit=1)[0].strip().lower() for req in requirements}
 
 
-def _imports(paths):
+def _imports(paths, *, lazy_only=False):
+    """Third-party top-level modules imported by ``paths`` (``lazy_only``: only those imported
+    inside a function body)."""
     found = set()
     for path in paths:
         tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                found.update(alias.name.split(".")[0] for alias in node.names)
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                found.add(node.module.split(".")[0])
+        roots = [n for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef,
+                                                             ast.AsyncFunctionDef))] \
+            if lazy_only else [tree]
+        for root in roots:
+            for node in ast.walk(root):
+                if isinstance(node, ast.Import):
+                    found.update(alias.name.split(".")[0] for alias in node.names)
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    found.add(node.module.split(".")[0])
     return found - set(sys.stdlib_module_names) - set(PACKAGES) - {"__future__"}
+
+
+#: Optional extras of the package code (imported lazily, only when a feature asks for them).
+OPTIONAL_EXTRAS = ("dist",)
 
 
 def _project():
@@ -44,9 +54,16 @@ def test_runtime_dependencies_are_what_the_package_imports():
     runtime = {IMPORT_NAME.get(n, n) for n in _requirement_names(project["dependencies"])}
     files = [p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")]
     imported = _imports(files)
-    assert imported == runtime, (
-        f"imported but not a dependency: {sorted(imported - runtime)}; "
+    optional = {IMPORT_NAME.get(n, n) for extra in OPTIONAL_EXTRAS
+                for n in _requirement_names(project["optional-dependencies"][extra])}
+    assert imported - optional == runtime, (
+        f"imported but not a dependency: {sorted(imported - runtime - optional)}; "
         f"a dependency nothing imports: {sorted(runtime - imported)}")
+    # an optional extra is imported only inside functions (never when a module loads), and is
+    # imported somewhere (else the extra is dead)
+    eager = imported - _imports(files, lazy_only=True)
+    assert not (eager & optional), f"optional extras imported at module level: {eager & optional}"
+    assert optional <= imported, f"an optional extra nothing imports: {optional - imported}"
 
 
 def test_test_extra_covers_what_only_the_tests_import():
