@@ -14,6 +14,7 @@ Submodules (one topic each) are loaded on first attribute access:
 ``mrac_output`` output-feedback MRAC with augmented error (Eq. 44-57)
 ``disturbance`` disturbance estimation and rejection, input low-pass (Eq. 58-59)
 ``rig``         motor voltages, mixing and allocation, the voltage-driven rig model
+``robust_adaptation`` sigma/e-modification, dead zone, projection, RLS trace bound and resetting
 ``catalog``     every result labelled with its equation number (``hover-design derive``)
 """
 
@@ -23,7 +24,8 @@ import importlib
 
 __all__ = [
     "rigid_body", "linearize", "specs", "sampling", "placement", "diophantine",
-    "estimation", "mrac", "mrac_output", "disturbance", "rig", "catalog", "symbols",
+    "estimation", "mrac", "mrac_output", "disturbance", "rig", "robust_adaptation", "catalog",
+    "symbols",
 ]
 
 
