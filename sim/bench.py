@@ -29,9 +29,10 @@ on the angles (the sampled run holds ``u`` for 0.5 ms and integrates the law by 
 engine's ``*_ratio_vs_python_control`` is python-control's time over the engine's (a
 speed-up).  Also measured: the build of the compiled chunk (cache hit or not, and a cold
 compile into a temporary folder), the simulations of a whole ``hover-sim paper`` run per
-engine (every scenario's :func:`sim.scenarios.run_scenario`, no metrics, figures or files;
-loops already built), and batched throughput (:func:`sim.batch.simulate_batch`, 60 s runs with
-per-run inertias, recorded at 100 Hz, all cores).
+engine (:func:`sim.paper.run_paper` without figures or files; the sum of its scenarios'
+simulation times, loops already built by a first pass), and batched throughput
+(:func:`sim.batch.simulate_batch`, 60 s runs with per-run inertias, recorded at 100 Hz, all
+cores).
 
 Targets (reported, never asserted: timings depend on the machine and its load): compiled
 <= 20 ms and >= 50x python-control, SX >= 10x, paper simulations < 1 s compiled, >= 40 batched
@@ -217,24 +218,15 @@ def python_control_run(sys_, t, kwargs):
 # --------------------------------------------------------------------------------------------
 
 def _paper_simulations(engine: str) -> dict:
+    """Seconds of each simulation of a ``hover-sim paper`` run (:func:`sim.paper.run_paper`
+    without figures or files: its ``sim_seconds``, i.e. :func:`sim.scenarios.run_scenario`)."""
     from design.parameters import load_parameters
-    from sim.scenarios import run_scenario
+    from sim.paper import run_paper
 
-    params = load_parameters()
-    main_ = [n for n, r in params.scenarios if not r.supplementary]
-    chosen = {params.scenario(n).controller for n in main_}
-    names = main_ + [n for n, r in params.scenarios
-                     if r.supplementary and r.controller in chosen]
-    per = {}
-    for name in names:
-        t0 = time.perf_counter()
-        try:
-            run_scenario(name, params, engine=engine)
-        except Exception as exc:  # a diverging or failing scenario still counts its time
-            per[name] = {"seconds": time.perf_counter() - t0, "error": type(exc).__name__}
-            continue
-        per[name] = {"seconds": time.perf_counter() - t0}
-    return per
+    with tempfile.TemporaryDirectory() as tmp:
+        res = run_paper(load_parameters(), out=tmp, progress=None, figures=False,
+                        trajectories=False, workers=0, engine=engine)
+    return {o.name: {"seconds": o.sim_seconds} for o in res.outcomes}
 
 
 def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int | None = None,
