@@ -1365,9 +1365,13 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     if fn_c is not None:                # one compiled chunk length: pad the last chunk
         P = -(-P // K) * K
     rows = P * M
-    W = np.empty((rows, loop.n_w))
+    W = np.zeros((rows, loop.n_w))      # rows [ref; d; noise]; omitted sequences stay zero
     nr, nd = R.shape[1], D.shape[1]
-    W[:N + 1, :nr], W[:N + 1, nr:nr + nd], W[:N + 1, nr + nd:] = R, D, V
+    W[:N + 1, :nr] = R
+    if disturbance is not None:
+        W[:N + 1, nr:nr + nd] = D
+    if noise is not None:
+        W[:N + 1, nr + nd:] = V
     W[N + 1:] = W[N]                    # padding beyond the horizon (its outputs are discarded)
     keep = _record_rows(N + 1, every)
     if keep is None:
