@@ -161,6 +161,8 @@ def test_ids_cited_in_the_project_exist():
     for path in files:
         text = path.read_text(encoding="utf-8")
         for m in re.finditer(r"(?<![\w.])([EIC][1-9]\d?[a-c]?)(?!\w)", text):
+            if m.group(1) == "C99":      # the C standard of the emitted code, not a check id
+                continue
             if m.group(1) not in known:
                 unknown.setdefault(m.group(1), path.name)
     assert not unknown, unknown
