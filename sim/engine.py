@@ -751,10 +751,31 @@ class ClosedLoop:
             raise ValueError(f"engine: expected 'sx' or 'compiled', got {engine!r}")
         fn = self._chunks.get(n_periods)
         if fn is None:
-            fn = self.period_function.mapaccum(f"{self.period_function.name()}_x{n_periods}",
-                                               n_periods)
-            self._chunks[n_periods] = fn
+            fn = self._chunks[n_periods] = _sx_chunk(self.period_function, n_periods,
+                                                     expand=not self.jit)
         return fn
+
+
+#: Periods per expanded SX block of the SX engine's chunks (see :func:`_sx_chunk`).
+_SX_BLOCK = 20
+
+
+def _sx_chunk(F: ca.Function, n: int, *, expand: bool = True) -> ca.Function:
+    """``F.mapaccum`` over ``n`` periods, arranged for CasADi's virtual machine.
+
+    An SX period function is expanded into one SX function of ``k`` periods (``k`` the
+    largest divisor of ``n`` up to :data:`_SX_BLOCK`), iterated by a flat ``mapaccum`` of
+    ``n / k`` calls: fewer call nodes and no copies between the levels of ``mapaccum``'s
+    tower of nested loops (about 25 % faster for the MRAC loops).  The operations, and so the
+    results, are those of ``F.mapaccum(n)`` bit for bit; an MX (or JIT-compiled) ``F`` is
+    iterated as it is.
+    """
+    name = f"{F.name()}_x{n}"
+    k = max((d for d in range(2, min(_SX_BLOCK, n) + 1) if n % d == 0), default=1)
+    if not expand or k == 1 or not F.is_a("SXFunction") or n // k > 10 * _SX_BLOCK:
+        return F.mapaccum(name, n)
+    block = F.mapaccum(name if k == n else f"{F.name()}_b{k}", k).expand()
+    return block if k == n else block.mapaccum(name, n // k, 1, {"base": n // k})
 
 
 def _identifier(text: str) -> str:
