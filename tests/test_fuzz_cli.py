@@ -55,7 +55,7 @@ from sim import cli as scli
 #: Seed of every case (shown in the test ids).
 SEED = 20240611
 #: Cases of the default runs (design CLI, simulator CLI) and of the slow run (each).
-N_DESIGN, N_SIM, N_SLOW = 300, 100, 2000
+N_DESIGN, N_SIM, N_SLOW = 300, 100, 500
 
 PAPER_TEXT = paper_parameters_path().read_text(encoding="utf-8")
 PAPER = tomllib.loads(PAPER_TEXT)

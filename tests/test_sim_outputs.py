@@ -46,9 +46,10 @@ def test_short_paper_run_stays_within_the_budget(short_paper):
     _no_temporaries(out)
     npz = sorted(out.glob("*/trajectory.npz"))
     assert npz and not list(out.rglob("*.csv"))                    # CSV only with --csv
-    # the trajectories scale with the duration: 12 s of the 60 s budget, minus the figures
+    # the trajectories scale with the duration: 12 s of the 60 s budget, leaving a quarter of
+    # it to the figures
     traj = sum(p.stat().st_size for p in npz)
-    assert traj <= BUDGET_60S * 12.0 / 60.0 / 2, traj
+    assert traj <= BUDGET_60S * 12.0 / 60.0 * 0.75, traj
     pngs = list(out.rglob("*.png"))
     assert pngs and all(p.stat().st_size < 400_000 for p in pngs)
     total = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())

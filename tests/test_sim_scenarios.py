@@ -20,7 +20,9 @@ AMP = math.radians(PARAMS.reference.amplitude_deg)
 def test_registry_lists_the_six_section_v_scenarios():
     assert tuple(SCENARIOS) == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
                                 "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear",
-                                "proportional_robust", "lqr")
+                                "proportional_robust", "lqr", "drift", "drift_sigma",
+                                "drift_projection", "drift_emod", "drift_deadzone",
+                                "mrac_dr_sigma")
     section_v = tuple(k for k, s in SCENARIOS.items() if not s.supplementary)
     assert section_v == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
                          "mrac_of", "mrac_dr")
