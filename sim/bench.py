@@ -269,11 +269,17 @@ def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int 
 
     single, traj = {}, {}
     engines = ["compiled", "sx"] if build["available"] else ["sx"]
+    times = {eng: [] for eng in engines}
     for eng in engines:
-        simulate(loop, engine=eng, **kwargs)                      # warm-up (chunk built)
-        med, times, tr = _median(lambda e=eng: simulate(loop, engine=e, **kwargs), repeats)
-        single[eng], traj[eng] = {"median_s": med, "times_s": times}, tr
-        say(f"{eng}: {med * 1e3:.1f} ms")
+        traj[eng] = simulate(loop, engine=eng, **kwargs)         # warm-up (chunk built)
+    for _ in range(repeats):      # engines interleaved: a burst of load hits all of them
+        for eng in engines:
+            t0 = time.perf_counter()
+            simulate(loop, engine=eng, **kwargs)
+            times[eng].append(time.perf_counter() - t0)
+    for eng in engines:
+        single[eng] = {"median_s": statistics.median(times[eng]), "times_s": times[eng]}
+        say(f"{eng}: {single[eng]['median_s'] * 1e3:.1f} ms")
     sys_ = python_control_system(run)
     med, times, resp = _median(lambda: python_control_run(sys_, t, kwargs), repeats)
     single["python_control"] = {"median_s": med, "times_s": times,
