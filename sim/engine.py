@@ -1387,14 +1387,14 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     if fn_c is not None:                # one compiled chunk length: pad the last chunk
         P = -(-P // K) * K
     rows = P * M
-    W = np.zeros((rows, loop.n_w))      # rows [ref; d; noise]; omitted sequences stay zero
+    # the period inputs [ref; d; noise] of one chunk, filled per chunk (cache-resident, no full
+    # copy of the sequences); omitted sequences stay zero; rows beyond the horizon repeat
+    # sample N (their outputs are discarded)
+    Wc = np.zeros((K * M, loop.n_w))
     nr, nd = R.shape[1], D.shape[1]
-    W[:N + 1, :nr] = R
-    if disturbance is not None:
-        W[:N + 1, nr:nr + nd] = D
-    if noise is not None:
-        W[:N + 1, nr + nd:] = V
-    W[N + 1:] = W[N]                    # padding beyond the horizon (its outputs are discarded)
+    sources = [(slice(0, nr), R)] + ([(slice(nr, nr + nd), D)] if disturbance is not None
+                                     else []) + \
+        ([(slice(nr + nd, loop.n_w), V)] if noise is not None else [])
     keep = _record_rows(N + 1, every)
     if keep is None:
         Y = np.empty((rows, loop.n_out))
@@ -1412,8 +1412,12 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
                                        engine="sx" if fn_c is None else "compiled")
         r0, r1 = period * M, (period + k) * M
         r1c = min(r1, N + 1)
+        Wk = Wc[:r1 - r0]
+        for cols, seq in sources:
+            Wk[:r1c - r0, cols] = seq[r0:r1c]
+            Wk[r1c - r0:, cols] = seq[N]
         out = Y[r0:r1] if keep is None else Yc[:r1 - r0]
-        s = run(s, W[r0:r1], out)
+        s = run(s, Wk, out)
         bad = run.offence(r1c - r0)
         if bad is not None:
             i, j = bad
