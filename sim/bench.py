@@ -246,6 +246,7 @@ def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int 
                              "numpy": np.__version__,
                              "compiler": " ".join(find_compiler() or ("none",))},
                  "repeats": repeats, "targets": TARGETS, "tolerances": TOLERANCES}
+    rec["machine"]["load_average_start"] = _load()
     run, loop, t, kwargs = _setup(60.0)
     rec["loop"] = {"scenario": _SCENARIO, "plant": run.plant, "steps": int(t.size - 1),
                    "plant_dt_s": loop.plant_dt, "states": loop.n_state,
@@ -350,7 +351,16 @@ def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int 
                       "record_every": 20}
         say(f"batch ({eng}): {n / sec:.1f} runs/s")
     rec["batch"] = batch
+    rec["machine"]["load_average_end"] = _load()
     return rec
+
+
+def _load() -> list[float] | None:
+    """1, 5, 15 min load averages (other jobs on the machine slow every engine)."""
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:  # pragma: no cover - not on every platform
+        return None
 
 
 def render_text(rec: dict) -> str:
@@ -361,15 +371,17 @@ def render_text(rec: dict) -> str:
              f"(60 s at {1 / rec['loop']['plant_dt_s']:g} Hz), median of {rec['repeats']}",
              f"machine: {m['cpus']} cores, {m['cpu']}; Python {m['python']}, CasADi "
              f"{m['casadi']}, python-control {m['control']}, NumPy {m['numpy']}; compiler: "
-             f"{m['compiler']}", "",
-             f"{'engine':<16} {'time':>10} {'speed-up vs python-control':>28}"]
+             f"{m['compiler']}; load average {m.get('load_average_start')} at the start, "
+             f"{m.get('load_average_end')} at the end", "",
+             f"{'engine':<16} {'median':>10} {'best':>10} {'speed-up vs python-control':>28}"]
     for eng, label in (("compiled", "compiled (C)"), ("sx", "SX (CasADi VM)"),
                        ("numpy", "NumPy loop"), ("python_control", "python-control")):
         if eng not in s:
             continue
         med = s[eng]["median_s"]
         ratio = rec.get(f"{eng}_ratio_vs_python_control", 1.0)
-        lines.append(f"{label:<16} {_fmt_s(med):>10} {ratio:>27.1f}x")
+        lines.append(f"{label:<16} {_fmt_s(med):>10} {_fmt_s(min(s[eng]['times_s'])):>10} "
+                     f"{ratio:>27.1f}x")
     a = rec["agreement"]
     lines += ["", "agreement (max abs difference; tolerance):"]
     for key, text in (("compiled_vs_sx", "compiled vs SX"),
