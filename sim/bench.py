@@ -1,4 +1,6 @@
-"""Benchmark of the simulation engines: ``python -m sim.bench [--json] [--repeats N]``.
+"""Benchmark of the simulation engines (compiled C, CasADi SX, a NumPy loop, python-control).
+
+Run ``python -m sim.bench [--json] [--repeats N] [--batch-runs N]``.
 
 One closed loop, four ways, side by side in one process: the paper parameter set's
 ``mrac_fsf`` scenario (full-state MRAC on all three axes, Eq. 32-43, Table II; nonlinear rigid
