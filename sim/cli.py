@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="override one parameter, e.g. --set istr.design=nocancel (repeatable)")
         sp.add_argument("--engine", choices=ENGINES, default="auto",
                         help="simulation engine: 'compiled' (C, built once per loop structure "
-                             "and cached; about 10x faster), 'sx' (CasADi's virtual machine) "
+                             "and cached; 6-8x faster than sx), 'sx' (CasADi's virtual machine) "
                              "or 'auto' (compiled for long runs when a C compiler exists; "
                              "default)")
 

@@ -1340,7 +1340,7 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     engine : {'auto', 'sx', 'compiled'}
         ``'sx'``: CasADi's virtual machine evaluates the ``mapaccum`` chunks; ``'compiled'``:
         the chunk loop in C, built once per loop structure and cached on disk
-        (:mod:`sim.compiled`; agrees with ``'sx'`` to rounding, about 10x faster); no C
+        (:mod:`sim.compiled`; agrees with ``'sx'`` to rounding, 6-8x faster); no C
         compiler: a one-line :class:`sim.compiled.CompilerNotice` and ``'sx'``.  ``'auto'``
         (default): ``'compiled'`` for runs of at least :data:`AUTO_MIN_STEPS` plant steps or
         when the loop already holds its compiled chunk, else ``'sx'``.

@@ -176,8 +176,8 @@ def test_arguments_are_validated(fsf):
     with pytest.raises(ValueError, match=r"^x0\[1\]: must be finite"):
         simulate_batch(loop, duration=1.0, x0=bad, engine="sx")
     with pytest.raises(ValueError, match=r"^noise\[0\]: .*must have shape"):
-        simulate_batch(loop, duration=1.0, x0=x0, noise=np.zeros((3, 5, loop.n_noise)), reference=0.0,
-                       engine="sx")
+        simulate_batch(loop, duration=1.0, x0=x0, noise=np.zeros((3, 5, loop.n_noise)),
+                       reference=0.0, engine="sx")
     with pytest.raises(ValueError, match=r"^p\[1\]: p: unknown parameter 'nope'"):
         simulate_batch(loop, duration=1.0, x0=fsf["x0"], p=[{}, {"nope": 1.0}], engine="sx")
     with pytest.raises(ValueError, match=r"^n_runs: must be >= 1"):
