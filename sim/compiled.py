@@ -374,10 +374,10 @@ def _compiler_identity(cc: tuple[str, ...]) -> str:
     """First line of ``cc --version`` (part of the cache key: an upgraded compiler rebuilds)."""
     try:
         out = subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=30)
-        return (out.stdout or out.stderr).strip().splitlines()[0] if (out.stdout or out.stderr) \
-            else ""
     except (OSError, subprocess.SubprocessError):
         return ""
+    lines = (out.stdout or out.stderr).strip().splitlines()
+    return lines[0] if lines else ""
 
 
 _loaded: dict[str, object] = {}
