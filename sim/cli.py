@@ -258,6 +258,15 @@ def _argument_error(exc):  # the simulator's errors for bad input (e.g. --durati
     return [" ".join(str(exc).split())], EXIT_USAGE
 
 
+def _compile_error(exc):  # --engine compiled asked for and the C compiler failed or is absent
+    from sim.compiled import CompileError
+
+    if not isinstance(exc, CompileError):
+        return None
+    return [f"--engine compiled: {' '.join(str(exc).split())} (use --engine sx or auto)"], \
+        EXIT_USAGE
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
@@ -269,7 +278,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from design._cli import run_cli
 
     return run_cli("hover-sim", build_parser(), _COMMANDS, argv,
-                   handlers=(_divergence, _argument_error))
+                   handlers=(_divergence, _argument_error, _compile_error))
 
 
 def main_entry() -> None:

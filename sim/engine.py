@@ -623,8 +623,8 @@ class ClosedLoop:
         ``M``.
     period_function : casadi.Function
         ``F(s, w[nw x M], p) -> (s_next, y[n_out x M])`` with ``s = [z; xa; xs; x]`` (controller
-        state, actuator state, sensor state, plant state), ``w`` rows ``[ref (nr); d (nd); noise (nv)]``, one
-        column per plant step of the period, ``p = [p_plant; p_controller]`` the run-time
+        state, actuator state, sensor state, plant state), ``w`` rows ``[ref (nr); d (nd);
+        noise (nv)]``, one column per plant step of the period, ``p = [p_plant; p_controller]`` the run-time
         parameters, and ``y`` rows ``[x (before the step); u_applied; log; u_cmd]``.
     output_names : tuple of str
         Row names of ``y``: plant states, applied inputs, controller log entries, commands

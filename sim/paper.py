@@ -759,7 +759,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
             else:
                 pending[name] = _render(name, result, out / name, figs_on, trajectories,
                                         full_rate, csv)
-            status = f"failed: {fail}" if fail else div if div else f"sim {ts:5.2f} s, metrics {tm:4.2f} s"
+            status = (f"failed: {fail}" if fail else div if div
+                      else f"sim {ts:5.2f} s, metrics {tm:4.2f} s")
             say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
                 f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
         t_sims = time.perf_counter()

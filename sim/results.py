@@ -277,8 +277,10 @@ def result_from_trajectory(traj, *, scenario: str, plant: str,
     stacked.pop("e", None)  # e is recomputed at the plant rate below
     true = {k: tuple(float(c) for c in v) for k, v in true_values.items() if k in stacked}
     t = np.asarray(traj.t)
-    mask = np.zeros(t.size, dtype=bool)
-    mask[::int(steps_per_period)] = True
+    # controller sampling instants: plant samples i with i % steps_per_period == 0 (read off
+    # the times, so that a decimated record, simulate(record_every=k), keeps the right ones)
+    i = np.rint(t / float(traj.plant_dt)).astype(np.int64)
+    mask = (i % int(steps_per_period)) == 0
     u_cmd = getattr(traj, "u_cmd", None)
     return SimResult(
         scenario=str(scenario), plant=str(plant), t=t, x=x, y=y, y_m=y_m, u_c=traj.reference,

@@ -327,3 +327,16 @@ def test_unwritable_cache_is_a_compile_error_and_auto_falls_back(monkeypatch, tm
     with pytest.warns(CompilerNotice, match=r"compiled engine unavailable \(cache: cannot"):
         tr = simulate(loop, engine="auto", **kwargs)
     np.testing.assert_array_equal(tr.x, simulate(loop, engine="sx", **kwargs).x)
+
+
+def test_explicit_compiled_engine_with_a_failing_compiler_is_one_line_exit_2(tmp_path, capsys,
+                                                                              monkeypatch):
+    from sim import cli
+
+    monkeypatch.setenv("CC", "/bin/false")
+    monkeypatch.setenv("HOVER_CACHE_DIR", str(tmp_path / "cache"))
+    code = cli.main(["run", "mrac_fsf", "--duration", "1", "--no-figures", "--engine",
+                     "compiled", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith("hover-sim: --engine compiled: ")

@@ -416,3 +416,34 @@ def test_results_layer_imports_neither_sympy_nor_casadi_nor_plotting():
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                          timeout=120)
     assert res.returncode == 0, res.stderr
+
+
+def test_sample_mask_of_a_decimated_record_is_the_full_records_at_the_kept_rows():
+    """simulate(record_every=k) keeps rows 0, k, 2k, ...: the controller's sampling instants
+    among them are those of the full record at the same times."""
+    import math
+
+    from sim.controllers import initial_state
+    from sim.engine import simulate
+    from sim.results import result_from_trajectory
+    from sim.scenarios import scenario_inputs, scenario_loop, scenario_setup
+
+    from design.parameters import load_parameters
+
+    params = load_parameters()
+    run = scenario_setup("istr_linear", params, duration=3.0)
+    loop, spec = scenario_loop("istr_linear", params)
+    t = np.arange(3001) * loop.plant_dt
+    inp = scenario_inputs("istr_linear", params, t)
+    x0 = [0.0] * 6
+    kw = dict(x0=x0, duration=3.0, reference=inp["reference"], z0=initial_state(run.design, x0),
+              p=run.p)
+    full = result_from_trajectory(simulate(loop, **kw), scenario="istr_linear", plant="linear",
+                                  true_values={}, steps_per_period=loop.steps_per_period,
+                                  params_source="test")
+    dec = result_from_trajectory(simulate(loop, record_every=250, **kw), scenario="istr_linear",
+                                 plant="linear", true_values={},
+                                 steps_per_period=loop.steps_per_period, params_source="test")
+    rows = np.rint(dec.t / loop.plant_dt).astype(int)
+    np.testing.assert_array_equal(dec.sample_mask, full.sample_mask[rows])
+    assert dec.sample_mask.sum() == math.floor(3.0 / 0.5) + 1
