@@ -121,6 +121,10 @@ saturated_fraction, max_voltage
     axis (pitch: front and back; roll: right and left; yaw: all four) sits at an amplifier
     limit (within 1e-9 V of ``v_min`` or ``v_max``), and the largest voltage of those motors
     (V).
+oscillation_pkpk_deg
+    Rig plant only: peak-to-peak of ``e`` over the last quarter of the last half period,
+    ``[T - H/4, T)`` (long after the switch: a limit cycle, e.g. from the delay or the
+    quantized rates, shows here; a settled loop gives about 0).
 """
 
 from __future__ import annotations
@@ -183,7 +187,7 @@ METRIC_NAMES = (
     "input_before_disturbance_nm", "input_after_disturbance_nm",
     "inertia_estimate_at_disturbance", "inertia_estimate_min_after_disturbance",
     "inertia_estimate_drop_pct",
-    "saturated_fraction", "max_voltage",
+    "saturated_fraction", "max_voltage", "oscillation_pkpk_deg",
 )
 
 #: Metric families, family -> its keys (a partition of :data:`METRIC_NAMES`).  The first
@@ -217,7 +221,7 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
     "inertia_at_disturbance": ("inertia_estimate_at_disturbance",
                                "inertia_estimate_min_after_disturbance",
                                "inertia_estimate_drop_pct"),
-    "actuator": ("saturated_fraction", "max_voltage"),
+    "actuator": ("saturated_fraction", "max_voltage", "oscillation_pkpk_deg"),
 }
 
 #: Motors (columns of ``voltages``: F, B, R, L) serving each axis.
@@ -636,4 +640,7 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         at_limit = np.any((np.abs(v - lo) <= 1e-9) | (np.abs(v - hi) <= 1e-9), axis=1)
         m["saturated_fraction"] = float(np.mean(at_limit))
         m["max_voltage"] = float(np.max(v))
+        if math.isfinite(H) and _enough(t, T - H / 4, T - half):
+            w = _win(t, T - H / 4, T - half)    # not the last sample (it may sit on a switch)
+            m["oscillation_pkpk_deg"] = float(np.ptp(e[w])) * _DEG
     return m

@@ -168,6 +168,10 @@ def _finish(fig, axes, t, title, ylabels, user_axes: bool, path):
         ax.set_xlim(t[0], t[-1])
     axes[-1].set_xlabel("Time (s)")
     if title:
+        import textwrap
+
+        # long titles (supplementary runs, plant notes) wrap instead of running off the page
+        title = "\n".join(textwrap.wrap(title, width=95)) or title
         if user_axes:
             axes[0].set_title(title)
         else:

@@ -418,7 +418,27 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
                                      ylabels=[f"{lab} (N m)" for lab in labels]))
         else:  # pragma: no cover - table error
             raise RuntimeError(f"unknown figure kind {kind!r}")
+    volts = getattr(result, "voltages", None)
+    if volts is not None:   # the rig: the four motor voltages against the amplifier limits
+        paths.append(_voltage_figure(out_dir / "rig_voltages.png", t_full, np.asarray(volts),
+                                     result.voltage_limits, title=f"{name}: motor voltages "
+                                     f"(amplifier output){note}"))
     return tuple(paths)
+
+
+def _voltage_figure(path: Path, t, volts, limits, *, title: str) -> Path:
+    """Two panels (front/back, right/left) of the applied motor voltages with the limits."""
+    lo, hi = limits
+    sel = _plot_indices(t.size, [volts])
+    ts_ = t[sel]
+    styles = {"lw": 0.9, "drawstyle": "steps-post"}
+    lim = {"color": "0.4", "ls": ":", "lw": 1.0}
+    panels = [[(name, ts_, volts[sel, k], {**styles}) for k, name in pair]
+              + [("limits", ts_, np.full(ts_.size, lo), lim),
+                 ("", ts_, np.full(ts_.size, hi), lim)]
+              for pair in (((0, "$V_F$"), (1, "$V_B$")), ((2, "$V_R$"), (3, "$V_L$")))]
+    return _plot_lines(path, ts_, panels, title=title,
+                       ylabels=["front / back (V)", "right / left (V)"])
 
 
 # --------------------------------------------------------------------------------------------

@@ -1279,8 +1279,9 @@ def rig_section(params, outcomes) -> str:
              f"{rig.rate_filter_hz:g} Hz). Torque authority of the motors alone: pitch and "
              f"roll {tmax[0]:.3g} N m, yaw {tmax[2]:.3g} N m.", "",
              "| scenario | controller | stable | RMS error (deg) p/r/y | overshoot (%) p/r/y | "
-             "saturated (% of samples) p/r/y | max voltage (V) |",
-             "|---|---|---|---|---|---|---|"]
+             "oscillation at the end (deg pk-pk) p/r/y | saturated (% of samples) p/r/y | "
+             "max voltage (V) |",
+             "|---|---|---|---|---|---|---|---|"]
 
     def trio(m, key, scale=1.0):
         return " / ".join(format_value(m[a].get(key, float("nan")) * scale) for a in AXES)
@@ -1289,14 +1290,15 @@ def rig_section(params, outcomes) -> str:
         rec = params.scenario(o.name)
         if o.failed or o.diverged:
             why = o.failed or o.diverged
-            lines.append(f"| {o.name} | {rec.controller} | **no**: {_md(why)} | - | - | - | - |")
+            lines.append(f"| {o.name} | {rec.controller} | **no**: {_md(why)} | - | - | - | - | - |")
             continue
         m = o.metrics or {}
         if not m or "saturated_fraction" not in next(iter(m.values())):
             continue
         vmax = max(m[a].get("max_voltage", float("nan")) for a in AXES)
         lines.append(f"| {o.name} | {rec.controller} | yes | {trio(m, 'rms_error_deg')} | "
-                     f"{trio(m, 'overshoot_pct')} | {trio(m, 'saturated_fraction', 100.0)} | "
+                     f"{trio(m, 'overshoot_pct')} | {trio(m, 'oscillation_pkpk_deg')} | "
+                     f"{trio(m, 'saturated_fraction', 100.0)} | "
                      f"{format_value(vmax)} |")
     lines.append("")
     for name, rec in params.scenarios:

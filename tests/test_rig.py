@@ -113,6 +113,20 @@ def test_saturation_metrics_recomputed_from_the_voltages(lqr_rig):
     assert m["pitch"]["max_voltage"] == pytest.approx(24.0)
 
 
+def test_oscillation_metric_is_the_peak_to_peak_error_at_the_end_of_the_last_phase():
+    r = run_scenario("lqr", PARAMS, duration=20.0)
+    m = r.metrics()
+    H = PARAMS.reference.period_s / 2
+    T = r.t[-1]
+    w = (r.t >= T - H / 4 - 1e-9) & (r.t < T - r.dt_plant / 2)
+    for j, axis in enumerate(("pitch", "roll", "yaw")):
+        e = np.degrees(r.e[w, j])
+        assert m[axis]["oscillation_pkpk_deg"] == pytest.approx(e.max() - e.min(), rel=1e-12)
+    # Quanser's LQR on the default rig (60 ms delay, quantized rates): a limit cycle of about
+    # one degree on pitch and roll, none on yaw
+    assert m["pitch"]["oscillation_pkpk_deg"] > 0.3 > m["yaw"]["oscillation_pkpk_deg"]
+
+
 def test_encoders_quantize_the_measured_angle():
     from sim.rig import rig_parameter_values, rig_sensor
 
