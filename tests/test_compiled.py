@@ -333,8 +333,11 @@ def test_explicit_compiled_engine_with_a_failing_compiler_is_one_line_exit_2(tmp
                                                                               monkeypatch):
     from sim import cli
 
+    import sim.scenarios
+
     monkeypatch.setenv("CC", "/bin/false")
     monkeypatch.setenv("HOVER_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(sim.scenarios, "_LOOPS", {})   # a fresh loop: nothing compiled yet
     code = cli.main(["run", "mrac_fsf", "--duration", "1", "--no-figures", "--engine",
                      "compiled", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip().splitlines()

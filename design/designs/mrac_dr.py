@@ -37,19 +37,13 @@ SECTION = {
 
 
 @dataclass(frozen=True)
-class Params:
+class Params(_fsf.RobustParams):
     """``[mrac_dr]`` (Table IV)."""
 
     cutoff_hz: float
     d0: tuple[float, float, float]
     form: str
     gamma_d: tuple[tuple[float, float], ...]
-    robust: str
-    sigma: tuple[float, float, float]
-    nu: tuple[float, float, float]
-    deadzone_deg: tuple[float, float, float]
-    inertia_min: tuple[float, float, float]
-    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)

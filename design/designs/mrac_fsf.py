@@ -74,7 +74,7 @@ class RobustParams:
 
 
 @dataclass(frozen=True)
-class Params:
+class Params(RobustParams):
     """``[mrac_fsf]`` (Table II)."""
 
     initial_inertia: tuple[float, float, float]
@@ -83,12 +83,6 @@ class Params:
     q: tuple[tuple[float, float], tuple[float, float]]
     gamma: tuple[float, float, float]
     psi: str
-    robust: str
-    sigma: tuple[float, float, float]
-    nu: tuple[float, float, float]
-    deadzone_deg: tuple[float, float, float]
-    inertia_min: tuple[float, float, float]
-    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)

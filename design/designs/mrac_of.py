@@ -46,7 +46,7 @@ SECTION = {
 
 
 @dataclass(frozen=True)
-class Params:
+class Params(_fsf.RobustParams):
     """``[mrac_of]`` (Table III)."""
 
     initial_inertia: tuple[float, float, float]
@@ -56,12 +56,6 @@ class Params:
     gamma1: tuple[float, float, float]
     gamma2: tuple[float, float, float]
     wiring: str
-    robust: str
-    sigma: tuple[float, float, float]
-    nu: tuple[float, float, float]
-    deadzone_deg: tuple[float, float, float]
-    inertia_min: tuple[float, float, float]
-    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
