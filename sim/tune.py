@@ -50,12 +50,13 @@ __all__ = ["TUNABLE", "COSTS", "Variable", "TuneRun", "TuneResult", "tune", "cos
 #: Cost names.
 COSTS = ("ise", "itae")
 
-#: Variant -> tunable design field -> (tie all its entries to one value, log-scaled).
-TUNABLE: dict[str, dict[str, tuple[bool, bool]]] = {
-    "mrac_fsf": {"Gamma": (True, True)},
-    "mrac_of": {"gamma1": (False, True), "gamma2": (False, True)},
-    "mrac_dr": {"gamma_d": (False, True)},
-    "istr": {"forgetting": (False, False)},
+#: Variant -> tunable design field -> (tie its entries to one value, log-scaled, one value for
+#: all axes: the parameter file's key is a scalar).
+TUNABLE: dict[str, dict[str, tuple[bool, bool, bool]]] = {
+    "mrac_fsf": {"Gamma": (True, True, False)},
+    "mrac_of": {"gamma1": (False, True, False), "gamma2": (False, True, False)},
+    "mrac_dr": {"gamma_d": (False, True, False)},
+    "istr": {"forgetting": (False, False, True)},
 }
 
 #: Where each tunable field lives in the parameter file (section, key).
@@ -158,7 +159,8 @@ class TuneResult:
             return [{"name": r.name, "inertia": list(r.inertia), "cost_before": r.cost_before,
                      "cost_after": r.cost_after, "rms_error_deg_before": r.rms_error_deg_before,
                      "rms_error_deg_after": r.rms_error_deg_after} for r in rs]
-        return {"variant": self.variant, "scenario": self.scenario, "plant": self.plant,
+        return _finite_json({"variant": self.variant, "scenario": self.scenario,
+                             "plant": self.plant,
                 "cost": self.cost,
                 "effort_weight": self.effort_weight, "duration_s": self.duration,
                 "gains": {v.name: {"before": b, "after": a, "bounds": [v.lower, v.upper]}
@@ -168,7 +170,19 @@ class TuneResult:
                 "solver": {"status": self.status, "iterations": self.iterations,
                            "evaluations": self.evaluations,
                            "failed_points": self.failed_points, "seconds": self.seconds},
-                "snippet": self.snippet}
+                "snippet": self.snippet})
+
+
+def _finite_json(obj):
+    """``obj`` with non-finite floats as the strings ``"inf"``, ``"-inf"``, ``"nan"`` (a run
+    that diverges has an infinite cost), as in ``metrics.json``."""
+    if isinstance(obj, dict):
+        return {k: _finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_json(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return "nan" if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    return obj
 
 
 # --------------------------------------------------------------------------------------------
@@ -184,7 +198,7 @@ def _variables(design: Design, names: tuple[str, ...], bounds) -> list[Variable]
     lo, hi = bounds
     out = []
     for a in design.axes:
-        for fname, (tie, log) in spec.items():
+        for fname, (tie, log, _shared) in spec.items():
             value = getattr(a, fname)
             flat = list(np.ravel(np.asarray(value, dtype=float)))
             pnames = [n for n in names if n == f"{a.axis}.{fname}"
@@ -203,6 +217,14 @@ def _variables(design: Design, names: tuple[str, ...], bounds) -> list[Variable]
                 else:   # the forgetting factor
                     out.append(Variable(name, a.axis, fname, index, pn, float(start), False,
                                         0.5, 1.0))
+    # a field whose parameter-file key is one number for all axes is one variable
+    for fname, (_tie, _log, shared) in spec.items():
+        if shared:
+            mine = [v for v in out if v.field == fname]
+            merged = Variable(fname, "", fname, None,
+                              tuple(n for v in mine for n in v.parameter_names), mine[0].start,
+                              mine[0].log, mine[0].lower, mine[0].upper)
+            out = [v for v in out if v.field != fname] + [merged]
     return out
 
 
@@ -358,7 +380,7 @@ def _recorded(name, params, design, duration, plant, inertia, cost, rho):
 def _design_with(design: Design, variables, values) -> Design:
     out = design
     for var, val in zip(variables, values):
-        cur = getattr(out[var.axis], var.field)
+        cur = getattr(out[var.axis or AXES[0]], var.field)
         if isinstance(cur, tuple):
             arr = np.array(cur, dtype=float)
             flat = arr.reshape(-1)
@@ -369,7 +391,7 @@ def _design_with(design: Design, variables, values) -> Design:
             new = _tuplify(flat.reshape(arr.shape))
         else:
             new = float(val)
-        out = out.replace(axis=var.axis, **{var.field: new})
+        out = out.replace(axis=var.axis or None, **{var.field: new})
     return Design(design.controller, out.axes, f"{design.source} with tuned gains")
 
 
@@ -394,6 +416,8 @@ def _snippet(design: Design, variables, values) -> str:
             if field_name == "Gamma":
                 v = v[0]
             vals.append(v)
+        if TUNABLE[design.controller][field_name][2]:     # one number for all axes
+            vals = vals[0]
         lines += [f"[{section}]", f"{key} = {_toml(vals)}"]
     return "\n".join(lines) + "\n"
 

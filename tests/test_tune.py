@@ -103,3 +103,23 @@ def test_cli_tune_json_and_bad_input(capsys, tmp_path):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and key in err[0] and "Traceback" not in err[0]
+
+
+def test_istr_forgetting_is_one_number_and_diverging_heldout_runs_are_json(capsys, tmp_path):
+    """[istr] forgetting is one number for all axes: one variable, a scalar in the snippet; a
+    held-out run that diverges (the STR under the 1 N m step) has cost "inf" in the JSON."""
+    import tomllib
+
+    from design.cli import main
+
+    snip = tmp_path / "istr.toml"
+    code = main(["tune", "istr", "--duration", "3", "--max-iterations", "1", "--format", "json",
+                 "--snippet", str(snip)])
+    assert code == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert list(doc["gains"]) == ["forgetting"]
+    assert 0.5 <= doc["gains"]["forgetting"]["after"] <= 1.0
+    costs = [r["cost_after"] for r in doc["heldout"]]
+    assert all(isinstance(c, float) or c == "inf" for c in costs)
+    params = parameters_from_dict(tomllib.loads(snip.read_text()), source="snippet")
+    assert params.istr.forgetting == pytest.approx(doc["gains"]["forgetting"]["after"], rel=1e-5)
