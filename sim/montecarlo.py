@@ -328,12 +328,8 @@ class _Task:
 
 def _run_block(task: _Task) -> list:
     """Simulate a task's runs in one batch; ``[(run index, RunStatus, metrics or None)]``."""
-    import dataclasses
-
     from sim import signals
     from sim.batch import simulate_batch
-    from sim.controllers import initial_state
-    from sim.results import result_from_trajectory
     from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     name, d = task.scenario, task.draws
@@ -343,17 +339,15 @@ def _run_block(task: _Task) -> list:
     loop = _cached_loop(runs[0])
     n = signals.step_count(runs[0].duration, loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
-    body = [math.radians(v) for v in task.params.simulation.initial_state_deg]
     x0, z0, xs0, p, dist, noise = [], [], [], [], [], []
     for r in runs:
         if _cached_loop(r) is not loop:  # pragma: no cover - draws change numbers only
             raise RuntimeError("montecarlo: a draw changed the loop's structure")
         inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise)
-        setup = r.setup
-        x = setup.x0(body)
-        x0.append(x)
-        z0.append(initial_state(r.design, body))
-        xs0.append(setup.xs0(x))
+        states = r.initial_states()
+        x0.append(states["x0"])
+        z0.append(states["z0"])
+        xs0.append(states["xs0"])
         p.append(r.p)
         dist.append(inputs["disturbance"])
         noise.append(inputs["noise"] if inputs["noise"] is not None
@@ -371,19 +365,7 @@ def _run_block(task: _Task) -> list:
         if not st.completed:
             out.append((d.first + j, st, None))
             continue
-        traj = batch.trajectory(j)
-        result = result_from_trajectory(traj, scenario=name, plant=r.plant,
-                                        true_values=r.true_values,
-                                        steps_per_period=loop.steps_per_period,
-                                        params_source=r.params.source)
-        setup = r.setup
-        if setup.kind == "rig":     # as sim.scenarios.run_scenario
-            x = np.asarray(traj.x)
-            result = dataclasses.replace(result, x=x[:, :6],
-                                         u=setup.torques(x, np.asarray(traj.u)),
-                                         voltages=np.asarray(traj.u),
-                                         voltage_limits=(setup.rig.v_min, setup.rig.v_max))
-        out.append((d.first + j, st, result.metrics()))
+        out.append((d.first + j, st, r.result(batch.trajectory(j), loop).metrics()))
     return out
 
 

@@ -102,6 +102,30 @@ class ScenarioRun:
         return np.concatenate([np.asarray(self.setup.p, float),
                                np.asarray(self.design.vector())])
 
+    def initial_states(self) -> dict:
+        """``{'x0', 'z0', 'xs0'}`` at ``t = 0`` from ``simulation.initial_state_deg``: the plant
+        state (motor states at the bias on the rig), the controller's initial state and the
+        sensor's (None: its default), as :func:`sim.engine.simulate` takes them."""
+        body = [math.radians(v) for v in self.params.simulation.initial_state_deg]
+        x0 = self.setup.x0(body)
+        return {"x0": x0, "z0": initial_state(self.design, body), "xs0": self.setup.xs0(x0)}
+
+    def result(self, traj, loop: ClosedLoop) -> SimResult:
+        """The :class:`SimResult` of a trajectory of this run (on the rig: ``u`` the motor
+        torques per axis, ``voltages`` the applied voltages, the body state only in ``x``)."""
+        result = result_from_trajectory(traj, scenario=self.name, plant=self.plant,
+                                        true_values=self.true_values,
+                                        steps_per_period=loop.steps_per_period,
+                                        params_source=self.params.source)
+        setup = self.setup
+        if setup.kind != "rig":
+            return result
+        import dataclasses
+
+        x, u = np.asarray(traj.x), np.asarray(traj.u)
+        return dataclasses.replace(result, x=x[:, :6], u=setup.torques(x, u), voltages=u,
+                                   voltage_limits=(setup.rig.v_min, setup.rig.v_max))
+
     @property
     def true_values(self) -> dict:
         """True values of the estimated quantities on the simulated plant."""
@@ -303,23 +327,7 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
     n = signals.step_count(run.duration, loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
     inputs = scenario_inputs(name, run.params, t, n_noise=loop.n_noise)
-    body = [math.radians(v) for v in run.params.simulation.initial_state_deg]
-    setup = run.setup
-    x0 = setup.x0(body)
-    traj = simulate(loop, x0=x0, duration=run.duration, reference=inputs["reference"],
+    traj = simulate(loop, duration=run.duration, reference=inputs["reference"],
                     disturbance=inputs["disturbance"], noise=inputs["noise"],
-                    limits=inputs["limits"], z0=initial_state(run.design, body),
-                    xs0=setup.xs0(x0), p=run.p, engine=engine)
-    result = result_from_trajectory(traj, scenario=name, plant=run.plant,
-                                    true_values=run.true_values,
-                                    steps_per_period=loop.steps_per_period,
-                                    params_source=run.params.source)
-    if setup.kind != "rig":
-        return result
-    import dataclasses
-
-    x = np.asarray(traj.x)
-    rig = setup.rig
-    return dataclasses.replace(result, x=x[:, :6], u=setup.torques(x, np.asarray(traj.u)),
-                               voltages=np.asarray(traj.u),
-                               voltage_limits=(rig.v_min, rig.v_max))
+                    limits=inputs["limits"], p=run.p, engine=engine, **run.initial_states())
+    return run.result(traj, loop)

@@ -327,7 +327,7 @@ def _inertias(base, n: int, seed: int) -> list[tuple[float, float, float]]:
 
 def _setup(name, params, duration, plant):
     from sim import signals
-    from sim.controllers import initial_state
+    from sim.engine import _initial_state
     from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     run = scenario_setup(name, params, duration=duration, plant=plant)
@@ -339,13 +339,7 @@ def _setup(name, params, duration, plant):
     inp = scenario_inputs(name, run.params, t, n_noise=loop.n_noise)
     noise = inp["noise"] if inp["noise"] is not None else np.zeros((t.size, loop.n_noise))
     W = np.hstack([inp["reference"], inp["disturbance"], noise]).T
-    body = [math.radians(v) for v in run.params.simulation.initial_state_deg]
-    setup = run.setup
-    x0 = setup.x0(body)
-    xs0 = setup.xs0(x0)
-    xa0 = np.zeros(0) if loop.actuator is None else loop.actuator.xa0
-    xs0 = (np.zeros(0) if loop.sensor is None else loop.sensor.xs0) if xs0 is None else xs0
-    s0 = np.concatenate([initial_state(run.design, body), xa0, xs0, x0])
+    s0 = _initial_state(loop, **run.initial_states())
     return run, loop, W, s0, n_periods
 
 
