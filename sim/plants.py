@@ -174,12 +174,16 @@ class PlantSetup:
         return np.concatenate([body, np.full(extra, float(self.rig.v_bias))])
 
     def xs0(self, x0) -> np.ndarray | None:
-        """Initial sensor state for plant state ``x0`` (None: the sensor's default)."""
+        """Initial sensor state for plant state ``x0`` (None: the sensor's default).
+
+        The rig's encoders: the angles the sensor itself reads at ``x0`` (quantized) as the
+        previous reading, and zero rates, so the filtered derivative has no kick at t = 0.
+        """
         if self.kind != "rig":
             return None
-        from sim.rig import sensor_initial_state
-
-        return sensor_initial_state(x0, self.rig)
+        y, _ = self.sensor.measure(np.asarray(x0, float), np.zeros(self.sensor.n_noise),
+                                   np.zeros(self.sensor.ns), self.p)
+        return np.concatenate([np.asarray(y, float).ravel()[0::2], np.zeros(3)])
 
     def torques(self, x, u) -> np.ndarray:
         """Per-axis torque the plant receives (N, 3) from the recorded state and input."""

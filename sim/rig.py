@@ -45,7 +45,6 @@ __all__ = [
     "rig_plant",
     "rig_actuator",
     "rig_sensor",
-    "sensor_initial_state",
     "delay_steps",
     "motor_torques",
     "max_axis_torques",
@@ -234,15 +233,6 @@ def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sens
     return Sensor("encoders", fn, _STATE_NAMES,
                   state_names=tuple(f"{a}.{k}" for k in ("angle_prev", "rate_prev")
                                     for a in AXES))
-
-
-def sensor_initial_state(x0, rig) -> np.ndarray:
-    """``xs0``: the quantized initial angles and zero rates (no derivative kick at t = 0)."""
-    ang = np.asarray(x0, float)[[0, 2, 4]]
-    if rig.counts_per_rev:
-        lsb = 2 * math.pi / rig.counts_per_rev
-        ang = np.floor(ang / lsb + 0.5) * lsb
-    return np.concatenate([ang, np.zeros(3)])
 
 
 def motor_torques(volts, rig) -> np.ndarray:

@@ -233,3 +233,17 @@ def test_paper_on_the_rig_writes_a_rig_section(tmp_path, capsys):
     report = (out / "report.md").read_text()
     assert "## On the rig" in report
     assert "the motors can reject at most 56 % of the step" in report
+
+
+def test_sensor_starts_without_a_derivative_kick():
+    """xs0 holds what the encoders read at x0: the first filtered rates are exactly zero."""
+    from sim.plants import plant_setup
+
+    setup = plant_setup("rig", inertia=PARAMS.plant.inertia, rig=RIG, plant_dt=5e-4,
+                        control_dt=5e-4)
+    x0 = np.array([0.01234, 0.0, -0.2, 0.0, 0.5, 0.0])
+    y, _ = setup.sensor.measure(x0, np.zeros(3), setup.xs0(x0), setup.p)
+    y = np.asarray(y).ravel()
+    lsb = 2 * math.pi / RIG.counts_per_rev
+    assert y[1::2] == pytest.approx([0.0, 0.0, 0.0], abs=0)
+    assert y[0::2] == pytest.approx(np.round(x0[[0, 2, 4]] / lsb) * lsb, abs=1e-15)
