@@ -283,6 +283,13 @@ class ParameterSet:
         ctrl = tuple((k, section if k == name else v) for k, v in self.controllers)
         return replace(self, controllers=ctrl)
 
+    def with_scenario(self, name: str, **changes) -> "ParameterSet":
+        """A copy with fields of scenario ``name`` changed (values already validated), e.g.
+        ``with_scenario('mrac_fsf', plant_inertia=(0.06, 0.05, 0.12))``."""
+        rec = replace(self.scenario(name), **changes)
+        return replace(self, scenarios=tuple((k, rec if k == name else v)
+                                             for k, v in self.scenarios))
+
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (tuples as lists) in the file's layout, e.g. for JSON output."""
         out = {name: _to_plain(getattr(self, name)) for name in _COMMON}

@@ -357,11 +357,7 @@ def _recorded(name, params, design, duration, plant, inertia, cost, rho):
     from sim.engine import DivergenceError
     from sim.scenarios import run_scenario
 
-    from dataclasses import replace
-
-    sc = dict(params.scenarios)
-    sc[name] = replace(params.scenario(name), plant_inertia=tuple(inertia))
-    p2 = replace(params, scenarios=tuple(sc.items()))
+    p2 = params.with_scenario(name, plant_inertia=tuple(inertia))
     try:
         r = run_scenario(name, p2, duration=duration, plant=plant, design=design)
     except DivergenceError:
@@ -593,11 +589,8 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
             from dataclasses import replace
 
             dname, drec = dist
-            rec = params.scenario(scenario)
             horizon = drec.duration_s or params.simulation.duration_s
-            sc = dict(params.scenarios)
-            sc[scenario] = replace(rec, disturbance=drec.disturbance)
-            pd = replace(run.params, scenarios=tuple(sc.items()))
+            pd = run.params.with_scenario(scenario, disturbance=drec.disturbance)
             r = evaluate(scenario, run.inertia, run.design, tuned, pd, horizon)
             held.append(replace(r, name=f"{scenario}+{dname} step"))
     return TuneResult(
