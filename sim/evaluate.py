@@ -224,9 +224,19 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
     "actuator": ("saturated_fraction", "max_voltage", "oscillation_pkpk_deg"),
 }
 
-#: Motors (columns of ``voltages``: F, B, R, L) serving each axis.
-AXIS_MOTORS: Mapping[str, tuple[int, ...]] = {"pitch": (0, 1), "roll": (2, 3),
-                                              "yaw": (0, 1, 2, 3)}
+def _axis_motors() -> dict[str, tuple[int, ...]]:
+    """Motors (columns of ``voltages``: F, B, R, L) whose voltage moves each axis: the nonzero
+    entries of the rig's mixing ``tau = M V`` (:func:`generated.rig.motor_torques`)."""
+    from generated import rig as _grig
+
+    cols = [_grig.motor_torques([1.0 if j == k else 0.0 for j in range(4)], 1.0, 1.0, 1.0)
+            for k in range(4)]
+    return {a: tuple(k for k in range(4) if cols[k][i] != 0) for i, a in enumerate(AXES)}
+
+
+#: Motors (columns of ``voltages``: F, B, R, L) serving each axis: pitch F, B; roll R, L; yaw
+#: all four.
+AXIS_MOTORS: Mapping[str, tuple[int, ...]] = _axis_motors()
 
 _STR_PARAMS = ("a1", "a2", "b0", "b1")
 _THETA_KEY = re.compile(r"theta\d+")

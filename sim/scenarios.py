@@ -86,11 +86,12 @@ class ScenarioRun:
         self.name, self.record, self.params, self.design = name, record, params, design
         self.plant, self.inertia, self.plant_dt = plant, inertia, plant_dt
         self.duration, self.options = duration, options
+        self._setup = None
 
     @property
     def setup(self) -> PlantSetup:
         """The plant with its sensor, actuator and run-time parameter values."""
-        if getattr(self, "_setup", None) is None:
+        if self._setup is None:
             self._setup = plant_setup(self.plant, inertia=self.inertia, rig=self.params.rig,
                                       plant_dt=self.plant_dt,
                                       control_dt=control_period(self.design))
