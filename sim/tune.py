@@ -344,12 +344,12 @@ def _setup(name, params, duration, plant):
 
 
 def _plant_p(run, inertia):
-    from sim.controllers._base import control_period
-    from sim.plants import plant_setup
-
-    setup = plant_setup(run.plant, inertia=inertia, rig=run.params.rig, plant_dt=run.plant_dt,
-                        control_dt=control_period(run.design))
-    return np.concatenate([setup.p, np.asarray(run.design.vector())])
+    """``run.p`` with the plant's inertias (its run-time parameters ``inertia[i]``) replaced."""
+    p = np.array(run.p, dtype=float)
+    names = run.setup.plant.parameter_names
+    for i, value in enumerate(inertia):
+        p[names.index(f"inertia[{i}]")] = float(value)
+    return p
 
 
 def _recorded(name, params, design, duration, plant, inertia, cost, rho):
