@@ -1229,15 +1229,11 @@ def _vector(name, value, size):
 
 
 def _step_count(loop: ClosedLoop, duration) -> int:
-    """``N = duration / plant_dt`` (a positive integer, relative tolerance 1e-9)."""
-    dt = loop.plant_dt
-    duration = _real("duration", duration, positive=True)
-    ratio = duration / dt
-    N = int(round(ratio))
-    if N < 1 or abs(ratio - N) > 1e-9 * max(1.0, ratio):
-        raise ValueError(f"duration: must be a positive integer multiple of plant_dt = {dt!r}, "
-                         f"got {duration!r}")
-    return N
+    """``N = duration / plant_dt`` (a positive integer, relative tolerance 1e-9;
+    :func:`sim.signals.step_count`)."""
+    from sim.signals import step_count
+
+    return step_count(duration, loop.plant_dt)
 
 
 def _initial_state(loop: ClosedLoop, x0, z0=None, xa0=None, xs0=None, *, where: str = ""
