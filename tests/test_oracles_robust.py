@@ -259,7 +259,7 @@ def test_solved_gains_meet_the_region_and_the_input_bound_at_the_ends():
     assert g.worst_case.peak_input_bound_nm <= 40.0 * (1 + 1e-6)
     assert g.worst_case.peak_input_bound_nm == pytest.approx(math.sqrt(g.mu) * spec.step_rad,
                                                              rel=1e-4)
-    assert g.N == g.K[0] and g.axis == "pitch" and g.spec is spec
+    assert g.N == g.K[0] and g.axis == "pitch" and g.spec == spec
     assert g.status in ("optimal", "optimal_inaccurate")
 
 
