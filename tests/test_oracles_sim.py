@@ -1,0 +1,258 @@
+"""Oracle tests of sim.metrics (against plain NumPy loops written here) and of the exact
+divergence row of sim.batch (against the exact sampled double integrator, one run by
+sim.engine.simulate and the stated rule "NaN after the first offending sample, which is kept").
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from sim.batch import simulate_batch
+from sim.engine import Controller, DivergenceError, Plant, build_closed_loop, simulate
+from sim.metrics import final_value, peak_abs, recovery_time, rms, step_response_metrics
+
+RNG = np.random.default_rng(1818)
+
+
+# ------------------------------------------------------------------------------ metrics
+def _trapz(t, y):
+    s = 0.0
+    for i in range(len(t) - 1):
+        s += 0.5 * (y[i] + y[i + 1]) * (t[i + 1] - t[i])
+    return s
+
+
+def _in(t, lo, hi):
+    return [i for i in range(len(t)) if lo - 1e-9 <= t[i] <= hi + 1e-9]
+
+
+def _entry_by_hand(t, dev, bound):
+    last = None
+    for i in range(len(t)):
+        if abs(dev[i]) > bound:
+            last = i
+    if last is None:
+        return t[0]
+    if last == len(t) - 1:
+        return math.nan
+    d0, d1 = dev[last], dev[last + 1]
+    level = bound if d0 > 0 else -bound
+    return t[last] + (d0 - level) / (d0 - d1) * (t[last + 1] - t[last])
+
+
+def _grid(n=400, T=4.0):
+    t = np.sort(RNG.uniform(0, T, n))
+    return np.concatenate([[0.0], t[(t > 1e-6) & (t < T - 1e-6)], [T]])
+
+
+def test_rms_peak_and_final_value_against_numpy_loops():
+    t = _grid()
+    e = np.sin(3 * t) * np.exp(-0.3 * t) + 0.1 * RNG.normal(size=t.size)
+    for lo, hi in ((None, None), (0.5, 2.5), (1.0, 3.999)):
+        a, b = (t[0] if lo is None else lo), (t[-1] if hi is None else hi)
+        idx = _in(t, a, b)
+        tw, ew = t[idx], e[idx]
+        ref = math.sqrt(_trapz(tw, ew ** 2) / (tw[-1] - tw[0]))
+        assert rms(t, e, t0=lo, t1=hi) == pytest.approx(ref, rel=1e-12)
+        assert peak_abs(t, e, t0=lo, t1=hi) == max(abs(v) for v in ew)
+    assert final_value(t, e) == e[-1]
+    for w in (0.5, 2.0, 4.0):
+        idx = _in(t, t[-1] - w, t[-1])
+        tw, vw = t[idx], e[idx]
+        assert final_value(t, e, window=w) == pytest.approx(_trapz(tw, vw) / (tw[-1] - tw[0]),
+                                                            rel=1e-12)
+
+
+def test_window_is_inclusive_with_a_1e_9_tolerance():
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    e = np.array([9.0, 1.0, 2.0, 3.0, 8.0])
+    assert peak_abs(t, e, t0=1.0, t1=3.0) == 3.0
+    assert peak_abs(t, e, t0=1.0 + 0.5e-9, t1=3.0 - 0.5e-9) == 3.0
+    assert peak_abs(t, e, t0=1.0 - 0.5e-9, t1=3.0 + 0.5e-9) == 3.0
+    assert peak_abs(t, e, t0=1.0 + 2e-9, t1=4.0) == 8.0
+    assert peak_abs(t, e, t0=0.0, t1=3.0 + 2e-9) == 9.0
+    with pytest.raises(ValueError, match="holds 1 sample"):
+        peak_abs(t, e, t0=1.0 + 2e-9, t1=3.0 - 2e-9)
+    with pytest.raises(ValueError, match="t1: must be > t0"):
+        rms(t, e, t0=2.0, t1=2.0)
+    # two samples are enough
+    assert rms(t, e, t0=1.0, t1=2.0) == pytest.approx(math.sqrt(0.5 * (1 + 4)))
+
+
+def test_series_checks_on_both_sides():
+    t = np.array([0.0, 1.0, 2.0])
+    assert peak_abs(t[:2], [1.0, -2.0]) == 2.0
+    with pytest.raises(ValueError, match="at least 2 times"):
+        peak_abs(t[:1], [1.0])
+    with pytest.raises(ValueError, match="strictly increasing"):
+        peak_abs([0.0, 1.0, 1.0], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="t: must be finite"):
+        peak_abs([0.0, 1.0, math.inf], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="e: must be finite"):
+        peak_abs(t, [1.0, math.nan, 3.0])
+    with pytest.raises(ValueError, match=r"e: expected shape \(3,\)"):
+        peak_abs(t, [1.0, 2.0])
+    with pytest.raises(TypeError, match="t, e: expected numeric arrays"):
+        peak_abs(t, ["a", "b", "c"])
+
+
+def _second_order(t, zeta, wn, t_step, y0, y1):
+    tau = np.clip(t - t_step, 0.0, None)
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    phi = math.acos(zeta)
+    resp = 1 - np.exp(-zeta * wn * tau) * np.sin(wd * tau + phi) / math.sqrt(1 - zeta ** 2)
+    return y0 + (y1 - y0) * resp
+
+
+@pytest.mark.parametrize("y0,y1", [(0.0, 1.0), (0.3, -0.2)])
+def test_step_metrics_against_the_second_order_response_and_a_loop(y0, y1):
+    zeta, wn, t_step = 0.45, 6.0, 0.5
+    t = np.linspace(0.0, 5.0, 20001)
+    y = _second_order(t, zeta, wn, t_step, y0, y1)
+    po, ts = step_response_metrics(t, y, t_step=t_step, y_initial=y0, y_final=y1)
+    assert po == pytest.approx(100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2)),
+                               rel=1e-4)
+    delta = y1 - y0
+    idx = _in(t, t_step, t[-1])
+    entry = _entry_by_hand(t[idx], y[idx] - y1, 0.02 * abs(delta))
+    assert ts == pytest.approx(entry - t_step, rel=1e-12)
+    # the 2 % envelope bound exp(-zeta wn ts) / sqrt(1 - zeta^2) = 0.02 bounds it from above
+    assert ts <= -math.log(0.02 * math.sqrt(1 - zeta ** 2)) / (zeta * wn)
+    # a 5 % band settles earlier
+    _, ts5 = step_response_metrics(t, y, t_step=t_step, y_initial=y0, y_final=y1, band=0.05)
+    entry5 = _entry_by_hand(t[idx], y[idx] - y1, 0.05 * abs(delta))
+    assert ts5 == pytest.approx(entry5 - t_step, rel=1e-12) and ts5 < ts
+
+
+def test_step_metrics_edge_cases():
+    t = np.linspace(0, 2, 201)
+    y = 1 - np.exp(-5 * t)              # no overshoot
+    po, ts = step_response_metrics(t, y, t_step=0.0, y_initial=0.0, y_final=1.0)
+    assert po == 0.0
+    idx = _in(t, 0.0, 2.0)
+    assert ts == pytest.approx(_entry_by_hand(t[idx], y[idx] - 1.0, 0.02))
+    # never settles: the last sample outside the band
+    po, ts = step_response_metrics(t, y, t_step=0.0, y_initial=0.0, y_final=1.0, t_end=0.5)
+    assert math.isnan(ts)
+    # every sample inside the band from the step on: 0
+    flat = np.ones_like(t)
+    assert step_response_metrics(t, flat, t_step=1.0, y_initial=0.0, y_final=1.0) == (0.0, 0.0)
+    # overshoot in the direction of a negative step
+    y = -1 + 0.0 * t
+    y[50] = -1.25
+    po, _ = step_response_metrics(t, y, t_step=0.0, y_initial=0.0, y_final=-1.0)
+    assert po == pytest.approx(25.0)
+    for bad in (0.0, 1.0, -0.1):
+        with pytest.raises(ValueError, match="band: must be in"):
+            step_response_metrics(t, y, t_step=0.0, y_initial=0.0, y_final=-1.0, band=bad)
+    assert step_response_metrics(t, y, t_step=0.0, y_initial=0.0, y_final=-1.0,
+                                 band=0.999).settling_time_s >= 0
+    with pytest.raises(ValueError, match="zero step"):
+        step_response_metrics(t, y, t_step=0.0, y_initial=1.0, y_final=1.0)
+
+
+def test_recovery_time_against_a_loop_on_both_sides_of_the_threshold():
+    t = np.linspace(0, 10, 1001)
+    e = np.where(t < 3, 0.0, 0.5 * np.exp(-(t - 3)) * np.cos(4 * (t - 3)))
+    for thr in (0.01, 0.05, 0.2):
+        idx = _in(t, 3.0, 10.0)
+        ref = _entry_by_hand(t[idx], e[idx], thr) - 3.0
+        assert recovery_time(t, e, t0=3.0, threshold=thr) == pytest.approx(ref, rel=1e-12)
+    # below the threshold throughout: 0; equal to it counts as recovered
+    assert recovery_time(t, e, t0=3.0, threshold=0.5) == 0.0
+    assert recovery_time(t, e, t0=3.0, threshold=0.4999) > 0.0
+    # still out at the end of the window: nan
+    assert math.isnan(recovery_time(t, e, t0=3.0, t1=3.05, threshold=0.01))
+    with pytest.raises(ValueError):
+        recovery_time(t, e, t0=3.0, threshold=0.0)
+    # the crossing is interpolated linearly into the band of the same sign
+    tt = np.array([0.0, 1.0, 2.0, 3.0])
+    assert recovery_time(tt, [0.0, 1.0, -3.0, 0.0], t0=0.0, threshold=1.0) == \
+        pytest.approx(2.0 + (-3.0 + 1.0) / (-3.0 - 0.0))
+    assert recovery_time(tt, [0.0, 2.0, 0.0, 0.0], t0=0.0, threshold=1.0) == pytest.approx(1.5)
+
+
+def test_final_value_window_bounds():
+    t = np.linspace(0, 2, 21)
+    v = t ** 2
+    assert final_value(t, v, window=2.0) == pytest.approx(_trapz(t, v) / 2.0)
+    assert final_value(t, v, window=2.0 + 0.5e-9) == pytest.approx(_trapz(t, v) / 2.0)
+    with pytest.raises(ValueError, match="window: longer than the record"):
+        final_value(t, v, window=2.0 + 2e-9)
+    with pytest.raises(ValueError):
+        final_value(t, v, window=0.0)
+
+
+# ------------------------------------------------------------------------- batch divergence
+I_TEST = 0.05
+
+
+def _loop():
+    x, u, d = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("d", 1)
+    plant = Plant("double_integrator", ca.Function("f", [x, u, d], [ca.vertcat(x[1], (u + d) / I_TEST)]),
+                  ("phi", "phi_dot"), ("tau_x",), ("tau_wx",))
+    z, m, r, g = ca.SX.sym("z", 0), ca.SX.sym("m", 2), ca.SX.sym("r", 1), ca.SX.sym("k", 1)
+    u = g[0] * m[0]
+    ctrl = Controller("gain", ca.Function("gain", [z, m, r, g], [z, u, ca.vertcat(u)]),
+                      np.zeros(0), 1e-3, (), ("pitch.u",), parameter_names=("k",), p0=[0.0])
+    return build_closed_loop(plant, ctrl, plant_dt=1e-3)
+
+
+def _first_row(k, limit, x0=1e-3, n=3000):
+    """Exact sampled loop x[i+1] = A x[i] (RK4 is exact on this polynomial motion)."""
+    h = 1e-3
+    A = np.array([[1 + k * h * h / (2 * I_TEST), h], [k * h / I_TEST, 1.0]])
+    x, rows = np.array([x0, 0.0]), [np.array([x0, 0.0])]
+    for i in range(n):
+        x = A @ x
+        rows.append(x)
+        if np.any(np.abs(x) > limit):
+            return i + 1, np.array(rows)
+    return None, np.array(rows)
+
+
+@pytest.mark.parametrize("every", [1, 7])
+def test_diverging_run_keeps_its_offending_row_and_is_nan_after_it(every):
+    loop = _loop()
+    ks = np.array([[0.8], [-0.5], [1.5], [0.4]])
+    br = simulate_batch(loop, duration=2.0, x0=[1e-3, 0.0], p=ks, reference=0.0,
+                        limits={"x": 0.5}, engine="sx", record_every=every)
+    rows_t = br.t
+    for r, k in enumerate(ks[:, 0]):
+        row, exact = _first_row(k, 0.5, n=2000)
+        st = br.status[r]
+        if row is None:
+            assert st.completed and np.all(np.isfinite(br.x[r]))
+            continue
+        assert not st.completed
+        assert st.time == pytest.approx(row * 1e-3, abs=1e-12)
+        j = int(np.argmax(np.abs(exact[row]) > 0.5))
+        assert st.signal == ("phi", "phi_dot")[j]
+        assert st.value == pytest.approx(exact[row][j], rel=1e-9)
+        assert st.limit == 0.5 and st.group == "x" and st.axis == "pitch"
+        assert abs(st.value) > 0.5
+        plant_rows = np.rint(rows_t / 1e-3).astype(int)
+        kept = plant_rows <= row
+        assert np.all(np.isfinite(br.x[r][kept]))
+        assert np.all(np.isnan(br.x[r][~kept])) and np.all(np.isnan(br.u[r][~kept]))
+        assert br.x[r][kept] == pytest.approx(exact[plant_rows[kept]], rel=1e-9, abs=1e-15)
+        if every == 1:
+            assert br.x[r][row] == pytest.approx(exact[row], rel=1e-9)   # the offending row
+            assert np.isnan(br.x[r][row + 1]).all()
+        assert np.all(np.isnan(br.final_state[r]))
+        # the error a single run raises is the same
+        with pytest.raises(DivergenceError) as err:
+            simulate(loop, x0=[1e-3, 0.0], p=[k], reference=0.0, limits={"x": 0.5},
+                     duration=2.0, engine="sx")
+        assert err.value.time == st.time and err.value.signal == st.signal
+        with pytest.raises(DivergenceError):
+            br.trajectory(r)
+    assert [s.completed for s in br.status] == [False, True, False, True]
+    assert set(br.diverged) == {0, 2}
+    assert list(br.completed) == [False, True, False, True]
+    assert br.trajectory(1).x == pytest.approx(br.x[1])
+    assert np.all(np.isfinite(br.final_state[1]))
