@@ -6,6 +6,7 @@ A developer's tool, not part of CI (``pip install -e '.[mutation]'`` installs mu
     .venv/bin/python tests/mutation.py --diff main                # the .py files changed vs main
     .venv/bin/python tests/mutation.py sim/metrics.py --tests tests/test_sim_metrics.py
     .venv/bin/python tests/mutation.py sim/metrics.py --list      # the tests it would select
+    .venv/bin/python tests/mutation.py design/robust.py --functions check_region lmi_matrices
     .venv/bin/python tests/mutation.py --show sim.metrics.x_ise__mutmut_3 sim/metrics.py
 
 For each module it copies the git-tracked files into a scratch directory
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import fnmatch
 import json
 import os
 import re
@@ -138,6 +140,16 @@ def results(work: Path) -> dict[str, str]:
     return status
 
 
+def mutant_patterns(path: str, functions) -> list[str]:
+    """mutmut's names of the mutants of ``functions`` (``f`` or ``Class.method``)."""
+    out = []
+    for f in functions or ():
+        cls, _, meth = f.rpartition(".")
+        out.append(f"{dotted(path)}.x\u01c1{cls}\u01c1{meth}__mutmut_*" if cls
+                   else f"{dotted(path)}.x_{f}__mutmut_*")
+    return out
+
+
 def summarize(path: str, status: dict[str, str]) -> dict:
     counts: dict[str, int] = {}
     for s in status.values():
@@ -154,6 +166,8 @@ def main(argv=None) -> int:
     ap.add_argument("modules", nargs="*", help="module files, e.g. sim/metrics.py")
     ap.add_argument("--diff", metavar="REV", help="mutate the package .py files changed vs REV")
     ap.add_argument("--tests", nargs="+", help="test files to run instead of the related ones")
+    ap.add_argument("--functions", nargs="+", metavar="NAME",
+                    help="mutate only these functions (or Class.method) of the module")
     ap.add_argument("--list", action="store_true", help="print the selected tests and stop")
     ap.add_argument("--show", metavar="MUTANT", help="print one mutant's diff (after a run)")
     ap.add_argument("--max-children", type=int, default=1, help="parallel workers (default 1)")
@@ -183,9 +197,15 @@ def main(argv=None) -> int:
         prepare(path, tests, work, args.timeout_multiplier)
         print(f"== {path}: {len(tests)} test files, scratch {work}", flush=True)
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+        names = mutant_patterns(path, args.functions)
         subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children",
-                        str(args.max_children)], cwd=work, env=env)
-        summary = summarize(path, results(work))
+                        str(args.max_children), *names], cwd=work, env=env)
+        status = results(work)
+        if names:
+            status = {k: v for k, v in status.items()
+                      if any(fnmatch.fnmatch(k, n) for n in names)}
+        summary = summarize(path, status)
+        summary["functions"] = args.functions or "all"
         (work / "summary.json").write_text(json.dumps(summary, indent=1))
         summaries.append(summary)
         print(f"{path}: generated {summary['generated']}, killed {summary['killed']}, "
