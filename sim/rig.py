@@ -152,8 +152,8 @@ def rig_plant(rig, inertia, *, motor_lag: bool | None = None) -> Plant:
 
 
 def delay_steps(delay_s: float, plant_dt: float) -> int:
-    """Transport delay in whole plant steps: ``round(delay_s / plant_dt)``."""
-    return int(round(float(delay_s) / float(plant_dt)))
+    """Transport delay in whole plant steps: ``delay_s / plant_dt`` rounded, halves up."""
+    return int(math.floor(float(delay_s) / float(plant_dt) + 0.5))
 
 
 def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
