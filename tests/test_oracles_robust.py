@@ -22,6 +22,14 @@ from generated import rig as grig
 PARAMS = load_parameters()
 
 
+@pytest.fixture(autouse=True)
+def _fresh_solutions():
+    """solve_robust memoizes its solutions: each test solves its LMIs itself (so that a test
+    checks the solver run it asks for, not one cached by an earlier test or process)."""
+    rb._solve_cached.cache_clear()
+    yield
+
+
 def _spec(**kw):
     base = dict(axis="pitch", inertia_min=0.04, inertia_max=0.08, po_pct=10.0, ts_s=1.0)
     base.update(kw)
@@ -106,6 +114,12 @@ def test_region_tolerance_is_relative_1e_6():
     assert rb.check_region(K, _spec(ts_s=4.0 / (d * (1 + 0.5e-6)), **loose)).in_region
     assert not rb.check_region(K, _spec(ts_s=4.0 / (d * (1 + 2e-6)), **loose)).in_region
     ts = 4.0 / (0.5 * d)
+    # damping: zeta_min a hair above the worst damping (within 1e-6) is accepted, beyond is not
+    _, damping, _ = _worst_by_hand(K, _grid(_spec()))
+    z = damping.min()
+    po = lambda zeta: 100.0 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
+    assert rb.check_region(K, _spec(ts_s=ts, po_pct=po(z * (1 + 0.5e-6)))).in_region
+    assert not rb.check_region(K, _spec(ts_s=ts, po_pct=po(z * (1 + 2e-6)))).in_region
     assert rb.check_region(K, _spec(ts_s=ts, po_pct=99.0, max_wn=m * (1 - 0.5e-6))).in_region
     assert not rb.check_region(K, _spec(ts_s=ts, po_pct=99.0, max_wn=m * (1 - 2e-6))).in_region
 
@@ -122,6 +136,9 @@ def test_single_inertia_interval_and_peak_bound():
     Kv = np.array(COMPLEX)
     w = rb.check_region(COMPLEX, spec, X=X)
     assert w.peak_input_bound_nm == pytest.approx(math.sqrt(Kv @ X @ Kv) * 0.3)
+    small = np.array([0.2, 0.1])                    # K X K^T < 1: no floor at 1
+    assert rb.check_region(small, spec, X=X).peak_input_bound_nm == pytest.approx(
+        math.sqrt(small @ X @ small) * 0.3)
     assert rb.check_region((-2.0, 0.5), spec, X=X).peak_input_bound_nm == pytest.approx(
         math.sqrt(np.array([-2.0, 0.5]) @ X @ np.array([-2.0, 0.5])) * 0.3)
 
