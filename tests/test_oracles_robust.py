@@ -331,3 +331,46 @@ def test_rig_torque_bounds_are_the_torques_of_one_side_at_v_max():
     got = rb.rig_torque_bounds(rig)
     assert got == pytest.approx((pitch, roll, yaw), rel=1e-12)
     assert all(v > 0 for v in got)
+
+
+DAMPED = dict(inertia_min=0.002, inertia_max=0.004, po_pct=1.0, ts_s=4.0)   # sector binds
+
+
+def test_minimum_gain_solution_sits_on_the_region_boundary():
+    """min mu pushes the poles to the boundary the requirements set: the worst decay is the
+    spec's decay rate (to a few %) when the decay binds, the worst damping the spec's when
+    the sector binds; the unit step lies on the invariant ellipsoid, e0^T X^-1 e0 = 1."""
+    spec = _spec()
+    g = rb.solve_robust(spec)
+    assert g.worst_case.decay_rate == pytest.approx(spec.decay_rate, rel=0.03)
+    e0 = np.array([1.0, 0.0])
+    assert e0 @ np.linalg.inv(np.array(g.X)) @ e0 == pytest.approx(1.0, rel=1e-4)
+    spec = _spec(**DAMPED)
+    g = rb.solve_robust(spec)
+    assert g.worst_case.min_damping == pytest.approx(spec.min_damping, rel=0.01)
+    assert g.worst_case.decay_rate == pytest.approx(spec.decay_rate, rel=0.1)
+    assert e0 @ np.linalg.inv(np.array(g.X)) @ e0 == pytest.approx(1.0, rel=1e-4)
+    # mu is the guaranteed bound on u^2 for the unit step: K X K^T (tight at the optimum)
+    K = np.array(g.K)
+    assert g.mu == pytest.approx(float(K @ np.array(g.X) @ K), rel=1e-4)
+
+
+def test_input_bound_on_both_sides_of_the_optimum():
+    """mu* < 1 here, so a bound of sqrt(mu*) step (1 +- 1%) is feasible above, not below."""
+    spec = _spec(**DAMPED, step_rad=0.2)
+    free = rb.solve_robust(spec)
+    assert free.mu < 1
+    need = math.sqrt(free.mu) * spec.step_rad
+    g = rb.solve_robust(spec.with_(max_torque_nm=need * 1.01))
+    assert g.worst_case.peak_input_bound_nm <= need * 1.01 * (1 + 1e-6)
+    with pytest.raises(rb.RobustInfeasibleError):
+        rb.solve_robust(spec.with_(max_torque_nm=need * 0.99))
+    # a zero step has no input bound to guarantee
+    g0 = rb.solve_robust(spec.with_(max_torque_nm=need * 0.5, step_rad=0.0))
+    assert g0.K == pytest.approx(free.K, rel=1e-6)
+
+
+def test_the_named_solver_is_used():
+    g = rb.solve_robust(_spec(), solver="SCS")
+    assert g.solver == "SCS"
+    assert rb.solve_robust(_spec()).solver == "CLARABEL"
