@@ -17,8 +17,10 @@ then prints and writes (``summary.json`` in the scratch directory) the counts: g
 killed, survived, no tests, timeout, and the names of the survivors, whose diffs go to
 ``survivors.diff`` there (``--show NAME`` prints one mutant's diff).
 
-The related tests are :data:`RELATED` (module -> test files, by topic) plus every test file
-that imports the module (``import a.b`` / ``from a.b import x`` / ``from a import b``).
+The related tests are :data:`RELATED` (module -> test files, by topic) for the modules it
+lists, else every test file that imports the module (``import a.b`` / ``from a.b import x`` /
+``from a import b``); ``--tests`` overrides both.  mutmut then runs, for each mutant, only
+those of the selected tests that call the mutated function (its stats phase records which).
 Each mutant is bounded by mutmut's own CPU-time limit (``--timeout-multiplier`` times the
 tests' clean duration, plus a constant); ``--max-children`` is the number of parallel workers.
 """
@@ -41,7 +43,7 @@ PACKAGES = ("derive", "design", "generated", "sim")
 
 #: module path -> test files that exercise it (besides those that import it by name).
 RELATED: dict[str, tuple[str, ...]] = {
-    "design/designs/lqr.py": ("tests/test_oracles_design.py",),
+    "design/designs/lqr.py": ("tests/test_oracles_design.py", "tests/test_rig.py"),
     "design/robust.py": ("tests/test_oracles_robust.py", "tests/test_robust.py"),
     "derive/robust_adaptation.py": ("tests/test_oracles_adaptation.py",
                                     "tests/test_robust_adaptation.py"),
@@ -51,8 +53,10 @@ RELATED: dict[str, tuple[str, ...]] = {
     "sim/rig.py": ("tests/test_oracles_rig.py", "tests/test_rig.py"),
     "sim/metrics.py": ("tests/test_oracles_sim.py", "tests/test_sim_metrics.py",
                        "tests/test_pin_metrics.py"),
-    "design/parameters.py": ("tests/test_oracles_parameters.py", "tests/test_parameters.py"),
-    "design/schema.py": ("tests/test_oracles_parameters.py", "tests/test_parameters.py"),
+    "design/parameters.py": ("tests/test_oracles_parameters.py", "tests/test_parameters.py",
+                             "tests/test_pin_schema.py"),
+    "design/schema.py": ("tests/test_oracles_parameters.py", "tests/test_parameters.py",
+                         "tests/test_pin_schema.py"),
     "design/identify.py": ("tests/test_oracles_identify.py", "tests/test_identify.py"),
 }
 
@@ -91,7 +95,7 @@ def importers(module: str) -> list[str]:
 
 
 def related_tests(path: str) -> list[str]:
-    tests = list(RELATED.get(path, ())) + importers(dotted(path))
+    tests = list(RELATED[path]) if path in RELATED else importers(dotted(path))
     return [t for t in dict.fromkeys(tests) if (ROOT / t).exists()]
 
 
