@@ -270,3 +270,79 @@ def test_projection_follows_the_modified_rate_and_the_clamp():
     for v in (0.0, 0.02, 0.05, 0.09, 0.2):
         assert float(ca.DM(clamp(v))) == pytest.approx(min(max(v, 0.02), 0.09))
     assert projector(_design("sigma")) is None
+
+
+# ------------------------------------------------- names and assumptions the generated code uses
+def test_derived_symbols_carry_the_names_and_signs_of_the_generated_arguments():
+    """generated/robust_adaptation.py's arguments are these symbols: their names and
+    assumptions (nonnegative leakage, positive bounds) are part of the derivation."""
+    rm = dra.robust_mrac()
+    assert rm.sigma == sp.Symbol("sigma", nonnegative=True)
+    assert rm.nu == sp.Symbol("nu", nonnegative=True)
+    assert rm.e_norm == sp.Symbol("e_norm", nonnegative=True)
+    assert rm.chi == sp.Symbol("chi", nonnegative=True)
+    assert rm.theta_bar == sp.Matrix(sp.symbols("theta_bar_1:4", real=True))
+    assert rm.projection.chi is rm.chi
+    assert sp.expand(rm.projection.g - (rm.base.theta[0] - rm.lo) * (rm.base.theta[0] - rm.hi)) == 0
+    gd = dra.rls_guards(n=2)
+    assert (gd.trace_max, gd.trace_min, gd.p_reset) == (
+        sp.Symbol("trace_max", positive=True), sp.Symbol("trace_min", positive=True),
+        sp.Symbol("p_reset", positive=True))
+    assert gd.chi == sp.Symbol("chi", nonnegative=True)
+    assert gd.P.shape == (2, 2) and gd.P == gd.P.T
+    # the Q, P given are the ones the laws use
+    Ps = sp.Matrix(2, 2, sp.symbols("p11 p12 p12 p22"))
+    Qs = sp.Matrix(2, 2, sp.symbols("q11 q12 q12 q22"))
+    assert dra.robust_mrac(Q=Qs, P=Ps).base.P == Ps
+    assert dra.robust_mrac(Q=Qs).base.Q == Qs
+
+
+def test_projection_defaults_and_a_given_indicator():
+    t = sp.Matrix(sp.symbols("u1:3"))
+    y = sp.Matrix(sp.symbols("y1:3"))
+    res = dra.box_projection(y, t, 1, 0, 1)               # index 0 by default
+    assert sp.expand(res.g - t[0] * (t[0] - 1)) == 0
+    assert res.chi == sp.Symbol("chi", nonnegative=True)
+    k = sp.Symbol("k")
+    assert dra.box_projection(y, t, 1, 0, 1, index=1, chi=k).chi is k
+    assert dra.gradient_projection(y, t, 1, t[0] - 1, chi=k).chi is k
+    assert sp.expand(dra.box_projection(y, t, 1, 0, 1, index=1).g - t[1] * (t[1] - 1)) == 0
+
+
+@pytest.mark.parametrize("call,message", [
+    (lambda r, th: dra.sigma_modification(r, th, th, [[1, 0], [0, 2]], 1), None),
+    (lambda r, th: dra.sigma_modification(r, th, th, [[1, 2, 3], [4, 5, 6]], 1),
+     "Gamma: must be square, got shape (2, 3)"),
+    (lambda r, th: dra.sigma_modification(r, th, th, sp.eye(3), 1),
+     "Gamma: must be 2x2, got shape (3, 3)"),
+    (lambda r, th: dra.sigma_modification(r, th, th, "x", 1), "Gamma: expected"),
+    (lambda r, th: dra.sigma_modification([[1, 2]], th, th, 1, 1),
+     "rate: must be a column, got shape (1, 2)"),
+    (lambda r, th: dra.sigma_modification(r, [[1, 2]], th, 1, 1), "theta: must be a column"),
+    (lambda r, th: dra.sigma_modification(r, th, [[1, 2]], 1, 1), "theta_bar: must be a column"),
+    (lambda r, th: dra.sigma_modification(r, th, th, 1, "q"), "sigma: expected"),
+    (lambda r, th: dra.sigma_modification(r, "x", th, 1, 1), "theta: expected"),
+    (lambda r, th: dra.e_modification(r, th, th, 1, "a", 1), "nu: expected"),
+    (lambda r, th: dra.e_modification(r, th, th, 1, 1, "b"), "e_norm: expected"),
+    (lambda r, th: dra.dead_zone(r, "q"), "chi: expected"),
+    (lambda r, th: dra.dead_zone([[1, 2]], 1), "rate: must be a column"),
+    (lambda r, th: dra.box_projection(r, th, 1, "l", 1), "lo: expected"),
+    (lambda r, th: dra.box_projection(r, th, 1, 1, "h"), "hi: expected"),
+    (lambda r, th: dra.box_projection(r, [[1, 2]], 1, 0, 1), "theta: must be a column"),
+    (lambda r, th: dra.gradient_projection(r, th, 1, "h"), "g: expected"),
+    (lambda r, th: dra.gradient_projection([[1, 2]], th, 1, th[0]), "y: must be a column"),
+    (lambda r, th: dra.gradient_projection(r, [[1, 2]], 1, th[0]), "theta: must be a column"),
+    (lambda r, th: dra.gradient_projection(r, th, sp.eye(3), th[0]), "Gamma: must be 2x2"),
+    (lambda r, th: dra.discrete_box_projection("a", 1, 2, 0, 0), "v: expected"),
+    (lambda r, th: dra.discrete_box_projection(1, "a", 2, 0, 0), "lo: expected"),
+    (lambda r, th: dra.discrete_box_projection(1, 0, "a", 0, 0), "hi: expected"),
+])
+def test_bad_arguments_are_named(call, message):
+    r = sp.Matrix(sp.symbols("r1:3"))
+    th = sp.Matrix(sp.symbols("t1:3"))
+    if message is None:                      # a list Gamma is a matrix, not a scalar
+        assert call(r, th) == r - sp.diag(1, 2) * (th - th)
+        return
+    with pytest.raises((TypeError, ValueError)) as err:
+        call(r, th)
+    assert str(err.value).startswith(message)
