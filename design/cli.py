@@ -1,5 +1,10 @@
 """``hover-design``: derive, tabulate, check and emit the controllers of the 3 DOF Hover.
 
+This module is the design layer's part of the command: the parser of every subcommand and the
+handlers of those that need no simulator.  ``tune`` and ``generate --c`` need the simulator;
+their handlers live in the command layer, :mod:`sim.commands.hover_design`, which is what the
+``hover-design`` script and ``python -m design`` run.  Nothing here imports ``sim``.
+
 Commands
 --------
 ``derive [--latex]``
@@ -23,8 +28,9 @@ Commands
     recorded inputs fingerprint is compared first, without deriving; the regenerated text
     when the fingerprints match, or always with ``--full``).
 ``generate --c DIR [--config F] [--set K=V]``
-    Write the C99 code of every controller for deployment (:mod:`sim.ccode`): per variant
-    ``hover_<v>.c``, ``hover_<v>.h`` and ``README_<v>.txt`` into ``DIR``.
+    Write the C99 code of every controller for deployment
+    (:mod:`sim.export.ccode`): per variant ``hover_<v>.c``, ``hover_<v>.h`` and
+    ``README_<v>.txt`` into ``DIR``.  (Served by the command layer.)
 ``identify LOG --axis A [--model double-integrator|pendulum] [--columns time=..,input=..,angle=..]
 [--input-units V|Nm] [--angle-units deg|rad|counts] [--counts-per-rev N] [--max-delay S]
 [--format text|json] [--plot FILE.png] [--snippet FILE.toml]``
@@ -36,9 +42,9 @@ Commands
 [--bounds LO:HI] [--duration S] [--plant P] [--max-iterations N] [--seed S] [--format text|json]
 [--snippet FILE.toml] [--plot FILE.png]``
     Adaptation gains (Gamma, gamma1/gamma2, gamma_d, the RLS forgetting factor) tuned through
-    the simulated closed loop by CasADi's NLP solver with exact gradients (:mod:`sim.tune`):
-    cost and metrics before and after on training and held-out runs, and a parameter-file
-    snippet.  (A front end of the simulator: ``sim`` is imported lazily inside the command.)
+    the simulated closed loop by CasADi's NLP solver with exact gradients
+    (:mod:`sim.studies.tune`): cost and metrics before and after on training and held-out
+    runs, and a parameter-file snippet.  (Served by the command layer: :mod:`sim.commands.hover_design`.)
 
 Exit codes: 0 success, 1 check failed or internal error (one line naming the exception type;
 ``HOVER_DEBUG=1`` re-raises it for a traceback), 2 bad usage or bad configuration (one line
@@ -49,13 +55,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from typing import Callable, Mapping, Sequence
 
 from design.registry import CONTROLLER_NAMES as VARIANTS
 from design.registry import PLANT_KINDS
 from design.parameters import AXES
 
-__all__ = ["main", "main_entry", "build_parser"]
+__all__ = ["COMMANDS", "main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -263,18 +269,8 @@ def _cmd_robust(args) -> int:
 def _cmd_generate(args) -> int:
     from design.parameters import ConfigError
 
-    if args.c_dir is not None:
-        if args.out is not None or args.full:
-            raise ConfigError([f"{'--out' if args.out is not None else '--full'}: applies to "
-                               f"generated/, not to --c DIR"])
-        # The CLI front end calling the deployment step: the C export needs the simulator's
-        # CasADi controller, so sim.ccode is imported here, in the handler. The design layer's
-        # own data flow stays derive -> design -> generated -> sim (design never imports sim).
-        from sim.ccode import write_c
-
-        for path in write_c(args.c_dir, _load(args)):
-            print(f"wrote {path}")
-        return 0
+    if args.c_dir is not None:  # served by the command layer (sim.commands.hover_design)
+        raise ConfigError([_NEEDS_SIM.format(what="generate --c DIR")])
     if args.config is not None or args.overrides:
         raise ConfigError([f"{'--config' if args.config is not None else '--set'}: applies to "
                            f"--c DIR (generated/ does not depend on a parameter set)"])
@@ -344,43 +340,21 @@ def _cmd_identify(args) -> int:
     return 0
 
 
-def _cmd_tune(args) -> int:
-    import math
-    from pathlib import Path
-
+def _cmd_needs_simulator(args) -> int:
     from design.parameters import ConfigError
 
-    try:
-        lo, hi = (float(x) for x in str(args.bounds).split(":"))
-    except ValueError:
-        raise ConfigError([f"--bounds: expected LO:HI (factors, e.g. 0.1:10), got "
-                           f"{args.bounds!r}"]) from None
-    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
-        raise ConfigError([f"--duration: must be a finite number of seconds > 0, got "
-                           f"{args.duration!r}"])
-    if args.max_iterations < 1:
-        raise ConfigError([f"--max-iterations: must be >= 1, got {args.max_iterations}"])
-    for target in (args.snippet, args.plot):
-        if target and not Path(target).absolute().parent.is_dir():
-            raise ConfigError([f"{target}: its folder does not exist"])
-    params = _load(args)
-    from sim.tune import plot_tune, render_tune, tune  # the simulator, lazily (see docstring)
-
-    result = tune(args.variant, params, scenario=args.scenario, cost=args.cost,
-                  effort_weight=args.effort_weight, inertias=args.inertias, bounds=(lo, hi),
-                  duration=args.duration, plant=args.plant, seed=args.seed,
-                  max_iterations=args.max_iterations,
-                  heldout=not args.no_heldout,
-                  progress=lambda line: print(line, file=sys.stderr, flush=True))
-    print(render_tune(result, fmt=args.format))
-    if args.snippet:
-        Path(args.snippet).write_text(result.snippet, encoding="utf-8")
-    if args.plot:
-        plot_tune(result, params, args.plot)
-    return 0
+    raise ConfigError([_NEEDS_SIM.format(what=args.command)])
 
 
-_COMMANDS = {
+#: The message of a subcommand that needs the simulator when only the design layer serves.
+_NEEDS_SIM = ("{what}: needs the simulator, served by the command layer: run `hover-design` "
+              "or `python -m design` (sim.commands.hover_design), not design.cli")
+
+
+#: The handlers of the subcommands the design layer serves itself.  ``tune`` and
+#: ``generate --c`` need the simulator: the command layer (:mod:`sim.commands.hover_design`)
+#: passes their handlers to :func:`main`; without them they exit 2 saying so.
+COMMANDS = {
     "derive": _cmd_derive,
     "gains": _cmd_gains,
     "polynomials": _cmd_polynomials,
@@ -388,19 +362,28 @@ _COMMANDS = {
     "robust": _cmd_robust,
     "generate": _cmd_generate,
     "identify": _cmd_identify,
-    "tune": _cmd_tune,
+    "tune": _cmd_needs_simulator,
 }
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``hover-design`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+def main(argv: Sequence[str] | None = None, *,
+         commands: Mapping[str, Callable] | None = None) -> int:
+    """Run ``hover-design`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str or None
+        Arguments (default ``sys.argv[1:]``).
+    commands : mapping, optional
+        Handlers added to (or replacing) :data:`COMMANDS`: the command layer passes those of
+        ``tune`` and ``generate`` (with ``--c``), which need the simulator.
+
+    Returns
+    -------
+    int
+        The exit code (see the module docstring).
+    """
     from design._cli import run_cli
 
-    return run_cli("hover-design", build_parser(), _COMMANDS, argv)
-
-
-def main_entry() -> None:
-    """Console-script entry point."""
-    from design._cli import console_entry
-
-    console_entry(main)
+    table = {**COMMANDS, **(commands or {})}
+    return run_cli("hover-design", build_parser(), table, argv)

@@ -113,7 +113,7 @@ class SimulationParams:
 
 @dataclass(frozen=True)
 class MonteCarloParams:
-    """``[montecarlo]``: distributions of ``hover-sim montecarlo`` (:mod:`sim.montecarlo`).
+    """``[montecarlo]``: distributions of ``hover-sim montecarlo`` (:mod:`sim.studies.montecarlo`).
 
     Attributes
     ----------
@@ -357,7 +357,7 @@ _COMMON: dict[str, dict[str, Any]] = {
     },
     # robust proportional gains over an inertia interval (design.robust; not a controller)
     "robust": _ROBUST_SECTION,
-    # hover-sim montecarlo (sim.montecarlo): distributions of the draws and requirements
+    # hover-sim montecarlo (sim.studies.montecarlo): distributions of the draws and requirements
     "montecarlo": {
         "distribution": choice("uniform", "lognormal"),
         "inertia_rel_spread": vector(3, real(ge=0, le=0.9)),

@@ -1,18 +1,21 @@
-"""Numerical simulation of hover-adaptive: closed loops, test signals, metrics and figures.
+"""Numerical simulation of hover-adaptive, in rooms (CasADi + NumPy; never SymPy).
 
-Generic layer (never imports SymPy, ``derive`` or ``design``; CasADi + NumPy only):
+``engine``       plant/controller composition, RK4 + zero-order hold, chunked ``mapaccum``
+                 runs, the compiled and batch engines, test signals (:mod:`sim.engine`)
+``plants``       the rigid body and its linearization, the voltage-driven rig with its
+                 actuator and sensor (:mod:`sim.plants`)
+``controllers``  one module per controller: its discrete law as a pure CasADi step
+``studies``      scenarios, the paper run, Monte Carlo, tuning, benchmarks
+``output``       typed results, metrics, figures, the report, trajectory files
+``export``       the controllers as C99 code
+``commands``     the ``hover-sim`` and ``hover-design`` command lines
 
-``engine``   plant/controller composition, RK4 + zero-order hold, chunked ``mapaccum`` runs
-             (:class:`~sim.engine.Plant`, :class:`~sim.engine.Controller`,
-             :func:`~sim.engine.build_closed_loop`, :func:`~sim.engine.simulate`,
-             :class:`~sim.engine.Trajectory`, :class:`~sim.engine.DivergenceError`)
-``signals``  square-wave reference, steps, drift-free time grid (Section V inputs)
-``metrics``  overshoot and settling time (Eq. 11), RMS, peak, recovery time, final value
-``figures``  PNG plot helpers for Fig. 4-28 (matplotlib loaded only when a plot is drawn)
+Imports point down this list's layers: commands -> studies -> output -> engine, plants and
+controllers -> engine; the engine imports nothing from studies, output or commands
+(``tests/test_architecture.py`` checks every import).
 
-Everything is loaded on first attribute access: ``import sim`` itself loads neither CasADi nor
-matplotlib.  Other submodules of the package (controllers, scenarios, CLI) are reachable as
-``sim.<name>`` in the same way.
+The names below are re-exported and loaded on first attribute access: ``import sim`` itself
+loads neither CasADi nor matplotlib.  The subpackages are reachable as ``sim.<name>``.
 """
 
 from __future__ import annotations
@@ -24,16 +27,17 @@ _EXPORTS = {
     "ClosedLoop": "engine", "Trajectory": "engine", "rk4_step": "engine",
     "rk4_function": "engine", "build_closed_loop": "engine", "simulate": "engine",
     "signal_axis": "engine",
-    "square_wave": "signals", "step": "signals", "time_grid": "signals",
-    "step_count": "signals",
-    "StepMetrics": "metrics", "step_response_metrics": "metrics", "rms": "metrics",
-    "peak_abs": "metrics", "recovery_time": "metrics", "final_value": "metrics",
-    "plot_tracking": "figures", "plot_error": "figures", "plot_input": "figures",
-    "plot_estimates": "figures",
+    "square_wave": "engine.signals", "step": "engine.signals", "time_grid": "engine.signals",
+    "step_count": "engine.signals",
+    "StepMetrics": "output.metrics", "step_response_metrics": "output.metrics",
+    "rms": "output.metrics", "peak_abs": "output.metrics", "recovery_time": "output.metrics",
+    "final_value": "output.metrics",
+    "plot_tracking": "output.figures", "plot_error": "output.figures",
+    "plot_input": "output.figures", "plot_estimates": "output.figures",
 }
-_SUBMODULES = ("engine", "signals", "metrics", "figures")
+_SUBPACKAGES = ("engine", "plants", "controllers", "studies", "output", "export", "commands")
 
-__all__ = list(_SUBMODULES) + list(_EXPORTS)
+__all__ = list(_SUBPACKAGES) + list(_EXPORTS)
 
 
 def __getattr__(name: str):

@@ -1,6 +1,6 @@
-"""``python -m sim``: the ``hover-sim`` command line (see :mod:`sim.cli`)."""
+"""``python -m sim``: the ``hover-sim`` command line (see :mod:`sim.commands.hover_sim`)."""
 
-from sim.cli import main_entry
+from sim.commands.hover_sim import main_entry
 
 if __name__ == "__main__":
     main_entry()

@@ -32,7 +32,7 @@ _SIMS = r"""
 import json, time
 t0 = time.perf_counter()
 from design.parameters import load_parameters
-from sim.scenarios import SCENARIOS, run_scenario
+from sim.studies.scenarios import SCENARIOS, run_scenario
 p = load_parameters()
 t_import = time.perf_counter() - t0
 per = {}

@@ -87,9 +87,9 @@ def test_numeric_designs_equal_the_sympy_tables_for_random_valid_sets(seed):
 
 def test_sim_and_the_numeric_designs_load_no_sympy():
     code = ("import sys; from design.designs import design_all; from design.parameters import "
-            "load_parameters; design_all(load_parameters()); import sim.scenarios, "
-            "sim.controllers, sim.paper, sim.report; "
-            "from sim.scenarios import scenario_loop; scenario_loop('mrac_dr'); "
+            "load_parameters; design_all(load_parameters()); import sim.studies.scenarios, "
+            "sim.controllers, sim.studies.paper, sim.output.report; "
+            "from sim.studies.scenarios import scenario_loop; scenario_loop('mrac_dr'); "
             "bad = [m for m in sys.modules if m.split('.')[0] == 'sympy']; "
             "print('SYMPY' if bad else 'CLEAN')")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -118,12 +118,12 @@ def test_every_list_comes_from_the_registry():
         for attr in ("SECTION", "Params", "design", "true_values", "control_period"):
             assert hasattr(mod, attr), f"design.designs.{name} lacks {attr}"
         importlib.import_module(f"generated.{name}")
-    from sim.paper import FIGURES
+    from sim.studies.paper import FIGURES
     assert set(FIGURES) == set(PARAMS.scenario_names)
 
 
 def _loop_and_run(design, inertia, *, fresh):
-    from sim import signals
+    from sim.engine import signals
     from sim.controllers import build_controller, initial_state
     from sim.engine import build_closed_loop, simulate
     from sim.plants import make_plant
@@ -166,7 +166,7 @@ def test_one_built_loop_serves_runs_with_other_values_exactly():
 
 
 def test_a_changed_gain_is_simulated_like_the_same_gain_from_the_parameter_file():
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     d = design_for("mrac_fsf", PARAMS).replace(axis="pitch", Gamma=(20.0, 20.0, 20.0))
     via_design = run_scenario("mrac_fsf", design=d, duration=3.0)

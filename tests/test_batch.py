@@ -1,4 +1,4 @@
-"""Tests of sim.batch.simulate_batch: many runs of one loop through a thread map.
+"""Tests of sim.engine.batch.simulate_batch: many runs of one loop through a thread map.
 
 Oracles: one :func:`sim.engine.simulate` call per run (same loop, same engine) to 1e-12 on
 every array; the divergence a single run raises; the closed-form divergence time of a
@@ -15,11 +15,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from sim.batch import BatchResult, RunStatus, simulate_batch
-from sim.compiled import find_compiler
+from sim.engine.batch import BatchResult, RunStatus, simulate_batch
+from sim.engine.compiled import find_compiler
 from sim.controllers import initial_state
 from sim.engine import Controller, DivergenceError, Plant, build_closed_loop, simulate
-from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
+from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
 ENGINES = ["sx", pytest.param("compiled", marks=pytest.mark.skipif(
     find_compiler() is None, reason="no C compiler"))]

@@ -1,4 +1,4 @@
-"""C export of the controllers (sim/ccode.py, `hover-design generate --c DIR`).
+"""C export of the controllers (sim/export/ccode.py, `hover-design generate --c DIR`).
 
 Every variant's `hover_<v>.c` is compiled with the system C compiler (`-std=c99 -Wall -Wextra
 -Werror`, no fused multiply-add) into a shared library together with a tiny harness that reads
@@ -10,7 +10,7 @@ the header's default arrays, loaded with ctypes and checked against independent 
   torque command and log of every control period (all 20 000 periods at 2 kHz, the 20 of the
   STR at h = 0.5 s);
 * the Python/CasADi step (mapaccum) on the same sequence for every controller state;
-* sim.controllers.initial_state for hover_<v>_init, sim.rig.rig_actuator for hover_<v>_allocate;
+* sim.controllers.initial_state for hover_<v>_init, sim.plants.rig.rig_actuator for hover_<v>_allocate;
 * retuning: one entry of p changed through its header macro changes the C output exactly as
   the CasADi step with the same p does.
 """
@@ -26,10 +26,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from design.cli import main
+from sim.commands.hover_design import main
 from design.parameters import load_parameters
 from design.registry import CONTROLLER_NAMES
-from sim.compiled import find_compiler
+from sim.engine.compiled import find_compiler
 
 CC = find_compiler()
 pytestmark = pytest.mark.skipif(
@@ -119,10 +119,10 @@ def closed_loop(variant):
     """The variant's scenario simulated 10 s by the SX engine, and what its controller saw."""
     if variant in _RUNS:
         return _RUNS[variant]
-    from sim import signals
+    from sim.engine import signals
     from sim.controllers import initial_state
     from sim.engine import simulate
-    from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
+    from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     name = SCENARIO[variant]
     run = scenario_setup(name, PARAMS, duration=DURATION)
@@ -300,7 +300,7 @@ def test_init_is_the_simulators_initial_state(built, variant):
 
 
 def test_allocate_is_the_simulators_rig_actuator(built):
-    from sim.rig import rig_actuator, rig_parameter_values
+    from sim.plants.rig import rig_actuator, rig_parameter_values
 
     rig = PARAMS.rig
     pp = rig_parameter_values(rig, PARAMS.plant.inertia)
@@ -320,7 +320,7 @@ def test_allocate_is_the_simulators_rig_actuator(built):
 
 
 def test_export_is_deterministic_and_what_the_cli_wrote(built):
-    from sim.ccode import c_export
+    from sim.export.ccode import c_export
 
     out, _ = built
     a, b = c_export("mrac_of", load_parameters()), c_export("mrac_of", load_parameters())

@@ -141,7 +141,7 @@ def commands(monkeypatch):
     import design.cli as cli
 
     def use(exc):
-        monkeypatch.setitem(cli._COMMANDS, "derive", _raising(exc))
+        monkeypatch.setitem(cli.COMMANDS, "derive", _raising(exc))
 
     monkeypatch.delenv("HOVER_DEBUG", raising=False)
     return use
@@ -211,7 +211,7 @@ def test_console_entry_quiet_on_closed_pipe():
     import sys
 
     code = ("import sys; sys.argv = ['hover-design', 'derive']; "
-            "from design.cli import main_entry; main_entry()")
+            "from sim.commands.hover_design import main_entry; main_entry()")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     proc.stdout.readline()

@@ -1,4 +1,4 @@
-"""Tests of sim.compiled (the compiled engine) and the engine keyword of sim.engine.simulate.
+"""Tests of sim.engine.compiled (the compiled engine) and the engine keyword of sim.engine.simulate.
 
 Oracles: the SX engine (CasADi's virtual machine on the same period function; itself checked
 against a NumPy re-implementation in test_sim_engine.py) to 1e-12 on every trajectory array of
@@ -22,11 +22,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import sim.compiled as compiled
-from sim.compiled import CompileError, CompilerNotice, cache_dir, compiled_chunk, find_compiler
+import sim.engine.compiled as compiled
+from sim.engine.compiled import CompileError, CompilerNotice, cache_dir, compiled_chunk, find_compiler
 from sim.engine import (AUTO_MIN_STEPS, Controller, DivergenceError, Plant, build_closed_loop,
                         simulate)
-from sim.scenarios import _cached_loop, run_scenario, scenario_setup
+from sim.studies.scenarios import _cached_loop, run_scenario, scenario_setup
 
 ROOT = Path(__file__).resolve().parents[1]
 HAVE_CC = find_compiler() is not None
@@ -331,13 +331,13 @@ def test_unwritable_cache_is_a_compile_error_and_auto_falls_back(monkeypatch, tm
 
 def test_explicit_compiled_engine_with_a_failing_compiler_is_one_line_exit_2(tmp_path, capsys,
                                                                               monkeypatch):
-    from sim import cli
+    from sim.commands import hover_sim as cli
 
-    import sim.scenarios
+    import sim.studies.scenarios
 
     monkeypatch.setenv("CC", "/bin/false")
     monkeypatch.setenv("HOVER_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setattr(sim.scenarios, "_LOOPS", {})   # a fresh loop: nothing compiled yet
+    monkeypatch.setattr(sim.studies.scenarios, "_LOOPS", {})   # a fresh loop: nothing compiled yet
     code = cli.main(["run", "mrac_fsf", "--duration", "1", "--no-figures", "--engine",
                      "compiled", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip().splitlines()

@@ -47,10 +47,10 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from design import cli as dcli
+from sim.commands import hover_design as dcli
 from design import parameters as dp
 from design.parameters import ConfigError, load_parameters, paper_parameters_path
-from sim import cli as scli
+from sim.commands import hover_sim as scli
 
 #: Seed of every case (shown in the test ids).
 SEED = 20240611

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from design import cli as dcli
-from sim import cli as scli
+from sim.commands import hover_design as dcli
+from sim.commands import hover_sim as scli
 
 ROOT = Path(__file__).resolve().parent.parent
 

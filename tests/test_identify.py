@@ -274,8 +274,8 @@ def test_angle_and_input_units_give_consistent_answers(tmp_path, capsys):
 
 
 def test_trajectory_npz_of_the_simulator_is_read(tmp_path):
-    from sim.results import SimResult
-    from sim.trajectory_files import write_trajectories
+    from sim.output.results import SimResult
+    from sim.output.trajectory_files import write_trajectories
 
     truth = TRUTH["pendulum"]
     t, u1, y1, _ = make_log(*truth, duration=5.0, seed=9)

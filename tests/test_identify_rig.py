@@ -1,4 +1,4 @@
-"""`hover-design identify` on logs the rig plant writes (sim.rig): quantized, noisy, delayed.
+"""`hover-design identify` on logs the rig plant writes (sim.plants.rig): quantized, noisy, delayed.
 
 The experiment is what a lab runs: one axis excited open loop by a PRBS torque command around
 the bias voltage (small enough that no motor reaches an amplifier limit), the angle read by the

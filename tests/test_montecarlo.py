@@ -1,8 +1,8 @@
-"""Monte Carlo engine (sim.montecarlo, ``hover-sim montecarlo``; issue 11 items 2-3).
+"""Monte Carlo engine (sim.studies.montecarlo, ``hover-sim montecarlo``; issue 11 items 2-3).
 
 Oracles: the documented draw order re-implemented here on ``numpy.random.default_rng`` (the
 lognormal through SciPy's normal quantile), every draw re-run one by one through
-``sim.scenarios.run_scenario`` on a parameter set built here from the draw (``--set``-style
+``sim.studies.scenarios.run_scenario`` on a parameter set built here from the draw (``--set``-style
 overrides through the public loader, the SX engine), ``numpy.percentile`` of those runs'
 metrics, and the divergence ``run_scenario`` raises for the same draw.  The summaries of the
 inline, process-pool and Dask executors must compare equal (less their timings).
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from design.parameters import ConfigError, load_parameters, parameters_from_dict
-from sim import montecarlo as mc
-from sim.cli import main
+from sim.studies import montecarlo as mc
+from sim.commands.hover_sim import main
 from sim.engine import DivergenceError
-from sim.scenarios import run_scenario
+from sim.studies.scenarios import run_scenario
 
 PARAMS = load_parameters()
 DURATION = 3.0

@@ -26,7 +26,7 @@ import pytest
 
 from design.parameters import AXES, parameters_from_dict
 from sim.engine import DivergenceError
-from sim.scenarios import run_scenario
+from sim.studies.scenarios import run_scenario
 
 #: An estimate "moves toward the true value": its final error is below this fraction of the
 #: initial one.

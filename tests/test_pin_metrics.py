@@ -1,4 +1,4 @@
-"""Pins the formulas of sim.metrics on inputs where plausible wrong formulas disagree (issue 13,
+"""Pins the formulas of sim.output.metrics on inputs where plausible wrong formulas disagree (issue 13,
 item 4).
 
 Every expected value is worked out by hand in the comments, on short non-uniform grids with
@@ -23,7 +23,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.metrics import final_value, peak_abs, recovery_time, rms, step_response_metrics
+from sim.output.metrics import final_value, peak_abs, recovery_time, rms, step_response_metrics
 
 # --------------------------------------------------------------------------------------------
 # rms

@@ -4,7 +4,7 @@
   totals the README quotes (19 reproduced, 14 partly, 9 not): judged on a live run (simulation
   only, no figures: about 3 s) and re-judged from the metrics of that run stored below, so that a
   failure tells a changed rule (both fail) from a changed simulation (only the live one fails).
-* Every verdict rule of :data:`sim.report.CLAIMS` and every threshold constant at its boundary:
+* Every verdict rule of :data:`sim.output.report.CLAIMS` and every threshold constant at its boundary:
   at the bound, just inside and just outside (relative step 1e-6), with the expected verdict.
   The bounds are written here as literals (2 % of A = 0.2 deg, ...), not read from the module,
   so a changed constant fails too; the constants themselves are pinned by value as well.
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from sim import report as rp
+from sim.output import report as rp
 
 R, P, N = rp.REPRODUCED, rp.PARTLY, rp.NOT_REPRODUCED
 ROOT = Path(__file__).resolve().parents[1]
@@ -227,7 +227,7 @@ PAPER_METRICS = {
 def paper_run(tmp_path_factory):
     """The paper run without figures and trajectory files (the simulations take about 3 s)."""
     from design.parameters import load_parameters
-    from sim.paper import run_paper
+    from sim.studies.paper import run_paper
 
     out = tmp_path_factory.mktemp("paper")
     res = run_paper(load_parameters(), out=out, progress=None, figures=False,
@@ -288,7 +288,7 @@ def test_readme_quotes_the_pinned_totals():
 
 
 def test_stored_paper_metrics_rejudged_give_the_pinned_verdicts():
-    """Independent of the simulation: only the measures and rules of sim.report are used."""
+    """Independent of the simulation: only the measures and rules of sim.output.report are used."""
     assessments = rp.assess_all(PAPER_METRICS)
     verdicts = {a.claim.id: a.verdict for a in assessments}
     measured = {a.claim.id: a.measured for a in assessments}
@@ -301,7 +301,7 @@ def test_stored_paper_metrics_rejudged_give_the_pinned_verdicts():
 # item 2: threshold constants, by value
 # --------------------------------------------------------------------------------------------
 
-#: The threshold constants of sim.report (fractions of the reference step A, or as stated).
+#: The threshold constants of sim.output.report (fractions of the reference step A, or as stated).
 PINNED_THRESHOLDS = {
     "GOOD_TRACKING": 0.02, "FAIR_TRACKING": 0.10, "ZERO_ERROR": 0.01, "CONVERGED": 0.05,
     "UNCHANGED": 0.01, "CLOSE": 0.25, "ROUGH": 1.0, "VISIBLE_PO": 1.0, "FROZEN": 1e-3,
@@ -310,13 +310,13 @@ PINNED_THRESHOLDS = {
 
 
 def test_threshold_constants_are_pinned():
-    problems = [f"sim.report.{name} = {getattr(rp, name, '<missing>')!r}, pinned {want!r}"
+    problems = [f"sim.output.report.{name} = {getattr(rp, name, '<missing>')!r}, pinned {want!r}"
                 for name, want in PINNED_THRESHOLDS.items() if getattr(rp, name, None) != want]
     # every exported numeric constant is a threshold and is pinned here
     exported = {n for n in rp.__all__ if n.isupper()
                 and isinstance(getattr(rp, n), (int, float))
                 and not isinstance(getattr(rp, n), bool)}
-    problems += [f"sim.report.{n}: exported threshold not pinned in PINNED_THRESHOLDS"
+    problems += [f"sim.output.report.{n}: exported threshold not pinned in PINNED_THRESHOLDS"
                  for n in sorted(exported - set(PINNED_THRESHOLDS))]
     assert not problems, "\n".join(problems)
 

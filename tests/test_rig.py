@@ -1,4 +1,4 @@
-"""The rig plant (sim.rig), Quanser's LQR baseline and `hover-sim paper --plant rig`.
+"""The rig plant (sim.plants.rig), Quanser's LQR baseline and `hover-sim paper --plant rig`.
 
 Oracles: the motor equations written out by hand from the rig's documentation, SciPy's
 Riccati solver, a continuous derivative filter by scipy.signal, NumPy re-computations of the
@@ -17,7 +17,7 @@ import scipy.signal
 
 from design.parameters import load_parameters
 from generated import rig as grig
-from sim.scenarios import run_scenario, scenario_names
+from sim.studies.scenarios import run_scenario, scenario_names
 
 PARAMS = load_parameters()
 RIG = PARAMS.rig
@@ -48,7 +48,7 @@ def test_mixing_matches_the_rig_equations_and_allocation_inverts_it():
 
 
 def test_torque_authority_is_what_the_motors_can_give():
-    from sim.rig import max_axis_torques
+    from sim.plants.rig import max_axis_torques
 
     tx, ty, tz = max_axis_torques(RIG)
     assert tx == pytest.approx(0.197 * 0.1188 * 24.0) == pytest.approx(ty)
@@ -60,7 +60,7 @@ def test_torque_authority_is_what_the_motors_can_give():
 
 
 def test_rig_plant_rhs_against_the_equations_by_hand():
-    from sim.rig import rig_parameter_values, rig_plant
+    from sim.plants.rig import rig_parameter_values, rig_plant
 
     inertia = (0.0552, 0.0601, 0.1104)
     plant = rig_plant(RIG, inertia)
@@ -128,7 +128,7 @@ def test_oscillation_metric_is_the_peak_to_peak_error_at_the_end_of_the_last_pha
 
 
 def test_encoders_quantize_the_measured_angle():
-    from sim.rig import rig_parameter_values, rig_sensor
+    from sim.plants.rig import rig_parameter_values, rig_sensor
 
     sensor = rig_sensor(control_dt=1 / 2000, quantize=True)
     p = rig_parameter_values(RIG, PARAMS.plant.inertia)
@@ -146,7 +146,7 @@ def test_encoders_quantize_the_measured_angle():
 
 
 def test_filtered_derivative_matches_the_continuous_filter():
-    from sim.rig import rig_parameter_values, rig_sensor
+    from sim.plants.rig import rig_parameter_values, rig_sensor
 
     T = 1 / 2000
     sensor = rig_sensor(control_dt=T, quantize=False)
@@ -221,7 +221,7 @@ def test_the_ideal_plants_have_no_actuator_metrics():
 
 
 def test_paper_on_the_rig_writes_a_rig_section(tmp_path, capsys):
-    from sim.cli import main
+    from sim.commands.hover_sim import main
 
     out = tmp_path / "rig"
     code = main(["paper", "--plant", "rig", "--set", "simulation.duration_s=2",

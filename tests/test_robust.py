@@ -347,7 +347,7 @@ def test_gains_robust_fills_the_proportional_design():
 
 def _first_step(traj_path, amplitude_deg):
     """Overshoot (%) and 2 % settling time (s) of each axis on the first reference step."""
-    from sim.trajectory_files import read_trajectory
+    from sim.output.trajectory_files import read_trajectory
 
     res = read_trajectory(traj_path)
     y, uc = np.degrees(res.y), np.degrees(res.u_c)
@@ -360,7 +360,7 @@ def _first_step(traj_path, amplitude_deg):
 
 
 def test_hover_sim_runs_the_robust_scenario_and_beats_the_nominal_one(tmp_path, capsys):
-    from sim.cli import main as sim_main
+    from sim.commands.hover_sim import main as sim_main
 
     amp = PARAMS.reference.amplitude_deg
     rec = PARAMS.scenario("proportional_robust")

@@ -258,7 +258,7 @@ def test_robust_keys_are_validated():
 
 
 def test_cli_rejects_a_bad_robust_law_in_one_line(capsys):
-    from sim import cli
+    from sim.commands import hover_sim as cli
 
     assert cli.main(["run", "drift", "--duration", "1", "--no-figures", "--set",
                      "scenario.drift.design.robust=leaky"]) == 2
@@ -274,7 +274,7 @@ def test_paper_defaults_are_the_papers_laws():
 
 # ----------------------------------------------------------------------------- scenarios
 def test_mrac_dr_sigma_keeps_the_pitch_inertia_estimate_near_its_true_value():
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     true = load_parameters().plant.inertia[0]
     pure = run_scenario("mrac_dr").metrics()["pitch"]
@@ -286,7 +286,7 @@ def test_mrac_dr_sigma_keeps_the_pitch_inertia_estimate_near_its_true_value():
 
 @pytest.mark.slow
 def test_drift_pure_law_drifts_and_robust_laws_stay_bounded():
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     true = load_parameters().plant.inertia[0]
     pure = run_scenario("drift").metrics()["pitch"]

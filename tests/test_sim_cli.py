@@ -1,4 +1,4 @@
-"""Tests of the ``hover-sim`` command line (sim.cli) and the paper run (sim.paper).
+"""Tests of the ``hover-sim`` command line (sim.commands.hover_sim) and the paper run (sim.studies.paper).
 
 Through ``main(argv)``: ``--help``, ``run`` (JSON on stdout, NPZ/CSV/PNG on disk), bad
 configuration (exit 2, one line per problem), divergence (exit 3, one line), ``paper`` on a
@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import cli
-from sim.evaluate import METRIC_FAMILIES, METRIC_NAMES
-from sim.report import CLAIMS, NOT_MEASURABLE, SUPPLEMENTARY_SCENARIOS, VERDICTS, assess_all
-from sim.results import read_metrics
-from sim.scenarios import SCENARIOS
+from sim.commands import hover_sim as cli
+from sim.output.evaluate import METRIC_FAMILIES, METRIC_NAMES
+from sim.output.report import CLAIMS, NOT_MEASURABLE, SUPPLEMENTARY_SCENARIOS, VERDICTS, assess_all
+from sim.output.results import read_metrics
+from sim.studies.scenarios import SCENARIOS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -158,9 +158,9 @@ def test_divergence_exits_3_with_one_line(tmp_path, capsys):
 # --------------------------------------------------------------------------------------------
 
 def test_import_sim_and_help_do_not_load_sympy():
-    code = ("import sys, sim, sim.cli\n"
-            "rc = sim.cli.main(['--help'])\n"
-            "rc2 = sim.cli.main(['run', '--help'])\n"
+    code = ("import sys, sim, sim.commands.hover_sim\n"
+            "rc = sim.commands.hover_sim.main(['--help'])\n"
+            "rc2 = sim.commands.hover_sim.main(['run', '--help'])\n"
             "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
             "('sympy', 'derive', 'matplotlib', 'casadi'))\n"
             "print(rc, rc2, bad)\n")
@@ -176,8 +176,8 @@ def test_python_m_sim_help():
 
 
 def test_run_does_not_load_sympy(tmp_path):
-    code = ("import sys, sim.cli\n"
-            f"rc = sim.cli.main(['run', 'proportional', '--duration', '0.5', '--no-figures', "
+    code = ("import sys, sim.commands.hover_sim\n"
+            f"rc = sim.commands.hover_sim.main(['run', 'proportional', '--duration', '0.5', '--no-figures', "
             f"'--out', {str(tmp_path)!r}])\n"
             "print('RC', rc, [m for m in sys.modules if m.split('.')[0] in ('sympy', "
             "'derive')])\n")
@@ -253,7 +253,7 @@ def test_paper_short_run(tmp_path, capsys):
 @pytest.mark.slow
 def test_paper_full_run(tmp_path):
     from design.parameters import load_parameters
-    from sim.paper import run_paper
+    from sim.studies.paper import run_paper
 
     res = run_paper(load_parameters(), out=tmp_path, progress=None)
     assert not res.diverged
@@ -277,14 +277,14 @@ def test_paper_full_run(tmp_path):
 # --------------------------------------------------------------------------------------------
 
 def test_internal_error_exits_1_not_usage(tmp_path, capsys, monkeypatch):
-    import sim.paper
+    import sim.studies.paper
 
     monkeypatch.delenv("HOVER_DEBUG", raising=False)
 
     def broken(*_a, **_k):
         raise ValueError("result: something internal")
 
-    monkeypatch.setattr(sim.paper, "run_one", broken)
+    monkeypatch.setattr(sim.studies.paper, "run_one", broken)
     assert cli.main(["run", "proportional", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
@@ -295,7 +295,7 @@ def test_internal_error_exits_1_not_usage(tmp_path, capsys, monkeypatch):
 
 
 def test_argument_errors_and_user_paths_exit_2(tmp_path, capsys, monkeypatch):
-    import sim.paper
+    import sim.studies.paper
     from sim._checks import ArgumentError, ArgumentTypeError, real
 
     with pytest.raises(ArgumentError, match="^x: must be > 0") as info:
@@ -308,7 +308,7 @@ def test_argument_errors_and_user_paths_exit_2(tmp_path, capsys, monkeypatch):
     def bad_argument(*_a, **_k):
         raise ArgumentError("duration: too short")
 
-    monkeypatch.setattr(sim.paper, "run_one", bad_argument)
+    monkeypatch.setattr(sim.studies.paper, "run_one", bad_argument)
     assert cli.main(["run", "proportional", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err == "hover-sim: duration: too short\n"
     monkeypatch.undo()

@@ -23,7 +23,7 @@ from generated import proportional as gprop
 from generated import specs as gspecs
 from sim import controllers as C
 from sim import plants as P
-from sim import signals
+from sim.engine import signals
 from sim.engine import DivergenceError, build_closed_loop, simulate
 
 PARAMS = load_parameters()

@@ -1,4 +1,4 @@
-"""Tests of sim.engine (sampled closed loop, RK4 + ZOH, chunked mapaccum) and sim.signals.
+"""Tests of sim.engine (sampled closed loop, RK4 + ZOH, chunked mapaccum) and sim.engine.signals.
 
 Oracles: a plain NumPy re-implementation of the same sampled loop, the exact zero-order-hold
 discretization of a linear closed loop (scipy.linalg.expm), RK4's 4th-order convergence, and
@@ -24,7 +24,7 @@ from sim.engine import (
     ClosedLoop, Controller, DivergenceError, Plant, Trajectory, build_closed_loop, rk4_function,
     rk4_step, signal_axis, simulate,
 )
-from sim.signals import square_wave, step, step_count, time_grid
+from sim.engine.signals import square_wave, step, step_count, time_grid
 
 I_TEST = 0.05
 
@@ -478,7 +478,7 @@ def test_sim_never_imports_sympy_or_matplotlib_or_derive():
     """sim may import design's SymPy-free part (schema, registry, parameters, designs) only."""
     code = (
         "import sys, sim; assert 'casadi' not in sys.modules;"
-        "import sim.engine, sim.signals, sim.metrics, sim.figures;"
+        "import sim.engine, sim.engine.signals, sim.output.metrics, sim.output.figures;"
         "sim.simulate; sim.square_wave; sim.rms;"
         "bad = [m for m in ('sympy', 'matplotlib', 'derive', 'design.gains', 'design.errata', "
         "'design.codegen', 'design.derivations') if m in sys.modules];"

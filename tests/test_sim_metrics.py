@@ -1,5 +1,5 @@
-"""Tests of sim.metrics against python-control's step_info, closed-form responses and edge
-cases; plus smoke tests of the sim.figures PNG helpers (output layer of the same data)."""
+"""Tests of sim.output.metrics against python-control's step_info, closed-form responses and edge
+cases; plus smoke tests of the sim.output.figures PNG helpers (output layer of the same data)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from sim.metrics import (
+from sim.output.metrics import (
     StepMetrics, final_value, peak_abs, recovery_time, rms, step_response_metrics,
 )
 
@@ -151,7 +151,7 @@ def test_final_value():
 
 
 # --------------------------------------------------------------------------------------------
-# sim.figures (smoke tests; PNG output)
+# sim.output.figures (smoke tests; PNG output)
 # --------------------------------------------------------------------------------------------
 
 def _is_png(path):
@@ -160,7 +160,7 @@ def _is_png(path):
 
 
 def test_figures_write_pngs(tmp_path):
-    from sim import figures
+    from sim.output import figures
 
     t = np.linspace(0, 20, 2001)
     uc = np.radians(5) * np.sign(np.sin(np.pi * t / 10 + 1e-9))
@@ -183,7 +183,7 @@ def test_figures_write_pngs(tmp_path):
 
 
 def test_figures_bad_input(tmp_path):
-    from sim import figures
+    from sim.output import figures
 
     t = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match=r"^axis_labels"):

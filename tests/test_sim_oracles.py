@@ -4,7 +4,7 @@ Every expected value here is computed in this file from textbook formulas with i
 tools -- ``control.place``, ``control.sample_system`` (ZOH), ``control.forced_response``,
 ``scipy.signal.lsim`` / ``dlsim`` / ``lfilter``, ``scipy.integrate.solve_ivp`` and NumPy
 polynomial algebra -- never from ``generated/`` or ``derive/``.  The simulator is run through
-its public API (``sim.scenarios.run_scenario``, or ``sim.controllers`` builders with
+its public API (``sim.studies.scenarios.run_scenario``, or ``sim.controllers`` builders with
 ``sim.engine.build_closed_loop`` / ``simulate`` where a scenario cannot express the case).
 
 Why the tolerances are so tight: the plant step is RK4 with the input held, and RK4 integrates
@@ -29,7 +29,7 @@ from design.parameters import AXES, load_parameters, parameters_from_dict
 from sim import controllers as C
 from sim import plants as P
 from sim.engine import Controller, build_closed_loop, simulate
-from sim.scenarios import run_scenario
+from sim.studies.scenarios import run_scenario
 
 PARAMS = load_parameters()
 DT = 1.0 / PARAMS.simulation.rate_hz

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import cli
-from sim import paper as P
-from sim import trajectory_files as TF
+from sim.commands import hover_sim as cli
+from sim.studies import paper as P
+from sim.output import trajectory_files as TF
 
 #: The issue's budget for a default 60 s ``hover-sim paper`` run.
 BUDGET_60S = 20e6

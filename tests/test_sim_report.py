@@ -1,4 +1,4 @@
-"""Tests of sim.evaluate (metric definitions) and sim.report (the claims table, report.md).
+"""Tests of sim.output.evaluate (metric definitions) and sim.output.report (the claims table, report.md).
 
 Metrics are checked on synthetic SimResult data with known answers: the exact response of a
 second-order system to the paper's square wave (overshoot from the closed form
@@ -17,9 +17,9 @@ import control
 import numpy as np
 import pytest
 
-from sim import evaluate as ev
-from sim import report as rp
-from sim.scenarios import SCENARIOS, SimResult
+from sim.output import evaluate as ev
+from sim.output import report as rp
+from sim.studies.scenarios import SCENARIOS, SimResult
 
 DEG = math.pi / 180.0
 

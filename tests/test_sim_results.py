@@ -1,5 +1,5 @@
-"""Tests of sim.results (engine run -> SimResult -> metrics, TimeResponseData, metrics.json) and of
-the ``ax=`` form of the sim.figures helpers.
+"""Tests of sim.output.results (engine run -> SimResult -> metrics, TimeResponseData, metrics.json) and of
+the ``ax=`` form of the sim.output.figures helpers.
 
 The claims are re-judged from the ``metrics.json`` of a 32 s paper run (no figures, no files):
 at 32 s the disturbance recovery of ``mrac_dr`` has not happened (``recovery_time_s = inf``),
@@ -18,9 +18,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from sim import evaluate as ev
-from sim import results as R
-from sim.report import NOT_MEASURABLE, assess_all
+from sim.output import evaluate as ev
+from sim.output import results as R
+from sim.output.report import NOT_MEASURABLE, assess_all
 
 ROOT = Path(__file__).resolve().parents[1]
 AXES = ("pitch", "roll", "yaw")
@@ -93,7 +93,7 @@ def test_result_from_trajectory_errors_name_the_argument():
 
 
 def test_scenarios_reexports_the_one_simresult():
-    from sim import scenarios
+    from sim.studies import scenarios
 
     assert scenarios.SimResult is R.SimResult
     assert "SimResult" in scenarios.__all__
@@ -122,7 +122,7 @@ def test_metric_families_partition_the_metric_names():
 
 @pytest.mark.parametrize("name", list(FAMILIES))
 def test_metrics_hold_only_the_families_of_the_scenario(name):
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     r = run_scenario(name, duration=1.0)
     assert ev.metric_families(r) == FAMILIES[name]
@@ -232,7 +232,7 @@ def test_metrics_json_encodes_non_finite_values_distinctly_and_reads_them_back(t
 
 
 def test_paper_metrics_to_json_is_the_results_encoder():
-    from sim import paper
+    from sim.studies import paper
 
     assert paper.metrics_to_json is R.metrics_to_json
 
@@ -272,7 +272,7 @@ def _values_equal(a: dict, b: dict) -> bool:
 
 def test_claims_rejudged_from_metrics_json_get_the_verdicts_of_the_run(tmp_path):
     from design.parameters import load_parameters
-    from sim.paper import run_paper, variant_parameters
+    from sim.studies.paper import run_paper, variant_parameters
 
     params = variant_parameters(load_parameters(), {"simulation": {"duration_s": 32.0}})
     run = run_paper(params, out=tmp_path, progress=None, figures=False, trajectories=False,
@@ -321,7 +321,7 @@ def _axes(n):
 
 
 def test_plot_helpers_draw_into_user_axes_and_save_nothing(signals, tmp_path, monkeypatch):
-    from sim import figures as F
+    from sim.output import figures as F
 
     monkeypatch.chdir(tmp_path)
     t, uc, y = signals
@@ -356,7 +356,7 @@ def test_plot_helpers_draw_into_user_axes_and_save_nothing(signals, tmp_path, mo
 def test_plot_into_a_subfigure_returns_the_root_figure(signals):
     from matplotlib.figure import Figure
 
-    from sim import figures as F
+    from sim.output import figures as F
 
     t, uc, y = signals
     fig = Figure()
@@ -369,7 +369,7 @@ def test_plot_without_ax_or_path_returns_a_new_figure_and_path_form_writes_png(s
                                                                                tmp_path):
     from matplotlib.figure import Figure
 
-    from sim import figures as F
+    from sim.output import figures as F
 
     t, uc, y = signals
     fig = F.plot_tracking(t, u_c=uc, y=y, title="T")
@@ -381,7 +381,7 @@ def test_plot_without_ax_or_path_returns_a_new_figure_and_path_form_writes_png(s
 
 
 def test_plot_ax_errors_name_the_argument(signals, tmp_path):
-    from sim import figures as F
+    from sim.output import figures as F
 
     t, uc, y = signals
     _, axes = _axes(2)
@@ -410,7 +410,7 @@ def test_plot_ax_errors_name_the_argument(signals, tmp_path):
 # --------------------------------------------------------------------------------------------
 
 def test_results_layer_imports_neither_sympy_nor_casadi_nor_plotting():
-    code = ("import sys, sim.results, sim.trajectory_files, sim.evaluate;"
+    code = ("import sys, sim.output.results, sim.output.trajectory_files, sim.output.evaluate;"
             "bad = [m for m in ('sympy', 'casadi', 'matplotlib', 'control', 'derive', 'design')"
             " if m in sys.modules]; assert not bad, bad")
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
@@ -425,8 +425,8 @@ def test_sample_mask_of_a_decimated_record_is_the_full_records_at_the_kept_rows(
 
     from sim.controllers import initial_state
     from sim.engine import simulate
-    from sim.results import result_from_trajectory
-    from sim.scenarios import scenario_inputs, scenario_loop, scenario_setup
+    from sim.output.results import result_from_trajectory
+    from sim.studies.scenarios import scenario_inputs, scenario_loop, scenario_setup
 
     from design.parameters import load_parameters
 

@@ -1,4 +1,4 @@
-"""Tests of sim.scenarios: the six Section V runs, SimResult contract, inputs and limits."""
+"""Tests of sim.studies.scenarios: the six Section V runs, SimResult contract, inputs and limits."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import scipy.signal
 from design.parameters import AXES, load_parameters, parameters_from_dict
 from generated import specs as gspecs
 from sim.engine import DivergenceError
-from sim.scenarios import SCENARIOS, SimResult, run_scenario, scenario_loop
+from sim.studies.scenarios import SCENARIOS, SimResult, run_scenario, scenario_loop
 
 PARAMS = load_parameters()
 AMP = math.radians(PARAMS.reference.amplitude_deg)
@@ -190,7 +190,7 @@ def test_simulation_layer_never_loads_sympy_or_the_derivations():
     import subprocess
     import sys
 
-    code = ("import sys; import sim.scenarios, sim.controllers, sim.plants; "
+    code = ("import sys; import sim.studies.scenarios, sim.controllers, sim.plants; "
             "bad = [m for m in ('sympy', 'derive', 'design.codegen', 'design.gains') "
             "if m in sys.modules]; print(bad)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

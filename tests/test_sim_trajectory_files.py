@@ -1,4 +1,4 @@
-"""Tests of sim.trajectory_files: the versioned ``.npz`` round-trips through read_trajectory, the
+"""Tests of sim.output.trajectory_files: the versioned ``.npz`` round-trips through read_trajectory, the
 CSV keeps its columns, and files of another (or no) schema version are refused by name."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim import trajectory_files as TF
-from sim.results import SimResult
+from sim.output import trajectory_files as TF
+from sim.output.results import SimResult
 
 AXES = ("pitch", "roll", "yaw")
 
@@ -85,7 +85,7 @@ def test_npz_is_compressed(tmp_path):
 
 
 def test_metrics_of_the_read_result_equal_those_of_the_run(tmp_path):
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     r = run_scenario("istr_linear", duration=3.0)
     npz, _ = TF.write_trajectories(r, tmp_path, npz_rate_hz=None)
@@ -115,7 +115,7 @@ def test_csv_columns_are_unchanged_and_u_cmd_is_added_when_distinct(tmp_path):
 
 
 def test_paper_keeps_the_writer_importable():
-    from sim import paper
+    from sim.studies import paper
 
     assert paper.write_trajectories is TF.write_trajectories
     assert paper.NPZ_RATE_HZ == TF.NPZ_RATE_HZ

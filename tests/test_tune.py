@@ -1,8 +1,8 @@
-"""Adaptation gains tuned through the simulated loop (sim.tune, `hover-design tune`).
+"""Adaptation gains tuned through the simulated loop (sim.studies.tune, `hover-design tune`).
 
 Oracles: central finite differences of the cost (the gradient IPOPT uses is CasADi's reverse
 mode through the whole run), and the cost recomputed with NumPy from a run of the ordinary
-simulator (:func:`sim.tune.trajectory_cost` on :func:`sim.scenarios.run_scenario`).
+simulator (:func:`sim.studies.tune.trajectory_cost` on :func:`sim.studies.scenarios.run_scenario`).
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from design.parameters import load_parameters, parameters_from_dict
-from sim import tune as T
-from sim.scenarios import run_scenario
+from sim.studies import tune as T
+from sim.studies.scenarios import run_scenario
 
 PARAMS = load_parameters()
 
@@ -84,7 +84,7 @@ def test_snippet_is_a_parameter_file_with_the_tuned_gains(tuned, tmp_path):
 
 
 def test_cli_tune_json_and_bad_input(capsys, tmp_path):
-    from design.cli import main
+    from sim.commands.hover_design import main
 
     snip = tmp_path / "tuned.toml"
     code = main(["tune", "mrac_of", "--duration", "2", "--max-iterations", "2", "--no-heldout",
@@ -110,7 +110,7 @@ def test_istr_forgetting_is_one_number_and_diverging_heldout_runs_are_json(capsy
     held-out run that diverges (the STR under the 1 N m step) has cost "inf" in the JSON."""
     import tomllib
 
-    from design.cli import main
+    from sim.commands.hover_design import main
 
     snip = tmp_path / "istr.toml"
     code = main(["tune", "istr", "--duration", "3", "--max-iterations", "1", "--format", "json",

@@ -4,7 +4,7 @@ Each :class:`Claim` quotes (or closely paraphrases) one statement of the paper, 
 it rests on, and carries two functions:
 
 ``measure(metrics) -> dict[str, float]``
-    The measured values, computed only from the metrics of :func:`sim.evaluate.scenario_metrics`
+    The measured values, computed only from the metrics of :func:`sim.output.evaluate.scenario_metrics`
     arranged as ``{scenario: {axis: {metric: float}}}`` (so the table can be judged on synthetic
     metrics in tests, and re-judged from ``metrics.json``).
 ``rule(values) -> verdict``
@@ -180,7 +180,7 @@ class Claim:
 
     Notes
     -----
-    ``measure`` reads only the metrics of :func:`sim.evaluate.scenario_metrics`, arranged as
+    ``measure`` reads only the metrics of :func:`sim.output.evaluate.scenario_metrics`, arranged as
     ``{scenario: {axis: {metric: float}}}`` (angles in degrees); a missing value is nan.
     Thresholds are fractions of the reference step ``A`` (10 deg in the paper).
     """
@@ -1190,7 +1190,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
     # claims table
     lines += ["## Claims", "",
               "Thresholds are fractions of the reference step A (10 deg); they are "
-              "interpretations, fixed in `sim/report.py`. Reasons cite the ids of "
+              "interpretations, fixed in `sim/output/report.py`. Reasons cite the ids of "
               "`hover-design errata` (E: a discrepancy in the paper, I: an interpretation "
               "choice); `hover-design errata --format markdown` explains each.", "",
               "| id | scenario | figure | paper | measured | criterion | verdict | reason |",
@@ -1263,9 +1263,9 @@ def rig_section(params, outcomes) -> str:
     Parameters
     ----------
     params : design.parameters.ParameterSet
-    outcomes : sequence of sim.paper.ScenarioOutcome
+    outcomes : sequence of sim.studies.paper.ScenarioOutcome
     """
-    from sim.rig import max_axis_torques
+    from sim.plants.rig import max_axis_torques
 
     rig = params.rig
     tmax = max_axis_torques(rig)

@@ -1,7 +1,7 @@
 """Scenario metrics: the numbers behind every Section V claim, per scenario and axis.
 
-:func:`scenario_metrics` turns one :class:`sim.results.SimResult` into
-``{axis: {metric: float}}`` using the generic functions of :mod:`sim.metrics`.  Every metric is
+:func:`scenario_metrics` turns one :class:`sim.output.results.SimResult` into
+``{axis: {metric: float}}`` using the generic functions of :mod:`sim.output.metrics`.  Every metric is
 a plain float; ``nan`` means *not measurable* (run too short for the window, signal absent,
 not applicable to the scenario) and ``inf`` means *measurable but never settled / recovered
 within its window*.  Angles are reported in degrees, torques in N m, times in s.
@@ -9,7 +9,7 @@ within its window*.  Angles are reported in degrees, torques in N m, times in s.
 The metrics come in families (:data:`METRIC_FAMILIES`); :func:`metric_families` tells which
 apply to a result from its signals (an inertia estimate, the STR parameters, an estimation
 error, a disturbance, a sampled controller).  ``scenario_metrics(result, applicable_only=True)``
-(what :meth:`sim.results.SimResult.metrics` and ``metrics.json`` use) keeps only those, so a
+(what :meth:`sim.output.results.SimResult.metrics` and ``metrics.json`` use) keeps only those, so a
 ``nan`` left in it means "not measurable in this run", never "not applicable".
 
 Windows are derived from the signals themselves, so any parameter set works:
@@ -39,7 +39,7 @@ reference_step_deg
 switch_time_s, step_deg
     Time and signed size of the step-response switch (see above).
 overshoot_pct, settling_time_s
-    :func:`sim.metrics.step_response_metrics` of ``y`` on ``[t_s, t_s + H]`` with the levels
+    :func:`sim.output.metrics.step_response_metrics` of ``y`` on ``[t_s, t_s + H]`` with the levels
     of ``u_c`` before and after the switch: largest excursion beyond the new level relative to
     the step (the 10 deg jump) and the 2 % settling time (Eq. 11); ``inf`` = not settled
     within the half period.  ``settled`` is 1.0/0.0.
@@ -100,7 +100,7 @@ estimation_error_max, estimation_error_max_late
 disturbance_time_s
     ``t_d`` (nan when the scenario has no disturbance; then all disturbance metrics are nan).
 peak_error_after_disturbance_deg, recovery_time_s
-    Peak ``|e|`` on ``[t_d, t_d + H]`` and :func:`sim.metrics.recovery_time` with the 0.2 deg
+    Peak ``|e|`` on ``[t_d, t_d + H]`` and :func:`sim.output.metrics.recovery_time` with the 0.2 deg
     band on the same window (``inf`` = never back in the band before the next edge).
 peak_error_same_phase_before_deg
     Peak ``|e|`` on ``[t_d - P, t_d - P + H]``: the same reference phase one period earlier,
@@ -135,7 +135,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sim import metrics as _m
+from sim.output import metrics as _m
 
 __all__ = [
     "AXES",
@@ -356,7 +356,7 @@ def _interp_at(t, v, t0):
 
 
 def _safe(fn, *args, **kw) -> float:
-    """Call a :mod:`sim.metrics` function; nan when its window is not measurable."""
+    """Call a :mod:`sim.output.metrics` function; nan when its window is not measurable."""
     try:
         return float(fn(*args, **kw))
     except ValueError:
@@ -373,7 +373,7 @@ def metric_families(result) -> tuple[str, ...]:
     Parameters
     ----------
     result : SimResult
-        A :class:`sim.results.SimResult` (or an object with its fields ``d``, ``estimates``,
+        A :class:`sim.output.results.SimResult` (or an object with its fields ``d``, ``estimates``,
         ``dt_plant``, ``dt_control``).
 
     Returns
@@ -425,7 +425,7 @@ def scenario_metrics(result, *, half_period_s: float | None = None,
     Parameters
     ----------
     result : SimResult
-        A :class:`sim.results.SimResult` (or any object with the same fields: ``t``, ``y``,
+        A :class:`sim.output.results.SimResult` (or any object with the same fields: ``t``, ``y``,
         ``y_m``, ``u_c``, ``u``, ``d``, ``e``, ``estimates``, ``true_values``, ``sample_mask``,
         ``dt_plant``, ``dt_control``).  Angles in radians.
     half_period_s : float, optional

@@ -31,9 +31,9 @@ Dispatch
 The runs are split into tasks of ``runs_per_task`` contiguous run indices.  A task carries the
 parameter set and its runs' draws (plain picklable data, never CasADi objects); the worker
 builds the scenario's loop once (or takes it from its per-process cache,
-:func:`sim.scenarios.scenario_loop`'s) and simulates the task's runs side by side with
-:func:`sim.batch.simulate_batch` (one thread per task), then computes each run's
-:meth:`sim.results.SimResult.metrics`.  Executors: ``'process'``
+:func:`sim.studies.scenarios.scenario_loop`'s) and simulates the task's runs side by side with
+:func:`sim.engine.batch.simulate_batch` (one thread per task), then computes each run's
+:meth:`sim.output.results.SimResult.metrics`.  Executors: ``'process'``
 (:class:`concurrent.futures.ProcessPoolExecutor` with ``workers`` processes; one worker runs
 inline), ``'dask'`` (a :class:`dask.distributed.Client` on ``scheduler``, or on a
 ``LocalCluster`` of ``workers`` processes), or any object with ``submit(fn, *args)``
@@ -49,8 +49,8 @@ Percentiles :data:`PERCENTILES` of every metric per axis over the runs that comp
 ``inf`` = not settled sorts above every number), failures (divergence with its time, signal,
 axis; requirements ``max_rms_error_deg`` and ``require_settled`` missed), the seed, ``N``,
 the distributions, every run's draws and the throughput.  Angles in degrees, torques in N m,
-times in s, as in :mod:`sim.evaluate`; non-finite values are the JSON strings of
-:data:`sim.results.NON_FINITE`.
+times in s, as in :mod:`sim.output.evaluate`; non-finite values are the JSON strings of
+:data:`sim.output.results.NON_FINITE`.
 
 This module loads NumPy and the simulator; Dask and matplotlib only when asked for.
 """
@@ -328,9 +328,9 @@ class _Task:
 
 def _run_block(task: _Task) -> list:
     """Simulate a task's runs in one batch; ``[(run index, RunStatus, metrics or None)]``."""
-    from sim import signals
-    from sim.batch import simulate_batch
-    from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
+    from sim.engine import signals
+    from sim.engine.batch import simulate_batch
+    from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     name, d = task.scenario, task.draws
     runs = [scenario_setup(name, run_parameters(task.params, name, d, j), plant=task.plant,
@@ -401,7 +401,7 @@ def percentiles(values, q=PERCENTILES) -> dict:
 
 
 def _statistics(metrics: list, axes=("pitch", "roll", "yaw")) -> dict:
-    from sim.evaluate import METRIC_NAMES
+    from sim.output.evaluate import METRIC_NAMES
 
     done = [m for m in metrics if m is not None]
     present = {k for m in done for a in axes for k in m.get(a, {})}
@@ -547,10 +547,10 @@ class MonteCarloResult:
     scenario : str
     draws : Draws
         Every run's draws.
-    status : tuple of sim.batch.RunStatus
+    status : tuple of sim.engine.batch.RunStatus
         One per run (completed, or where and why it diverged).
     metrics : tuple of dict or None
-        Each run's ``{axis: {metric: float}}`` (:meth:`sim.results.SimResult.metrics`); None
+        Each run's ``{axis: {metric: float}}`` (:meth:`sim.output.results.SimResult.metrics`); None
         for a diverged run.
     summary : dict
         The ``summary.json`` content (floats; non-finite kept as floats here).
@@ -573,7 +573,7 @@ class MonteCarloResult:
 
 
 def _resolve_engine(engine: str, steps: int) -> str:
-    from sim.compiled import resolve_engine
+    from sim.engine.compiled import resolve_engine
     from sim.engine import AUTO_MIN_STEPS
 
     if engine == "auto" and steps < AUTO_MIN_STEPS:
@@ -636,8 +636,8 @@ def run_montecarlo(scenario: str, params: ParameterSet | None = None, *, n_runs:
     ValueError
         Unknown scenario or plant.
     """
-    from sim.compiled import ENGINES
-    from sim.scenarios import scenario_setup
+    from sim.engine.compiled import ENGINES
+    from sim.studies.scenarios import scenario_setup
 
     params = load_parameters() if params is None else params
     if not isinstance(params, ParameterSet):
@@ -745,8 +745,8 @@ FIGURE_METRICS = ("rms_error_deg", "max_abs_error_deg", "overshoot_pct", "settli
 
 def summary_json(summary: Mapping) -> str:
     """The ``summary.json`` text (non-finite floats as the strings of
-    :data:`sim.results.NON_FINITE`)."""
-    from sim.results import encode_metrics
+    :data:`sim.output.results.NON_FINITE`)."""
+    from sim.output.results import encode_metrics
 
     return json.dumps(encode_metrics(dict(summary)), indent=2, allow_nan=False) + "\n"
 
@@ -763,7 +763,7 @@ def write_results(result: MonteCarloResult, out, *, figures: bool = True) -> tup
     if figures:
         fig = _boxplots(result)
         if fig is not None:
-            from sim.figures import save_figure
+            from sim.output.figures import save_figure
 
             paths.append(save_figure(fig, out / "boxplots.png"))
     return tuple(paths)
@@ -835,8 +835,8 @@ def _cli_int(flag: str, text, *, minimum: int, maximum: int | None = None) -> in
 
 
 def command(args) -> int:
-    """``hover-sim montecarlo`` (arguments of :func:`sim.cli.build_parser`); exit code."""
-    from sim.paper import check_out_dir
+    """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`); exit code."""
+    from sim.studies.paper import check_out_dir
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.scenario not in params.scenario_names:

@@ -6,7 +6,7 @@ Commands
 [--full-rate] [--csv]``
     Simulate one scenario; print its metrics as JSON on stdout
     (``{"schema_version": 2, "scenarios": {SCENARIO: {axis: {metric: value}}}, ...}``;
-    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.results`) and write the
+    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.output.results`) and write the
     paper's figures, ``trajectory.npz`` and ``metrics.json`` in DIR (default
     ``out/runs/<SCENARIO>``, so that a run never overwrites the figures of a ``paper`` run in
     ``out/<SCENARIO>``).
@@ -19,18 +19,18 @@ Commands
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
     N runs with inertias, disturbance, noise and initial estimates drawn from
-    ``[montecarlo]`` (:mod:`sim.montecarlo`); percentiles of every metric per axis, failures
+    ``[montecarlo]`` (:mod:`sim.studies.montecarlo`); percentiles of every metric per axis, failures
     and throughput on stdout and in ``summary.json`` (default ``out/montecarlo/<SCENARIO>``),
     box plots in ``boxplots.png``; a progress bar on stderr when it is a terminal.
 
 Trajectories: ``trajectory.npz`` is compressed and decimated to
-:data:`sim.trajectory_files.NPZ_RATE_HZ` rows per second (``--full-rate``: every plant step);
+:data:`sim.output.trajectory_files.NPZ_RATE_HZ` rows per second (``--full-rate``: every plant step);
 ``--csv`` also writes ``trajectory.csv``.  ``--out`` is checked before anything is simulated
 (a file, not writable, cannot be created: one line, exit 2); each scenario's files are moved
-into place only when complete, and a diverged scenario leaves none (see :mod:`sim.paper`).
+into place only when complete, and a diverged scenario leaves none (see :mod:`sim.studies.paper`).
 
 Every command takes ``--engine compiled|sx|auto`` (default ``auto``; see
-:func:`sim.engine.simulate` and :mod:`sim.compiled`).
+:func:`sim.engine.simulate` and :mod:`sim.engine.compiled`).
 
 Exit codes: 0 success; 1 internal error (one line naming the exception type; ``HOVER_DEBUG=1``
 re-raises it for a traceback); 2 bad usage or bad configuration (one line per problem on
@@ -49,7 +49,7 @@ from typing import Sequence
 
 from design._cli import EXIT_USAGE
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
-from sim.compiled import ENGINES  # stdlib only: --help stays free of CasADi
+from sim.engine.compiled import ENGINES  # stdlib only: --help stays free of CasADi
 
 __all__ = ["SCENARIO_IDS", "PLANTS", "EXIT_USAGE", "EXIT_DIVERGED", "build_parser", "main",
            "main_entry"]
@@ -178,7 +178,7 @@ def _load(args):
 
 
 def _cmd_run(args) -> int:
-    from sim.paper import check_out_dir, metrics_to_json, run_one
+    from sim.studies.paper import check_out_dir, metrics_to_json, run_one
 
     from design.parameters import ConfigError
 
@@ -200,7 +200,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from sim.paper import check_out_dir, run_paper
+    from sim.studies.paper import check_out_dir, run_paper
 
     params = _load(args)
     out = check_out_dir(args.out or (Path("out") / args.plant if args.plant else "out"))
@@ -231,7 +231,7 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_montecarlo(args) -> int:
-    from sim.montecarlo import command
+    from sim.studies.montecarlo import command
 
     return command(args)
 
@@ -245,7 +245,7 @@ def _divergence(exc):
 
     if not isinstance(exc, DivergenceError):
         return None
-    from sim.paper import _divergence_text
+    from sim.studies.paper import _divergence_text
 
     return [f"simulation {_divergence_text(exc)}"], EXIT_DIVERGED
 
@@ -259,7 +259,7 @@ def _argument_error(exc):  # the simulator's errors for bad input (e.g. --durati
 
 
 def _compile_error(exc):  # --engine compiled asked for and the C compiler failed or is absent
-    from sim.compiled import CompileError
+    from sim.engine.compiled import CompileError
 
     if not isinstance(exc, CompileError):
         return None
@@ -271,7 +271,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
     Bad usage or configuration, the simulator's argument errors and an unwritable ``--out``
-    exit 2 with one line each; a divergence (normally caught per scenario in :mod:`sim.paper`)
+    exit 2 with one line each; a divergence (normally caught per scenario in :mod:`sim.studies.paper`)
     exits 3; any other exception is an internal error (one line, exit 1; ``HOVER_DEBUG=1``
     for the traceback).
     """

@@ -2,13 +2,13 @@
 on request, ``<stem>.csv``.
 
 :func:`write_trajectories` writes them; :func:`read_trajectory` reads the ``.npz`` back into a
-:class:`sim.results.SimResult` with the same arrays, names, true values and metadata.
+:class:`sim.output.results.SimResult` with the same arrays, names, true values and metadata.
 
 NPZ layout, schema version :data:`TRAJECTORY_SCHEMA_VERSION`
 -------------------------------------------------------------
 * ``schema_version`` (int), ``scenario``, ``plant``, ``params_source`` (str),
   ``dt_plant``, ``dt_control`` (s), ``row_stride`` (plant steps between stored rows);
-* ``t, x, y, y_m, u_c, u, d, e, sample_mask``: the arrays of :class:`~sim.results.SimResult`
+* ``t, x, y, y_m, u_c, u, d, e, sample_mask``: the arrays of :class:`~sim.output.results.SimResult`
   (rad, rad/s, N m), at most ``npz_rate_hz`` rows per second, the last sample always kept;
 * ``u_cmd``: only when the commanded input differs from the applied one ``u``;
 * ``estimate_names`` (str array) and ``est_<name>`` (N, 3) per estimate, in order;
@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.results import AXES, SimResult, distinct_u_cmd
+from sim.engine.signals import decimated_rows, row_stride
+from sim.output.results import AXES, SimResult, distinct_u_cmd
 
 __all__ = [
     "TRAJECTORY_SCHEMA_VERSION",
@@ -47,18 +48,6 @@ NPZ_RATE_HZ = 100.0
 _DEG = 180.0 / math.pi
 _ARRAYS = ("t", "x", "y", "y_m", "u_c", "u", "d", "e", "sample_mask")
 _META = ("scenario", "plant", "params_source", "dt_plant", "dt_control", "row_stride")
-
-
-def _stride(dt: float, rate_hz: float | None) -> int:
-    return 1 if rate_hz is None else max(1, int(round(1.0 / (rate_hz * dt))))
-
-
-def _decimation(n: int, dt: float, rate_hz: float | None) -> np.ndarray:
-    """Row indices keeping at most ``rate_hz`` rows per second (all rows when ``None``)."""
-    if rate_hz is None:
-        return np.arange(n)
-    stride = _stride(dt, rate_hz)
-    return np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))
 
 
 def _check_rate(name: str, rate, allow_none: bool):
@@ -84,7 +73,7 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
     Parameters
     ----------
     result : SimResult
-        A :class:`sim.results.SimResult`.
+        A :class:`sim.output.results.SimResult`.
     out_dir : str or os.PathLike
         Output directory (created).
     stem : str
@@ -121,7 +110,7 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
     out_dir.mkdir(parents=True, exist_ok=True)
     t = np.asarray(result.t)
     dt = float(result.dt_plant)
-    keep = _decimation(t.size, dt, npz_rate_hz)
+    keep = decimated_rows(t.size, dt, npz_rate_hz)
     arrays = {k: np.asarray(getattr(result, k))[keep] for k in _ARRAYS}
     arrays["sample_mask"] = arrays["sample_mask"].astype(bool)
     with_cmd = distinct_u_cmd(result)
@@ -137,7 +126,7 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
             "scenario": str(result.scenario), "plant": str(result.plant),
             "params_source": str(getattr(result, "params_source", "")),
             "dt_plant": dt, "dt_control": float(result.dt_control),
-            "row_stride": np.int64(_stride(dt, npz_rate_hz)),
+            "row_stride": np.int64(row_stride(dt, npz_rate_hz)),
             "estimate_names": np.array(est_names, dtype=str),
             "true_value_names": np.array(true_names, dtype=str)}
     npz = out_dir / f"{stem}.npz"
@@ -145,7 +134,7 @@ def write_trajectories(result, out_dir, *, stem: str = "trajectory",
     if not csv:
         return npz, None
 
-    rows = _decimation(t.size, dt, csv_rate_hz)
+    rows = decimated_rows(t.size, dt, csv_rate_hz)
     cols, names = [t[rows]], ["t_s"]
     for key, scale, unit in (("y", _DEG, "deg"), ("y_m", _DEG, "deg"), ("u_c", _DEG, "deg"),
                              ("e", _DEG, "deg"), ("u", 1.0, "nm"), ("d", 1.0, "nm")):
@@ -185,7 +174,7 @@ def read_trajectory(path) -> SimResult:
 
     Returns
     -------
-    sim.results.SimResult
+    sim.output.results.SimResult
         The stored arrays (as decimated when written: ``row_stride`` plant steps between rows,
         the last sample always kept), estimates and true values in their stored order, and
         the metadata; ``u_cmd`` is ``u`` when the file holds none.

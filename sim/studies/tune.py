@@ -301,7 +301,7 @@ def _horizon_cost(G, chunk, s0, W, p, n_periods):
 
 
 def trajectory_cost(result, *, cost: str = "ise", effort_weight: float = 0.0) -> float:
-    """The same cost from a recorded run (:class:`sim.results.SimResult`): the oracle of the
+    """The same cost from a recorded run (:class:`sim.output.results.SimResult`): the oracle of the
     symbolic one (sums over the samples before each plant step)."""
     dt = float(result.dt_plant)
     e = np.asarray(result.e, float)[:-1]
@@ -326,9 +326,9 @@ def _inertias(base, n: int, seed: int) -> list[tuple[float, float, float]]:
 
 
 def _setup(name, params, duration, plant):
-    from sim import signals
-    from sim.engine import _initial_state
-    from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
+    from sim.engine import signals
+    from sim.engine.run import _initial_state
+    from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     run = scenario_setup(name, params, duration=duration, plant=plant)
     loop = _cached_loop(run)
@@ -355,7 +355,7 @@ def _plant_p(run, inertia):
 def _recorded(name, params, design, duration, plant, inertia, cost, rho):
     """(cost, rms per axis) of a recorded run with ``design`` on ``inertia`` (SX engine)."""
     from sim.engine import DivergenceError
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     p2 = params.with_scenario(name, plant_inertia=tuple(inertia))
     try:
@@ -641,7 +641,7 @@ def plot_tune(result: TuneResult, params, path):
     import matplotlib.pyplot as plt
 
     from design.designs import design_for
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     runs = {"paper gains": design_for(result.variant, params), "tuned gains": result.design}
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)

@@ -3,7 +3,7 @@
 :func:`simulate_batch` runs ``n_runs`` simulations of one built :class:`sim.engine.ClosedLoop`
 side by side: each chunk of control periods is evaluated for every run at once by CasADi's
 ``Function.map(n_runs, "thread", n_threads)`` of the loop's chunk function (the compiled one of
-:mod:`sim.compiled`, or the SX ``mapaccum``), so the runs share one build and spread over the
+:mod:`sim.engine.compiled`, or the SX ``mapaccum``), so the runs share one build and spread over the
 machine's cores.  Everything a run may vary is a run-time input: the parameters ``p``
 (inertias and every design number), the initial states ``x0, z0, xa0, xs0`` and the sequences
 ``reference, disturbance, noise`` (e.g. one noise realisation per Monte Carlo run).
@@ -30,8 +30,9 @@ from typing import Mapping
 import numpy as np
 
 from sim._checks import integer as _integer
-from sim.engine import (
-    ClosedLoop, DivergenceError, Trajectory, _axis_of_row, _choose_engine, _chunk_periods,
+from sim.engine.loop import ClosedLoop
+from sim.engine.run import (
+    DivergenceError, Trajectory, _axis_of_row, _choose_engine, _chunk_periods,
     _compiled_or_sx, _first_offence, _initial_state, _limit_vector, _record_rows,
     _sequence, _step_count,
 )
@@ -318,7 +319,7 @@ def simulate_batch(loop: ClosedLoop, *, duration, x0, reference=None, disturbanc
     ValueError, TypeError
         Bad arguments (the message starts with the argument name, ``x0[3]`` for run 3) or
         per-run arguments that disagree on ``n_runs``.
-    sim.compiled.CompileError
+    sim.engine.compiled.CompileError
         ``engine='compiled'`` and the compiler fails.
 
     Notes

@@ -1,5 +1,5 @@
 """Hover plants for the simulator: the nonlinear rigid body (Eq. 6), its linearization (Eq. 10)
-and the voltage-driven rig (:mod:`sim.rig`), each with its sensor and actuator slots.
+and the voltage-driven rig (:mod:`sim.plants.rig`), each with its sensor and actuator slots.
 
 Both are :class:`sim.engine.Plant` objects built from the emitted right-hand sides
 :func:`generated.plant.nonlinear_rhs` and :func:`generated.plant.linear_rhs`, evaluated once on
@@ -189,7 +189,7 @@ class PlantSetup:
         """Per-axis torque the plant receives (N, 3) from the recorded state and input."""
         if self.kind != "rig":
             return u
-        from sim.rig import motor_torques
+        from sim.plants.rig import motor_torques
 
         volts = x[:, 6:10] if self.plant.nx == 10 else u
         return motor_torques(volts, self.rig)
@@ -203,7 +203,7 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
     ----------
     kind : str
         ``'nonlinear'``, ``'linear'`` (torque-driven, ideal measurement) or ``'rig'``
-        (:mod:`sim.rig`: voltages, amplifier limits, delay, encoders, filtered rates).
+        (:mod:`sim.plants.rig`: voltages, amplifier limits, delay, encoders, filtered rates).
     inertia : sequence of 3 floats, keyword-only
         Inertias of the simulated body (kg m^2).
     rig : design.parameters.RigParams, keyword-only
@@ -221,7 +221,7 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
                          f"{kind!r}")
     if rig is None or plant_dt is None or control_dt is None:
         raise TypeError("plant_setup: the rig needs rig=, plant_dt= and control_dt=")
-    from sim import rig as _rig
+    from sim.plants import rig as _rig
 
     lag = rig.motor_lag_s > 0
     quantize = rig.counts_per_rev > 0

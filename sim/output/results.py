@@ -16,7 +16,7 @@ back by :func:`read_metrics` to the very same floats.
 ---------------------------------------------------------
 ``{"schema_version": 2, "non_finite": {...}, "scenarios": {id: {axis: {metric: value}}},
 "diverged": {id: message}}``.  Each scenario holds only the metric families that apply to it
-(:func:`sim.evaluate.metric_families`).  Finite values are JSON numbers; the non-finite ones
+(:func:`sim.output.evaluate.metric_families`).  Finite values are JSON numbers; the non-finite ones
 are the JSON strings of :data:`NON_FINITE` and keep their meaning:
 
 * ``"inf"``: measurable, but not settled / never recovered within its window;
@@ -109,7 +109,7 @@ class SimResult:
         an actuator takes other commands).  Default None: the same array as ``u`` (no
         actuator), which the attribute then holds.
     voltages : ndarray (N, 4), optional
-        Rig plant (:mod:`sim.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L`` (V);
+        Rig plant (:mod:`sim.plants.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L`` (V);
         ``u`` then holds the torques the motors produce, ``M V`` per axis.  None otherwise.
     voltage_limits : (float, float), optional
         The amplifier range ``(v_min, v_max)`` (V) with ``voltages``.
@@ -157,11 +157,11 @@ class SimResult:
         Returns
         -------
         dict
-            ``{axis: {metric: float}}``, :func:`sim.evaluate.scenario_metrics` with
+            ``{axis: {metric: float}}``, :func:`sim.output.evaluate.scenario_metrics` with
             ``applicable_only=True`` (nan = not measurable, inf = not settled / never
-            recovered; definitions in :mod:`sim.evaluate`).
+            recovered; definitions in :mod:`sim.output.evaluate`).
         """
-        from sim.evaluate import scenario_metrics
+        from sim.output.evaluate import scenario_metrics
 
         return scenario_metrics(self, half_period_s=half_period_s, applicable_only=True)
 
@@ -184,7 +184,7 @@ class SimResult:
         -----
         SI units as stored (rad, rad/s, N m); python-control's convention of one row per
         signal, so ``response.outputs[0]`` is ``y[:, 0]``.  python-control is imported here,
-        not when :mod:`sim.results` is.
+        not when :mod:`sim.output.results` is.
         """
         import control  # lazy: only this method needs python-control
 

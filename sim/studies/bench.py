@@ -1,13 +1,13 @@
 """Benchmark of the simulation engines (compiled C, CasADi SX, a NumPy loop, python-control).
 
-Run ``python -m sim.bench [--json] [--repeats N] [--batch-runs N]``.
+Run ``python -m sim.studies.bench [--json] [--repeats N] [--batch-runs N]``.
 
 One closed loop, four ways, side by side in one process: the paper parameter set's
 ``mrac_fsf`` scenario (full-state MRAC on all three axes, Eq. 32-43, Table II; nonlinear rigid
 body, Eq. 6), 60 s at 2 kHz = 120 000 plant steps:
 
 ``compiled``
-    :func:`sim.engine.simulate` with ``engine='compiled'`` (:mod:`sim.compiled`).
+    :func:`sim.engine.simulate` with ``engine='compiled'`` (:mod:`sim.engine.compiled`).
 ``sx``
     the same with ``engine='sx'`` (CasADi's virtual machine on the ``mapaccum`` chunks).
 ``numpy``
@@ -31,9 +31,9 @@ on the angles (the sampled run holds ``u`` for 0.5 ms and integrates the law by 
 engine's ``*_ratio_vs_python_control`` is python-control's time over the engine's (a
 speed-up).  Also measured: the build of the compiled chunk (cache hit or not, and a cold
 compile into a temporary folder), the simulations of a whole ``hover-sim paper`` run per
-engine (:func:`sim.paper.run_paper` without figures or files; the sum of its scenarios'
+engine (:func:`sim.studies.paper.run_paper` without figures or files; the sum of its scenarios'
 simulation times, loops already built by a first pass), and batched throughput
-(:func:`sim.batch.simulate_batch`, 60 s runs with per-run inertias, recorded at 100 Hz, all
+(:func:`sim.engine.batch.simulate_batch`, 60 s runs with per-run inertias, recorded at 100 Hz, all
 cores).
 
 Targets (reported, never asserted: timings depend on the machine and its load): compiled
@@ -94,7 +94,7 @@ def _median(fn, repeats: int):
 
 def _setup(duration: float):
     from sim.controllers import initial_state
-    from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
+    from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     run = scenario_setup(_SCENARIO, duration=duration)
     loop = _cached_loop(run)
@@ -220,10 +220,10 @@ def python_control_run(sys_, t, kwargs):
 # --------------------------------------------------------------------------------------------
 
 def _paper_simulations(engine: str) -> dict:
-    """Seconds of each simulation of a ``hover-sim paper`` run (:func:`sim.paper.run_paper`
-    without figures or files: its ``sim_seconds``, i.e. :func:`sim.scenarios.run_scenario`)."""
+    """Seconds of each simulation of a ``hover-sim paper`` run (:func:`sim.studies.paper.run_paper`
+    without figures or files: its ``sim_seconds``, i.e. :func:`sim.studies.scenarios.run_scenario`)."""
     from design.parameters import load_parameters
-    from sim.paper import run_paper
+    from sim.studies.paper import run_paper
 
     with tempfile.TemporaryDirectory() as tmp:
         res = run_paper(load_parameters(), out=tmp, progress=None, figures=False,
@@ -237,9 +237,9 @@ def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int 
     import casadi
     import control
 
-    from sim.batch import simulate_batch
-    from sim.compiled import cache_dir, compiled_chunk, find_compiler
-    from sim.engine import _chunk_periods, simulate
+    from sim.engine.batch import simulate_batch
+    from sim.engine.compiled import cache_dir, compiled_chunk, find_compiler
+    from sim.engine.run import _chunk_periods, simulate
 
     say = progress or (lambda _msg: None)
     rec: dict = {"machine": {"cpus": os.cpu_count(), "cpu": _cpu_model(),
@@ -426,9 +426,9 @@ def _fmt_s(sec: float) -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m sim.bench [--json] [--repeats N] [--batch-runs N]``; exit 1 on
+    """``python -m sim.studies.bench [--json] [--repeats N] [--batch-runs N]``; exit 1 on
     disagreement."""
-    ap = argparse.ArgumentParser(prog="python -m sim.bench",
+    ap = argparse.ArgumentParser(prog="python -m sim.studies.bench",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print the record as JSON")
     ap.add_argument("--repeats", type=int, default=3, metavar="N",
@@ -446,7 +446,7 @@ def main(argv=None) -> int:
     else:
         sys.stdout.write(render_text(rec))
     if not rec["agreement_ok"]:
-        print("sim.bench: trajectories disagree beyond the stated tolerances", file=sys.stderr)
+        print("sim.studies.bench: trajectories disagree beyond the stated tolerances", file=sys.stderr)
         return 1
     return 0
 

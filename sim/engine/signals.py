@@ -12,13 +12,12 @@ a step turns on, exactly at the grid sample nearest to the nominal edge time.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from sim._checks import ArgumentError, ArgumentTypeError
 from sim._checks import real as _real
 
-__all__ = ["square_wave", "step", "time_grid", "step_count"]
+__all__ = ["square_wave", "step", "time_grid", "step_count", "row_stride", "decimated_rows"]
 
 #: Edge tolerance, relative to the time scale of the edge (half period, or max(1, |t0|)).
 _EDGE_TOL = 1e-9
@@ -196,3 +195,20 @@ def time_grid(duration, dt) -> np.ndarray:
     """
     n = step_count(duration, dt)
     return np.arange(n + 1) * float(dt)
+
+
+def row_stride(dt: float, rate_hz: float | None) -> int:
+    """Plant steps between kept rows for at most ``rate_hz`` rows per second (1 when ``None``)."""
+    return 1 if rate_hz is None else max(1, int(round(1.0 / (rate_hz * dt))))
+
+
+def decimated_rows(n: int, dt: float, rate_hz: float | None) -> np.ndarray:
+    """Row indices keeping at most ``rate_hz`` rows per second (all rows when ``None``).
+
+    Every ``row_stride``-th row and always the last: the rule of ``record_every`` and of the
+    trajectory files (:mod:`sim.output.trajectory_files`).
+    """
+    if rate_hz is None:
+        return np.arange(n)
+    stride = row_stride(dt, rate_hz)
+    return np.unique(np.concatenate([np.arange(0, n, stride), [n - 1]]))

@@ -5,7 +5,7 @@ overrides, a plant and its inertias and step, a disturbance step, noise, duratio
 :func:`run_scenario` turns it into: a numeric design (:mod:`design.designs`), a closed loop
 built once per *structure* (controller variant, plant kind, steps per period; cached), the
 run-time parameter vector ``p = [plant inertias; design numbers]`` and the input sequences,
-then simulates and returns a :class:`sim.results.SimResult`.  No code here branches on a
+then simulates and returns a :class:`sim.output.results.SimResult`.  No code here branches on a
 controller's name.
 
 The paper's scenarios are those of ``design/params/paper.toml`` (:data:`SCENARIOS`); a user's
@@ -26,12 +26,12 @@ import numpy as np
 from design.designs import Design, design_for
 from design.parameters import AXES, ParameterSet, ScenarioParams, load_parameters
 from design.registry import PLANT_KINDS, design_module
-from sim import signals
+from sim.engine import signals
 from sim.controllers import ControllerSpec, build_controller, initial_state
 from sim.controllers._base import check_options, control_period
 from sim.engine import ClosedLoop, build_closed_loop, simulate
 from sim.plants import PlantSetup, plant_setup
-from sim.results import SimResult, result_from_trajectory  # SimResult: re-exported
+from sim.output.results import SimResult, result_from_trajectory  # SimResult: re-exported
 
 __all__ = [
     "SCENARIOS",

@@ -1,18 +1,18 @@
 """Reproduce Section V: run every scenario, measure, plot the paper's figures, judge the claims.
 
-:func:`run_paper` runs all :data:`sim.scenarios.SCENARIOS` (plus the supplementary variants of
-:data:`sim.report.SUPPLEMENTARY_SCENARIOS`) with one parameter set and writes, under ``out``::
+:func:`run_paper` runs all :data:`sim.studies.scenarios.SCENARIOS` (plus the supplementary variants of
+:data:`sim.output.report.SUPPLEMENTARY_SCENARIOS`) with one parameter set and writes, under ``out``::
 
     metrics.json                 {"schema_version": 2, "scenarios": {id: {axis: {metric: value}}},
                                  "diverged": {...}}: only the metric families that apply;
-                                 "inf" = not settled, "nan" = not measurable (sim.results;
-                                 definitions in sim.evaluate; read back: sim.results.read_metrics)
-    claims.json                  the judged claims of Sections V-VI (sim.report.CLAIMS)
+                                 "inf" = not settled, "nan" = not measurable (sim.output.results;
+                                 definitions in sim.output.evaluate; read back: sim.output.results.read_metrics)
+    claims.json                  the judged claims of Sections V-VI (sim.output.report.CLAIMS)
     report.md                    header, claims table, metrics per scenario, figure links
     <scenario>/figNN_*.png       the paper's figures (Fig. 4-28) for that scenario
     <scenario>/trajectory.npz    trajectory, SI units (rad, rad/s, N m), versioned, compressed,
                                  at NPZ_RATE_HZ (``full_rate``: every plant step)
-                                 (sim.trajectory_files; read back: read_trajectory)
+                                 (sim.output.trajectory_files; read back: read_trajectory)
     <scenario>/trajectory.csv    only with ``csv``: decimated to 100 Hz (degrees, N m)
 
 :func:`run_one` does the same for one scenario (the ``hover-sim run`` command).  A scenario that
@@ -42,11 +42,11 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from sim.evaluate import METRIC_NAMES
-from sim.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
+from sim.output.evaluate import METRIC_NAMES
+from sim.output.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
                         rig_section)
-from sim.results import metrics_to_json
-from sim.trajectory_files import NPZ_RATE_HZ, write_trajectories
+from sim.output.results import metrics_to_json
+from sim.output.trajectory_files import NPZ_RATE_HZ, write_trajectories
 
 __all__ = [
     "FIGURES",
@@ -141,7 +141,7 @@ class ScenarioOutcome:
 
     Notes
     -----
-    ``metrics`` is :meth:`sim.results.SimResult.metrics`: axes pitch, roll, yaw, angles in
+    ``metrics`` is :meth:`sim.output.results.SimResult.metrics`: axes pitch, roll, yaw, angles in
     degrees, only the metric families that apply to the scenario.
     """
 
@@ -170,8 +170,8 @@ class PaperResult:
         One per scenario run (including the supplementary variants), in run order.
     metrics : dict
         ``{scenario: {axis: {metric: float}}}`` of the scenarios that did not diverge.
-    assessments : tuple of sim.report.Assessment
-        The judged claims (:data:`sim.report.CLAIMS`).
+    assessments : tuple of sim.output.report.Assessment
+        The judged claims (:data:`sim.output.report.CLAIMS`).
     metrics_path, claims_path, report_path : Path
         ``metrics.json``, ``claims.json`` and ``report.md`` under ``out``.
     timings : dict
@@ -285,9 +285,9 @@ def _fname(num, kind: str, axes) -> str:
 
 
 def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Path:
-    """PNG of free-form panels (:func:`sim.figures.plot_lines`): ``panels`` is a list of lists
+    """PNG of free-form panels (:func:`sim.output.figures.plot_lines`): ``panels`` is a list of lists
     of ``(label, t, array, style_dict)``."""
-    from sim import figures as F
+    from sim.output import figures as F
 
     return F.plot_lines(path, t, panels=panels, title=title, ylabels=ylabels, logy=logy)
 
@@ -306,7 +306,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     Parameters
     ----------
     result : SimResult
-        A :class:`sim.scenarios.SimResult` (radians, N m inside).
+        A :class:`sim.studies.scenarios.SimResult` (radians, N m inside).
     out_dir : Path
         Directory of the PNG files (created).
     name : str, optional
@@ -325,7 +325,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     ``e = y - u_c``), at the sampling instants only for the STR; the STR estimation error
     is the ``eps`` of Eq. 62.
     """
-    from sim import figures as F
+    from sim.output import figures as F
 
     name = name or result.scenario
     specs = FIGURES.get(name, FIGURES.get(result.scenario, (name, [])))[1]
@@ -336,7 +336,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     mask = np.asarray(result.sample_mask, dtype=bool)
     est = result.estimates
     true = result.true_values
-    from sim.scenarios import SCENARIOS
+    from sim.studies.scenarios import SCENARIOS
 
     default_plant = getattr(SCENARIOS.get(result.scenario), "plant", result.plant)
     note = f" [{result.plant} plant]" if result.plant != default_plant else ""
@@ -446,7 +446,7 @@ def _voltage_figure(path: Path, t, volts, limits, *, title: str) -> Path:
 # --------------------------------------------------------------------------------------------
 
 def _scenario_info(name: str) -> dict:
-    from sim.scenarios import SCENARIOS
+    from sim.studies.scenarios import SCENARIOS
 
     spec = SCENARIOS.get(name)
     if spec is None:
@@ -576,7 +576,7 @@ def _render(name: str, result, out: Path, figures: bool, trajectories: bool,
 def _simulate(name: str, params, *, duration, plant, base, engine="auto"):
     """``(result or None, metrics or None, divergence text or None, sim_s, metrics_s)``."""
     from sim.engine import DivergenceError
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     t0 = time.perf_counter()
     try:
@@ -631,7 +631,7 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
     Raises
     ------
     TypeError, ValueError
-        As :func:`sim.scenarios.run_scenario` (unknown scenario or plant, bad parameter set or
+        As :func:`sim.studies.scenarios.run_scenario` (unknown scenario or plant, bad parameter set or
         duration); a :class:`DivergenceError` is not raised but recorded.
     """
     result, metrics, div, ts, tm = _simulate(name, params, duration=duration, plant=plant,
@@ -692,7 +692,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     figures, trajectories : bool
         Draw the figures / write the trajectory files (default True).
     supplementary : bool
-        Also run :data:`sim.report.SUPPLEMENTARY_SCENARIOS` (e.g. the authors' OF wiring).
+        Also run :data:`sim.output.report.SUPPLEMENTARY_SCENARIOS` (e.g. the authors' OF wiring).
     scenarios : sequence of str, optional
         Subset of :data:`SCENARIOS` (default all, in registry order).
     workers : int, optional
@@ -702,7 +702,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         :data:`NPZ_RATE_HZ`) / also write ``trajectory.csv`` (default False).
     plant : str, optional
         Run every scenario on this plant kind instead of its own (``'rig'``: the voltage-driven
-        rig of :mod:`sim.rig`; the supplementary scenarios whose own plant is this kind, e.g.
+        rig of :mod:`sim.plants.rig`; the supplementary scenarios whose own plant is this kind, e.g.
         Quanser's ``lqr``, run too, and the report adds a rig section).
     engine : {'auto', 'sx', 'compiled'}
         Simulation engine of every scenario (:func:`sim.engine.simulate`; 'auto': compiled C

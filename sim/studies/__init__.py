@@ -1,0 +1,10 @@
+"""The studies room: what is run with the engine, the plants and the controllers.
+
+``scenarios``   the one way to run a scenario of the parameter set (:func:`run_scenario`)
+``paper``       the paper's Section V run (``hover-sim paper``)
+``montecarlo``  seeded Monte Carlo over the uncertain quantities (``hover-sim montecarlo``)
+``tune``        adaptation gains tuned through the simulated loop (``hover-design tune``)
+``bench``       timing benchmarks of the engines
+
+Studies import the engine, plants, controllers and output rooms; nothing below imports them.
+"""
