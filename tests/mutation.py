@@ -4,10 +4,10 @@ A developer's tool, not part of CI (``pip install -e '.[mutation]'`` installs mu
 
     .venv/bin/python tests/mutation.py design/designs/lqr.py      # one module
     .venv/bin/python tests/mutation.py --diff main                # the .py files changed vs main
-    .venv/bin/python tests/mutation.py sim/metrics.py --tests tests/test_sim_metrics.py
-    .venv/bin/python tests/mutation.py sim/metrics.py --list      # the tests it would select
+    .venv/bin/python tests/mutation.py sim/output/metrics.py --tests tests/test_sim_metrics.py
+    .venv/bin/python tests/mutation.py sim/output/metrics.py --list      # the tests it would select
     .venv/bin/python tests/mutation.py design/robust.py --functions check_region lmi_matrices
-    .venv/bin/python tests/mutation.py --show sim.metrics.x_ise__mutmut_3 sim/metrics.py
+    .venv/bin/python tests/mutation.py sim/output/metrics.py --show MUTANT_NAME  # one diff
 
 For each module it copies the git-tracked files into a scratch directory
 (``/tmp/hover-mutation/<module>``, never the work tree), writes a ``setup.cfg`` ``[mutmut]``
@@ -49,9 +49,9 @@ RELATED: dict[str, tuple[str, ...]] = {
                                     "tests/test_robust_adaptation.py"),
     "generated/robust_adaptation.py": ("tests/test_oracles_adaptation.py",
                                        "tests/test_robust_adaptation.py"),
-    "sim/batch.py": ("tests/test_oracles_sim.py", "tests/test_batch.py"),
-    "sim/rig.py": ("tests/test_oracles_rig.py", "tests/test_rig.py"),
-    "sim/metrics.py": ("tests/test_oracles_sim.py", "tests/test_sim_metrics.py",
+    "sim/engine/batch.py": ("tests/test_oracles_sim.py", "tests/test_batch.py"),
+    "sim/plants/rig.py": ("tests/test_oracles_rig.py", "tests/test_rig.py"),
+    "sim/output/metrics.py": ("tests/test_oracles_sim.py", "tests/test_sim_metrics.py",
                        "tests/test_pin_metrics.py"),
     "design/parameters.py": ("tests/test_oracles_parameters.py", "tests/test_parameters.py",
                              "tests/test_pin_schema.py"),
@@ -110,11 +110,13 @@ def _cfg_list(items) -> str:
 
 
 def prepare(path: str, tests: list[str], work: Path, timeout_multiplier: float) -> None:
-    """A fresh scratch copy of the tracked and untracked (not ignored) files with a ``[mutmut]`` section for ``path``."""
+    """A fresh scratch copy of the tracked and untracked (not ignored) files, with a
+    ``[mutmut]`` section for ``path``."""
     if work.exists():
         shutil.rmtree(work)
     work.mkdir(parents=True)
-    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT, check=True, capture_output=True,
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                           cwd=ROOT, check=True, capture_output=True,
                            text=True).stdout.split("\n")
     for f in filter(None, files):
         src = ROOT / f
@@ -167,7 +169,7 @@ def summarize(path: str, status: dict[str, str]) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("modules", nargs="*", help="module files, e.g. sim/metrics.py")
+    ap.add_argument("modules", nargs="*", help="module files, e.g. sim/output/metrics.py")
     ap.add_argument("--diff", metavar="REV", help="mutate the package .py files changed vs REV")
     ap.add_argument("--tests", nargs="+", help="test files to run instead of the related ones")
     ap.add_argument("--functions", nargs="+", metavar="NAME",
@@ -181,7 +183,8 @@ def main(argv=None) -> int:
 
     modules = list(args.modules) + (changed_files(args.diff) if args.diff else [])
     if not modules:
-        print("mutation.py: name a module (e.g. sim/metrics.py) or --diff REV", file=sys.stderr)
+        print("mutation.py: name a module (e.g. sim/output/metrics.py) or --diff REV",
+              file=sys.stderr)
         return 2
     for path in modules:
         if not (ROOT / path).is_file() or Path(path).parts[0] not in PACKAGES:

@@ -174,8 +174,8 @@ def test_derived_robust_mrac_laws_and_lyapunov_rates():
     m = rm.base
     y = -m.Psi.T * m.P * m.e
     nominal = m.Gamma * y
-    assert sp.expand(rm.theta_dot_sigma - (nominal - rm.sigma * m.Gamma * (m.theta - rm.theta_bar))) \
-        == sp.zeros(3, 1)
+    sig = nominal - rm.sigma * m.Gamma * (m.theta - rm.theta_bar)
+    assert sp.expand(rm.theta_dot_sigma - sig) == sp.zeros(3, 1)
     assert sp.expand(rm.theta_dot_emod - (nominal - rm.nu * rm.e_norm * m.Gamma
                                           * (m.theta - rm.theta_bar))) == sp.zeros(3, 1)
     assert sp.expand(rm.theta_dot_deadzone - rm.chi * nominal) == sp.zeros(3, 1)

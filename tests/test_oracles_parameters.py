@@ -120,7 +120,8 @@ def test_spd2_on_both_sides_of_symmetry_and_definiteness():
 
 def test_fmt_writes_numbers_as_a_user_would():
     assert sc.fmt(10.0) == "10" and sc.fmt(-3.0) == "-3" and sc.fmt(0.5) == "0.5"
-    assert sc.fmt(1e15) == "1000000000000000.0" and sc.fmt(5) == "5" and sc.fmt(1e14) == "100000000000000"
+    assert sc.fmt(1e15) == "1000000000000000.0" and sc.fmt(5) == "5"
+    assert sc.fmt(1e14) == "100000000000000"
 
 
 # ----------------------------------------------------------------------------- cross-checks

@@ -1,4 +1,4 @@
-"""Oracle tests of the rig's actuator, sensor, plant and dead time (sim.rig), step by step.
+"""Oracle tests of the rig's actuator, sensor, plant and dead time (sim.plants.rig), step by step.
 
 Oracles: a NumPy model written here from the rig's documented equations: the allocation
 ``V = V_bias + M^+ tau`` (pseudo-inverse by numpy.linalg.pinv of the mixing written out from
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from design.parameters import load_parameters
-from sim.rig import (PARAMETER_NAMES, delay_steps, max_axis_torques, motor_torques,
+from sim.plants.rig import (PARAMETER_NAMES, delay_steps, max_axis_torques, motor_torques,
                      rig_actuator, rig_parameter_values, rig_plant, rig_sensor)
 
 PARAMS = load_parameters()

@@ -1,5 +1,5 @@
-"""Oracle tests of sim.metrics (against plain NumPy loops written here) and of the exact
-divergence row of sim.batch (against the exact sampled double integrator, one run by
+"""Oracle tests of sim.output.metrics (against plain NumPy loops written here) and of the exact
+divergence row of sim.engine.batch (against the exact sampled double integrator, one run by
 sim.engine.simulate and the stated rule "NaN after the first offending sample, which is kept").
 """
 
@@ -11,9 +11,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from sim.batch import simulate_batch
+from sim.engine.batch import simulate_batch
 from sim.engine import Controller, DivergenceError, Plant, build_closed_loop, simulate
-from sim.metrics import final_value, peak_abs, recovery_time, rms, step_response_metrics
+from sim.output.metrics import final_value, peak_abs, recovery_time, rms, step_response_metrics
 
 RNG = np.random.default_rng(1818)
 
@@ -193,8 +193,8 @@ I_TEST = 0.05
 
 def _loop():
     x, u, d = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("d", 1)
-    plant = Plant("double_integrator", ca.Function("f", [x, u, d], [ca.vertcat(x[1], (u + d) / I_TEST)]),
-                  ("phi", "phi_dot"), ("tau_x",), ("tau_wx",))
+    rhs = ca.Function("f", [x, u, d], [ca.vertcat(x[1], (u + d) / I_TEST)])
+    plant = Plant("double_integrator", rhs, ("phi", "phi_dot"), ("tau_x",), ("tau_wx",))
     z, m, r, g = ca.SX.sym("z", 0), ca.SX.sym("m", 2), ca.SX.sym("r", 1), ca.SX.sym("k", 1)
     u = g[0] * m[0]
     ctrl = Controller("gain", ca.Function("gain", [z, m, r, g], [z, u, ca.vertcat(u)]),
