@@ -256,3 +256,46 @@ def test_diverging_run_keeps_its_offending_row_and_is_nan_after_it(every):
     assert list(br.completed) == [False, True, False, True]
     assert br.trajectory(1).x == pytest.approx(br.x[1])
     assert np.all(np.isfinite(br.final_state[1]))
+
+
+def test_metric_errors_name_the_argument_and_the_record():
+    t = np.linspace(5.0, 7.0, 21)                 # a record that does not start at 0
+    v = t ** 2
+    with pytest.raises(ValueError) as err:
+        final_value(t, v, window=2.1)
+    assert str(err.value) == "window: longer than the record (2.0 s), got 2.1"
+    assert final_value(t, v, window=2.0) == pytest.approx(_trapz(t, v) / 2.0)
+    with pytest.raises(ValueError) as err:
+        final_value(t, v, window=0.05)
+    assert str(err.value) == ("window, t[-1]: window [6.95, 7.0] holds 1 sample(s), need at "
+                              "least 2 (t spans [5.0, 7.0])")
+    with pytest.raises(ValueError) as err:
+        peak_abs(t, v, t0=5.01, t1=5.05)
+    assert str(err.value) == ("t0, t1: window [5.01, 5.05] holds 0 sample(s), need at least 2 "
+                              "(t spans [5.0, 7.0])")
+    for call, msg in (
+            (lambda: final_value(t, [1.0] * 20 + [math.nan]), "v: must be finite"),
+            (lambda: recovery_time(t, [math.nan] * 21, t0=5.0, threshold=1.0),
+             "e: must be finite"),
+            (lambda: rms(t, [math.nan] * 21), "e: must be finite"),
+            (lambda: step_response_metrics(t, [math.nan] * 21, t_step=5.0, y_initial=0.0,
+                                           y_final=1.0), "y: must be finite"),
+            (lambda: step_response_metrics(t, v, t_step=5, y_initial=0, y_final="a"),
+             "y_final: expected a real number"),
+            (lambda: step_response_metrics(t, v, t_step=5, y_initial="a", y_final=1),
+             "y_initial: expected a real number"),
+            (lambda: step_response_metrics(t, v, t_step=5, y_initial=0, y_final=1, band="x"),
+             "band: expected a real number"),
+            (lambda: step_response_metrics(t, v, t_step="q", y_initial=0, y_final=1),
+             "t_step: expected a real number"),
+            (lambda: step_response_metrics(t, v, t_step=5, t_end="q", y_initial=0, y_final=1),
+             "t_end: expected a real number"),
+            (lambda: recovery_time(t, v, t0=5.0, threshold="x"), "threshold: expected a real"),
+            (lambda: final_value(t, v, window="x"), "window: expected a real number"),
+            (lambda: peak_abs(t, v, t0="a"), "t0: expected a real number"),
+            (lambda: peak_abs(t, v, t1="b"), "t1: expected a real number"),
+            (lambda: peak_abs([0.0, 1.0, math.inf], [1.0, 2.0, 3.0]), "t: must be finite"),
+            (lambda: final_value(t, v[:3]), "v: expected shape (21,)")):
+        with pytest.raises((TypeError, ValueError)) as err:
+            call()
+        assert str(err.value).startswith(msg), (msg, str(err.value))

@@ -75,8 +75,9 @@ def _window(tt, t0, t1, *, t0_name="t0", t1_name="t1"):
     mask = (tt >= lo - _TIME_TOL) & (tt <= hi + _TIME_TOL)
     idx = np.nonzero(mask)[0]
     if idx.size < 2:
-        raise ValueError(f"{t0_name}, {t1_name}: window [{lo!r}, {hi!r}] holds {idx.size} "
-                         f"sample(s), need at least 2 (t spans [{tt[0]!r}, {tt[-1]!r}])")
+        raise ValueError(f"{t0_name}, {t1_name}: window [{float(lo)!r}, {float(hi)!r}] holds "
+                         f"{idx.size} sample(s), need at least 2 (t spans [{float(tt[0])!r}, "
+                         f"{float(tt[-1])!r}])")
     return idx[0], idx[-1] + 1, lo
 
 
@@ -306,7 +307,8 @@ def final_value(t, v, *, window=None) -> float:
         return float(vv[-1])
     w = _real("window", window, positive=True)
     if w > tt[-1] - tt[0] + _TIME_TOL:
-        raise ValueError(f"window: longer than the record ({tt[-1] - tt[0]!r} s), got {window!r}")
+        raise ValueError(f"window: longer than the record ({float(tt[-1] - tt[0])!r} s), got "
+                         f"{window!r}")
     i0, i1, _ = _window(tt, tt[-1] - w, None, t0_name="window", t1_name="t[-1]")
     tw, vw = tt[i0:i1], vv[i0:i1]
     return float(np.sum(0.5 * (vw[1:] + vw[:-1]) * np.diff(tw)) / (tw[-1] - tw[0]))
