@@ -205,8 +205,12 @@ def main(argv=None) -> int:
         print(f"== {path}: {len(tests)} test files, scratch {work}", flush=True)
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
         names = mutant_patterns(path, args.functions)
-        subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children",
-                        str(args.max_children), *names], cwd=work, env=env)
+        run = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children",
+                              str(args.max_children), *names], cwd=work, env=env)
+        if run.returncode != 0:
+            print(f"mutation.py: mutmut run failed on {path} (exit {run.returncode}): the "
+                  f"selected tests must pass unmutated; see the output above", file=sys.stderr)
+            return 1
         status = results(work)
         if names:
             status = {k: v for k, v in status.items()

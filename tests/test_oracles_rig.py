@@ -76,7 +76,7 @@ def test_actuator_allocates_clips_and_delays_like_a_numpy_model(delay):
     p = _p(**{"rig.v_bias": bias, "rig.v_min": vmin, "rig.v_max": vmax})
     act = rig_actuator(delay=delay, v_bias=bias)
     assert act.na == 4 * delay and np.all(np.array(act.xa0) == bias)
-    taus = RNG.normal(scale=[0.08, 0.08, 0.005], size=(12, 3))
+    taus = np.random.default_rng(12).normal(scale=[0.08, 0.08, 0.005], size=(12, 3))
     taus[3] = [5.0, -5.0, 0.3]         # saturates both ends
     got = _run_actuator(act, taus, p)
     Mp = np.linalg.pinv(_mixing(kf, kt, arm))
