@@ -299,3 +299,95 @@ def test_metric_errors_name_the_argument_and_the_record():
         with pytest.raises((TypeError, ValueError)) as err:
             call()
         assert str(err.value).startswith(msg), (msg, str(err.value))
+
+
+def test_batch_result_metadata_and_trajectories_equal_single_runs():
+    """Every field of a run of the batch is the one sim.engine.simulate gives for that run;
+    the arrays are read-only; per-run sequences are kept per run."""
+    loop = _loop()
+    n, T = 3, 0.2
+    N = round(T / 1e-3)
+    ks = np.array([[-0.5], [-1.0], [-2.0]])
+    x0 = np.array([[1e-3, 0.0], [2e-3, 0.1], [0.0, -0.1]])
+    ref = np.zeros((n, N + 1, 1))
+    ref[1, N // 2:, 0] = 0.3
+    dist = np.zeros((n, N + 1, 1))
+    dist[2, :, 0] = 0.01
+    br = simulate_batch(loop, duration=T, x0=x0, p=ks, reference=ref, disturbance=dist,
+                        engine="sx")
+    assert br.n_runs == n and br.record_every == 1 and br.t.size == N + 1
+    assert br.engine == "sx" and 1 <= br.threads <= n
+    for arr in (br.t, br.x, br.u, br.log, br.u_cmd, br.final_state, br.parameters,
+                br.reference, br.disturbance):
+        assert not arr.flags.writeable
+    assert br.final_state.shape == (n, loop.n_state)
+    for i in range(n):
+        one = simulate(loop, x0=x0[i], p=ks[i], reference=ref[i], disturbance=dist[i],
+                       duration=T, engine="sx")
+        tr = br.trajectory(i)
+        for name in ("t", "x", "u", "log", "reference", "disturbance", "u_cmd", "parameters"):
+            assert np.array_equal(getattr(tr, name), getattr(one, name)), name
+        for name in ("state_names", "input_names", "log_names", "reference_names",
+                     "disturbance_names", "plant_name", "controller_name", "plant_dt",
+                     "control_dt", "command_names", "parameter_names"):
+            assert getattr(tr, name) == getattr(one, name), name
+            if hasattr(br, name):
+                assert getattr(br, name) == getattr(one, name), name
+    assert br.trajectory(-1).x[5] == pytest.approx(br.x[n - 1][5])
+    # run indices are checked on both ends
+    br.trajectory(-n)
+    for bad in (n, -n - 1):
+        with pytest.raises(IndexError, match=rf"i: run index out of range 0\.\.{n - 1}, got"):
+            br.trajectory(bad)
+    for bad in (True, 1.0):
+        with pytest.raises(TypeError, match="i: expected a run index"):
+            br.trajectory(bad)
+    # a single run runs on one thread; threads are capped by the runs
+    assert simulate_batch(loop, duration=T, x0=x0[0], p=ks[0], reference=0.0).threads == 1
+    assert simulate_batch(loop, duration=T, x0=x0, p=ks, reference=0.0, threads=8).threads == n
+    assert simulate_batch(loop, duration=T, x0=x0, p=ks, reference=0.0, threads=1).threads == 1
+    thin = simulate_batch(loop, duration=T, x0=x0, p=ks, reference=ref, disturbance=dist,
+                          record_every=7,
+                          engine="sx")
+    rows = np.rint(thin.t / 1e-3).astype(int)
+    assert rows[-1] == N and np.all(np.diff(rows[:-1]) == 7)
+    assert np.array_equal(thin.reference[1], ref[1][rows])
+    assert np.array_equal(thin.x, br.x[:, rows])
+
+
+@pytest.mark.xfail(strict=True, reason="BatchResult.final_state is the state at the end of the "
+                   "last (padded) chunk, not at t = N plant_dt as documented (issue 18 report)")
+def test_batch_final_state_is_the_state_at_the_end_of_the_horizon():
+    loop = _loop()                      # no controller, actuator or sensor state: s = x
+    assert loop.n_state == 2
+    br = simulate_batch(loop, duration=0.2, x0=[[1e-3, 0.0]], p=[[-0.5]], reference=0.0,
+                        engine="sx")
+    assert br.final_state[0] == pytest.approx(br.x[0][-1], rel=1e-9)
+
+
+def test_batch_argument_errors_name_the_argument():
+    loop = _loop()
+    N = 200
+    cases = [
+        (dict(x0=[[0.0, 0.0]] * 3, p=[[1.0]] * 2), "n_runs: per-run arguments disagree"),
+        (dict(x0=[0.0, 0.0], reference=np.zeros((2, N, 1))),
+         "reference[0]: reference[0] must have shape (201, 1)"),
+        (dict(x0=[0.0, 0.0], record_every="x"), "record_every"),
+        (dict(x0=[0.0, 0.0], threads="x"), "threads"),
+        (dict(x0=np.zeros((2, 2, 2))), "x0: expected a vector or one row per run"),
+        (dict(x0=[0.0, 0.0], reference=np.zeros((1, 1, 1, 1))),
+         "reference: expected (N+1, width)"),
+        (dict(x0=[["a", "b"]]), "x0: expected numbers"),
+    ]
+    for kw, msg in cases:
+        with pytest.raises((TypeError, ValueError)) as err:
+            simulate_batch(loop, duration=0.2, engine="sx", **{"reference": 0.0, **kw})
+        assert str(err.value).startswith(msg), (msg, str(err.value))
+    with pytest.raises(TypeError, match="loop: expected a ClosedLoop"):
+        simulate_batch(object(), duration=0.2, x0=[0.0, 0.0])
+    # the error of a diverged run keeps its group
+    br = simulate_batch(loop, duration=2.0, x0=[1e-3, 0.0], p=[[0.8]], reference=0.0,
+                        limits={"x": 0.5}, engine="sx")
+    err = br.status[0].error()
+    assert err.group == "x" and err.limit == 0.5 and err.axis == "pitch"
+    assert br.status[0].message == str(err)
