@@ -218,3 +218,36 @@ def test_parameter_vector_order_and_torque_helpers():
     corners = np.array(np.meshgrid(*[[RIG.v_min, RIG.v_max]] * 4)).reshape(4, -1).T
     best = np.abs(corners @ M.T).max(axis=0)
     assert max_axis_torques(RIG) == pytest.approx(tuple(best), rel=1e-12)
+
+
+def test_block_interfaces_names_and_defaults():
+    """The names a result, a log or a C export shows: blocks, ports, states, axes."""
+    act = rig_actuator()
+    assert act.na == 0 and act.name == "rig"
+    assert rig_actuator(delay=1).xa0.tolist() == [2.0] * 4
+    assert act.step.name() == "rig_actuator"
+    assert act.step.name_in() == ["u_cmd", "xa", "p"] and act.step.name_out() == ["u", "xa_next"]
+    sensor = rig_sensor(control_dt=1e-3)
+    assert sensor.name == "encoders"
+    assert sensor.measure.name() == "rig_sensor"
+    assert sensor.measure.name_in() == ["x", "noise", "xs", "p"]
+    assert sensor.measure.name_out() == ["y", "xs_next"]
+    assert sensor.state_names == ("pitch.angle_prev", "roll.angle_prev", "yaw.angle_prev",
+                                  "pitch.rate_prev", "roll.rate_prev", "yaw.rate_prev")
+    plant = rig_plant(RIG, INERTIA, motor_lag=True)
+    assert plant.name == "rig"
+    assert plant.rhs.name() == "rig_rhs"
+    assert plant.rhs.name_in() == ["x", "u", "d", "p"] and plant.rhs.name_out() == ["xdot"]
+    assert plant.state_axes == ("pitch", "pitch", "roll", "roll", "yaw", "yaw") + (None,) * 4
+    assert plant.input_axes == (None,) * 4
+    assert plant.state_names[6:] == ("motor.V_F", "motor.V_B", "motor.V_R", "motor.V_L")
+    assert rig_plant(RIG, INERTIA, motor_lag=False).state_axes == (
+        "pitch", "pitch", "roll", "roll", "yaw", "yaw")
+
+
+def test_axis_torque_bounds_with_a_nonzero_lower_voltage():
+    rig = type(RIG)(**{**RIG.__dict__, "v_min": 1.0, "v_max": 13.0})
+    M = _mixing(rig.kf_n_per_v, rig.kt_nm_per_v, rig.arm_m)
+    corners = np.array(np.meshgrid(*[[rig.v_min, rig.v_max]] * 4)).reshape(4, -1).T
+    assert max_axis_torques(rig) == pytest.approx(tuple(np.abs(corners @ M.T).max(axis=0)),
+                                                  rel=1e-12)
