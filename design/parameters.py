@@ -23,7 +23,8 @@ from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
-                           choice, fmt, integer, positive, real, spd2, text, vector)
+                           choice, fmt, integer, is_optional, optional, positive, real,
+                           scalar_or_vector, sign, spd2, text, vector)
 
 __all__ = [
     "AXES",
@@ -33,6 +34,7 @@ __all__ = [
     "ReferenceParams",
     "RobustParams",
     "RigParams",
+    "RigChannels",
     "SimulationParams",
     "DisturbanceStep",
     "MonteCarloParams",
@@ -65,6 +67,33 @@ class PlantParams:
 
 
 @dataclass(frozen=True)
+class RigChannels:
+    """``[rig.channels]``: how one unit's logs name their columns (every key optional).
+
+    ``time``, ``pitch``, ``roll``, ``yaw`` (the encoder angles), ``front``, ``back``, ``right``,
+    ``left`` (the four motor voltages F, B, R, L) are the log's column names; ``angle_units``
+    (``'deg'`` or ``'rad'``) the unit of its angle columns; ``v_operating`` (V) the motors'
+    voltage at the operating point (hover trim), removed before the axis inputs are formed.
+    ``None``: not given (the readers' defaults apply).
+    """
+
+    time: str | None = None
+    pitch: str | None = None
+    roll: str | None = None
+    yaw: str | None = None
+    front: str | None = None
+    back: str | None = None
+    right: str | None = None
+    left: str | None = None
+    angle_units: str | None = None
+    v_operating: float | None = None
+
+    def column(self, name: str) -> str | None:
+        """The log column of ``name`` (``'time'``, an axis or a motor), or ``None``."""
+        return getattr(self, name)
+
+
+@dataclass(frozen=True)
 class RigParams:
     """``[rig]``: the real rig behind ``--plant rig`` (motors, amplifier, body, encoders).
 
@@ -73,6 +102,13 @@ class RigParams:
     amplifier.  Per axis the body adds ``-k angle - c rate``.  Encoders quantize the angles to
     ``counts_per_rev`` (0: no quantization); rates come from a filtered derivative of the
     quantized angles with cut-off ``rate_filter_hz``.
+
+    The per-axis keys a voltage log identifies (issue 19; each ``None`` when absent, then
+    derived from the datasheet keys above, see :func:`design.rig_model.rig_model`):
+    ``input_gain`` (rad/s^2 per V of the axis' differential voltage), ``stiffness_per_inertia``
+    (1/s^2), ``damping_per_inertia`` (1/s), ``accel_bias`` (rad/s^2), ``angle_sign`` (+1/-1
+    per encoder).  ``delay_s`` and ``motor_lag_s`` are one number for all axes or a tuple
+    ``(pitch, roll, yaw)``.  ``channels``: the unit's log column names (:class:`RigChannels`).
     """
 
     kf_n_per_v: float
@@ -81,12 +117,18 @@ class RigParams:
     v_min: float
     v_max: float
     v_bias: float
-    delay_s: float
-    motor_lag_s: float
+    delay_s: float | tuple[float, float, float]
+    motor_lag_s: float | tuple[float, float, float]
     stiffness_nm_per_rad: tuple[float, float, float]
     damping_nms_per_rad: tuple[float, float, float]
     counts_per_rev: int
     rate_filter_hz: float
+    input_gain: tuple[float, float, float] | None = None
+    stiffness_per_inertia: tuple[float, float, float] | None = None
+    damping_per_inertia: tuple[float, float, float] | None = None
+    accel_bias: tuple[float, float, float] | None = None
+    angle_sign: tuple[int, int, int] | None = None
+    channels: RigChannels = RigChannels()
 
 
 @dataclass(frozen=True)
@@ -313,7 +355,9 @@ class ParameterSet:
 
 def _to_plain(obj):
     if hasattr(obj, "__dataclass_fields__"):
-        return {f.name: _to_plain(getattr(obj, f.name)) for f in fields(obj) if f.name != "source"}
+        # an optional key left out (None, its default) is left out of the file's layout too
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in fields(obj)
+                if f.name != "source" and not (getattr(obj, f.name) is None and f.default is None)}
     if isinstance(obj, tuple):
         return [_to_plain(v) for v in obj]
     return obj
@@ -348,12 +392,24 @@ _COMMON: dict[str, dict[str, Any]] = {
         "v_min": real(ge=-100, le=100),
         "v_max": real(gt=0, le=1000),
         "v_bias": real(ge=-100, le=100),
-        "delay_s": real(ge=0, le=1.0),
-        "motor_lag_s": real(ge=0, le=10.0),
+        "delay_s": scalar_or_vector(3, real(ge=0, le=1.0)),
+        "motor_lag_s": scalar_or_vector(3, real(ge=0, le=10.0)),
         "stiffness_nm_per_rad": vector(3, real(ge=0, le=1e3)),
         "damping_nms_per_rad": vector(3, real(ge=0, le=1e3)),
         "counts_per_rev": integer(ge=0, le=2**31),
         "rate_filter_hz": positive(1e-2, 1e5),
+        # per-axis numbers a voltage log identifies (issue 19); absent: from the keys above
+        "input_gain": optional(vector(3, positive(1e-6, 1e4))),
+        "stiffness_per_inertia": optional(vector(3, real(ge=0, le=1e5))),
+        "damping_per_inertia": optional(vector(3, real(ge=0, le=1e4))),
+        "accel_bias": optional(vector(3, real(ge=-1e4, le=1e4))),
+        "angle_sign": optional(vector(3, sign)),
+        "channels": {
+            **{name: optional(text(max_length=200)) for name in
+               ("time", "pitch", "roll", "yaw", "front", "back", "right", "left")},
+            "angle_units": optional(choice("deg", "rad")),
+            "v_operating": optional(real(ge=-100, le=100)),
+        },
     },
     # robust proportional gains over an inertia interval (design.robust; not a controller)
     "robust": _ROBUST_SECTION,
@@ -398,7 +454,7 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
 }
 
 _CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
-            "rig": RigParams, "robust": RobustParams, "montecarlo": MonteCarloParams,
+            "rig": RigParams, "rig.channels": RigChannels, "robust": RobustParams, "montecarlo": MonteCarloParams,
             **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
 
 
@@ -433,7 +489,10 @@ def _validate(schema: dict, data: dict, path: str, problems: list) -> dict:
     for key, rule in schema.items():
         where = f"{path}.{key}" if path else key
         if key not in data:
-            problems.append(f"{where}: missing")
+            if not is_optional(rule):
+                problems.append(f"{where}: missing")
+            elif isinstance(rule, dict):
+                out[key] = {}
             continue
         value = data[key]
         if isinstance(rule, dict):
@@ -450,6 +509,8 @@ def _build(section: str, values: dict):
     cls = _CLASSES[section]
     kwargs = {}
     for f in fields(cls):
+        if f.name not in values:      # an optional key left out: the field's default
+            continue
         v = values[f.name]
         if isinstance(v, dict):
             v = _build(f"{section}.{f.name}", v)

@@ -37,6 +37,10 @@ __all__ = [
     "SETTLING_S",
     "GAIN",
     "TRIPLE_GAIN",
+    "optional",
+    "is_optional",
+    "scalar_or_vector",
+    "sign",
 ]
 
 #: Axis names, in the order of every per-axis list: pitch (phi, I_x), roll (theta, I_y),
@@ -233,3 +237,64 @@ SETTLING_S = positive(0.01, 1000.0)
 GAIN = real(gt=0, le=1e12)
 #: Three gains (pitch, roll, yaw).
 TRIPLE_GAIN = vector(3, GAIN)
+
+
+def optional(rule: Validator) -> Validator:
+    """``rule`` for a key that may be absent (the loader then leaves the field at its default).
+
+    The returned validator behaves as ``rule`` and carries its attributes (``kind``,
+    ``bounds``, ``item``, ``length``, ``options``) plus ``optional = True``.  A table whose keys
+    are all optional is itself optional.
+    """
+    def check(path, value, problems):
+        return rule(path, value, problems)
+
+    for attr in ("kind", "bounds", "item", "length", "options", "entry", "per_axis"):
+        if hasattr(rule, attr):
+            setattr(check, attr, getattr(rule, attr))
+    check.optional = True
+    check.__doc__ = rule.__doc__
+    return check
+
+
+def is_optional(rule) -> bool:
+    """Whether a key checked by ``rule`` (a validator or a nested schema dict) may be absent."""
+    if isinstance(rule, dict):
+        return all(is_optional(r) for r in rule.values())
+    return bool(getattr(rule, "optional", False))
+
+
+def scalar_or_vector(n: int, item: Validator) -> Validator:
+    """One number for every axis, or a list of ``n`` (one per axis), each checked by ``item``.
+
+    Returns the float, or a tuple of ``n`` floats.  The validator's ``kind`` and ``bounds`` are
+    those of ``item`` (so the range reads as the scalar's); ``per_axis = n``.
+    """
+    vec = vector(n, item)
+
+    def check(path, value, problems):
+        if isinstance(value, list):
+            return vec(path, value, problems)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            problems.append(f"{path}: expected a number or a list of {n} numbers [pitch, roll, "
+                            f"yaw], got {type(value).__name__} {value!r}")
+            return None
+        return item(path, value, problems)
+
+    for attr in ("kind", "bounds"):
+        if hasattr(item, attr):
+            setattr(check, attr, getattr(item, attr))
+    check.per_axis = n
+    return check
+
+
+def sign(path, value, problems):
+    """``1`` or ``-1`` (an integer; ``1.0`` and ``-1.0`` are accepted as well)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value not in (1, -1):
+        problems.append(f"{path}: must be 1 or -1, got {value!r}")
+        return None
+    return int(value)
+
+
+sign.kind = "sign"
+sign.options = (1, -1)

@@ -261,6 +261,9 @@ def mutate_value(rng, rule, current, *, valid: bool):
             return "valid-choice", _pick(rng, rule.options)
         opt = _pick(rng, rule.options)
         return "bad-choice", _pick(rng, _BAD_STRINGS + (opt.upper(), opt + " ", opt + "\u0000"))
+    if kind == "sign":
+        return ("valid-sign", _pick(rng, (1, -1))) if valid \
+            else ("bad-sign", _pick(rng, (0, 2, -2, 0.5, "1", 1e300)))
     if kind == "text":
         return ("valid-text", _pick(rng, ("", "\u00e9t\u00e9", "x" * 2000, "tab\there"))) if valid \
             else ("bad-text", _pick(rng, ("x" * 2001, 1.0, ["a"], {"a": "b"})))

@@ -122,6 +122,12 @@ PINNED_RANGES: dict[str, Range | str] = {
     "rig.damping_nms_per_rad[*]": Range(ge=0, le=1e3),
     "rig.counts_per_rev": Range(ge=0, le=2**31, integer=True),
     "rig.rate_filter_hz": _positive(1e-2, 1e5),
+    # the optional per-axis keys of issue 19 (absent from paper.toml: pinned by declaration)
+    "rig.input_gain[*]": _positive(1e-6, 1e4),
+    "rig.stiffness_per_inertia[*]": Range(ge=0, le=1e5),
+    "rig.damping_per_inertia[*]": Range(ge=0, le=1e4),
+    "rig.accel_bias[*]": Range(ge=-1e4, le=1e4),
+    "rig.channels.v_operating": Range(ge=-100, le=100),
     "lqr.q[*]": Range(ge=0, le=1e9),
     "lqr.r": _positive(1e-9, 1e9),
     "lqr.design_inertia[*]": INERTIA,
