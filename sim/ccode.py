@@ -91,8 +91,11 @@ TORQUE_NAMES = ("tau_x", "tau_y", "tau_z")
 #: Order of ``volts`` of ``hover_<v>_allocate``: motors front, back, right, left (V).
 VOLTAGE_NAMES = ("V_F", "V_B", "V_R", "V_L")
 
-#: Order of the ``rig`` input of ``hover_<v>_allocate``: ``[rig]`` keys.
-RIG_NAMES = ("v_bias", "kf_n_per_v", "kt_nm_per_v", "arm_m", "v_min", "v_max")
+#: Order of the ``rig`` input of ``hover_<v>_allocate``: ``[rig]`` keys, then the gain scale
+#: per axis of an identified unit (:mod:`sim.rig`: its torque per volt over the datasheet's;
+#: 1 without ``[rig] input_gain``).
+RIG_NAMES = ("v_bias", "kf_n_per_v", "kt_nm_per_v", "arm_m", "v_min", "v_max",
+             "gain_scale[0]", "gain_scale[1]", "gain_scale[2]")
 
 _QUANTITY = {"angle": "angle (rad)", "rate": "rate (rad/s)"}
 
@@ -215,7 +218,17 @@ def _allocate_function(name: str) -> ca.Function:
 
 
 def _rig_values(params: ParameterSet) -> tuple[float, ...]:
-    return tuple(float(getattr(params.rig, n)) for n in RIG_NAMES)
+    from sim.rig import PARAMETER_NAMES, rig_parameter_values
+
+    values = dict(zip(PARAMETER_NAMES, rig_parameter_values(
+        params.rig, params.plant.inertia, reference_inertia=params.plant.inertia)))
+    return tuple(float(values[f"rig.{n}"]) for n in RIG_NAMES)
+
+
+def _angle_sign(params: ParameterSet) -> tuple[int, int, int]:
+    from design.rig_model import rig_model
+
+    return rig_model(params).angle_sign
 
 
 def _casadi_code(prefix: str, functions) -> tuple[str, str]:
@@ -346,7 +359,7 @@ def c_export(variant: str, params: ParameterSet | None = None, *,
               f"{prefix}_p_default);\n"
               f" * the control period {_c_double(dt)} s and the law's structure are built in.")
     header = _header(prefix, up, banner, dt, ctrl, names, macros, p_default, rig_default,
-                     has_init, _strip_banner(casadi_head))
+                     has_init, _strip_banner(casadi_head), angle_sign=_angle_sign(params))
     source = _source(prefix, up, banner, body, step, init, alloc)
     usage = usage_text(variant, params, design=design)
     return CExport(variant=variant, prefix=prefix, source=source, header=header, usage=usage,
@@ -374,7 +387,7 @@ def _measurement_comment(name: str) -> str:
 
 
 def _header(prefix, up, banner, dt, ctrl, names, macros, p_default, rig_default, has_init,
-            casadi_head) -> str:
+            casadi_head, angle_sign=(1, 1, 1)) -> str:
     sizes = {"NZ": ctrl.nz, "NMEAS": ctrl.nm, "NREF": ctrl.nr, "NU": ctrl.nu,
              "NP": ctrl.np, "NLOG": ctrl.nl, "NX0": len(STATE_NAMES),
              "NV": len(VOLTAGE_NAMES), "NRIG": len(RIG_NAMES)}
@@ -403,7 +416,12 @@ def _header(prefix, up, banner, dt, ctrl, names, macros, p_default, rig_default,
             f"static const double {prefix}_p_default[{up}_NP] = {{"]
     out += [f"  {_c_double(v)}{',' if j + 1 < len(p_default) else ''}  /* {n} */"
             for j, (v, n) in enumerate(zip(p_default, names["P"], strict=True))]
-    out += ["};", "", f"/* The [rig] allocation numbers ({', '.join(RIG_NAMES)}). */",
+    out += ["};", "",
+            "/* [rig] angle_sign: this unit's encoder angle (pitch, roll, yaw) is sign * ours; "
+            "multiply",
+            " * each encoder angle (and its rate) by its sign before meas[] (sign * sign = 1). */",
+            f"static const int {prefix}_angle_sign[3] = {{{', '.join(str(v) for v in angle_sign)}}};",
+            "", f"/* The [rig] allocation numbers ({', '.join(RIG_NAMES)}). */",
             f"static const double {prefix}_rig_default[{up}_NRIG] = {{"]
     out += [f"  {_c_double(v)}{',' if j + 1 < len(rig_default) else ''}  /* {n} */"
             for j, (v, n) in enumerate(zip(rig_default, RIG_NAMES, strict=True))]
@@ -466,8 +484,9 @@ def _allocation_matrix(rig: tuple[float, ...]) -> np.ndarray:
     from generated import rig as _grig
 
     v_bias, kf, kt, arm = rig[:4]
-    cols = [np.array(_grig.allocate(tuple(np.eye(3)[j]), v_bias, kf, kt, arm)) - v_bias
-            for j in range(3)]
+    scale = rig[6:9]
+    cols = [np.array(_grig.allocate(tuple(np.eye(3)[j] / scale[j]), v_bias, kf, kt, arm))
+            - v_bias for j in range(3)]
     return np.column_stack(cols)
 
 
@@ -584,6 +603,11 @@ def usage_text(variant: str, params: ParameterSet | None = None, *,
         f"  [rig]: V_bias = {rig.v_bias:g} V, Kf = {rig.kf_n_per_v:g} N/V, Kt = "
         f"{rig.kt_nm_per_v:g} N m/V, l = {rig.arm_m:g} m:",
     ]
+    if any(v != 1.0 for v in rv[6:9]):
+        lines[-1] = lines[-1][:-1] + ","
+        lines.append(f"  the identified unit's torque per volt ([rig] input_gain x [plant] inertia)"
+                     f" = {' / '.join(_g(v) for v in rv[6:9])} x the datasheet's (pitch / roll "
+                     f"/ yaw):")
     for i, v in enumerate(VOLTAGE_NAMES):
         terms = " ".join(f"{'+' if c >= 0 else '-'} {_g(abs(c))} {t}"
                          for c, t in zip(Mp[i], TORQUE_NAMES) if c != 0)
@@ -593,7 +617,10 @@ def usage_text(variant: str, params: ParameterSet | None = None, *,
         f"  {prefix}_allocate(u, {prefix}_rig_default, volts) computes exactly this.",
         "",
         "Per sample, every DT seconds, in this order",
-        "  1. read the encoders (angles in rad, signs as x0: undo a reversed yaw encoder);",
+        f"  1. read the encoders (angles in rad) and convert to our signs: angle = sign * "
+        f"encoder angle,",
+        f"     sign = [rig] angle_sign = [{', '.join(f'{v:+d}' for v in _angle_sign(params))}] "
+        f"(pitch, roll, yaw; {prefix}_angle_sign);",
         "  2. compute the filtered rates (formula above)" + ("" if "rate" in kinds else
                                                              ": not needed here") + ";",
         f"  3. {prefix}_step(z, meas, ref, p, z_next, u, logs);",

@@ -155,6 +155,8 @@ class PlantSetup:
         What a built loop depends on besides the run-time parameters (cache key).
     rig : design.parameters.RigParams or None
         The rig's values (``kind == 'rig'``).
+    model : design.rig_model.RigModel or None
+        The rig's effective per-axis numbers (``kind == 'rig'``).
     """
 
     kind: str
@@ -164,6 +166,7 @@ class PlantSetup:
     actuator: Actuator | None = None
     structure: tuple = ()
     rig: object = None
+    model: object = None
 
     def x0(self, body) -> np.ndarray:
         """Full initial plant state from the hover state of Eq. 7 (motor states at the bias)."""
@@ -191,12 +194,26 @@ class PlantSetup:
             return u
         from sim.rig import motor_torques
 
-        volts = x[:, 6:10] if self.plant.nx == 10 else u
-        return motor_torques(volts, self.rig)
+        return motor_torques(self.applied_voltages(x, u), self.rig, model=self.model)
+
+    def applied_voltages(self, x, u) -> np.ndarray:
+        """The voltages the rig's body receives (N, 4) from the recorded state and input: the
+        motor states with a lag (the lagged axes' components of them when the lags differ),
+        else the applied input."""
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        if self.plant.nx != 10:
+            return u
+        lags = self.structure[1] if len(self.structure) > 1 else True
+        if isinstance(lags, bool):
+            return x[:, 6:10]
+        from sim.rig import axis_projectors
+
+        mask = tuple(lags) + (any(lags),)
+        return sum((x[:, 6:10] if m else u) @ P.T for m, P in zip(mask, axis_projectors()))
 
 
 def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
-                control_dt: float | None = None) -> PlantSetup:
+                control_dt: float | None = None, reference_inertia=None) -> PlantSetup:
     """The :class:`PlantSetup` of plant ``kind``.
 
     Parameters
@@ -211,6 +228,10 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
     plant_dt, control_dt : float, keyword-only
         Plant step and control period (s); required for ``'rig'`` (delay in plant steps,
         derivative filter at the control period).
+    reference_inertia : sequence of 3 floats, keyword-only, optional
+        The ``[plant]`` inertias ``J`` that the rig's per-inertia keys (``input_gain``,
+        ``stiffness_per_inertia``, ...; :mod:`design.rig_model`) are referred to; default
+        ``inertia``.  Unused when those keys are absent.
     """
     inertia = _inertia(inertia)
     if kind in ("nonlinear", "linear"):
@@ -223,12 +244,18 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
         raise TypeError("plant_setup: the rig needs rig=, plant_dt= and control_dt=")
     from sim import rig as _rig
 
-    lag = rig.motor_lag_s > 0
+    ref = inertia if reference_inertia is None else _inertia(reference_inertia)
+    model = _rig.rig_model_of(rig, inertia, reference_inertia=ref)
+    lags = tuple(t > 0 for t in model.motor_lag_s) if model.per_axis_lag else \
+        any(t > 0 for t in model.motor_lag_s)
+    lag = bool(lags) if isinstance(lags, bool) else any(lags)
     quantize = rig.counts_per_rev > 0
-    n_delay = _rig.delay_steps(rig.delay_s, plant_dt)
-    plant = _rig.rig_plant(rig, inertia, motor_lag=lag)
+    n_delay = _rig.delay_steps(model.delay_s if model.per_axis_delay else model.delay_s[0],
+                               plant_dt)
+    plant = _rig.rig_plant(rig, inertia, motor_lag=lag, reference_inertia=ref)
     sensor = _rig.rig_sensor(control_dt=control_dt, quantize=quantize, nx=plant.nx)
     actuator = _rig.rig_actuator(delay=n_delay, v_bias=rig.v_bias)
-    return PlantSetup("rig", plant, _rig.rig_parameter_values(rig, inertia), sensor=sensor,
-                      actuator=actuator,
-                      structure=("rig", lag, quantize, n_delay, float(control_dt)), rig=rig)
+    return PlantSetup("rig", plant, _rig.rig_parameter_values(rig, inertia, reference_inertia=ref),
+                      sensor=sensor, actuator=actuator,
+                      structure=("rig", lags, quantize, n_delay, float(control_dt)), rig=rig,
+                      model=model)

@@ -1267,17 +1267,35 @@ def rig_section(params, outcomes) -> str:
     """
     from sim.rig import max_axis_torques
 
+    from design.rig_model import rig_model
+
     rig = params.rig
-    tmax = max_axis_torques(rig)
+    model = rig_model(params)
+    tmax = max_axis_torques(rig, model=model)
+
+    def ms(values):
+        vals = [f"{v * 1e3:g}" for v in values]
+        return f"{vals[0]} ms" if len(set(vals)) == 1 else f"{' / '.join(vals)} ms (p/r/y)"
+
+    if model.given:
+        unit = (f"; identified per axis (p/r/y): input gain "
+                f"{' / '.join(f'{b:.4g}' for b in model.input_gain)} rad/s^2/V, k/J "
+                f"{' / '.join(f'{v:.4g}' for v in model.stiffness_per_inertia)} 1/s^2, c/J "
+                f"{' / '.join(f'{v:.4g}' for v in model.damping_per_inertia)} 1/s, angle sign "
+                f"{' / '.join(f'{v:+d}' for v in model.angle_sign)}")
+        k_nm, c_nm = model.stiffness_nm_per_rad, model.damping_nms_per_rad
+    else:
+        unit, k_nm, c_nm = "", rig.stiffness_nm_per_rad, rig.damping_nms_per_rad
     lines = ["## On the rig", "",
              f"Every controller unchanged on the voltage-driven rig (`[rig]`: K_f = "
              f"{rig.kf_n_per_v:g} N/V, K_t = {rig.kt_nm_per_v:g} N m/V, l = {rig.arm_m:g} m, "
              f"amplifier [{rig.v_min:g}, {rig.v_max:g}] V, bias {rig.v_bias:g} V, delay "
-             f"{rig.delay_s * 1e3:g} ms, motor lag {rig.motor_lag_s * 1e3:g} ms, stiffness "
-             f"{list(rig.stiffness_nm_per_rad)} N m/rad, damping {list(rig.damping_nms_per_rad)}"
+             f"{ms(model.delay_s)}, motor lag {ms(model.motor_lag_s)}, stiffness "
+             f"{[float(f'{v:.6g}') for v in k_nm] if model.given else list(k_nm)} N m/rad, "
+             f"damping {[float(f'{v:.6g}') for v in c_nm] if model.given else list(c_nm)}"
              f" N m s/rad, {rig.counts_per_rev} counts/rev, rate filter "
-             f"{rig.rate_filter_hz:g} Hz). Torque authority of the motors alone: pitch and "
-             f"roll {tmax[0]:.3g} N m, yaw {tmax[2]:.3g} N m.", "",
+             f"{rig.rate_filter_hz:g} Hz{unit}). Torque authority of the motors alone: pitch "
+             f"and roll {tmax[0]:.3g} N m, yaw {tmax[2]:.3g} N m.", "",
              "| scenario | controller | stable | RMS error (deg) p/r/y | overshoot (%) p/r/y | "
              "oscillation at the end (deg pk-pk) p/r/y | saturated (% of samples) p/r/y | "
              "max voltage (V) |",
@@ -1307,7 +1325,7 @@ def rig_section(params, outcomes) -> str:
         dist = rec.disturbance
         j = AXES.index(dist.axis)
         share = min(1.0, tmax[j] / abs(dist.torque_nm)) if dist.torque_nm else 1.0
-        k = rig.stiffness_nm_per_rad[j]
+        k = model.stiffness_nm_per_rad[j]
         rest = abs(dist.torque_nm) - tmax[j]
         tail = (f" The remaining {rest:.3g} N m can only be balanced by the body's restoring "
                 f"moment: a steady deflection of at least {math.degrees(rest / k):.3g} deg "

@@ -19,11 +19,28 @@ What the paper leaves out and a lab's 3 DOF Hover has (parameters: the ``[rig]``
   discretization of ``w_c s / (s + w_c)`` at the control period ``T``,
   ``r[k] = (r[k-1] + w_c (q[k] - q[k-1])) / (1 + w_c T)``, ``w_c = 2 pi rate_filter_hz``.
 
+**Per-axis numbers** (issue 19, :mod:`design.rig_model`): a unit identified from voltage logs
+gives per axis an input gain ``b`` (rad/s^2 per V of the axis' differential voltage), ``k / J``,
+``c / J``, an acceleration bias ``a``, a dead time and a motor lag, and the sign of each encoder
+angle.  With ``J`` the inertias of ``[plant]`` the plant applies per axis the motor torque
+``J b (M_0 V)_i`` (``M_0`` the mixing with ``l K_f = K_t = 1``), computed as ``s_i (M V)_i``
+with the datasheet mixing ``M`` and the gain scale ``s_i = J b / (M_ii-gain)`` (1 when the key
+is absent), the restoring and damping torques ``J (k/J) angle``, ``J (c/J) rate`` and a constant
+torque ``J a``.  The allocation inverts the same gains (``V = V_bias + M^+ (tau / s)``), as the C
+export does, so a torque command gives that torque on the identified unit.  Differing dead
+times (or motor lags) per axis delay (or lag) each axis' component of the voltages on its own:
+the voltages split into the orthogonal components ``P_i V`` along the rows of ``M_0`` and the
+collective ``(1, 1, 1, 1)`` (which moves nothing), ``V_applied = sum_i P_i V(t - tau_i) +
+P_c V(t - tau_pitch)``; equal ones use the plain shift register.  The encoders read the unit's
+sign, ``angle_sign * angle``, and the controller side converts back (as the C export's
+measurement note says), so a flipped sign changes the quantization's rounding and nothing
+else.  With every per-axis key absent the rig is bit for bit the datasheet rig.
+
 Every controller runs on it unchanged: it outputs torques (N m), the actuator turns them into
 voltages.  Every number of ``[rig]`` and the inertias is a run-time parameter of the loop (one
-built loop serves every value); structural are only whether there is a motor lag, whether the
-angles are quantized, the delay in plant steps and the control period.  The encoder's reversed
-yaw sign on the real unit is a wiring convention undone by the driver; it is not modelled.
+built loop serves every value); structural are only whether there is a motor lag (and which
+axes have one, when they differ), whether the angles are quantized, the delays in plant steps
+and the control period.  The encoder's reversed yaw sign of some units is ``[rig] angle_sign``.
 """
 
 from __future__ import annotations
@@ -48,6 +65,8 @@ __all__ = [
     "delay_steps",
     "motor_torques",
     "max_axis_torques",
+    "axis_projectors",
+    "rig_model_of",
 ]
 
 #: Plant input names: the four amplifier output voltages (V).
@@ -63,12 +82,35 @@ PARAMETER_NAMES = (
     "rig.kf_n_per_v", "rig.kt_nm_per_v", "rig.arm_m", "rig.v_min", "rig.v_max", "rig.v_bias",
     "rig.stiffness_nm_per_rad[0]", "rig.stiffness_nm_per_rad[1]", "rig.stiffness_nm_per_rad[2]",
     "rig.damping_nms_per_rad[0]", "rig.damping_nms_per_rad[1]", "rig.damping_nms_per_rad[2]",
-    "rig.motor_lag_s", "rig.counts_per_rev", "rig.rate_filter_hz",
+    "rig.motor_lag_s[0]", "rig.motor_lag_s[1]", "rig.motor_lag_s[2]",
+    "rig.counts_per_rev", "rig.rate_filter_hz",
+    "rig.gain_scale[0]", "rig.gain_scale[1]", "rig.gain_scale[2]",
+    "rig.bias_torque_nm[0]", "rig.bias_torque_nm[1]", "rig.bias_torque_nm[2]",
+    "rig.angle_sign[0]", "rig.angle_sign[1]", "rig.angle_sign[2]",
 )
 _IDX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 
 
-def rig_parameter_values(rig, inertia) -> np.ndarray:
+def rig_model_of(rig, inertia, *, reference_inertia=None):
+    """The effective per-axis numbers (:func:`design.rig_model.rig_model`) of ``rig``.
+
+    ``reference_inertia`` (default ``inertia``) is the ``J`` of ``[plant]`` the per-inertia
+    keys are referred to.
+    """
+    from design.rig_model import rig_model
+
+    ref = inertia if reference_inertia is None else reference_inertia
+    return rig_model(rig, inertia=tuple(float(v) for v in ref))
+
+
+def _gain_scale(rig, model) -> tuple[float, float, float]:
+    """``s_i`` = the model's torque per axis volt over the datasheet's (1.0 exactly when the
+    input gain is the datasheet's)."""
+    datasheet = (rig.arm_m * rig.kf_n_per_v, rig.arm_m * rig.kf_n_per_v, rig.kt_nm_per_v)
+    return tuple(g / g0 for g, g0 in zip(model.torque_gain, datasheet))
+
+
+def rig_parameter_values(rig, inertia, *, reference_inertia=None) -> np.ndarray:
     """The run-time parameter vector (:data:`PARAMETER_NAMES` order) of ``rig`` and ``inertia``.
 
     Parameters
@@ -76,11 +118,34 @@ def rig_parameter_values(rig, inertia) -> np.ndarray:
     rig : design.parameters.RigParams
     inertia : sequence of 3 floats
         ``(I_x, I_y, I_z)`` (kg m^2) of the simulated body.
+    reference_inertia : sequence of 3 floats, keyword-only, optional
+        The ``J`` of ``[plant]`` that the per-inertia keys of ``[rig]`` (``input_gain``, ...)
+        are referred to (default ``inertia``); unused when those keys are absent.
     """
+    m = rig_model_of(rig, inertia, reference_inertia=reference_inertia)
     return np.array([*map(float, inertia), rig.kf_n_per_v, rig.kt_nm_per_v, rig.arm_m,
-                     rig.v_min, rig.v_max, rig.v_bias, *rig.stiffness_nm_per_rad,
-                     *rig.damping_nms_per_rad, rig.motor_lag_s, float(rig.counts_per_rev),
-                     rig.rate_filter_hz], dtype=float)
+                     rig.v_min, rig.v_max, rig.v_bias, *m.stiffness_nm_per_rad,
+                     *m.damping_nms_per_rad, *m.motor_lag_s, float(rig.counts_per_rev),
+                     rig.rate_filter_hz, *_gain_scale(rig, m), *m.bias_torque_nm,
+                     *map(float, m.angle_sign)], dtype=float)
+
+
+def axis_projectors() -> tuple[np.ndarray, ...]:
+    """``(P_pitch, P_roll, P_yaw, P_collective)``: orthogonal projectors of R^4 (voltages F, B,
+    R, L) onto the rows of the unit mixing ``M_0`` (:data:`design.rig_model.AXIS_MIXING`) and
+    onto ``(1, 1, 1, 1)``; they sum to the identity, and ``M_0 P_i`` keeps row ``i`` only."""
+    from design.rig_model import AXIS_MIXING
+
+    rows = [np.asarray(r, float) for r in AXIS_MIXING] + [np.ones(4)]
+    return tuple(np.outer(r, r) / float(r @ r) for r in rows)
+
+
+def _combine(parts):
+    """``sum_i P_i parts[i]`` (``parts``: 4 CasADi column vectors, pitch, roll, yaw, collective)."""
+    total = 0
+    for P, part in zip(axis_projectors(), parts):
+        total = total + ca.mtimes(ca.DM(P), part)
+    return total
 
 
 class _P:
@@ -95,13 +160,23 @@ class _P:
     def vec(self, name):
         return [self.p[_IDX[f"{name}[{i}]"]] for i in range(3)]
 
+    def rig(self, name):
+        return self.vec(f"rig.{name}")
+
 
 def _unpack(p):
     q = _P(p)
     return q, q.vec("inertia"), q.vec("rig.stiffness_nm_per_rad"), q.vec("rig.damping_nms_per_rad")
 
 
-def rig_plant(rig, inertia, *, motor_lag: bool | None = None) -> Plant:
+def _lag_mask(lags) -> tuple[bool, bool, bool, bool]:
+    """Which components (pitch, roll, yaw, collective) are lagged; the collective follows the
+    first lagged axis."""
+    axes = tuple(float(t) > 0 for t in lags)
+    return axes + (any(axes),)
+
+
+def rig_plant(rig, inertia, *, motor_lag: bool | None = None, reference_inertia=None) -> Plant:
     """The voltage-driven hover (name ``'rig'``).
 
     Parameters
@@ -111,9 +186,13 @@ def rig_plant(rig, inertia, *, motor_lag: bool | None = None) -> Plant:
     inertia : sequence of 3 floats
         ``(I_x, I_y, I_z)`` (kg m^2).
     motor_lag : bool, keyword-only
-        Default ``rig.motor_lag_s > 0``.
-        Add the first-order motor lag (four states ``motor.V_*``, time constant the run-time
-        parameter ``rig.motor_lag_s``, which must then be > 0).
+        Default: some axis has ``motor_lag_s > 0``.
+        Add the first-order motor lag (four states ``motor.V_*``, time constants the run-time
+        parameters ``rig.motor_lag_s[i]``, which must then be > 0).  Equal lags lag the four
+        voltages alike (``V_m' = (V - V_m) / T``); differing ones lag each axis' component of
+        the voltages with its own (an axis with 0 gets its component unlagged).
+    reference_inertia : sequence of 3 floats, keyword-only, optional
+        ``J`` of ``[plant]`` for the per-inertia keys (default ``inertia``).
 
     Returns
     -------
@@ -121,23 +200,39 @@ def rig_plant(rig, inertia, *, motor_lag: bool | None = None) -> Plant:
         State Eq. 7 order (+ motor states), inputs :data:`VOLTAGE_NAMES` (V), disturbances the
         wind torques (N m), parameters :data:`PARAMETER_NAMES`.
     """
+    model = rig_model_of(rig, inertia, reference_inertia=reference_inertia)
     if motor_lag is None:
-        motor_lag = rig.motor_lag_s > 0
+        motor_lag = any(t > 0 for t in model.motor_lag_s)
     nx = 10 if motor_lag else 6
     x = ca.SX.sym("x", nx)
     v = ca.SX.sym("v", 4)
     d = ca.SX.sym("d", 3)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q, inertia_sym, k, c = _unpack(p)
+    lags = q.rig("motor_lag_s")
     body = ca.vertsplit(x[:6])
-    if motor_lag:
+    motor_dot = None
+    if motor_lag and not model.per_axis_lag:
         vm = x[6:10]
-        motor_dot = (v - vm) / q.motor_lag_s
-        volts = ca.vertsplit(vm)
+        motor_dot = (v - vm) / lags[0]
+        volts = vm
+    elif motor_lag:
+        vm = x[6:10]
+        mask = _lag_mask(model.motor_lag_s)
+        first = next(i for i in range(3) if mask[i])
+        taus = [lags[i] if mask[i] else None for i in range(3)] + [lags[first]]
+        volts = _combine([vm if m else v for m in mask])
+        motor_dot = _combine([(v - vm) / t if t is not None else ca.SX.zeros(4)
+                              for t in taus])
     else:
-        motor_dot = None
-        volts = ca.vertsplit(v)
-    xdot = ca.vertcat(*_grig.rig_rhs(body, volts, ca.vertsplit(d), inertia_sym, q.kf_n_per_v,
+        volts = v
+    volts = ca.vertsplit(volts)
+    # the identified gains and the trim enter as an extra torque: (s_i - 1) (M V)_i + J a_i,
+    # exactly 0 with the datasheet gains and no bias
+    tau_motor = _grig.motor_torques(volts, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m)
+    scale, bias = q.rig("gain_scale"), q.rig("bias_torque_nm")
+    dist = [di + ((s - 1) * t + b) for di, s, t, b in zip(ca.vertsplit(d), scale, tau_motor, bias)]
+    xdot = ca.vertcat(*_grig.rig_rhs(body, volts, dist, inertia_sym, q.kf_n_per_v,
                                      q.kt_nm_per_v, q.arm_m, k, c))
     if motor_dot is not None:
         xdot = ca.vertcat(xdot, motor_dot)
@@ -145,51 +240,77 @@ def rig_plant(rig, inertia, *, motor_lag: bool | None = None) -> Plant:
                       ["xdot"])
     names = _STATE_NAMES + (MOTOR_STATE_NAMES if motor_lag else ())
     axes = tuple(a for a in AXES for _ in range(2)) + ((None,) * 4 if motor_lag else ())
-    p0 = rig_parameter_values(rig, inertia)
+    p0 = rig_parameter_values(rig, inertia, reference_inertia=reference_inertia)
     return Plant(name="rig", rhs=rhs, state_names=names, input_names=VOLTAGE_NAMES,
                  disturbance_names=_DISTURBANCE_NAMES, state_axes=axes,
                  input_axes=(None,) * 4, parameter_names=PARAMETER_NAMES, p0=p0)
 
 
-def delay_steps(delay_s: float, plant_dt: float) -> int:
-    """Transport delay in whole plant steps: ``round(delay_s / plant_dt)``."""
+def delay_steps(delay_s, plant_dt: float):
+    """Transport delay in whole plant steps: ``round(delay_s / plant_dt)``.
+
+    ``delay_s`` one number (returns an int) or one per axis (returns a tuple of 3 ints).
+    """
+    if isinstance(delay_s, (tuple, list)):
+        return tuple(int(round(float(t) / float(plant_dt))) for t in delay_s)
     return int(round(float(delay_s) / float(plant_dt)))
 
 
-def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
+def rig_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
     """Allocation, amplifier limits and transport delay (advanced every plant step).
 
     Parameters
     ----------
-    delay : int, keyword-only
-        Transport delay in plant steps (>= 0; see :func:`delay_steps`).
+    delay : int or tuple of 3 ints, keyword-only
+        Transport delay in plant steps (>= 0; see :func:`delay_steps`), one for all axes or
+        one per axis (pitch, roll, yaw; the collective follows pitch).
     v_bias : float, keyword-only
         Voltage the motors run at before the start (the initial contents of the delay line).
 
     Returns
     -------
     sim.engine.Actuator
-        ``(tau_cmd[3], xa[4 delay], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y, tau_z``
-        (N m), applied voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``.
+        ``(tau_cmd[3], xa[4 max delay], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y,
+        tau_z`` (N m), allocated with the identified gains (``V = V_bias + M^+ (tau / s)``),
+        clipped to ``[rig.v_min, rig.v_max]`` and delayed.
     """
-    if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
-        raise ValueError(f"delay: expected an int >= 0 (plant steps), got {delay!r}")
-    delay = int(delay)
+    def bad(value):
+        return isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0
+
+    per_axis = isinstance(delay, (tuple, list))
+    if (per_axis and (len(delay) != 3 or any(bad(dk) for dk in delay))) or \
+            (not per_axis and bad(delay)):
+        raise ValueError(f"delay: expected an int >= 0 (plant steps) or 3 of them, got {delay!r}")
+    if per_axis:
+        delays = tuple(int(dk) for dk in delay)
+        if len(set(delays)) == 1:
+            per_axis, delay = False, delays[0]
     tau = ca.SX.sym("tau_cmd", 3)
-    xa = ca.SX.sym("xa", 4 * delay)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q = _P(p)
-    volts = ca.vertcat(*_grig.allocate(ca.vertsplit(tau), q.v_bias, q.kf_n_per_v,
-                                       q.kt_nm_per_v, q.arm_m))
+    scaled = [t / s for t, s in zip(ca.vertsplit(tau), q.rig("gain_scale"))]
+    volts = ca.vertcat(*_grig.allocate(scaled, q.v_bias, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m))
     clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
-    if delay:
-        out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
+    if per_axis:
+        n = max(delays)
+        xa = ca.SX.sym("xa", 4 * n)
+
+        def tap(k):    # V(t - k): the buffer holds V(t - n) ... V(t - 1), oldest first
+            return clipped if k == 0 else xa[4 * (n - k):4 * (n - k) + 4]
+
+        out = _combine([tap(delays[0]), tap(delays[1]), tap(delays[2]), tap(delays[0])])
+        xa_next = ca.vertcat(xa[4:], clipped)
     else:
-        out, xa_next = clipped, xa
+        n = int(delay)
+        xa = ca.SX.sym("xa", 4 * n)
+        if n:
+            out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
+        else:
+            out, xa_next = clipped, xa
     step = ca.Function("rig_actuator", [tau, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
                        ["u", "xa_next"])
-    names = tuple(f"delay[{k}].{v}" for k in range(delay) for v in VOLTAGE_NAMES)
-    return Actuator("rig", step, xa0=np.full(4 * delay, float(v_bias)), state_names=names,
+    names = tuple(f"delay[{k}].{v}" for k in range(n) for v in VOLTAGE_NAMES)
+    return Actuator("rig", step, xa0=np.full(4 * n, float(v_bias)), state_names=names,
                     command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
 
 
@@ -221,10 +342,12 @@ def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sens
     xs = ca.SX.sym("xs", 6)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q = _P(p)
-    angles = x[[0, 2, 4]] + v
+    sign = ca.vertcat(*q.rig("angle_sign"))
+    angles = sign * x[[0, 2, 4]] + v        # what the unit's encoders read (its signs)
     if quantize:
         lsb = 2 * math.pi / q.counts_per_rev
         angles = ca.floor(angles / lsb + 0.5) * lsb
+    angles = sign * angles                  # the controller side's conversion to ours
     wc = 2 * math.pi * q.rate_filter_hz
     rates = (xs[3:6] + wc * (angles - xs[0:3])) / (1 + wc * T)
     y = ca.vertcat(*[ca.vertcat(angles[i], rates[i]) for i in range(3)])
@@ -235,26 +358,33 @@ def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sens
                                     for a in AXES))
 
 
-def motor_torques(volts, rig) -> np.ndarray:
-    """Per-axis motor torques ``M V`` (N m) of voltages ``volts`` (N, 4): columns pitch, roll,
-    yaw."""
+def motor_torques(volts, rig, *, model=None) -> np.ndarray:
+    """Per-axis motor torques (N m) of voltages ``volts`` (N, 4): columns pitch, roll, yaw.
+
+    ``M V`` with the datasheet mixing, times the gain scale of ``model`` (a
+    :class:`design.rig_model.RigModel`; default none, i.e. the datasheet torques).
+    """
     V = np.asarray(volts, float)
     tau = _grig.motor_torques([V[:, i] for i in range(4)], rig.kf_n_per_v, rig.kt_nm_per_v,
                               rig.arm_m)
-    return np.column_stack([np.broadcast_to(np.asarray(c, float), V.shape[:1]) for c in tau])
+    out = np.column_stack([np.broadcast_to(np.asarray(c, float), V.shape[:1]) for c in tau])
+    if model is not None:
+        out = out * np.asarray(_gain_scale(rig, model))
+    return out
 
 
-def max_axis_torques(rig) -> tuple[float, float, float]:
+def max_axis_torques(rig, *, model=None) -> tuple[float, float, float]:
     """Largest torque magnitude the motors can give each axis alone (N m).
 
     The maximum of ``|(M V)_i|`` over the voltage box ``[v_min, v_max]^4``: every row of the
     mixing sums to zero (the bias is in its null space), so it is ``(v_max - v_min) / 2 *
     sum_k |M_ik|``: pitch and roll ``l K_f (v_max - v_min)`` (front at the top, back at the
     bottom), yaw ``2 K_t (v_max - v_min)`` (right and left at the top, front and back at the
-    bottom).  ``M`` is read off :func:`generated.rig.motor_torques`.
+    bottom).  ``M`` is read off :func:`generated.rig.motor_torques`; with ``model`` (a
+    :class:`design.rig_model.RigModel`) its rows are scaled to the model's torque gains.
     """
     cols = [_grig.motor_torques([1.0 if j == k else 0.0 for j in range(4)], rig.kf_n_per_v,
                                 rig.kt_nm_per_v, rig.arm_m) for k in range(4)]
     half = (rig.v_max - rig.v_min) / 2.0
-    return tuple(half * sum(abs(float(c[i])) for c in cols) for i in range(3))
-
+    scale = _gain_scale(rig, model) if model is not None else (1.0, 1.0, 1.0)
+    return tuple(scale[i] * half * sum(abs(float(c[i])) for c in cols) for i in range(3))

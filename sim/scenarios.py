@@ -94,7 +94,8 @@ class ScenarioRun:
         if self._setup is None:
             self._setup = plant_setup(self.plant, inertia=self.inertia, rig=self.params.rig,
                                       plant_dt=self.plant_dt,
-                                      control_dt=control_period(self.design))
+                                      control_dt=control_period(self.design),
+                                      reference_inertia=self.params.plant.inertia)
         return self._setup
 
     @property

@@ -231,14 +231,14 @@ def test_sizes_names_and_defaults_are_the_controllers(built, variant):
     design = design_for(variant, PARAMS)
     ctrl = build_controller(design)
     assert lib.sizes == {"NZ": ctrl.nz, "NMEAS": ctrl.nm, "NREF": 3, "NU": 3, "NP": ctrl.np,
-                         "NLOG": ctrl.nl, "NRIG": 6}
+                         "NLOG": ctrl.nl, "NRIG": 9}
     assert float(lib.macros[f"{lib.up}_DT"]) == control_period(design)
     # the numbers in the header read back exactly as the design's
     np.testing.assert_array_equal(lib.defaults("p", ctrl.np), design.vector())
     rig = PARAMS.rig
-    np.testing.assert_array_equal(lib.defaults("rig", 6), [rig.v_bias, rig.kf_n_per_v,
+    np.testing.assert_array_equal(lib.defaults("rig", 9), [rig.v_bias, rig.kf_n_per_v,
                                                           rig.kt_nm_per_v, rig.arm_m,
-                                                          rig.v_min, rig.v_max])
+                                                          rig.v_min, rig.v_max, 1.0, 1.0, 1.0])
     # named indices: one per entry, in the simulator's order
     for group, names in (("P", ctrl.parameter_names), ("MEAS", ctrl.measurement_names),
                          ("LOG", ctrl.log_names), ("Z", ctrl.state_names)):
@@ -309,7 +309,7 @@ def test_allocate_is_the_simulators_rig_actuator(built):
     clipped = 0
     taus = np.vstack([rng.normal(0.0, 0.05, (20, 3)), rng.normal(0.0, 2.0, (20, 3))])
     for v, lib in built[1].items():
-        rigv = lib.defaults("rig", 6)
+        rigv = lib.defaults("rig", 9)
         for tau in taus:
             volts = np.zeros(4)
             assert lib.fn("allocate")(_ptr(np.array(tau)), _ptr(rigv), _ptr(volts)) == 0
