@@ -92,7 +92,7 @@ TORQUE_NAMES = ("tau_x", "tau_y", "tau_z")
 VOLTAGE_NAMES = ("V_F", "V_B", "V_R", "V_L")
 
 #: Order of the ``rig`` input of ``hover_<v>_allocate``: ``[rig]`` keys, then the gain scale
-#: per axis of an identified unit (:mod:`sim.rig`: its torque per volt over the datasheet's;
+#: per axis of an identified unit (:mod:`sim.plants.rig`: its torque per volt over the datasheet's;
 #: 1 without ``[rig] input_gain``).
 RIG_NAMES = ("v_bias", "kf_n_per_v", "kt_nm_per_v", "arm_m", "v_min", "v_max",
              "gain_scale[0]", "gain_scale[1]", "gain_scale[2]")
@@ -218,7 +218,7 @@ def _allocate_function(name: str) -> ca.Function:
 
 
 def _rig_values(params: ParameterSet) -> tuple[float, ...]:
-    from sim.rig import PARAMETER_NAMES, rig_parameter_values
+    from sim.plants.rig import PARAMETER_NAMES, rig_parameter_values
 
     values = dict(zip(PARAMETER_NAMES, rig_parameter_values(
         params.rig, params.plant.inertia, reference_inertia=params.plant.inertia)))

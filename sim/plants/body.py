@@ -206,7 +206,7 @@ class PlantSetup:
         lags = self.structure[1] if len(self.structure) > 1 else True
         if isinstance(lags, bool):
             return x[:, 6:10]
-        from sim.rig import axis_projectors
+        from sim.plants.rig import axis_projectors
 
         mask = tuple(lags) + (any(lags),)
         return sum((x[:, 6:10] if m else u) @ P.T for m, P in zip(mask, axis_projectors()))
