@@ -15,6 +15,11 @@ Commands
     trajectories in DIR (default ``out``); one progress line per scenario on stderr.
 ``list``
     The scenario ids with their descriptions.
+``validate LOG [--config F] [--axis AX ...|all] [--columns ROLE=NAME,...] [--angle-units deg|rad]
+[--horizon S] [--format text|json] [--plot FILE.png]``
+    Replay a unit's logged voltages through the rig of the parameter file and score the
+    predicted angles per axis (R^2, NRMSE fit %, RMS error; with ``--horizon`` the
+    S-second-ahead prediction re-started at every sample): :mod:`sim.studies.validate`.
 ``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
@@ -165,6 +170,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not draw boxplots.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    p = sub.add_parser("validate", help="replay a unit's logged voltages through the rig model "
+                                        "of --config and score the predicted angles",
+                       description="Replay a unit's log (CSV: time, encoder angles, the four "
+                                   "motor voltages) through the rig of the parameter file (the "
+                                   "plant of --plant rig: clip, delay, lag, quantization) from "
+                                   "the logged initial state; per axis R^2, the NRMSE fit % "
+                                   "(MATLAB compare) and the RMS error, and with --horizon the "
+                                   "S-second-ahead prediction re-started at every sample.")
+    p.add_argument("log", metavar="LOG", help="the log (CSV with a header row)")
+    add_config(p)
+    p.add_argument("--axis", action="append", metavar="AX",
+                   help="pitch, roll, yaw or all (repeatable; default: every axis the log has)")
+    p.add_argument("--columns", metavar="ROLE=NAME,...",
+                   help="the log's column names, roles time, pitch, roll, yaw, front, back, "
+                        "right, left (default: [rig.channels] of --config, else time, pitch, "
+                        "roll, yaw, V_F, V_B, V_R, V_L)")
+    p.add_argument("--angle-units", choices=("deg", "rad"),
+                   help="unit of the angle columns (default: [rig.channels] angle_units, "
+                        "else rad)")
+    p.add_argument("--horizon", type=_duration, metavar="S",
+                   help="also score the S-second-ahead prediction re-started from the logged "
+                        "state at every sample (how an integrating axis such as yaw is judged)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="stdout: text (default) or JSON {\"axes\": {axis: {\"r2\", "
+                        "\"fit_pct\", \"rms_deg\", ...}}}")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="draw measured against replayed angle and the residual per axis")
+
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
     add_config(p)
@@ -236,8 +269,14 @@ def _cmd_montecarlo(args) -> int:
     return command(args)
 
 
+def _cmd_validate(args) -> int:
+    from sim.studies.validate import command
+
+    return command(args, _load(args))
+
+
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,
-             "montecarlo": _cmd_montecarlo}
+             "montecarlo": _cmd_montecarlo, "validate": _cmd_validate}
 
 
 def _divergence(exc):

@@ -61,6 +61,7 @@ __all__ = [
     "rig_parameter_values",
     "rig_plant",
     "rig_actuator",
+    "rig_voltage_actuator",
     "rig_sensor",
     "delay_steps",
     "motor_torques",
@@ -256,6 +257,43 @@ def delay_steps(delay_s, plant_dt: float):
     return int(round(float(delay_s) / float(plant_dt)))
 
 
+def _delays(delay):
+    """``(per_axis, delays)``: validated delay(s) in plant steps (3 equal ones count as one)."""
+    def bad(value):
+        return isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0
+
+    per_axis = isinstance(delay, (tuple, list))
+    if (per_axis and (len(delay) != 3 or any(bad(dk) for dk in delay))) or \
+            (not per_axis and bad(delay)):
+        raise ValueError(f"delay: expected an int >= 0 (plant steps) or 3 of them, got {delay!r}")
+    delays = tuple(int(dk) for dk in delay) if per_axis else (int(delay),) * 3
+    return len(set(delays)) > 1, delays
+
+
+def _clip_and_delay(name, command, volts, p, delay, v_bias, command_names) -> Actuator:
+    """The amplifier's clip to ``[v_min, v_max]`` and the transport delay line of ``volts``."""
+    q = _P(p)
+    clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
+    per_axis, delays = _delays(delay)
+    n = max(delays)
+    xa = ca.SX.sym("xa", 4 * n)
+    if per_axis:
+        def tap(k):    # V(t - k): the buffer holds V(t - n) ... V(t - 1), oldest first
+            return clipped if k == 0 else xa[4 * (n - k):4 * (n - k) + 4]
+
+        out = _combine([tap(delays[0]), tap(delays[1]), tap(delays[2]), tap(delays[0])])
+        xa_next = ca.vertcat(xa[4:], clipped)
+    elif n:
+        out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
+    else:
+        out, xa_next = clipped, xa
+    step = ca.Function(name, [command, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
+                       ["u", "xa_next"])
+    names = tuple(f"delay[{k}].{v}" for k in range(n) for v in VOLTAGE_NAMES)
+    return Actuator("rig", step, xa0=np.full(4 * n, float(v_bias)), state_names=names,
+                    command_names=command_names)
+
+
 def rig_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
     """Allocation, amplifier limits and transport delay (advanced every plant step).
 
@@ -274,44 +312,28 @@ def rig_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
         tau_z`` (N m), allocated with the identified gains (``V = V_bias + M^+ (tau / s)``),
         clipped to ``[rig.v_min, rig.v_max]`` and delayed.
     """
-    def bad(value):
-        return isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0
-
-    per_axis = isinstance(delay, (tuple, list))
-    if (per_axis and (len(delay) != 3 or any(bad(dk) for dk in delay))) or \
-            (not per_axis and bad(delay)):
-        raise ValueError(f"delay: expected an int >= 0 (plant steps) or 3 of them, got {delay!r}")
-    if per_axis:
-        delays = tuple(int(dk) for dk in delay)
-        if len(set(delays)) == 1:
-            per_axis, delay = False, delays[0]
+    _delays(delay)
     tau = ca.SX.sym("tau_cmd", 3)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q = _P(p)
     scaled = [t / s for t, s in zip(ca.vertsplit(tau), q.rig("gain_scale"))]
     volts = ca.vertcat(*_grig.allocate(scaled, q.v_bias, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m))
-    clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
-    if per_axis:
-        n = max(delays)
-        xa = ca.SX.sym("xa", 4 * n)
+    return _clip_and_delay("rig_actuator", tau, volts, p, delay, v_bias,
+                           ("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
 
-        def tap(k):    # V(t - k): the buffer holds V(t - n) ... V(t - 1), oldest first
-            return clipped if k == 0 else xa[4 * (n - k):4 * (n - k) + 4]
 
-        out = _combine([tap(delays[0]), tap(delays[1]), tap(delays[2]), tap(delays[0])])
-        xa_next = ca.vertcat(xa[4:], clipped)
-    else:
-        n = int(delay)
-        xa = ca.SX.sym("xa", 4 * n)
-        if n:
-            out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
-        else:
-            out, xa_next = clipped, xa
-    step = ca.Function("rig_actuator", [tau, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
-                       ["u", "xa_next"])
-    names = tuple(f"delay[{k}].{v}" for k in range(n) for v in VOLTAGE_NAMES)
-    return Actuator("rig", step, xa0=np.full(4 * n, float(v_bias)), state_names=names,
-                    command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
+def rig_voltage_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
+    """The amplifier limits and transport delay of :func:`rig_actuator`, for voltage commands.
+
+    What a logged experiment replays (:mod:`sim.studies.validate`): the four voltages the
+    unit's real-time target wrote, clipped to ``[rig.v_min, rig.v_max]`` and delayed like the
+    allocated ones.  ``(V_cmd[4], xa, p) -> (V[4], xa_next)``.
+    """
+    _delays(delay)
+    cmd = ca.SX.sym("v_cmd", 4)
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    return _clip_and_delay("rig_voltage_actuator", cmd, cmd, p, delay, v_bias,
+                           tuple(f"{v}.cmd" for v in VOLTAGE_NAMES))
 
 
 def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sensor:
