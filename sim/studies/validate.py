@@ -719,6 +719,8 @@ def command(args, params) -> int:
             raise _fail(f"--axis: expected one of {', '.join(AXES)} or all, got {a!r}")
     asked = list(dict.fromkeys(asked))
     columns = parse_columns(args.columns)
+    if args.plot and Path(args.plot).is_dir():
+        raise _fail(f"--plot: {args.plot} is a directory; expected a .png file name")
     log = read_log(args.log, axes=tuple(asked), columns=columns, channels=params.rig.channels,
                    angle_units=args.angle_units, angle_sign=rig_model(params).angle_sign)
     axes = tuple(asked) or tuple(a for a in AXES if a in log.angles)
@@ -729,8 +731,6 @@ def command(args, params) -> int:
     sys.stdout.write(render_validation(result, fmt=args.format))
     if args.plot:
         target = Path(args.plot)
-        if target.is_dir():
-            raise _fail(f"--plot: {target} is a directory; expected a .png file name")
         try:
             written = plot_validation(result, target)
         except OSError as exc:
