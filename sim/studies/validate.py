@@ -9,7 +9,7 @@ the amplifier's clip and the transport delay line (:func:`sim.plants.rig.rig_vol
 the voltage-driven body with its motor lag (:func:`sim.plants.rig.rig_plant`, RK4 at the
 ``[simulation]`` rate, every per-axis number of :mod:`design.rig_model`) and the encoders'
 quantization in the unit's sign (:func:`sim.plants.rig.rig_sensor`), from the logged initial
-state (angles, and rates by a local least-squares slope).  Each logged voltage is held until
+angles (and the initial rates that fit the first second best: the replay is affine in them).  Each logged voltage is held until
 the next sample: row ``k``'s angle is read before row ``k``'s voltages are written.
 
 Per axis it reports, with ``y`` the measured and ``yhat`` the predicted angle over the log:
@@ -19,7 +19,8 @@ Per axis it reports, with ``y`` the measured and ``yhat`` the predicted angle ov
   y||)`` (100 % a perfect fit, 0 % no better than the mean, negative worse);
 * ``rms_deg``: ``sqrt(mean (y - yhat)^2)`` in degrees;
 * with a horizon ``S``: the same for the ``S``-second-ahead prediction, re-started from the
-  logged state (angles, rates, the past voltages in the delay line) at every sample and run
+  logged state (angles, rates by a local least-squares slope over +-50 ms, the past voltages
+  in the delay line) at every sample and run
   ``S`` seconds on the logged voltages, all start points at once (a CasADi ``map`` of the
   ``fold`` of the sample step: no Python loop over samples).  An integrating axis (yaw) drifts
   in an open-loop replay of minutes, whatever the model; its horizon figure says how well the
@@ -83,7 +84,7 @@ PLANT_STEP_BUDGET = 4_000_000
 #: Most plant steps of the horizon predictions (starts x horizon rows x sub-steps).
 HORIZON_STEP_BUDGET = 4_000_000
 #: Half-width (s) of the local least-squares slope that estimates the logged rates.
-RATE_WINDOW_S = 0.02
+RATE_WINDOW_S = 0.05
 
 
 def _fail(msg: str):
@@ -143,7 +144,12 @@ def _resolve_columns(columns, channels) -> dict:
 def _read_columns(p: Path, wanted: dict, optional: dict):
     """The columns ``wanted`` (role -> name; required) and ``optional`` (read when present)."""
     try:
-        fh = p.open(newline="", encoding="utf-8-sig")
+        if p.suffix.lower() == ".gz":
+            import gzip
+
+            fh = gzip.open(p, "rt", newline="", encoding="utf-8-sig")
+        else:
+            fh = p.open(newline="", encoding="utf-8-sig")
     except OSError as exc:
         raise _fail(f"{p}: cannot read ({exc.strerror or exc})") from None
     with fh:
@@ -181,6 +187,8 @@ def _read_columns(p: Path, wanted: dict, optional: dict):
                                     f"line {line_no}") from None
         except UnicodeDecodeError:
             raise _fail(f"{p}: not a UTF-8 text CSV file") from None
+        except (OSError, EOFError) as exc:       # a broken .gz
+            raise _fail(f"{p}: cannot read ({exc})") from None
         except csv.Error as exc:
             raise _fail(f"{p}: not a CSV file ({exc})") from None
     return {r: np.frombuffer(c, dtype=float) if len(c) else np.zeros(0) for r, c in cols.items()}, roles
@@ -214,7 +222,8 @@ def _check_time(p, name, t) -> float:
 
 def read_log(path, *, axes=AXES, columns=None, channels=None, angle_units=None,
              angle_sign=(1, 1, 1)) -> ValidationLog:
-    """Read a unit's CSV log (a header row, one sample per row) in our units and signs.
+    """Read a unit's CSV log (a header row, one sample per row; ``.gz``: gzip-compressed) in
+    our units and signs.
 
     Parameters
     ----------
@@ -552,8 +561,9 @@ def validate(log: ValidationLog, params, *, axes=AXES, horizon_s: float | None =
     for a, y in log.angles.items():
         i = AXES.index(a)
         body[:, 2 * i], body[:, 2 * i + 1] = y, rates[a]
-    x0 = r.initial_state(body[0], np.repeat(clipped[:1], max(r.na // 4, 1), axis=0))
-    pred = r.run(x0, clipped)
+    past0 = np.repeat(clipped[:1], max(r.na // 4, 1), axis=0)
+    body0 = _initial_rates(r, body[0], clipped, log, dt)
+    pred = r.run(r.initial_state(body0, past0), clipped)
 
     hz = {}
     if horizon is not None:
@@ -585,6 +595,36 @@ def validate(log: ValidationLog, params, *, axes=AXES, horizon_s: float | None =
                                     replayed=pred[:, i], **extra)
     return Validation(axes=results, source=log.source, config=params.source, dt=dt,
                       duration_s=float(log.t[-1] - log.t[0]), plant_dt_s=r.plant_dt, t=log.t)
+
+
+def _initial_rates(r: _Replay, body0, clipped, log: ValidationLog, dt: float) -> np.ndarray:
+    """The initial state of the replay: the logged angles, and the rates that make the
+    replay's first :data:`INITIAL_FIT_S` seconds fit the logged angles best (least squares;
+    the replay is affine in the initial rates).  A slope of a few quantized samples at the
+    log's edge would start the replay with a spurious swing."""
+    n0 = min(log.n, max(int(round(INITIAL_FIT_S / dt)) + 1, 3))
+    axes = [a for a in AXES if a in log.angles]
+    past = np.repeat(clipped[:1], max(r.na // 4, 1), axis=0)
+    base = np.array(body0, float)
+    for a in axes:
+        base[2 * AXES.index(a) + 1] = 0.0
+    runs = [r.run(r.initial_state(base, past), clipped[:n0])]
+    for a in axes:
+        bumped = base.copy()
+        bumped[2 * AXES.index(a) + 1] = _RATE_STEP
+        runs.append(r.run(r.initial_state(bumped, past), clipped[:n0]))
+    cols = [AXES.index(a) for a in axes]
+    y = np.concatenate([log.angles[a][:n0] for a in axes]) - runs[0][:, cols].T.ravel()
+    S = np.column_stack([((run - runs[0]) / _RATE_STEP)[:, cols].T.ravel() for run in runs[1:]])
+    rates, *_ = np.linalg.lstsq(S, y, rcond=None)
+    for a, w in zip(axes, rates):
+        base[2 * AXES.index(a) + 1] = w
+    return base
+
+
+#: Length (s) of the log's start that the initial rates are fitted to.
+INITIAL_FIT_S = 1.0
+_RATE_STEP = 0.05      # rad/s: a bump far above the encoder's resolution over 1 s
 
 
 def _mixing_row(axis: str):
