@@ -501,3 +501,42 @@ def test_a_million_rows_finish_in_bounded_time(tmp_path):
                            angles={"pitch": 1e-3 * np.sin(t)}, dt=log.dt, source="m")
     v = sv.validate(log, PARAMS, axes=("pitch",))
     assert v.plant_dt_s == pytest.approx(DT / (sv.PLANT_STEP_BUDGET // n))
+
+
+def test_per_axis_motor_lag_lags_each_axis_on_its_own():
+    """Lags [0.03, 0, 0.05]: the roll angle is the unlagged rig's, the pitch angle the one of
+    a rig lagged by 0.03 s on every motor."""
+    from sim.studies.validate import replay
+
+    n = 120
+    V = np.full((n, 4), 6.0)
+    V[10:, 0], V[10:, 1] = 7.0, 5.0              # pitch step
+    V[30:, 2], V[30:, 3] = 6.5, 5.5              # roll step
+    base = {"counts_per_rev": 0, "delay_s": 0.0}
+
+    def run(lag):
+        return replay(parameters_from_dict({"rig": {**base, "motor_lag_s": lag},
+                                            "simulation": FAST}), V, DT)
+
+    mixed, none, uniform = run([0.03, 0.0, 0.05]), run(0.0), run(0.03)
+    assert np.max(np.abs(mixed[:, 1] - none[:, 1])) < 1e-12
+    assert np.max(np.abs(mixed[:, 0] - uniform[:, 0])) < 1e-12
+    assert np.max(np.abs(mixed[:, 0] - none[:, 0])) > 1e-4     # the pitch lag shows
+
+
+def test_sample_script_writes_a_lab_log_set(tmp_path):
+    """The sample's script: gzip CSVs in the lab's names and signs, which validate scores
+    near 1 against the unit it was made with (and not with the roll sign left unflipped)."""
+    from sim.studies import sample_logs
+
+    files = sample_logs.write_sample(tmp_path, seconds=8.0, check_seconds=8.0)
+    assert {f.name for f in files} >= {"pitch.csv.gz", "roll_check.csv.gz", "true_unit.toml"}
+    truth = load_parameters(tmp_path / "true_unit.toml")
+    assert rig_model(truth).angle_sign == (1, -1, 1)
+    fast = parameters_from_dict({"rig": sample_logs.TRUE_UNIT, "simulation": FAST})
+    log = read_log(tmp_path / "roll.csv.gz", axes=("roll",), channels=truth.rig.channels,
+                   angle_sign=(1, -1, 1))
+    assert log.dt == pytest.approx(0.01) and abs(np.mean(log.volts) - 6.0) < 0.5
+    assert validate(log, fast, axes=("roll",)).axes["roll"].r2 > 0.99
+    unflipped = read_log(tmp_path / "roll.csv.gz", axes=("roll",), channels=truth.rig.channels)
+    assert validate(unflipped, fast, axes=("roll",)).axes["roll"].r2 < 0

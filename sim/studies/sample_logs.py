@@ -10,8 +10,9 @@ The logs are made by the project's own rig (:func:`sim.studies.validate.replay`:
 amplifier's clip, the transport delay line, the voltage-driven body at 2 kHz, the encoders) on
 the parameter set :func:`unit_parameters`, whose per-axis numbers differ from the datasheet's
 as published lab units do: input gains about 0.42 times the nominal ``l K_f / J`` and
-``K_t / J_z``, pitch damping well below the assumed one, a 70 ms dead time, a trim, and the
-roll encoder counting the other way (``angle_sign = [1, -1, 1]``).  The target runs at 500 Hz
+``K_t / J_z``, pitch damping well below the assumed one, a 70 ms dead time, a 20 ms motor lag
+(which the identification's model lacks), a trim, and the roll encoder counting the other way
+(``angle_sign = [1, -1, 1]``).  The target runs at 500 Hz
 and the log is decimated to 100 Hz (the PRBS switches on the 100 Hz grid, so the logged
 voltages are what was held); the angles get white noise before the encoder's rounding to 8192
 counts per revolution.  Like a lab's logs, the columns have the lab's names and order
@@ -41,6 +42,7 @@ TRUE_UNIT = {
     "damping_per_inertia": [0.15, 0.35, 0.12],     # pitch: well below the datasheet's 0.40
     "accel_bias": [0.03, -0.02, 0.0],
     "delay_s": 0.07,
+    "motor_lag_s": 0.02,                           # not in identify's model: a small mismatch
     "angle_sign": [1, -1, 1],
 }
 #: The lab's column names, in the log's order.

@@ -379,9 +379,10 @@ class _Replay:
     def clipped(self, volts) -> np.ndarray:
         return np.clip(np.asarray(volts, float), self.v_min, self.v_max)
 
-    def run(self, x0, volts, noise=None) -> np.ndarray:
+    def run(self, x0, volts, noise=None, *, motors=None) -> np.ndarray:
         """Angles measured at every row ``(N, 3)``: row 0 from ``x0``, row ``k + 1`` after row
-        ``k``'s voltages were held for one interval."""
+        ``k``'s voltages were held for one interval.  ``motors``: an ``(N, 4)`` array that
+        receives the motor-lag states at every row (with a motor lag)."""
         import casadi as ca
 
         volts = np.asarray(volts, float)
@@ -389,18 +390,36 @@ class _Replay:
         noise = np.zeros((n, 3)) if noise is None else np.asarray(noise, float)
         out = np.empty((n, 3))
         out[0] = np.asarray(self.measure(x0, noise[0])).ravel()
-        chunk = max(1, min(n - 1, 2000))
-        acc = self.step.mapaccum("replay_chunk", chunk, [0], [0])
+        keep = motors is not None and self.nx == 10
+        if keep:
+            motors[0] = np.asarray(x0, float)[6:10]
+        if n < 2:
+            return out
+        chunk = max(1, min(n - 1, _CHUNK_ROWS))
+        acc = self._accumulated(chunk)
         x = ca.DM(x0)
         k = 0
-        while k < n - 1:
+        while k < n - 1:        # chunks of rows (the rows of a chunk run inside CasADi)
             size = min(chunk, n - 1 - k)
-            fn = acc if size == chunk else self.step.mapaccum("replay_tail", size, [0], [0])
-            xs, ys = fn(x, volts[k:k + size].T, noise[k + 1:k + 1 + size].T)
+            v_in, w_in = volts[k:k + size], noise[k + 1:k + 1 + size]
+            if size < chunk:     # the last chunk, padded with its last row (outputs dropped)
+                v_in = np.vstack([v_in, np.repeat(v_in[-1:], chunk - size, axis=0)])
+                w_in = np.vstack([w_in, np.zeros((chunk - size, 3))])
+            xs, ys = acc(x, v_in.T, w_in.T)
+            xs, ys = xs[:, :size], ys[:, :size]
             out[k + 1:k + 1 + size] = np.asarray(ys).T
+            if keep:
+                motors[k + 1:k + 1 + size] = np.asarray(xs[6:10, :]).T
             x = xs[:, -1]
             k += size
         return out
+
+    def _accumulated(self, rows: int):
+        """The sample step's ``mapaccum`` over ``rows`` rows (built once per size)."""
+        cache = self.__dict__.setdefault("_acc", {})
+        if rows not in cache:
+            cache[rows] = self.step.mapaccum("replay_chunk", rows, [0], [0])
+        return cache[rows]
 
     def past_voltages(self, volts_clipped, starts) -> np.ndarray:
         """The delay line's contents at each start row ``(len(starts), 4 n)``: the plant steps
@@ -563,7 +582,8 @@ def validate(log: ValidationLog, params, *, axes=AXES, horizon_s: float | None =
         body[:, 2 * i], body[:, 2 * i + 1] = y, rates[a]
     past0 = np.repeat(clipped[:1], max(r.na // 4, 1), axis=0)
     body0 = _initial_rates(r, body[0], clipped, log, dt)
-    pred = r.run(r.initial_state(body0, past0), clipped)
+    motors = np.zeros((n, 4)) if r.nx == 10 else None
+    pred = r.run(r.initial_state(body0, past0), clipped, motors=motors)
 
     hz = {}
     if horizon is not None:
@@ -571,8 +591,8 @@ def validate(log: ValidationLog, params, *, axes=AXES, horizon_s: float | None =
         stride = max(1, math.ceil(starts_all * horizon * r.m / HORIZON_STEP_BUDGET))
         starts = np.arange(0, starts_all, stride)
         past = r.past_voltages(clipped, starts)
-        lag = np.asarray(clipped[np.maximum(starts - 1, 0)]) if r.nx == 10 else np.zeros(
-            (starts.size, 0))
+        # the motor states depend on the logged voltages only: those of the replay
+        lag = motors[starts] if r.nx == 10 else np.zeros((starts.size, 0))
         x0s = np.hstack([body[starts], lag, past])
         ahead = r.predict(x0s, clipped, starts, horizon)
         hz = {"starts": starts, "ahead": ahead, "stride": stride, "horizon": horizon}
@@ -622,6 +642,8 @@ def _initial_rates(r: _Replay, body0, clipped, log: ValidationLog, dt: float) ->
     return base
 
 
+#: Rows per CasADi call of the replay (its build time grows faster than linearly with it).
+_CHUNK_ROWS = 500
 #: Length (s) of the log's start that the initial rates are fitted to.
 INITIAL_FIT_S = 1.0
 _RATE_STEP = 0.05      # rad/s: a bump far above the encoder's resolution over 1 s
