@@ -18,8 +18,9 @@ import scipy.linalg
 
 from design.parameters import ConfigError, load_parameters, parameters_from_dict
 from design.rig_model import rig_model
-from sim.studies.validate import (ValidationLog, fit_metrics, read_log, render_validation,
-                                  validate, validation_json)
+from sim.output.validation import render_validation, validation_json
+from sim.studies.unit_logs import ValidationLog, read_log
+from sim.studies.validate import fit_metrics, validate
 
 PARAMS = load_parameters()
 RIG = PARAMS.rig
@@ -464,14 +465,15 @@ def test_bad_options_one_line_exit_2(pitch_log, tmp_path, capsys):
 def test_long_logs_are_bounded(tmp_path, monkeypatch, capsys):
     """More rows than MAX_ROWS: one line; more plant steps than the budget: fewer sub-steps
     per row (the replay finishes, in bounded work, and says its plant step)."""
+    import sim.studies.unit_logs as sl
     import sim.studies.validate as sv
 
     path = _bad(tmp_path, "long.csv", _rows(400))
-    monkeypatch.setattr(sv, "MAX_ROWS", 300)
+    monkeypatch.setattr(sl, "MAX_ROWS", 300)
     code, out, err = _run_cli(["validate", str(path), "--axis", "pitch", "--columns",
                                LAB_COLUMNS], capsys)
     assert code == 2 and "more than 300 rows" in err and err.count("\n") == 1
-    monkeypatch.setattr(sv, "MAX_ROWS", 10_000)
+    monkeypatch.setattr(sl, "MAX_ROWS", 10_000)
     monkeypatch.setattr(sv, "PLANT_STEP_BUDGET", 400 * 4)
     monkeypatch.setattr(sv, "HORIZON_STEP_BUDGET", 2000)
     code, out, err = _run_cli(["validate", str(path), "--axis", "pitch", "--columns",
@@ -486,6 +488,7 @@ def test_long_logs_are_bounded(tmp_path, monkeypatch, capsys):
 def test_a_million_rows_finish_in_bounded_time(tmp_path):
     """A million-row log (about 3 h at 100 Hz) replays with fewer sub-steps, well within the
     budgets."""
+    import sim.studies.unit_logs as sl
     import sim.studies.validate as sv
 
     n = 1_000_000
@@ -496,8 +499,8 @@ def test_a_million_rows_finish_in_bounded_time(tmp_path):
     path = tmp_path / "million.csv"
     np.savetxt(path, data, delimiter=",", fmt="%.6g",
                header="time,pitch,roll,yaw,V_F,V_B,V_R,V_L", comments="")
-    log = sv.read_log(path, axes=())
-    log = sv.ValidationLog(t=log.t, volts=log.volts,
+    log = sl.read_log(path, axes=())
+    log = sl.ValidationLog(t=log.t, volts=log.volts,
                            angles={"pitch": 1e-3 * np.sin(t)}, dt=log.dt, source="m")
     v = sv.validate(log, PARAMS, axes=("pitch",))
     assert v.plant_dt_s == pytest.approx(DT / (sv.PLANT_STEP_BUDGET // n))

@@ -1,9 +1,9 @@
 """How well a rig model predicts a unit's logs: replay the logged voltages (``hover-sim validate``).
 
 A lab logs what its real-time target sees: the four motor voltages it writes (absolute, around
-an operating point) and the encoder angles (its units and signs).  :func:`read_log` maps the
-log's columns onto ours (``--columns``, else ``[rig.channels]``, else our names) and converts
-the angles to radians in our sign (``[rig] angle_sign``).  :func:`validate` replays the logged
+an operating point) and the encoder angles (its units and signs).
+:func:`sim.studies.unit_logs.read_log` maps the log's columns onto ours and converts the angles
+to radians in our sign (``[rig] angle_sign``).  :func:`validate` replays the logged
 voltages through the rig of the parameter file, the same CasADi blocks ``--plant rig`` runs:
 the amplifier's clip and the transport delay line (:func:`sim.plants.rig.rig_voltage_actuator`),
 the voltage-driven body with its motor lag (:func:`sim.plants.rig.rig_plant`, RK4 at the
@@ -34,10 +34,7 @@ steps`` would exceed :data:`HORIZON_STEP_BUDGET` (then every ``start_stride``-th
 
 from __future__ import annotations
 
-import array
-import csv
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,40 +42,19 @@ import numpy as np
 
 from design.parameters import ConfigError
 from design.schema import AXES
+from sim.studies.unit_logs import ValidationLog, parse_columns, read_log
 
 __all__ = [
-    "ROLES",
-    "DEFAULT_COLUMNS",
-    "MIN_SAMPLES",
-    "MAX_ROWS",
     "PLANT_STEP_BUDGET",
     "HORIZON_STEP_BUDGET",
-    "ValidationLog",
     "AxisValidation",
     "Validation",
-    "read_log",
     "fit_metrics",
     "replay",
     "validate",
-    "validation_json",
-    "render_validation",
-    "plot_validation",
-    "parse_columns",
     "command",
 ]
 
-#: Column roles of a log: time (s), the three encoder angles, the four motor voltages (V).
-ROLES = ("time", "pitch", "roll", "yaw", "front", "back", "right", "left")
-#: Our column names (used when neither ``--columns`` nor ``[rig.channels]`` names a role).
-DEFAULT_COLUMNS = {"time": "time", "pitch": "pitch", "roll": "roll", "yaw": "yaw",
-                   "front": "V_F", "back": "V_B", "right": "V_R", "left": "V_L"}
-_MOTORS = ("front", "back", "right", "left")
-#: Fewest samples a log must have.
-MIN_SAMPLES = 50
-#: Most rows read (a longer log: one line, exit 2).
-MAX_ROWS = 2_000_000
-#: Relative deviation of a sampling interval from the median accepted as uniform.
-SAMPLING_TOLERANCE = 0.01
 #: Most plant steps of one replay (rows x sub-steps per row).
 PLANT_STEP_BUDGET = 4_000_000
 #: Most plant steps of the horizon predictions (starts x horizon rows x sub-steps).
@@ -89,195 +65,6 @@ RATE_WINDOW_S = 0.05
 
 def _fail(msg: str):
     return ConfigError([msg])
-
-
-# ---------------------------------------------------------------------------------- the log
-@dataclass(frozen=True)
-class ValidationLog:
-    """A unit's log in our units and signs.
-
-    Attributes
-    ----------
-    t : ndarray (N,)
-        Time (s), uniform.
-    volts : ndarray (N, 4)
-        Motor voltages ``V_F, V_B, V_R, V_L`` (V), absolute.
-    angles : dict
-        ``{axis: ndarray (N,)}`` of the logged axes (rad, our sign).
-    dt : float
-        Sampling interval (s).
-    source : str
-    columns : dict
-        Role -> the column read.
-    """
-
-    t: np.ndarray
-    volts: np.ndarray
-    angles: dict
-    dt: float
-    source: str
-    columns: dict = field(default_factory=dict)
-
-    @property
-    def n(self) -> int:
-        return int(self.t.size)
-
-
-def _resolve_columns(columns, channels) -> dict:
-    names = dict(DEFAULT_COLUMNS)
-    if channels is not None:
-        for role in ROLES:
-            own = getattr(channels, role, None)
-            if own is not None:
-                names[role] = own
-    for role, name in (columns or {}).items():
-        if role not in ROLES:
-            import difflib
-
-            close = difflib.get_close_matches(role, ROLES, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise _fail(f"--columns: unknown role {role!r}{hint}; expected {', '.join(ROLES)}")
-        names[role] = name
-    return names
-
-
-def _read_columns(p: Path, wanted: dict, optional: dict):
-    """The columns ``wanted`` (role -> name; required) and ``optional`` (read when present)."""
-    try:
-        if p.suffix.lower() == ".gz":
-            import gzip
-
-            fh = gzip.open(p, "rt", newline="", encoding="utf-8-sig")
-        else:
-            fh = p.open(newline="", encoding="utf-8-sig")
-    except OSError as exc:
-        raise _fail(f"{p}: cannot read ({exc.strerror or exc})") from None
-    with fh:
-        try:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            if header is None:
-                raise _fail(f"{p}: empty file; expected a header row and samples")
-            header = [h.strip() for h in header]
-            missing = [f"{role} column {name!r}" for role, name in wanted.items()
-                       if name not in header]
-            if missing:
-                raise _fail(f"{p}: no {', no '.join(missing)} (columns present: "
-                            f"{', '.join(header) or 'none'}); name them with --columns "
-                            f"ROLE=NAME,... or [rig.channels]")
-            roles = dict(wanted)
-            roles.update({r: n for r, n in optional.items() if n in header})
-            index = {r: header.index(n) for r, n in roles.items()}
-            cols = {r: array.array("d") for r in roles}
-            order = list(index.items())
-            rows = 0
-            for line_no, row in enumerate(reader, start=2):
-                if not row or all(not c.strip() for c in row):
-                    continue
-                rows += 1
-                if rows > MAX_ROWS:
-                    raise _fail(f"{p}: more than {MAX_ROWS} rows; validate a shorter log (split "
-                                f"it, or decimate it to a lower rate)")
-                for role, j in order:
-                    try:
-                        cols[role].append(float(row[j]))
-                    except (ValueError, IndexError):
-                        got = repr(row[j]) if j < len(row) else "nothing"
-                        raise _fail(f"{p}: column {roles[role]!r}: not a number ({got}) at "
-                                    f"line {line_no}") from None
-        except UnicodeDecodeError:
-            raise _fail(f"{p}: not a UTF-8 text CSV file") from None
-        except (OSError, EOFError) as exc:       # a broken .gz
-            raise _fail(f"{p}: cannot read ({exc})") from None
-        except csv.Error as exc:
-            raise _fail(f"{p}: not a CSV file ({exc})") from None
-    return {r: np.frombuffer(c, dtype=float) if len(c) else np.zeros(0) for r, c in cols.items()}, roles
-
-
-def _check_finite(p, name, arr):
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
-        i = int(bad[0])
-        raise _fail(f"{p}: column {name!r}: not finite ({float(arr[i])!r}) at line {i + 2}"
-                    + (f" and {bad.size - 1} more" if bad.size > 1 else ""))
-
-
-def _check_time(p, name, t) -> float:
-    d = np.diff(t)
-    bad = np.flatnonzero(d <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        what = "repeated" if d[i - 1] == 0 else "decreasing"
-        raise _fail(f"{p}: column {name!r}: time not strictly increasing ({what}: "
-                    f"{float(t[i])!r} after {float(t[i - 1])!r} at line {i + 2})")
-    dt = float(np.median(d))
-    dev = np.abs(d - dt) / dt
-    worst = int(np.argmax(dev))
-    if dev[worst] > SAMPLING_TOLERANCE:
-        raise _fail(f"{p}: column {name!r}: non-uniform sampling (interval {d[worst]:.6g} s at "
-                    f"line {worst + 3}, median {dt:.6g} s, tolerance {SAMPLING_TOLERANCE:.0%}); "
-                    f"resample the log to a uniform rate")
-    return dt
-
-
-def read_log(path, *, axes=AXES, columns=None, channels=None, angle_units=None,
-             angle_sign=(1, 1, 1)) -> ValidationLog:
-    """Read a unit's CSV log (a header row, one sample per row; ``.gz``: gzip-compressed) in
-    our units and signs.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-    axes : sequence of str, keyword-only
-        The axes whose angle columns must be present (the others are read when present).
-    columns : mapping, keyword-only, optional
-        Role (:data:`ROLES`) -> column name; overrides ``channels``.
-    channels : design.parameters.RigChannels, keyword-only, optional
-        The unit's column names and ``angle_units`` (``[rig.channels]``).
-    angle_units : {'deg', 'rad'}, keyword-only, optional
-        Default ``channels.angle_units``, else ``'rad'``.
-    angle_sign : sequence of 3 ints, keyword-only
-        The unit's encoder angle is ``sign * ours`` (``[rig] angle_sign``); converted to ours.
-
-    Returns
-    -------
-    ValidationLog
-
-    Raises
-    ------
-    ConfigError
-        One line: a missing file or column (naming those present), a cell that is not a
-        number or not finite (naming the column and line), time not strictly increasing or not
-        uniform, fewer than :data:`MIN_SAMPLES` rows, more than :data:`MAX_ROWS`, or constant
-        voltages (nothing excites the body).
-    """
-    units = angle_units or (getattr(channels, "angle_units", None) if channels else None) \
-        or "rad"
-    if units not in ("deg", "rad"):
-        raise _fail(f"--angle-units: expected deg or rad, got {units!r}")
-    names = _resolve_columns(columns, channels)
-    p = Path(os.fspath(path))
-    if not p.exists():
-        raise _fail(f"{p}: no such file")
-    if not p.is_file():
-        raise _fail(f"{p}: not a regular file")
-    wanted = {r: names[r] for r in ("time", *axes, *_MOTORS)}
-    optional = {a: names[a] for a in AXES if a not in axes}
-    cols, used = _read_columns(p, wanted, optional)
-    n = cols["time"].size
-    if n < MIN_SAMPLES:
-        raise _fail(f"{p}: {n} sample(s); at least {MIN_SAMPLES} needed")
-    for role in used:
-        _check_finite(p, used[role], cols[role])
-    dt = _check_time(p, used["time"], cols["time"])
-    volts = np.column_stack([cols[m] for m in _MOTORS])
-    if not np.any(np.ptp(volts, axis=0) > 0):
-        raise _fail(f"{p}: the voltages are constant: nothing excites the body; log a PRBS "
-                    f"or step experiment")
-    scale = math.pi / 180.0 if units == "deg" else 1.0
-    angles = {a: cols[a] * (scale * angle_sign[AXES.index(a)]) for a in AXES if a in cols}
-    return ValidationLog(t=np.array(cols["time"]), volts=volts, angles=angles, dt=dt,
-                         source=str(p), columns=dict(used))
 
 
 # ---------------------------------------------------------------------------------- metrics
@@ -655,118 +442,6 @@ def _mixing_row(axis: str):
     return AXIS_MIXING[AXES.index(axis)]
 
 
-# ---------------------------------------------------------------------------------- output
-def _num(x):
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else ("nan" if math.isnan(x) else ("inf" if x > 0 else "-inf"))
-
-
-def validation_json(v: Validation) -> dict:
-    """``{"schema_version": 1, "log", "config", "dt_s", "duration_s", "plant_dt_s", "axes":
-    {axis: {"r2", "fit_pct", "rms_deg", "n"[, "horizon_s", "r2_horizon", "fit_pct_horizon",
-    "rms_deg_horizon", "horizon_starts", "start_stride"]}}}`` (non-finite numbers as strings)."""
-    return {"schema_version": 1, "log": v.source, "config": v.config, "dt_s": v.dt,
-            "duration_s": v.duration_s, "plant_dt_s": v.plant_dt_s,
-            "axes": {a: {k: (_num(x) if not isinstance(x, int) else x)
-                         for k, x in r.to_dict().items()} for a, r in v.axes.items()}}
-
-
-def render_validation(v: Validation, *, fmt: str = "text") -> str:
-    """Text (one block per axis) or JSON (:func:`validation_json`) of a :class:`Validation`."""
-    if fmt == "json":
-        import json
-
-        return json.dumps(validation_json(v), indent=2, allow_nan=False) + "\n"
-    lines = [f"validation of {v.source} against {v.config}: {v.duration_s:g} s at "
-             f"{1.0 / v.dt:g} Hz, replayed with plant step {v.plant_dt_s * 1e3:g} ms"]
-    for a, r in v.axes.items():
-        lines.append(f"  {a:<5} open-loop replay: R^2 {r.r2:.4f}, fit {r.fit_pct:.2f} %, "
-                     f"RMS error {r.rms_deg:.3g} deg")
-        if r.horizon_s is not None:
-            every = ("every sample" if r.start_stride == 1 else
-                     f"every {r.start_stride} samples")
-            lines.append(f"        {r.horizon_s:g} s ahead ({r.horizon_starts} starts, {every}):"
-                         f" R^2 {r.r2_horizon:.4f}, fit {r.fit_pct_horizon:.2f} %, RMS error "
-                         f"{r.rms_deg_horizon:.3g} deg")
-    return "\n".join(lines) + "\n"
-
-
-def plot_validation(v: Validation, path) -> Path:
-    """Measured against replayed angle and the residual per axis (two rows each), in
-    degrees over the log's time; long logs are drawn as min/max envelopes per pixel column."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    axes = list(v.axes.values())
-    fig, grid = plt.subplots(2 * len(axes), 1, figsize=(13, 3.2 * len(axes) + 0.6),
-                             sharex=True, squeeze=False,
-                             gridspec_kw={"height_ratios": [2, 1] * len(axes)})
-    t = v.t - v.t[0]
-    for j, r in enumerate(axes):
-        top, bottom = grid[2 * j, 0], grid[2 * j + 1, 0]
-        deg = 180.0 / math.pi
-        if r.horizon_predicted is not None:
-            _envelope(top, r.horizon_t - v.t[0], r.horizon_predicted * deg, color="tab:blue",
-                      label=f"{r.horizon_s:g} s ahead", lw=0.6, alpha=0.6)
-        _envelope(top, t, r.replayed * deg, color="tab:orange", label="replayed", lw=0.8)
-        _envelope(top, t, r.measured * deg, color="0.15", label="measured", lw=0.6)
-        title = f"{r.axis}: R^2 {r.r2:.3f}, fit {r.fit_pct:.1f} %, RMS {r.rms_deg:.3g} deg"
-        if r.horizon_s is not None:
-            title += f"; {r.horizon_s:g} s ahead R^2 {r.r2_horizon:.3f}"
-        top.set_title(title, fontsize=10)
-        top.set_ylabel("angle (deg)")
-        top.legend(loc="upper right", fontsize=8, ncol=3)
-        top.grid(alpha=0.3)
-        _envelope(bottom, t, (r.measured - r.replayed) * deg, color="tab:red", lw=0.6)
-        bottom.axhline(0.0, color="0.5", lw=0.5)
-        bottom.set_ylabel("residual (deg)")
-        bottom.grid(alpha=0.3)
-    grid[-1, 0].set_xlabel("time (s)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def _envelope(ax, t, y, *, columns: int = 3000, **kw):
-    """``y`` over ``t``; beyond ``columns`` points, the min/max per column (readable over
-    minutes of data)."""
-    n = y.size
-    if n <= 2 * columns:
-        ax.plot(t, y, **kw)
-        return
-    k = n // columns
-    m = k * columns
-    lo = y[:m].reshape(columns, k).min(axis=1)
-    hi = y[:m].reshape(columns, k).max(axis=1)
-    tc = t[:m].reshape(columns, k).mean(axis=1)
-    label = kw.pop("label", None)
-    ax.fill_between(tc, lo, hi, color=kw.get("color"), alpha=kw.get("alpha", 0.6), lw=0,
-                    label=label)
-
-
-# ---------------------------------------------------------------------------------- command
-def parse_columns(text: str | None) -> dict:
-    """``'time=t_s,pitch=p_meas'`` -> ``{'time': 't_s', 'pitch': 'p_meas'}`` (one line on a
-    malformed item)."""
-    out = {}
-    for item in (text or "").split(","):
-        if not item.strip():
-            continue
-        role, sep, name = item.partition("=")
-        if not sep or not role.strip() or not name.strip():
-            raise _fail(f"--columns: expected ROLE=NAME items separated by commas (roles "
-                        f"{', '.join(ROLES)}), got {item.strip()!r}")
-        out[role.strip()] = name.strip()
-    return out
-
-
 def command(args, params) -> int:
     """``hover-sim validate`` (see :mod:`sim.commands.hover_sim`): read, replay, print, plot."""
     import sys
@@ -785,11 +460,16 @@ def command(args, params) -> int:
         raise _fail(f"--plot: {args.plot} is a directory; expected a .png file name")
     log = read_log(args.log, axes=tuple(asked), columns=columns, channels=params.rig.channels,
                    angle_units=args.angle_units, angle_sign=rig_model(params).angle_sign)
-    axes = tuple(asked) or tuple(a for a in AXES if a in log.angles)
+    # default: every axis the log has, excited and moving
+    axes = tuple(asked) or tuple(
+        a for a in AXES if a in log.angles and np.ptp(log.angles[a]) > 0
+        and np.ptp(log.volts @ np.asarray(_mixing_row(a))) > 0)
     if not axes:
-        raise _fail(f"{log.source}: no angle column (pitch, roll or yaw); name them with "
-                    f"--columns or [rig.channels]")
+        raise _fail(f"{log.source}: no excited axis with an angle column (pitch, roll, yaw); "
+                    f"name the columns with --columns or [rig.channels]")
     result = validate(log, params, axes=axes, horizon_s=args.horizon)
+    from sim.output.validation import plot_validation, render_validation
+
     sys.stdout.write(render_validation(result, fmt=args.format))
     if args.plot:
         target = Path(args.plot)
