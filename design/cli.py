@@ -251,7 +251,9 @@ def _cmd_robust(args) -> int:
     if args.plant == "rig":
         if not hasattr(params, "rig"):
             raise ConfigError(["--plant rig: the parameter set has no [rig] section"])
-        torque = rig_torque_bounds(params.rig)
+        from design.rig_model import rig_model
+
+        torque = rig_torque_bounds(params.rig, model=rig_model(params))
     try:
         gains = robust_gains(params, axes=[args.axis] if args.axis else None,
                              max_torque_nm=torque, torque_source="[rig]")

@@ -324,14 +324,19 @@ def spec_for_axis(params, axis: str, *, max_torque_nm: float | None = None,
                       torque_key=key)
 
 
-def rig_torque_bounds(rig) -> tuple[float, float, float]:
+def rig_torque_bounds(rig, *, model=None) -> tuple[float, float, float]:
     """Input bounds ``(pitch, roll, yaw)`` (N m) of the real rig (``[rig]``).
 
     One side's motors driven from the bias ``v_bias`` to ``v_max``, the other side's held at
     the bias (``tau = M V`` of :mod:`generated.rig`): pitch and roll ``l K_f (v_max -
-    v_bias)``, yaw ``2 K_t (v_max - v_bias)`` (two motors turn each way).
+    v_bias)``, yaw ``2 K_t (v_max - v_bias)`` (two motors turn each way).  With ``model`` (a
+    :class:`design.rig_model.RigModel`, e.g. of an identified unit) its torque per axis volt
+    replaces ``l K_f`` and ``K_t``.
     """
     head = rig.v_max - rig.v_bias
+    if model is not None:
+        gp, gr, gy = model.torque_gain
+        return (gp * head, gr * head, 2.0 * gy * head)
     tilt = rig.arm_m * rig.kf_n_per_v * head
     return (tilt, tilt, 2.0 * rig.kt_nm_per_v * head)
 
