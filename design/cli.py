@@ -31,13 +31,18 @@ Commands
     Write the C99 code of every controller for deployment
     (:mod:`sim.export.ccode`): per variant ``hover_<v>.c``, ``hover_<v>.h`` and
     ``README_<v>.txt`` into ``DIR``.  (Served by the command layer.)
-``identify LOG --axis A [--model double-integrator|pendulum] [--columns time=..,input=..,angle=..]
-[--input-units V|Nm] [--angle-units deg|rad|counts] [--counts-per-rev N] [--max-delay S]
-[--format text|json] [--plot FILE.png] [--snippet FILE.toml]``
+``identify LOG --axis A [--model double-integrator|pendulum]
+[--columns time=..,angle=..,input=.. | time=..,angle=..,front=..,back=..,right=..,left=..]
+[--input-units V|Nm] [--angle-units deg|rad|counts] [--angle-sign 1|-1] [--counts-per-rev N]
+[--max-delay S] [--horizon S] [--no-heldout] [--into FILE.toml] [--format text|json]
+[--plot FILE.png] [--snippet FILE.toml]``
     Identify one axis from a logged step or PRBS experiment (:mod:`design.identify`): input
-    gain b = g/J, damping a1 = c/J, stiffness a0 = k/J and dead time tau of
-    ``theta'' = -a1 theta' - a0 theta + b u(t - tau)``, with 95 % intervals, the fit of the
-    simulated angle and a TOML snippet.  A bad log exits 2 with one line.
+    gain b, damping a1 = c/J, stiffness a0 = k/J, acceleration bias and dead time tau of
+    ``theta'' = b u(t - tau) - a1 theta' - a0 theta + d`` (the four motor voltages are mixed
+    into the axis' differential voltage), by output-error refinement of a state-variable-filter
+    least squares, with 95 % intervals, a held-out check and a TOML snippet; ``--into`` creates
+    or merges the axis' ``[rig]`` numbers into a parameter file (docs/identify.md).  A bad log
+    exits 2 with one line.
 ``tune VARIANT [--scenario S] [--cost ise|itae] [--effort-weight RHO] [--inertias N]
 [--bounds LO:HI] [--duration S] [--plant P] [--max-iterations N] [--seed S] [--format text|json]
 [--snippet FILE.toml] [--plot FILE.png]``
@@ -171,12 +176,23 @@ def build_parser() -> argparse.ArgumentParser:
                    default="double-integrator",
                    help="double-integrator: a0 = a1 = 0 (Eq. 10/44); pendulum: fit both")
     p.add_argument("--columns", metavar="ROLE=NAME,...",
-                   help="column names (CSV) or keys (.npz) of the roles time, input, angle "
+                   help="column names (CSV) or keys (.npz) of the roles time, angle and input, "
+                        "or time, angle and the motor voltages front, back, right, left "
                         "(default time,input,angle; .npz: t,u,y)")
-    p.add_argument("--input-units", choices=("V", "Nm"), default="Nm",
-                   help="the input's unit; input_gain is per this unit (default Nm)")
+    p.add_argument("--input-units", choices=("V", "Nm"),
+                   help="the input's unit; input_gain is per this unit (default V with the "
+                        "motor columns, else Nm)")
     p.add_argument("--angle-units", choices=("deg", "rad", "counts"),
                    help="the angle's unit, converted to rad (default rad)")
+    p.add_argument("--angle-sign", type=int, choices=(1, -1), default=1,
+                   help="-1: the log's angle counts the other way than ours (default 1)")
+    p.add_argument("--horizon", type=float, metavar="S",
+                   help="fit and judge the S-second-ahead prediction (default: 2 s on yaw, "
+                        "open loop on pitch and roll)")
+    p.add_argument("--no-heldout", action="store_true",
+                   help="skip the held-out check (fit on the first 70 %%, predict the rest)")
+    p.add_argument("--into", metavar="FILE.toml",
+                   help="create or update this parameter file with the axis' [rig] numbers")
     p.add_argument("--counts-per-rev", type=float, default=8192, metavar="N",
                    help="encoder counts per revolution for --angle-units counts (default 8192)")
     p.add_argument("--max-delay", type=float, default=0.2, metavar="S",
@@ -292,6 +308,10 @@ def _cmd_generate(args) -> int:
     return 0
 
 
+# the column roles of design.identify.logs.ROLES (not imported: no NumPy to build the parser)
+_ROLES = ("time", "input", "angle", "front", "back", "right", "left")
+
+
 def _parse_columns(text):
     from design.parameters import ConfigError
 
@@ -299,40 +319,55 @@ def _parse_columns(text):
     for item in (text or "").split(","):
         role, eq, name = item.partition("=")
         role, name = role.strip(), name.strip()
-        if not eq or role not in ("time", "input", "angle") or not name or role in columns:
+        if not eq or role not in _ROLES or not name or role in columns:
             raise ConfigError([f"--columns: expected ROLE=NAME[,ROLE=NAME...] with each ROLE "
-                               f"once of time, input, angle, got {text!r}"])
+                               f"once of {', '.join(_ROLES)}, got {text!r}"])
         columns[role] = name
     return columns
 
 
 def _cmd_identify(args) -> int:
+    import json
     import os
 
-    from design.identify import (identify, plot_identification, read_log,
-                                 render_identification, render_snippet)
+    from design.identify import (identification_json, identify, plot_identification,
+                                 read_log, render_identification, render_snippet, write_into)
     from design.parameters import ConfigError
 
-    for option, path in (("--plot", args.plot), ("--snippet", args.snippet)):
+    for option, path in (("--plot", args.plot), ("--snippet", args.snippet),
+                         ("--into", args.into)):
         folder = os.path.dirname(os.path.abspath(path)) if path else None
         if folder and not os.path.isdir(folder):
             raise ConfigError([f"{option}: no such directory {folder}"])
     log = read_log(args.log, axis=args.axis,
                    columns=_parse_columns(args.columns) if args.columns is not None else None,
                    input_units=args.input_units, angle_units=args.angle_units or "rad",
-                   counts_per_rev=args.counts_per_rev)
+                   counts_per_rev=args.counts_per_rev, angle_sign=args.angle_sign)
     try:
         ident = identify(log.t, log.u, log.y, model=args.model, max_delay=args.max_delay,
-                         input_units=log.input_units, axis=log.axis)
+                         input_units=log.input_units, axis=log.axis, horizon=args.horizon,
+                         heldout=not args.no_heldout, angle_sign=log.angle_sign)
     except ConfigError as exc:  # name the options, not the API's arguments
         raise ConfigError([line.replace("max_delay:", "--max-delay:", 1)
+                           .replace("horizon:", "--horizon:", 1)
                            for line in exc.problems]) from None
-    print(render_identification(ident, fmt=args.format, source=args.log))
+    written = write_into(args.into, ident, source=args.log) if args.into else None
+    if args.format == "json":
+        doc = identification_json(ident, source=args.log)
+        doc["written"] = written.to_dict() if written is not None else None
+        print(json.dumps(doc, indent=2))
+    else:
+        print(render_identification(ident, fmt="text", source=args.log))
     if args.plot:
         plot_identification(ident, args.plot)
     if args.snippet:
         with open(args.snippet, "w", encoding="utf-8") as fh:
             fh.write(render_snippet(ident, source=args.log))
+    if written is not None:
+        what = "replaced" if written.replaced else "wrote"
+        line = (f"{what} the {written.axis} numbers in {written.file} ("
+                + ", ".join(f"{k} {v:.6g}" for k, v in written.keys.items()) + ")")
+        print(line, file=sys.stderr if args.format == "json" else sys.stdout)
     if args.format == "text":
         for path in (args.plot, args.snippet):
             if path:

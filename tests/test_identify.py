@@ -175,9 +175,16 @@ def test_cli_json_schema_and_values(tmp_path, capsys):
                          "--angle-units", "counts", "--format", "json")
     assert code == 0 and err == ""
     doc = json.loads(out)
-    assert set(doc) == {"axis", "model", "estimates", "fit", "n_samples", "snippet"}
+    assert set(doc) == {"axis", "model", "structure", "criterion", "horizon_s", "estimates",
+                        "fit", "heldout", "least_squares", "operating_point", "angle_sign",
+                        "n_samples", "snippet", "written"}
     assert doc["axis"] == "roll" and doc["model"] == "pendulum" and doc["n_samples"] == t.size
-    assert set(doc["estimates"]) == {"input_gain", "damping", "stiffness", "dead_time_s"}
+    assert doc["criterion"] == "open-loop" and doc["written"] is None
+    assert set(doc["estimates"]) == {"input_gain", "damping", "stiffness", "dead_time_s",
+                                     "accel_bias"}
+    # the held-out check: the last 30 % predicted open loop
+    held = doc["heldout"]
+    assert held["fit_fraction"] == 0.7 and held["r2"] > 0.999 and held["fit_pct"] > 95
     for key, true in zip(("input_gain", "damping", "stiffness", "dead_time_s"), truth + (TAU,)):
         item = doc["estimates"][key]
         assert set(item) == {"value", "ci95"} and len(item["ci95"]) == 2
@@ -268,9 +275,18 @@ def test_angle_and_input_units_give_consistent_answers(tmp_path, capsys):
     assert volts["estimates"]["stiffness"]["value"] == pytest.approx(
         docs["rad"]["stiffness"]["value"], rel=1e-6)
     assert "rad/s^2 per V" in volts["snippet"] and "[plant]" not in volts["snippet"]
-    assert tomllib.loads(volts["snippet"]) == {
-        "rig": {"delay_s": pytest.approx(volts["estimates"]["dead_time_s"]["value"],
-                                         rel=1e-5)}}
+    # volts: the per-axis [rig] numbers, pitch identified, roll and yaw the shipped values
+    rig = tomllib.loads(volts["snippet"])["rig"]
+    est = {k: v["value"] for k, v in volts["estimates"].items()}
+    assert rig["input_gain"][0] == pytest.approx(est["input_gain"], rel=1e-6)
+    assert rig["stiffness_per_inertia"][0] == pytest.approx(est["stiffness"], rel=1e-6)
+    assert rig["damping_per_inertia"][0] == pytest.approx(est["damping"], rel=1e-6)
+    assert rig["delay_s"][0] == pytest.approx(est["dead_time_s"], rel=1e-6)
+    assert rig["accel_bias"][0] == pytest.approx(est["accel_bias"], rel=1e-6, abs=1e-12)
+    from design.rig_model import rig_model
+    shipped = rig_model(load_parameters()).to_dict()
+    for key in rig:
+        assert rig[key][1:] == pytest.approx(list(shipped[key][1:]), rel=1e-7), key
 
 
 def test_trajectory_npz_of_the_simulator_is_read(tmp_path):

@@ -170,7 +170,6 @@ def identify(t, u, y, *, model: str = "double-integrator",
     keep = [j for j in range(4) if free[j]] + list(range(4, oe.jacobian.shape[1]))
     X = np.column_stack([oe.jacobian[:, keep], dtau])
     cov_full, n_eff = hac(X, res)
-    names = [("input_gain", "damping", "stiffness", "bias")[j] for j in range(4) if free[j]]
     cov = np.zeros((4, 4))
     idx = [j for j in range(4) if free[j]]
     cov[np.ix_(idx, idx)] = cov_full[:len(idx), :len(idx)]
@@ -189,9 +188,11 @@ def identify(t, u, y, *, model: str = "double-integrator",
     estimates = {"input_gain": est(0), "damping": est(1), "stiffness": est(2),
                  "dead_time_s": Estimate(float(tau), (float(tau_ci[0]), float(tau_ci[1]))),
                  "accel_bias": Estimate(acc, (acc - acc_half, acc + acc_half))}
-    _ = names
     y_fit = np.full(y.size, np.nan)
-    y_fit[:used] = y_op + oe.y_sim
+    if segment is None:   # the exact discretization (the fit's Runge-Kutta agrees to 1e-9)
+        y_fit = y_op + simulate(p[0], p[1], p[2], tau, dt, ud, tuple(oe.initial[0]), bias=p[3])
+    else:
+        y_fit[:used] = y_op + oe.y_sim
     r2, _, rms = fit_figures(y[:used], y_fit[:used])
     check = _heldout(ud, yd, dt, oe, tau, segment, free, noise_var) if heldout else None
     criterion = "open-loop" if segment is None else "k-step-ahead"
@@ -252,12 +253,10 @@ def _profile(ud, yd, dt, ls, start, noise_var, segment, free, max_delay):
     if best.rss > rss[i]:
         tau, best = grid[i], fit_at(grid[i])
     used = best.y_sim.size
-    from design.identify.intervals import autocorrelation
     res = yd[:used] - best.y_sim
     _, n_eff = hac(best.jacobian[:, [j for j in range(4) if free[j]]], res)
     n_par = sum(free) + 1 + best.initial.size
     limit = profile_limit(best.rss, n_eff, n_par)
-    _ = autocorrelation
     edges = []
     for direction in (-1.0, 1.0):
         edges.append(_edge(fit_at, tau, best.rss, limit, direction, h, max_delay))

@@ -3,8 +3,9 @@
 A CSV with a header row (or a ``hover-sim`` trajectory ``.npz``).  Roles and their columns:
 ``time``, ``angle`` and either one ``input`` column (the axis input itself, in N m or V) or the
 four motor voltages ``front, back, right, left`` (volts, absolute, e.g. around 6 V each), from
-which the axis input is formed through the mixing of :mod:`derive.rig` (evaluated with
-:func:`generated.rig.motor_torques` at ``l K_f = K_t = 1``): the *differential voltage*
+which the axis input is formed through the mixing of :mod:`derive.rig` (evaluated by
+:func:`design.rig_model.axis_inputs`, i.e. :func:`generated.rig.motor_torques` at ``l K_f =
+K_t = 1``): the *differential voltage*
 
 * pitch ``V_F - V_B``, roll ``V_R - V_L``, yaw ``V_R + V_L - V_F - V_B``,
 
@@ -112,10 +113,10 @@ def axis_input(axis: str, motors) -> np.ndarray:
         ``V_F - V_B`` (pitch), ``V_R - V_L`` (roll), ``V_R + V_L - V_F - V_B`` (yaw): the row
         of the mixing ``tau = M V`` of :mod:`derive.rig` per unit ``l K_f`` (``K_t``).
     """
-    from generated.rig import motor_torques
+    from design.rig_model import axis_inputs
 
     v = np.asarray(motors, dtype=float)
-    return np.asarray(motor_torques(tuple(v.T), 1.0, 1.0, 1.0)[AXES.index(axis)], dtype=float)
+    return np.asarray(axis_inputs(tuple(v.T))[AXES.index(axis)], dtype=float)
 
 
 def _check_finite(label, arr, first_row):
@@ -340,7 +341,7 @@ def read_log(path, *, axis: str = "pitch", columns: Mapping[str, str] | None = N
         raise ConfigError([f"{p}: no such file"])
     if not p.is_file():
         raise ConfigError([f"{p}: not a regular file"])
-    roles = ("time", "angle") + (MOTOR_ROLES if motors else ("input",))
+    roles = ("time", "angle") + MOTOR_ROLES if motors else ("time", "input", "angle")
     is_npz = p.suffix.lower() == ".npz"
     if is_npz:
         if not motors and (input_units != "Nm" or angle_units != "rad"):

@@ -77,6 +77,7 @@ class OutputErrorFit:
     iterations: int
 
 
+@functools.lru_cache(maxsize=4)
 def _step_functions(dt: float):
     """The Runge-Kutta step ``(x, v, w, s, f) -> x+`` and its sensitivity-augmented form
     ``(z, v, w, s, f) -> z+`` with ``z = (x, vec dx/dw)``."""
@@ -171,8 +172,13 @@ def _solver(dt: float, n_seg: int, length: int):
     hess = ca.Function("hess_lag", [wg, P, lam_f, lam_g], [ca.triu(lam_f * Hfull)],
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     nlp = {"x": wg, "p": P, "f": obj}
+    # the objective is scaled by the noise variance: a change of 1 is about one standard error
+    # of the estimates, so a gradient of 1e-6 leaves less than 1e-12 of it (and is the floor of
+    # the rounding of a sweep over 1e5 samples)
     opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes",
-            "ipopt.tol": 1e-10, "ipopt.max_iter": 200, "grad_f": grad_f, "hess_lag": hess}
+            "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-3, "ipopt.acceptable_iter": 1,
+            "ipopt.acceptable_obj_change_tol": 1e-12,
+            "ipopt.nlp_scaling_method": "none", "ipopt.max_iter": 200, "grad_f": grad_f, "hess_lag": hess}
     solver = ca.nlpsol("oe", "ipopt", nlp, opts)
     out = ca.Function("oe_out", [wg, P], [ys, Js, fa])
     return solver, out
@@ -234,16 +240,22 @@ def fit_output_error(ud: np.ndarray, yd: np.ndarray, dt: float, tau: float, *,
         w0[_NP + 2 * i + 1] = (rate0 if i == 0 else _rate(yd, i * L, dt)) / s[5]
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
-    lbx[:3] = 0.0
     for j in range(_NP):
         if not free[j]:
             lbx[j] = ubx[j] = w0[j]
     scale = max(float(noise_var), 1e-16) * used
     P = np.concatenate([s, [frac], Vs.ravel(order="F"), Ys.ravel(order="F"), [scale]])
     solver, out = _solver(float(dt), n_seg, L)
+    # the signs b, a1, a0 >= 0 are bounds only when they bind: an interior optimum is found
+    # in a few Gauss-Newton steps without a barrier
     sol = solver(x0=w0, p=P, lbx=lbx, ubx=ubx)
-    stats = solver.stats()
     wopt = np.asarray(sol["x"], dtype=float).ravel()
+    if np.any(wopt[:3] < 0):
+        lbx[:3] = np.minimum(0.0, ubx[:3])
+        sol = solver(x0=np.maximum(w0, np.where(np.arange(w0.size) < 3, 1e-6, -np.inf)),
+                     p=P, lbx=lbx, ubx=ubx)
+        wopt = np.asarray(sol["x"], dtype=float).ravel()
+    stats = solver.stats()
     ys, Js, _ = out(wopt, P)
     ys = np.asarray(ys, dtype=float)                   # L x S
     Js = np.asarray(Js, dtype=float)                   # NQ x (L S)

@@ -62,7 +62,7 @@ def render_snippet(ident: Identification, *, source: str | None = None) -> str:
     axis = ident.axis if ident.axis in AXES else None
     unit = _UNIT_TEXT[ident.input_units]
     e = ident.estimates
-    b, a1, a0, tau = (e[k] for k in _ESTIMATES)
+    b, a1, a0, tau = (e[k] for k in _ESTIMATES[:4])
     fixed = ident.model == "double-integrator"
 
     def ci(est, fn=lambda v: v):
@@ -109,18 +109,34 @@ def render_snippet(ident: Identification, *, source: str | None = None) -> str:
         lines.append("# stiffness and damping: not estimated by the double-integrator model "
                      "(use --model pendulum)")
     else:
-        lines.append(f"# the input is in {unit}: b = g/J does not separate the gain g from J, so "
-                     f"no inertia, stiffness or damping in N m")
+        from design.identify.into import _line, rig_keys
+
+        lines.append(f"# the input is in {unit} of the {axis} axis' differential voltage: "
+                     f"b = g/J does not separate g from J, so the per-axis [rig] numbers per "
+                     f"unit inertia ({', '.join(a for a in AXES if a != axis)}: the shipped "
+                     f"values; `--into FILE` merges them into a file)")
+        lines += [_line(k, v) for k, v in rig_keys(ident, paper).items()]
+        return "\n".join(lines) + "\n"
     lines.append(f"delay_s = {_toml(tau.value)}   # tau (s): one dead time for all three axes")
     return "\n".join(lines) + "\n"
 
 
 def identification_json(ident: Identification, *, source: str | None = None) -> dict:
-    """``{"axis", "model", "estimates": {name: {"value", "ci95"}}, "fit": {"rms_residual",
-    "r2"}, "n_samples", "snippet"}`` (SI units: rad, s; input_gain per input unit)."""
-    return {"axis": ident.axis, "model": ident.model,
+    """``{"axis", "model", "structure", "criterion", "horizon_s", "estimates": {name:
+    {"value", "ci95"}}, "fit": {"rms_residual", "r2"}, "heldout": {"fit_fraction",
+    "criterion", "horizon_s", "r2", "fit_pct", "rms_deg", "n_samples"} or null,
+    "least_squares": {"b", "a1", "a0", "bias", "tau"}, "operating_point": {"input",
+    "angle_rad"}, "angle_sign", "n_samples", "snippet"}`` (SI units: rad, s; input_gain per
+    input unit; ``accel_bias`` of the absolute model, rad/s^2)."""
+    return {"axis": ident.axis, "model": ident.model, "structure": ident.structure,
+            "criterion": ident.criterion, "horizon_s": ident.horizon_s,
             "estimates": {k: ident.estimates[k].to_dict() for k in _ESTIMATES},
             "fit": {"rms_residual": ident.fit.rms_residual, "r2": ident.fit.r2},
+            "heldout": ident.heldout.to_dict() if ident.heldout is not None else None,
+            "least_squares": dict(ident.least_squares),
+            "operating_point": {"input": ident.operating_point[0],
+                                "angle_rad": ident.operating_point[1]},
+            "angle_sign": ident.angle_sign,
             "n_samples": ident.n_samples,
             "snippet": render_snippet(ident, source=source)}
 
@@ -138,7 +154,8 @@ def render_identification(ident: Identification, *, fmt: str = "text",
     rows = [("quantity", "symbol", "value", "95 % interval", "unit")]
     for key in _ESTIMATES:
         est = ident.estimates[key]
-        fixed = ident.model == "double-integrator" and key in ("damping", "stiffness")
+        fixed = key in ("damping", "stiffness") and est.ci95 == (0.0, 0.0) \
+            and est.value == 0.0
         rows.append((key, _SYMBOLS[key], _g(est.value),
                      "0 (fixed by the model)" if fixed
                      else f"[{_g(est.ci95[0])}, {_g(est.ci95[1])}]",
@@ -146,17 +163,33 @@ def render_identification(ident: Identification, *, fmt: str = "text",
     widths = [max(len(r[i]) for r in rows) for i in range(5)]
     table = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     u_op, y_op = ident.operating_point
+    crit = ("output error of the open-loop simulation" if ident.criterion == "open-loop"
+            else f"{_g(ident.horizon_s or 0.0, 3)} s-ahead prediction error (segments, each "
+                 f"from its own fitted state)")
+    ls = ident.least_squares
     lines = [head,
-             "model: theta'' = -a1 theta' - a0 theta + b u(t - tau) (deviations from the "
-             "operating point)", ""] + table + [
+             "model: theta'' = -a1 theta' - a0 theta + b u(t - tau) + d"
+             + (" (yaw: no restoring moment, a0 = 0)" if ident.structure == "damped-integrator"
+                else ""),
+             f"fit: {crit}, from the state-variable-filter least squares (b {_g(ls['b'], 4)}, "
+             f"a1 {_g(ls['a1'], 4)}, a0 {_g(ls['a0'], 4)}, tau {_g(ls['tau'], 4)} s)",
+             ""] + table + [
         "",
-        f"fit (simulated angle): RMS residual {_g(ident.fit.rms_residual, 4)} rad "
+        f"fit ({'simulated angle' if ident.criterion == 'open-loop' else 'predictions'}): "
+        f"RMS residual {_g(ident.fit.rms_residual, 4)} rad "
         f"({_g(math.degrees(ident.fit.rms_residual), 4)} deg), R^2 {ident.fit.r2:.6f}",
         f"operating point: input {_g(u_op)} {unit}, angle {_g(math.degrees(y_op))} deg, "
-        f"acceleration bias {_g(ident.bias, 4)} rad/s^2 (trim input "
+        f"deviation bias d {_g(ident.bias, 4)} rad/s^2 (trim input "
         f"{_g(ident.trim_input, 4)} {unit})",
         f"SVF lambda {_g(ident.filter_bandwidth, 4)} rad/s, "
         f"effective samples {ident.n_eff:.0f} of {ident.n_samples}"]
+    h = ident.heldout
+    if h is not None:
+        what = ("open loop" if h.criterion == "open-loop"
+                else f"{_g(h.horizon_s or 0.0, 3)} s ahead")
+        lines.append(f"held out (fit on the first {h.fit_fraction:.0%}, predict the rest, "
+                     f"{what}): R^2 {h.r2:.4f}, fit {h.fit_pct:.1f} % (NRMSE), RMS "
+                     f"{_g(h.rms_deg, 3)} deg over {h.n_samples} samples")
     if ident.input_units == "Nm" and ident.input_gain.value > 0:
         lines.append(f"inertia J = 1/b = {_g(1.0 / ident.input_gain.value)} kg m^2")
     lines += ["", "parameter-file snippet:", render_snippet(ident, source=source).rstrip()]
