@@ -64,6 +64,7 @@ def render_snippet(ident: Identification, *, source: str | None = None) -> str:
     e = ident.estimates
     b, a1, a0, tau = (e[k] for k in _ESTIMATES[:4])
     fixed = ident.model == "double-integrator"
+    no_k = ident.structure == "damped-integrator"
 
     def ci(est, fn=lambda v: v):
         lo, hi = sorted((fn(est.ci95[0]), fn(est.ci95[1])))
@@ -72,12 +73,14 @@ def render_snippet(ident: Identification, *, source: str | None = None) -> str:
     lines = [f"# hover-design identify: {axis or 'one'} axis"
              + (f" from {source}" if source else "")
              + f" ({ident.model} model, {ident.n_samples} samples at {_g(1.0 / ident.dt)} Hz)",
-             "# model: theta'' = -a1 theta' - a0 theta + b u(t - tau), per unit inertia J:",
+             "# model: theta'' = -a1 theta' - a0 theta + b u(t - tau) + d, per unit inertia J:",
              f"#   b   = g/J = {_g(b.value)} rad/s^2 per {unit} ({ci(b)}): input gain",
              f"#   a1  = c/J = {_g(a1.value)} 1/s"
              + (" (fixed: double integrator)" if fixed else f" ({ci(a1)}): damping"),
              f"#   a0  = k/J = {_g(a0.value)} 1/s^2"
-             + (" (fixed: double integrator)" if fixed else f" ({ci(a0)}): stiffness"),
+             + (" (fixed: double integrator)" if fixed
+                else " (fixed: no restoring moment on yaw)" if no_k
+                else f" ({ci(a0)}): stiffness"),
              f"#   tau = {_g(tau.value)} s ({ci(tau)}): dead time",
              f"# fit of the simulated angle: RMS residual {_g(ident.fit.rms_residual, 4)} rad, "
              f"R^2 {ident.fit.r2:.6f}"]
@@ -219,8 +222,10 @@ def plot_identification(ident: Identification, path) -> Path:
                                    gridspec_kw={"height_ratios": [3, 1]})
     t = ident.t - ident.t[0]
     ax1.plot(t, np.degrees(ident.y), lw=1.0, label="measured")
+    what = ("simulated" if ident.criterion == "open-loop"
+            else f"{_g(ident.horizon_s or 0.0, 3)} s-ahead predictions")
     ax1.plot(t, np.degrees(ident.y_fit), lw=1.0, ls="--",
-             label=f"fitted ({ident.model}, R$^2$ = {ident.fit.r2:.4f})")
+             label=f"fitted, {what} ({ident.structure}, R$^2$ = {ident.fit.r2:.4f})")
     ax1.set_ylabel(f"{ident.axis or 'angle'} (deg)")
     ax1.legend(loc="best")
     ax1.grid(True, alpha=0.3)
