@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -48,37 +49,28 @@ def foh(A: np.ndarray, B: np.ndarray, h: float):
     return E[:n, :n], E[:n, n], E[:n, n + 1]
 
 
+@functools.lru_cache(maxsize=16)
+def _recurrence(n: int, steps: int):
+    """CasADi's ``mapaccum`` of ``x+ = Phi x + w`` (``Phi`` a parameter): the loop runs in
+    CasADi's virtual machine, not in Python."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", n)
+    w = ca.SX.sym("w", n)
+    phi = ca.SX.sym("phi", n, n)
+    step = ca.Function("recur_step", [x, w, phi], [phi @ x + w])
+    return step.mapaccum("recur", steps)
+
+
 def recur(Phi: np.ndarray, W: np.ndarray, x0=None) -> np.ndarray:
     """Rows ``x_k`` of ``x_{k+1} = Phi x_k + W_k`` from ``x_0`` (zeros), k = 0..len(W)."""
     n = Phi.shape[0]
-    out = np.empty((W.shape[0] + 1, n))
-    P = Phi.tolist()
-    x = [0.0] * n if x0 is None else [float(v) for v in x0]
-    out[0] = x
-    rows = W.tolist()
-    if n == 2:
-        (p00, p01), (p10, p11) = P
-        a, b = x
-        res = []
-        for w0, w1 in rows:
-            a, b = p00 * a + p01 * b + w0, p10 * a + p11 * b + w1
-            res.append((a, b))
-    elif n == 3:
-        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = P
-        a, b, c = x
-        res = []
-        for w0, w1, w2 in rows:
-            a, b, c = (p00 * a + p01 * b + p02 * c + w0, p10 * a + p11 * b + p12 * c + w1,
-                       p20 * a + p21 * b + p22 * c + w2)
-            res.append((a, b, c))
-    else:  # pragma: no cover - only 2 and 3 states are used
-        res = []
-        xv = np.asarray(x)
-        for w in W:
-            xv = Phi @ xv + w
-            res.append(tuple(xv))
-    if res:
-        out[1:] = res
+    steps = W.shape[0]
+    out = np.empty((steps + 1, n))
+    out[0] = 0.0 if x0 is None else np.asarray(x0, dtype=float)
+    if steps:
+        X = _recurrence(n, steps)(out[0], np.asarray(W, dtype=float).T, np.asarray(Phi))
+        out[1:] = np.asarray(X, dtype=float).T
     return out
 
 
