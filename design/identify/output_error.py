@@ -172,13 +172,15 @@ def _solver(dt: float, n_seg: int, length: int):
     hess = ca.Function("hess_lag", [wg, P, lam_f, lam_g], [ca.triu(lam_f * Hfull)],
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     nlp = {"x": wg, "p": P, "f": obj}
-    # the objective is scaled by the noise variance: a change of 1 is about one standard error
-    # of the estimates, so a gradient of 1e-6 leaves less than 1e-12 of it (and is the floor of
-    # the rounding of a sweep over 1e5 samples)
+    # The objective is scaled by the noise variance: a change of 1 is about one standard error
+    # of the estimates.  A gradient of 1e-6 leaves less than 1e-12 of it; when the rounding of
+    # a sweep over the log keeps the gradient above that (noise-free or very long logs), two
+    # steps that change the objective by less than 1e-10 of it end the fit ("acceptable").
     opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes",
-            "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-3, "ipopt.acceptable_iter": 1,
-            "ipopt.acceptable_obj_change_tol": 1e-12,
-            "ipopt.nlp_scaling_method": "none", "ipopt.max_iter": 200, "grad_f": grad_f, "hess_lag": hess}
+            "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e3, "ipopt.acceptable_iter": 2,
+            "ipopt.acceptable_obj_change_tol": 1e-10,
+            "ipopt.nlp_scaling_method": "none", "ipopt.max_iter": 60, "grad_f": grad_f,
+            "hess_lag": hess}
     solver = ca.nlpsol("oe", "ipopt", nlp, opts)
     out = ca.Function("oe_out", [wg, P], [ys, Js, fa])
     return solver, out

@@ -190,9 +190,11 @@ def render_identification(ident: Identification, *, fmt: str = "text",
     if h is not None:
         what = ("open loop" if h.criterion == "open-loop"
                 else f"{_g(h.horizon_s or 0.0, 3)} s ahead")
+        figures = (f"R^2 {h.r2:.4f}, fit {h.fit_pct:.1f} % (NRMSE)" if math.isfinite(h.r2)
+                   else "R^2 undefined (the angle is constant there)")
         lines.append(f"held out (fit on the first {h.fit_fraction:.0%}, predict the rest, "
-                     f"{what}): R^2 {h.r2:.4f}, fit {h.fit_pct:.1f} % (NRMSE), RMS "
-                     f"{_g(h.rms_deg, 3)} deg over {h.n_samples} samples")
+                     f"{what}): {figures}, RMS {_g(h.rms_deg, 3)} deg over {h.n_samples} "
+                     f"samples")
     if ident.input_units == "Nm" and ident.input_gain.value > 0:
         lines.append(f"inertia J = 1/b = {_g(1.0 / ident.input_gain.value)} kg m^2")
     lines += ["", "parameter-file snippet:", render_snippet(ident, source=source).rstrip()]
