@@ -107,13 +107,20 @@ def _step_functions(dt: float):
     z = ca.vertcat(x, ca.vec(S))
     zn = ca.vertcat(xn, ca.vec(Sn))
     opts = _jit_options()
-    plain = ca.Function("oe_step", [x, v, w, s, f], [xn], opts)
-    aug = ca.Function("oe_step_aug", [z, v, w, s, f], [zn], opts)
+    try:
+        plain = ca.Function("oe_step", [x, v, w, s, f], [xn], opts)
+        aug = ca.Function("oe_step_aug", [z, v, w, s, f], [zn], opts)
+    except RuntimeError:   # no C compiler: CasADi's virtual machine, about twice slower
+        plain = ca.Function("oe_step", [x, v, w, s, f], [xn])
+        aug = ca.Function("oe_step_aug", [z, v, w, s, f], [zn])
     return plain, aug
 
 
 def _jit_options() -> dict:
+    """Compile the two step functions with the system's C compiler (``HOVER_NO_JIT=1``: do
+    not); the per-sample sweeps are then about twice as fast."""
     import os
+
     if os.environ.get("HOVER_NO_JIT"):
         return {}
     return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
