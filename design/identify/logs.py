@@ -176,9 +176,18 @@ def _parse_float(text):
         return None
 
 
+def _open_text(p: Path):
+    """The CSV text of ``p`` (``.gz``: through gzip, as NumPy's reader opens it too)."""
+    if p.suffix.lower() == ".gz":
+        import gzip
+
+        return gzip.open(p, "rt", newline="", encoding="utf-8-sig")
+    return p.open(newline="", encoding="utf-8-sig")
+
+
 def _read_csv(p: Path, names: Mapping[str, str], roles):
     try:
-        with p.open(newline="", encoding="utf-8-sig") as fh:
+        with _open_text(p) as fh:
             reader = csv.reader(fh)
             header = next(reader, None)
             if header is None:
@@ -209,7 +218,7 @@ def _read_csv(p: Path, names: Mapping[str, str], roles):
 def _read_rows(p: Path, names, roles, index) -> np.ndarray:
     """The slow path, for its error message: the first cell that is not a number."""
     out = []
-    with p.open(newline="", encoding="utf-8-sig") as fh:
+    with _open_text(p) as fh:
         reader = csv.reader(fh)
         next(reader, None)
         for row_no, row in enumerate(reader, start=2):
