@@ -543,3 +543,16 @@ def test_sample_script_writes_a_lab_log_set(tmp_path):
     assert validate(log, fast, axes=("roll",)).axes["roll"].r2 > 0.99
     unflipped = read_log(tmp_path / "roll.csv.gz", axes=("roll",), channels=truth.rig.channels)
     assert validate(unflipped, fast, axes=("roll",)).axes["roll"].r2 < 0
+
+
+def test_c_export_carries_the_units_gains_and_sign_map():
+    """generate --c on an identified unit: the allocation's gain scale is J b / (l K_f) and
+    the header's sign map is the file's angle_sign."""
+    from sim.export.ccode import RIG_NAMES, c_export
+
+    unit = _unit_params(angle_sign=[1, -1, 1])
+    ex = c_export("proportional", unit)
+    scale = dict(zip(RIG_NAMES, ex.rig_default))["gain_scale[0]"]
+    assert scale == pytest.approx(J[0] * TRUE["b"] / (RIG.arm_m * RIG.kf_n_per_v), rel=1e-12)
+    assert "static const int hover_proportional_angle_sign[3] = {1, -1, 1};" in ex.header
+    assert "angle_sign = [+1, -1, +1]" in ex.usage
