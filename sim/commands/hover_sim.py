@@ -19,7 +19,8 @@ Commands
 [--horizon S] [--format text|json] [--plot FILE.png]``
     Replay a unit's logged voltages through the rig of the parameter file and score the
     predicted angles per axis (R^2, NRMSE fit %, RMS error; with ``--horizon`` the
-    S-second-ahead prediction re-started at every sample): :mod:`sim.studies.validate`.
+    S-second-ahead prediction re-started at every sample): :mod:`sim.studies.validate`
+    (:mod:`sim.studies.unit_logs` reads the log, :mod:`sim.output.validation` prints and plots).
 ``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
@@ -270,9 +271,38 @@ def _cmd_montecarlo(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from sim.studies.validate import command
+    """Read the log in the unit's names and signs, replay it, print the scores, plot."""
+    from design.parameters import ConfigError
+    from design.rig_model import rig_model
+    from design.schema import AXES
+    from sim.output.validation import plot_validation, render_validation
+    from sim.studies.unit_logs import parse_columns, read_log
+    from sim.studies.validate import default_axes, validate
 
-    return command(args, _load(args))
+    params = _load(args)
+    asked = list(AXES) if "all" in (args.axis or []) else list(dict.fromkeys(args.axis or []))
+    for a in asked:
+        if a not in AXES:
+            raise ConfigError([f"--axis: expected one of {', '.join(AXES)} or all, got {a!r}"])
+    columns = parse_columns(args.columns)
+    if args.plot and Path(args.plot).is_dir():
+        raise ConfigError([f"--plot: {args.plot} is a directory; expected a .png file name"])
+    log = read_log(args.log, axes=tuple(asked), columns=columns, channels=params.rig.channels,
+                   angle_units=args.angle_units, angle_sign=rig_model(params).angle_sign)
+    axes = tuple(asked) or default_axes(log)
+    if not axes:
+        raise ConfigError([f"{log.source}: no excited axis with an angle column (pitch, roll, "
+                           f"yaw); name the columns with --columns or [rig.channels]"])
+    result = validate(log, params, axes=axes, horizon_s=args.horizon)
+    sys.stdout.write(render_validation(result, fmt=args.format))
+    if args.plot:
+        try:
+            written = plot_validation(result, Path(args.plot))
+        except OSError as exc:
+            raise ConfigError([f"--plot: cannot write {args.plot} ({exc.strerror or exc})"]) \
+                from None
+        print(f"wrote {written}", file=sys.stderr if args.format == "json" else sys.stdout)
+    return 0
 
 
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,

@@ -36,13 +36,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from design.parameters import ConfigError
 from design.schema import AXES
-from sim.studies.unit_logs import ValidationLog, parse_columns, read_log
+from sim.studies.unit_logs import ValidationLog
 
 __all__ = [
     "PLANT_STEP_BUDGET",
@@ -52,7 +51,7 @@ __all__ = [
     "fit_metrics",
     "replay",
     "validate",
-    "command",
+    "default_axes",
 ]
 
 #: Most plant steps of one replay (rows x sub-steps per row).
@@ -442,40 +441,7 @@ def _mixing_row(axis: str):
     return AXIS_MIXING[AXES.index(axis)]
 
 
-def command(args, params) -> int:
-    """``hover-sim validate`` (see :mod:`sim.commands.hover_sim`): read, replay, print, plot."""
-    import sys
-
-    from design.rig_model import rig_model
-
-    asked = list(args.axis or [])
-    if "all" in asked:
-        asked = list(AXES)
-    for a in asked:
-        if a not in AXES:
-            raise _fail(f"--axis: expected one of {', '.join(AXES)} or all, got {a!r}")
-    asked = list(dict.fromkeys(asked))
-    columns = parse_columns(args.columns)
-    if args.plot and Path(args.plot).is_dir():
-        raise _fail(f"--plot: {args.plot} is a directory; expected a .png file name")
-    log = read_log(args.log, axes=tuple(asked), columns=columns, channels=params.rig.channels,
-                   angle_units=args.angle_units, angle_sign=rig_model(params).angle_sign)
-    # default: every axis the log has, excited and moving
-    axes = tuple(asked) or tuple(
-        a for a in AXES if a in log.angles and np.ptp(log.angles[a]) > 0
-        and np.ptp(log.volts @ np.asarray(_mixing_row(a))) > 0)
-    if not axes:
-        raise _fail(f"{log.source}: no excited axis with an angle column (pitch, roll, yaw); "
-                    f"name the columns with --columns or [rig.channels]")
-    result = validate(log, params, axes=axes, horizon_s=args.horizon)
-    from sim.output.validation import plot_validation, render_validation
-
-    sys.stdout.write(render_validation(result, fmt=args.format))
-    if args.plot:
-        target = Path(args.plot)
-        try:
-            written = plot_validation(result, target)
-        except OSError as exc:
-            raise _fail(f"--plot: cannot write {target} ({exc.strerror or exc})") from None
-        print(f"wrote {written}", file=sys.stderr if args.format == "json" else sys.stdout)
-    return 0
+def default_axes(log: ValidationLog) -> tuple[str, ...]:
+    """The axes the log has, excited (their differential voltage moves) and moving."""
+    return tuple(a for a in AXES if a in log.angles and np.ptp(log.angles[a]) > 0
+                 and np.ptp(log.volts @ np.asarray(_mixing_row(a))) > 0)
