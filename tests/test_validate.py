@@ -556,3 +556,21 @@ def test_c_export_carries_the_units_gains_and_sign_map():
     assert scale == pytest.approx(J[0] * TRUE["b"] / (RIG.arm_m * RIG.kf_n_per_v), rel=1e-12)
     assert "static const int hover_proportional_angle_sign[3] = {1, -1, 1};" in ex.header
     assert "angle_sign = [+1, -1, +1]" in ex.usage
+
+
+def test_several_axes_at_once(tmp_path, capsys):
+    """--axis given twice scores both axes of one log (pitch and roll excited together)."""
+    from sim.studies.validate import replay
+
+    n = 1500
+    V = _prbs_volts(n, seed=1)
+    V[:, 2:] = _prbs_volts(n, seed=2, axis="roll")[:, 2:]
+    fast = parameters_from_dict({"simulation": FAST})
+    angles = replay(fast, V, DT)
+    path = _write_log(tmp_path / "both.csv", V, angles)
+    code, out, err = _run_cli(["validate", str(path), "--axis", "pitch", "--axis", "roll",
+                               "--columns", LAB_COLUMNS, "--angle-units", "deg", "--format",
+                               "json", "--set", "simulation.rate_hz=500"], capsys)
+    assert code == 0, err
+    got = json.loads(out)["axes"]
+    assert set(got) == {"pitch", "roll"} and min(v["r2"] for v in got.values()) > 0.999
