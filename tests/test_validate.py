@@ -574,3 +574,22 @@ def test_several_axes_at_once(tmp_path, capsys):
     assert code == 0, err
     got = json.loads(out)["axes"]
     assert set(got) == {"pitch", "roll"} and min(v["r2"] for v in got.values()) > 0.999
+
+
+@pytest.mark.parametrize("key, lo, lo_strict, hi", [
+    ("input_gain", 0.0, True, 1e4), ("stiffness_per_inertia", 0.0, False, 1e5),
+    ("damping_per_inertia", 0.0, False, 1e4), ("accel_bias", -1e4, False, 1e4)])
+def test_per_axis_key_ranges(key, lo, lo_strict, hi):
+    """Each entry of the optional per-axis keys at its bounds (the pinned ranges of
+    test_pin_schema, which only walks the keys the shipped file has)."""
+    def problems(value):
+        try:
+            parameters_from_dict({"rig": {key: [1.0, value, 1.0]}})
+        except ConfigError as exc:
+            return [p for p in exc.problems if p.startswith(f"rig.{key}[1]")]
+        return []
+
+    assert bool(problems(lo)) == lo_strict
+    assert problems(lo - 1e-9 * max(1.0, abs(lo)))
+    assert not problems(hi) and problems(hi * (1 + 1e-9))
+    assert problems(math.nan) and problems(math.inf)
