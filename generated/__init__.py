@@ -4,9 +4,9 @@
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
 #   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
 #   derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py, derive/sampling.py,
-#   derive/specs.py, derive/symbols.py.
-# inputs-sha256: 324f1902f49c7a01dbce58fc847ad5b50835da06e029d89f7f1691a3ff75c8f8
-# body-sha256: 75ad76f62ea483582623b7b797c67f464debc9e018b64cf6dac2c001ac4f04ed
+#   derive/saturation.py, derive/specs.py, derive/symbols.py.
+# inputs-sha256: f21247496d8e0f2162d41750351f1c39714908f6bfbbb105931cc9731cc16fe2
+# body-sha256: 03d36d942c6174b4cfe342ab5301420f9b666af81dc11979fe397a1347f1fb99
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 
 Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.
@@ -44,6 +44,9 @@ robust_adaptation
     Robust adaptive laws (beyond the paper; Ioannou & Sun 1996, ch. 8): sigma- and
     e-modification, dead zone and parameter projection of the gradient laws, and the trace bound
     and covariance resetting of the RLS.
+saturation
+    Saturation-aware adaptive laws (beyond the paper): the pseudo-control hedged reference
+    model, the RLS's information-gated forgetting and the RST's anti-windup form.
 """
 
 __all__ = [
@@ -57,4 +60,5 @@ __all__ = [
     "mrac_dr",
     "lqr",
     "robust_adaptation",
+    "saturation",
 ]

@@ -210,7 +210,8 @@ def _allocate_function(name: str) -> ca.Function:
     rig = ca.SX.sym("rig", len(RIG_NAMES))
     slot = {f"rig.{n}": rig[j] for j, n in enumerate(RIG_NAMES)}
     full = ca.vertcat(*[slot.get(n, ca.SX(0)) for n in PARAMETER_NAMES])
-    volts, _ = rig_actuator(delay=0).step(tau, ca.SX(0, 1), full)
+    slot_fn = rig_actuator(delay=0)
+    volts, _ = slot_fn.step(tau, ca.SX.zeros(slot_fn.na), full)
     return ca.Function(name, [tau, rig], [ca.densify(volts)], ["tau", "rig"], ["volts"])
 
 

@@ -53,6 +53,8 @@ __all__ = [
     "Plant",
     "Sensor",
     "Actuator",
+    "APPLIED_SUFFIX",
+    "applied_input_actuator",
     "identity_sensor",
     "Controller",
     "ClosedLoop",
@@ -400,6 +402,14 @@ class Actuator:
         Names of the ``na`` actuator states.
     command_names : tuple of str, optional
         Names of the ``nc`` commands (default ``'u_cmd[i]'``).
+    report : casadi.Function, optional
+        ``(xa[na], p[np_plant]) -> r[nrep]``: what the actuator reports it applied, read from
+        its state at each sampling instant (before the controller's step), e.g. the rig's
+        per-axis torque implied by the voltages it applied over the last plant step
+        (:func:`sim.rig.rig_actuator`).  Controllers read it like a sensor output, by name
+        (:attr:`report_names`).
+    report_names : tuple of str, optional
+        One unique name per entry of ``r`` (required with ``report``).
     """
 
     name: str
@@ -407,6 +417,8 @@ class Actuator:
     xa0: np.ndarray = ()
     state_names: tuple[str, ...] = ()
     command_names: tuple[str, ...] = ()
+    report: ca.Function | None = None
+    report_names: tuple[str, ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "step", _with_parameters("step", self.step, 3, 2))
@@ -416,6 +428,17 @@ class Actuator:
         nc = self.step.numel_in(0)
         names = self.command_names or tuple(f"u_cmd[{i}]" for i in range(nc))
         object.__setattr__(self, "command_names", _names("command_names", names, nc))
+        if self.report is None:
+            if self.report_names:
+                raise ValueError("report_names: given without a report function")
+            return
+        _check_function("report", self.report, 2, 1)
+        if self.report.numel_in(0) != na or self.report.numel_in(1) != self.step.numel_in(2):
+            raise ValueError(f"report: expects xa of size {self.report.numel_in(0)} and "
+                             f"{self.report.numel_in(1)} parameters; the actuator has {na} "
+                             f"states and {self.step.numel_in(2)} parameters")
+        object.__setattr__(self, "report_names",
+                           _names("report_names", self.report_names, self.report.numel_out(0)))
 
     @property
     def na(self) -> int:
@@ -792,8 +815,13 @@ def _jit_options() -> dict:
                             "verbose": False}}
 
 
-def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
-    """``(fn(x, noise, xs, p_plant) -> (meas, xs_next), nv, sensor)`` for the controller."""
+def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None,
+                 actuator: Actuator | None = None):
+    """``(fn(x, noise, xs, xa, p_plant) -> (meas, xs_next), nv, sensor)`` for the controller.
+
+    The names a controller may pick are the sensor's outputs, then the actuator's reports
+    (:attr:`Actuator.report_names`, read from the actuator state ``xa``).
+    """
     nx, nm = plant.nx, controller.nm
     if controller.measure is not None:
         if sensor is not None:
@@ -803,7 +831,7 @@ def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
             raise ValueError(f"controller: measure expects x of size "
                              f"{controller.measure.numel_in(0)}, plant has {nx} states")
         m = controller.measure
-        return (lambda x, v, xs, pp: (m(x, v), xs)), m.numel_in(1), None
+        return (lambda x, v, xs, xa, pp: (m(x, v), xs)), m.numel_in(1), None
     sensor = identity_sensor(plant) if sensor is None else sensor
     if not isinstance(sensor, Sensor):
         raise TypeError(f"sensor: expected a Sensor, got {type(sensor).__name__}")
@@ -812,6 +840,9 @@ def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
                          f"{sensor.measure.numel_in(3)} plant parameters; plant "
                          f"'{plant.name}' has {nx} states and {plant.np} parameters")
     names = sensor.measurement_names
+    report = None if actuator is None else actuator.report
+    if report is not None:
+        names = names + actuator.report_names
     if controller.measurement_names:
         missing = [n for n in controller.measurement_names if n not in names]
         if missing:
@@ -819,15 +850,43 @@ def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None):
                              f"'{sensor.name}' (it measures {', '.join(names)})")
         idx = [names.index(n) for n in controller.measurement_names]
 
-        def pick(x, v, xs, pp):
+        def pick(x, v, xs, xa, pp):
             y, xs_next = sensor.measure(x, v, xs, pp)
+            if report is not None:
+                y = ca.vertcat(y, report(xa, pp))
             return y[idx], xs_next
         return pick, sensor.n_noise, sensor
-    if len(names) != nm:
+    if len(sensor.measurement_names) != nm:
         raise ValueError(f"controller: measures {nm} values but the plant has {nx} states; "
                          f"give controller.measurement_names (sensor '{sensor.name}' measures "
-                         f"{len(names)} values)")
-    return (lambda x, v, xs, pp: tuple(sensor.measure(x, v, xs, pp))), sensor.n_noise, sensor
+                         f"{len(sensor.measurement_names)} values)")
+    return (lambda x, v, xs, xa, pp: tuple(sensor.measure(x, v, xs, pp))), sensor.n_noise, \
+        sensor
+
+
+#: Suffix of the measurement names of the applied inputs (``'tau_x.applied'``).
+APPLIED_SUFFIX = ".applied"
+
+
+def applied_input_actuator(plant: Plant) -> Actuator:
+    """The pass-through actuator of a torque-driven plant that reports what it applied.
+
+    ``u_applied = u_cmd`` (no mixing, limits or delay); its state is the input applied over the
+    last plant step, reported as ``'<input>.applied'`` (e.g. ``'tau_x.applied'``), so a law that
+    reads the applied input sees exactly its previous command on the paper's plants.
+    :func:`build_closed_loop` adds it when a controller asks for these names and no actuator is
+    given.
+    """
+    u = ca.SX.sym("u_cmd", plant.nu)
+    xa = ca.SX.sym("xa", plant.nu)
+    pp = ca.SX.sym("p", plant.np)
+    step = ca.Function("applied_input", [u, xa, pp], [u, u], ["u_cmd", "xa", "p"],
+                       ["u", "xa_next"])
+    report = ca.Function("applied_report", [xa, pp], [xa], ["xa", "p"], ["applied"])
+    return Actuator("applied_input", step, xa0=np.zeros(plant.nu),
+                    state_names=tuple(f"{n}.last_applied" for n in plant.input_names),
+                    command_names=tuple(f"{n}.cmd" for n in plant.input_names), report=report,
+                    report_names=tuple(f"{n}{APPLIED_SUFFIX}" for n in plant.input_names))
 
 
 def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: int = 1,
@@ -874,6 +933,9 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     if M < 1 or abs(ratio - M) > 1e-9 * max(1.0, ratio):
         raise ValueError(f"plant_dt: controller.dt / plant_dt must be a positive integer, got "
                          f"{controller.dt!r} / {plant_dt!r} = {ratio!r}")
+    if actuator is None and any(n.endswith(APPLIED_SUFFIX) for n in
+                                controller.measurement_names):
+        actuator = applied_input_actuator(plant)
     nx, nu, nd = plant.nx, plant.nu, plant.nd
     nz, nr = controller.nz, controller.nr
     n_pp, n_pc = plant.np, controller.np
@@ -891,7 +953,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
             raise ValueError(f"actuator: expects {actuator.step.numel_in(2)} plant parameters, "
                              f"plant '{plant.name}' has {n_pp}")
         na, cmd_names = actuator.na, actuator.command_names
-    measure, nv, sensor = _measurement(plant, controller, sensor)
+    measure, nv, sensor = _measurement(plant, controller, sensor, actuator)
     ns = 0 if sensor is None else sensor.ns
     output_names = plant.state_names + plant.input_names + controller.log_names + cmd_names
     if len(set(output_names)) != len(output_names):
@@ -909,7 +971,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
         z, xa, xs, x = (s[:nz], s[nz:nz + na], s[nz + na:nz + na + ns], s[nz + na + ns:])
         w0 = W[:, 0]
         ref, noise = w0[:nr], w0[nr + nd:]
-        meas, xs_next = measure(x, noise, xs, pp)
+        meas, xs_next = measure(x, noise, xs, xa, pp)
         z_next, u_cmd, lg = controller.step(z, meas, ref, pc)
         if unroll:
             cols, xj, xaj = [], x, xa

@@ -40,6 +40,7 @@ from sim.engine import Actuator, Plant, Sensor
 __all__ = [
     "VOLTAGE_NAMES",
     "MOTOR_STATE_NAMES",
+    "APPLIED_NAMES",
     "PARAMETER_NAMES",
     "rig_parameter_values",
     "rig_plant",
@@ -52,6 +53,8 @@ __all__ = [
 
 #: Plant input names: the four amplifier output voltages (V).
 VOLTAGE_NAMES = ("V_F", "V_B", "V_R", "V_L")
+#: What the rig actuator reports it applied: the per-axis torques of the last applied voltages.
+APPLIED_NAMES = ("tau_x.applied", "tau_y.applied", "tau_z.applied")
 #: Motor-lag state names (only with ``motor_lag_s > 0``).
 MOTOR_STATE_NAMES = tuple(f"motor.{v}" for v in VOLTAGE_NAMES)
 _STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
@@ -169,28 +172,41 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
     Returns
     -------
     sim.engine.Actuator
-        ``(tau_cmd[3], xa[4 delay], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y, tau_z``
-        (N m), applied voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``.
+        ``(tau_cmd[3], xa[4 delay + 4], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y,
+        tau_z`` (N m), applied voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``; the
+        state is the delay line, then the voltages applied over the last plant step.  It
+        reports ``tau_x.applied, tau_y.applied, tau_z.applied``: the per-axis torque ``M V``
+        those last voltages imply (N m).  That is the rig's estimate of what it applied, made
+        from the commands alone (allocation, clipping, the nominal delay, the datasheet mixing
+        ``M`` of ``[rig]``), which a real controller computes the same way without measuring a
+        torque; a motor lag (``rig.motor_lag_s``) is not in it.
     """
     if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
         raise ValueError(f"delay: expected an int >= 0 (plant steps), got {delay!r}")
     delay = int(delay)
     tau = ca.SX.sym("tau_cmd", 3)
-    xa = ca.SX.sym("xa", 4 * delay)
+    xa = ca.SX.sym("xa", 4 * delay + 4)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q = _P(p)
     volts = ca.vertcat(*_grig.allocate(ca.vertsplit(tau), q.v_bias, q.kf_n_per_v,
                                        q.kt_nm_per_v, q.arm_m))
     clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
     if delay:
-        out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
+        out, line_next = xa[:4], ca.vertcat(xa[4:4 * delay], clipped)
     else:
-        out, xa_next = clipped, xa
+        out, line_next = clipped, ca.SX(0, 1)
+    xa_next = ca.vertcat(line_next, out)
     step = ca.Function("rig_actuator", [tau, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
                        ["u", "xa_next"])
-    names = tuple(f"delay[{k}].{v}" for k in range(delay) for v in VOLTAGE_NAMES)
-    return Actuator("rig", step, xa0=np.full(4 * delay, float(v_bias)), state_names=names,
-                    command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
+    last = ca.vertsplit(xa[4 * delay:])
+    applied = ca.vertcat(*_grig.motor_torques(last, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m))
+    report = ca.Function("rig_applied", [xa, p], [ca.densify(applied)], ["xa", "p"],
+                         ["applied"])
+    names = tuple(f"delay[{k}].{v}" for k in range(delay) for v in VOLTAGE_NAMES) + \
+        tuple(f"applied.{v}" for v in VOLTAGE_NAMES)
+    return Actuator("rig", step, xa0=np.full(4 * delay + 4, float(v_bias)), state_names=names,
+                    command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"), report=report,
+                    report_names=APPLIED_NAMES)
 
 
 def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sensor:
