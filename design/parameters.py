@@ -229,6 +229,9 @@ class ParameterSet:
     controllers: tuple
     scenarios: tuple
     source: str = "paper.toml"
+    #: ``((controller, ((key, value), ...)), ...)``: each section's ``on_rig`` table, the keys
+    #: ``--plant rig`` changes (:meth:`for_plant`).
+    on_rig: tuple = ()
 
     def __getattr__(self, name):
         if name.startswith("__"):
@@ -283,6 +286,26 @@ class ParameterSet:
         ctrl = tuple((k, section if k == name else v) for k, v in self.controllers)
         return replace(self, controllers=ctrl)
 
+    def rig_changes(self, name: str) -> dict:
+        """The keys of controller section ``name`` that ``--plant rig`` changes (its
+        ``[<name>.on_rig]`` table), ``{}`` when none."""
+        for key, changes in self.on_rig:
+            if key == name:
+                return dict(changes)
+        return {}
+
+    def for_plant(self, kind: str) -> "ParameterSet":
+        """The set as a run on plant ``kind`` sees it: on ``'rig'`` every controller section
+        with its ``on_rig`` keys applied (the saturation-aware defaults of the real rig); on
+        the paper's plants (``'nonlinear'``, ``'linear'``) the set itself."""
+        if kind != "rig" or not self.on_rig:
+            return self
+        out = self
+        for key, changes in self.on_rig:
+            if changes:
+                out = out.with_controller(key, **dict(changes))
+        return out
+
     def with_scenario(self, name: str, **changes) -> "ParameterSet":
         """A copy with fields of scenario ``name`` changed (values already validated), e.g.
         ``with_scenario('mrac_fsf', plant_inertia=(0.06, 0.05, 0.12))``."""
@@ -294,6 +317,8 @@ class ParameterSet:
         """Plain nested dict (tuples as lists) in the file's layout, e.g. for JSON output."""
         out = {name: _to_plain(getattr(self, name)) for name in _COMMON}
         out.update({k: _to_plain(v) for k, v in self.controllers})
+        for k, changes in self.on_rig:
+            out[k]["on_rig"] = {kk: _to_plain(vv) for kk, vv in changes}
         scen = {}
         for k, s in self.scenarios:
             d = {}
@@ -511,6 +536,23 @@ def _read_toml(path: Path, what: str) -> dict:
         raise fail("nested too deeply to be a parameter file") from None
 
 
+def _section_changes(controller: str, value: dict, where: str, problems: list) -> tuple:
+    """Keys of section ``[controller]`` (a scenario's ``design``, a section's ``on_rig``)
+    validated by the section's own rules: ``((key, value), ...)``."""
+    schema = _SCHEMA[controller]
+    checked = []
+    for k, v in value.items():
+        if k not in schema:
+            problems.append(_unknown(where, k, schema))
+            continue
+        rule_k = schema[k]
+        got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
+               else rule_k(f"{where}.{k}", v, problems))
+        if got is not None:
+            checked.append((k, got))
+    return tuple(checked)
+
+
 def _validate_scenario(name: str, data, sections: dict, problems: list):
     path = f"scenario.{name}"
     if not isinstance(data, dict):
@@ -535,18 +577,7 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
                 problems.append(f"{where}: expected a table of [{controller}] keys, got "
                                 f"{type(value).__name__}")
                 continue
-            schema = _SCHEMA[controller]
-            checked = []
-            for k, v in value.items():
-                if k not in schema:
-                    problems.append(_unknown(where, k, schema))
-                    continue
-                rule_k = schema[k]
-                got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
-                       else rule_k(f"{where}.{k}", v, problems))
-                if got is not None:
-                    checked.append((k, got))
-            out[key] = tuple(checked)
+            out[key] = _section_changes(controller, value, where, problems)
         elif key == "figures":
             if not isinstance(value, list) or not all(
                     isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 999
@@ -600,6 +631,7 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
         data = _merge(base, data)
     problems: list[str] = []
     scen_data = data.get("scenario", {})
+    data, on_rig = _split_on_rig(data, problems)
     values = _validate(_SCHEMA, {k: v for k, v in data.items() if k != "scenario"}, "",
                        problems)
     scenarios = []
@@ -621,11 +653,31 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     sections = {name: _build(name, values[name]) for name in _COMMON}
     controllers = tuple((name, _build(name, values[name])) for name in CONTROLLER_NAMES)
     params = ParameterSet(**sections, controllers=controllers, scenarios=tuple(scenarios),
-                          source=source)
+                          source=source, on_rig=on_rig)
     _cross_checks(params, problems)
     if problems:
         raise ConfigError(problems, source=source)
     return params
+
+
+def _split_on_rig(data: dict, problems: list) -> tuple[dict, tuple]:
+    """``data`` without the controller sections' ``on_rig`` tables, and those tables validated
+    (``((controller, ((key, value), ...)), ...)``; an ``on_rig`` key of its own is refused)."""
+    out, on_rig = dict(data), []
+    for name in CONTROLLER_NAMES:
+        section = out.get(name)
+        if not isinstance(section, dict) or "on_rig" not in section:
+            continue
+        section = dict(section)
+        value = section.pop("on_rig")
+        out[name] = section
+        where = f"{name}.on_rig"
+        if not isinstance(value, dict):
+            problems.append(f"{where}: expected a table of [{name}] keys, got "
+                            f"{type(value).__name__}")
+            continue
+        on_rig.append((name, _section_changes(name, value, where, problems)))
+    return out, tuple(on_rig)
 
 
 #: ``reference.period_s`` spans at least this many control periods of every scenario.
@@ -702,6 +754,9 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
         if check is None:
             continue
         check(p.controller(cname), p, cname, problems)
+        if p.rig_changes(cname):
+            check(replace(p.controller(cname), **p.rig_changes(cname)), p, f"{cname}.on_rig",
+                  problems)
         for name, s in p.scenarios:
             if s.controller == cname and s.design:
                 check(replace(p.controller(cname), **dict(s.design)), p,

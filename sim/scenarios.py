@@ -165,8 +165,10 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     if kind not in PLANT_KINDS:
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
-    sparams = params.with_controller(rec.controller, **rec.design_overrides()) if rec.design \
-        else params
+    # on the rig, each section's ``on_rig`` keys (saturation protections), then the scenario's
+    seen = params.for_plant(kind)
+    sparams = seen.with_controller(rec.controller, **rec.design_overrides()) if rec.design \
+        else seen
     if design is None:
         design = design_for(rec.controller, sparams)
     elif not isinstance(design, Design) or design.controller != rec.controller:

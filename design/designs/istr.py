@@ -19,11 +19,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, GAIN, choice, fmt, positive, real, vector
+from design.schema import AXES, GAIN, TRIPLE_INERTIA, choice, fmt, positive, real, vector
 from generated import istr as _gistr
 from generated import specs as _gspecs
 
-__all__ = ["SECTION", "Params", "ISTRDesign", "DESIGNS", "RLS_GUARDS", "design", "true_values",
+__all__ = ["SECTION", "Params", "ISTRDesign", "DESIGNS", "RLS_GUARDS", "SATURATION_MODES", "design", "true_values",
            "cross_check", "control_period"]
 
 #: MDPP variants.
@@ -31,6 +31,11 @@ DESIGNS = ("cancel", "nocancel")
 
 #: RLS covariance guards (:func:`derive.robust_adaptation.rls_guards`).
 RLS_GUARDS = ("none", "trace", "reset")
+
+#: Saturation protection: ``'none'`` (Eq. 24, 60-62 as printed) or ``'applied'`` (the applied
+#: input in the regressor and in the RST's ``R`` part, forgetting gated by the information,
+#: ``b0`` projected onto the inertia bounds; :mod:`derive.saturation`).
+SATURATION_MODES = ("none", "applied")
 
 #: Parameter section ``[istr]``.
 SECTION = {
@@ -45,6 +50,10 @@ SECTION = {
     "robust": choice(*RLS_GUARDS),
     "trace_max": GAIN,
     "trace_min": GAIN,
+    "saturation": choice(*SATURATION_MODES),
+    "info_threshold": real(ge=0, le=1e6),
+    "inertia_min": TRIPLE_INERTIA,
+    "inertia_max": TRIPLE_INERTIA,
 }
 
 
@@ -63,6 +72,10 @@ class Params:
     robust: str
     trace_max: float
     trace_min: float
+    saturation: str
+    info_threshold: float
+    inertia_min: tuple[float, float, float]
+    inertia_max: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -95,6 +108,12 @@ class ISTRDesign(AxisDesign):
     trace_max, trace_min : float
         Trace bound (``'trace'``) and the trace below which ``P`` is reset to ``p0 I``
         (``'reset'``).
+    saturation : {'none', 'applied'}
+        Saturation protection (:data:`SATURATION_MODES`).
+    info_threshold : float
+        Information ``phi^T P phi`` below which the RLS does not forget (``'applied'``).
+    b0_bounds : tuple of 2 floats
+        Projection bounds of ``b0_hat``: ``b0_unit / [inertia_max, inertia_min]``.
     """
 
     design: str = structural()
@@ -114,6 +133,9 @@ class ISTRDesign(AxisDesign):
     robust: str = structural()
     trace_max: float = number()
     trace_min: float = number()
+    saturation: str = structural()
+    info_threshold: float = number()
+    b0_bounds: tuple = number()
 
 
 def design(params) -> Design:
@@ -130,7 +152,9 @@ def design(params) -> Design:
         ISTRDesign(axis=axis, design=s.design, h=s.h_s, omega=s.omega, zeta=s.zeta, am1=am1,
                    am2=am2, bm0=bm0, c0=c0, c1=c1, observer_pole=s.observer_pole,
                    forgetting=s.forgetting, p0=s.p0, theta0=tuple(s.theta0[i]), b0_unit=b0n,
-                   robust=s.robust, trace_max=s.trace_max, trace_min=s.trace_min)
+                   robust=s.robust, trace_max=s.trace_max, trace_min=s.trace_min,
+                   saturation=s.saturation, info_threshold=s.info_threshold,
+                   b0_bounds=(b0n / s.inertia_max[i], b0n / s.inertia_min[i]))
         for i, axis in enumerate(AXES))
     return Design("istr", axes, params.source)
 
@@ -150,6 +174,11 @@ def cross_check(section, params, where: str, problems: list) -> None:
     if not section.trace_min < section.trace_max:
         problems.append(f"{where}.trace_min: must be < {where}.trace_max = "
                         f"{fmt(section.trace_max)}, got {fmt(section.trace_min)}")
+    for i, axis in enumerate(AXES):
+        lo, hi = section.inertia_min[i], section.inertia_max[i]
+        if not lo < hi:
+            problems.append(f"{where}.inertia_min[{i}]: must be < {where}.inertia_max[{i}] = "
+                            f"{fmt(hi)} ({axis}), got {fmt(lo)}")
 
 
 def control_period(section, simulation) -> float:

@@ -33,6 +33,8 @@ SECTION = {
     "form": choice(*FORMS),
     "gamma_d": vector(3, vector(2, GAIN)),
     **_fsf.ROBUST_SECTION,
+    "saturation": choice(*_fsf.SATURATION_MODES),
+    "d_max_nm": vector(3, real(ge=0, le=1e3)),   # N m; 0 = unbounded
 }
 
 
@@ -44,6 +46,8 @@ class Params(_fsf.RobustParams):
     d0: tuple[float, float, float]
     form: str
     gamma_d: tuple[tuple[float, float], ...]
+    saturation: str
+    d_max_nm: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,11 @@ class MRACDisturbanceDesign(AxisDesign):
         Low-pass cut-off (informational; ``alpha`` is what the law uses).
     alpha : float
         ``exp(-2 pi cutoff_hz dt)``.
+    d_bounds : tuple of 2 floats
+        Projection bounds ``[-d_max, d_max]`` of ``d_hat`` (N m); ``d_max = 0``: unbounded
+        (structural ``d_bounded``).
+    d_bounded : bool
+        Whether ``d_hat`` is projected.
     dt : float
         Control period (s).
     """
@@ -73,6 +82,8 @@ class MRACDisturbanceDesign(AxisDesign):
     d0: float = number()
     cutoff_hz: float = informational()
     alpha: float = number()
+    d_bounds: tuple = number()
+    d_bounded: bool = structural()
     dt: float = structural()
 
 
@@ -84,15 +95,17 @@ def design(params) -> Design:
     axes = tuple(
         MRACDisturbanceDesign(axis=axis, base=_robust_base(params, dr, i), form=dr.form,
                               gamma_d=tuple(dr.gamma_d[i]), d0=dr.d0[i], cutoff_hz=dr.cutoff_hz,
-                              alpha=alpha, dt=dt)
+                              alpha=alpha, d_bounds=(-dr.d_max_nm[i], dr.d_max_nm[i]),
+                              d_bounded=dr.d_max_nm[i] > 0, dt=dt)
         for i, axis in enumerate(AXES))
     return Design("mrac_dr", axes, params.source)
 
 
 def _robust_base(params, dr, i: int):
-    """Table II's full-state design of axis ``i`` with this section's robust law."""
+    """Table II's full-state design of axis ``i`` with this section's robust law and
+    saturation protection."""
     base = _fsf.axis_design(params, i)
-    return replace(base, **_fsf.robust_fields(dr, i, base.bm0))
+    return replace(base, **_fsf.robust_fields(dr, i, base.bm0), saturation=dr.saturation)
 
 
 def cross_check(section, params, where: str, problems: list) -> None:

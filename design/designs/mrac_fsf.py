@@ -29,6 +29,7 @@ from generated import mrac_fsf as _gfsf
 from generated import specs as _gspecs
 
 __all__ = ["SECTION", "Params", "MRACFullStateDesign", "PSI_MODES", "ROBUST_LAWS",
+           "SATURATION_MODES",
            "ROBUST_SECTION", "RobustParams", "design", "axis_design", "robust_fields",
            "check_robust", "cross_check", "control_period", "true_values"]
 
@@ -49,6 +50,11 @@ ROBUST_SECTION = {
     "inertia_max": TRIPLE_INERTIA,
 }
 
+#: Saturation protections of the full-state laws (:mod:`derive.saturation`): ``'none'`` (the
+#: paper's law) or ``'hedge'`` (pseudo-control hedging of the reference model with the deficit
+#: ``u_applied - u_cmd`` the actuator reports).
+SATURATION_MODES = ("none", "hedge")
+
 #: Parameter section ``[mrac_fsf]``.
 SECTION = {
     "initial_inertia": TRIPLE_INERTIA,
@@ -58,6 +64,7 @@ SECTION = {
     "gamma": TRIPLE_GAIN,
     "psi": choice(*PSI_MODES),
     **ROBUST_SECTION,
+    "saturation": choice(*SATURATION_MODES),
 }
 
 
@@ -83,6 +90,7 @@ class Params(RobustParams):
     q: tuple[tuple[float, float], tuple[float, float]]
     gamma: tuple[float, float, float]
     psi: str
+    saturation: str
 
 
 @dataclass(frozen=True)
@@ -121,6 +129,9 @@ class MRACFullStateDesign(AxisDesign):
         Projection bounds ``bm0 [inertia_min, inertia_max]`` of ``theta1``.
     inertia_bounds : tuple of 2 floats
         ``[inertia_min, inertia_max]`` (informational).
+    saturation : {'none', 'hedge'}
+        ``'hedge'``: the reference model is hedged with the deficit ``u_applied - u_cmd``
+        (:func:`generated.saturation.hedged_reference_model_rhs`, gain ``1 / I_hat``).
     dt : float
         Control period (s).
     """
@@ -145,6 +156,7 @@ class MRACFullStateDesign(AxisDesign):
     deadzone: float = number()
     theta1_bounds: tuple = number()
     inertia_bounds: tuple = informational()
+    saturation: str = structural()
     dt: float = structural()
 
 
@@ -209,7 +221,8 @@ def axis_design(params, i: int) -> MRACFullStateDesign:
         axis=AXES[i], po_pct=m.po_pct, ts_s=m.ts_s, zeta=zeta, wn=wn, bm0=bm0, am1=am1, am2=am2,
         Q=tuple(tuple(r) for r in m.q), P=((p11, p12), (p12, p22)), Gamma=(m.gamma[i],) * 3,
         psi=m.psi, inertia=params.plant.inertia[i], initial_inertia=m.initial_inertia[i],
-        theta0=theta0, **robust_fields(m, i, bm0), dt=1.0 / params.simulation.rate_hz)
+        theta0=theta0, **robust_fields(m, i, bm0), saturation=m.saturation,
+        dt=1.0 / params.simulation.rate_hz)
 
 
 def design(params) -> Design:

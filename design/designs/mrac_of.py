@@ -26,11 +26,15 @@ from generated import mrac_fsf as _gfsf
 from generated import mrac_of as _gof
 from generated import specs as _gspecs
 
-__all__ = ["SECTION", "Params", "MRACOutputDesign", "WIRINGS", "design", "true_values",
+__all__ = ["SECTION", "Params", "MRACOutputDesign", "WIRINGS", "SATURATION_MODES", "design", "true_values",
            "cross_check", "control_period"]
 
 #: Regressor wirings.
 WIRINGS = ("paper", "authors")
+
+#: Saturation protection: ``'none'`` (the paper's law) or ``'applied'`` (the filters of ``u``
+#: driven by the input the actuator reports it applied, :mod:`derive.saturation`).
+SATURATION_MODES = ("none", "applied")
 
 #: Parameter section ``[mrac_of]``.
 SECTION = {
@@ -42,6 +46,7 @@ SECTION = {
     "gamma2": TRIPLE_GAIN,
     "wiring": choice(*WIRINGS),
     **_fsf.ROBUST_SECTION,
+    "saturation": choice(*SATURATION_MODES),
 }
 
 
@@ -56,6 +61,7 @@ class Params(_fsf.RobustParams):
     gamma1: tuple[float, float, float]
     gamma2: tuple[float, float, float]
     wiring: str
+    saturation: str
 
 
 @dataclass(frozen=True)
@@ -91,6 +97,9 @@ class MRACOutputDesign(AxisDesign):
         Projection bounds of ``b0_hat``: ``1 / (gain [inertia_max, inertia_min])``.
     inertia_bounds : tuple of 2 floats
         ``[inertia_min, inertia_max]`` (informational).
+    saturation : {'none', 'applied'}
+        ``'applied'``: the filter ``1/P`` of ``u`` (regressor, augmented error and the law's
+        own ``R`` part) is driven by the applied input.
     dt : float
         Control period (s).
     """
@@ -113,6 +122,7 @@ class MRACOutputDesign(AxisDesign):
     deadzone: float = number()
     b0_bounds: tuple = number()
     inertia_bounds: tuple = informational()
+    saturation: str = structural()
     dt: float = structural()
 
 
@@ -133,7 +143,7 @@ def design(params) -> Design:
             robust=m.robust, sigma=m.sigma[i], nu=m.nu[i],
             deadzone=math.radians(m.deadzone_deg[i]),
             b0_bounds=(1.0 / (gain * m.inertia_max[i]), 1.0 / (gain * m.inertia_min[i])),
-            inertia_bounds=(m.inertia_min[i], m.inertia_max[i]),
+            inertia_bounds=(m.inertia_min[i], m.inertia_max[i]), saturation=m.saturation,
             dt=1.0 / params.simulation.rate_hz))
     return Design("mrac_of", tuple(axes), params.source)
 

@@ -9,6 +9,8 @@ with
   symbols;
 * ``OPTIONS``: ``{option: default}`` of the structural law options it accepts;
 * ``MEASUREMENTS``: per-axis measurement kinds it reads (``'angle'``, ``'rate'``);
+  optionally ``reads_applied(d)``: whether the design also reads ``'applied'`` (the input the
+  actuator reports it applied, for the saturation protections);
 * ``FIGURES``: its figure catalogue ``((kind, axes), ...)``.
 
 :func:`build_controller` turns a :class:`design.designs.Design` into one engine
@@ -35,16 +37,20 @@ __all__ = [
     "AxisLaw",
     "MEASUREMENT_NAMES",
     "sampled_step",
+    "measurement_kinds",
     "build_controller",
     "vcat",
     "split",
 ]
 
 #: Sensor output names of each axis's measurement kinds (the hover state of Eq. 7).
+#: ``'applied'`` is the torque the actuator reports it applied over the last plant step
+#: (:func:`sim.rig.rig_actuator`; on the paper's plants the previous command,
+#: :func:`sim.engine.applied_input_actuator`), read by the saturation-aware laws.
 MEASUREMENT_NAMES = {
-    "pitch": {"angle": "phi", "rate": "phi_dot"},
-    "roll": {"angle": "theta", "rate": "theta_dot"},
-    "yaw": {"angle": "psi", "rate": "psi_dot"},
+    "pitch": {"angle": "phi", "rate": "phi_dot", "applied": "tau_x.applied"},
+    "roll": {"angle": "theta", "rate": "theta_dot", "applied": "tau_y.applied"},
+    "yaw": {"angle": "psi", "rate": "psi_dot", "applied": "tau_z.applied"},
 }
 
 
@@ -140,6 +146,17 @@ def check_options(module, options: dict) -> dict:
     return allowed
 
 
+def measurement_kinds(module, design) -> tuple[str, ...]:
+    """The per-axis measurement kinds the law of ``design`` reads: ``module.MEASUREMENTS``,
+    plus ``'applied'`` when ``module.reads_applied(axis_design)`` says its saturation
+    protection needs the applied input."""
+    kinds = tuple(module.MEASUREMENTS)
+    reads = getattr(module, "reads_applied", None)
+    if reads is not None and reads(design.axes[0]) and "applied" not in kinds:
+        kinds += ("applied",)
+    return kinds
+
+
 def control_period(design) -> float:
     """The design's control period (s)."""
     a = design.axes[0]
@@ -170,7 +187,7 @@ def build_controller(design, *, name: str | None = None, **options) -> Controlle
     names = design.parameter_names()
     psym = ca.SX.sym("p", len(names))
     lookup = {n: psym[j] for j, n in enumerate(names)}
-    kinds = tuple(module.MEASUREMENTS)
+    kinds = measurement_kinds(module, design)
     meas_names = tuple(MEASUREMENT_NAMES[a][k] for a in AXES for k in kinds)
     meas = ca.SX.sym("meas", len(meas_names))
     ref = ca.SX.sym("ref", len(AXES))

@@ -11,6 +11,13 @@ after the update).
 ``d.robust`` guards the updated covariance with :mod:`generated.robust_adaptation`:
 ``'trace'`` scales ``P`` back to ``tr P = trace_max`` when it exceeds it, ``'reset'`` sets ``P =
 p0 I`` when ``tr P < trace_min`` (Goodwin & Sin 1984); ``'none'`` is Eq. 62 as is.
+
+``d.saturation = 'applied'`` (:mod:`derive.saturation`): ``u(k-1)`` in the regressor and in
+the ``R`` part of the law is the torque the actuator reports it applied at the end of the last
+period (measurement ``'applied'``; the state slot ``u1`` then holds the last command, ``u2``
+the last applied input), so the RLS is unbiased in saturation and the RST cannot wind up
+(:func:`generated.saturation.rst_anti_windup`); the RLS forgets only while ``phi^T P phi >=
+d.info_threshold`` and ``b0_hat`` is projected onto ``d.b0_bounds``.
 """
 
 from __future__ import annotations
@@ -19,9 +26,11 @@ import casadi as ca
 
 from generated import istr as _gistr
 from generated import robust_adaptation as _gra
+from generated import saturation as _gsat
 from sim.controllers._base import AxisStep
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state",
+           "reads_applied"]
 
 OPTIONS: dict = {}
 MEASUREMENTS = ("angle",)
@@ -41,6 +50,11 @@ def _discrete_model_step(ym1, ym2, uc1, uc2, am1, am2, c0, c1):
     return _gistr.control(0.0, am1, am2, c0, c1, ym1, ym2, uc1, uc2, 0.0)
 
 
+def reads_applied(d) -> bool:
+    """Whether the law of ``d`` reads the applied input (``saturation = 'applied'``)."""
+    return getattr(d, "saturation", "none") == "applied"
+
+
 def axis_law(d) -> AxisStep:
     """The discrete law of one axis for design ``d`` (an ISTRDesign)."""
     if d.design not in ("cancel", "nocancel"):
@@ -48,12 +62,27 @@ def axis_law(d) -> AxisStep:
     if d.robust not in ("none", "trace", "reset"):
         raise ValueError(f"robust: must be 'none', 'trace' or 'reset', got {d.robust!r}")
 
+    applied = reads_applied(d)
+    if applied:
+        lo, hi = d.b0_bounds
+
     def step(z, meas, uc):
         theta, p = z[0:4], z[4:14]
         y1, y2, u1, u2, uc1, uc2, ym1, ym2 = z[14:22]
         y = meas["angle"]
+        lam = d.forgetting
+        if applied:     # u1 := what the actuator applied over the last period (its end)
+            u1 = meas["applied"]
         phi = _gistr.regressor(y1, y2, u1, u2)                             # Eq. 61
-        theta_n, p_n, eps = _gistr.rls_update(theta, p, phi, y, d.forgetting)  # Eq. 62
+        if applied:     # no forgetting while the sample carries no information
+            info = _gsat.information(p, phi)
+            lam = _gsat.gated_forgetting(lam, ca.if_else(info >= d.info_threshold, 1.0, 0.0))
+        theta_n, p_n, eps = _gistr.rls_update(theta, p, phi, y, lam)       # Eq. 62
+        if applied:     # b0_hat onto the physical bounds (discrete projection)
+            b0p = _gra.discrete_projection(theta_n[2], lo, hi,
+                                           ca.if_else(theta_n[2] < lo, 1.0, 0.0),
+                                           ca.if_else(theta_n[2] > hi, 1.0, 0.0))
+            theta_n = (theta_n[0], theta_n[1], b0p, theta_n[3])
         if d.robust != "none":                                             # P guards
             tr = _gra.covariance_trace(p_n)
             if d.robust == "trace":
@@ -67,7 +96,10 @@ def axis_law(d) -> AxisStep:
         else:
             rst = _gistr.rst_nocancel(a1, a2, b0, b1, d.am1, d.am2, d.observer_pole)
         r1, s0, s1, t0, t1 = rst
-        u = _gistr.control(r1, s0, s1, t0, t1, y, y1, uc, uc1, u1)         # Eq. 24
+        if applied:     # the R part on the applied input (anti-windup)
+            u = _gsat.rst_anti_windup(r1, s0, s1, t0, t1, y, y1, uc, uc1, u1)
+        else:
+            u = _gistr.control(r1, s0, s1, t0, t1, y, y1, uc, uc1, u1)     # Eq. 24
         ym = _discrete_model_step(ym1, ym2, uc1, uc2, d.am1, d.am2, d.c0, d.c1)
         z_next = list(theta_n) + list(p_n) + [y, y1, u, u1, uc, uc1, ym, ym1]
         logs = {"y_m": ym, "e": y - ym, "a1": a1, "a2": a2, "b0": b0, "b1": b1, "eps": eps,

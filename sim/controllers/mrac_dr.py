@@ -13,11 +13,16 @@ after the step).  Logs ``y_m, e, theta1..3, inertia_hat, d_hat, u_mrac
 
 from __future__ import annotations
 
+import casadi as ca
+
 from generated import mrac_dr as _gdr
+from generated import robust_adaptation as _gra
+from generated import saturation as _gsat
 from sim.controllers import mrac_fsf as _fsf
 from sim.controllers._base import AxisLaw, AxisStep, sampled_step
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "FORMS", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "FORMS", "axis_law", "initial_state",
+           "reads_applied"]
 
 OPTIONS = {"adapt": True}
 MEASUREMENTS = ("angle", "rate")
@@ -27,44 +32,81 @@ FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
 FORMS = ("vector", "btpe")
 
 
+def reads_applied(d) -> bool:
+    """Whether the law of ``d`` reads the applied input (the base's ``saturation = 'hedge'``)."""
+    return _fsf.reads_applied(d.base)
+
+
 def axis_law(d, *, adapt: bool = True) -> AxisStep:
-    """The discrete law of one axis for design ``d`` (an MRACDisturbanceDesign)."""
+    """The discrete law of one axis for design ``d`` (an MRACDisturbanceDesign).
+
+    With ``d.base.saturation = 'hedge'`` the state gains the hedged model ``xh`` (after
+    ``d_hat``): ``theta`` and ``d_hat`` adapt on ``x - xh``, ``xh`` is driven by the deficit
+    ``applied - u_filtered`` (the torque the actuator reports it applied over the last plant
+    step minus the last output); with ``d.d_bounded`` ``d_hat`` is projected onto
+    ``d.d_bounds`` (the rate on the boundary and the value after the step).
+    """
     if d.form not in FORMS:
         raise ValueError(f"form: must be one of {', '.join(map(repr, FORMS))}, got {d.form!r}")
     b = d.base
+    hedge = reads_applied(d)
     th_xm_rhs, out, lg, inertia_used = _fsf.pieces(b, adapt=adapt)
     p12, p22 = b.P[0][1], b.P[1][1]
     project = _fsf.projector(b) if adapt else None
+    lo, hi = d.d_bounds
+    nc = 8 if hedge else 6                   # continuous states: theta, xm, d_hat (, xh)
 
     def rhs(z, m, uc, u):
-        th, xm = z[0:3], z[3:5]
-        e = [m["angle"] - xm[0], m["rate"] - xm[1]]
+        th, xm, d_hat = z[0:3], z[3:5], z[5]
+        xh = z[6:8] if hedge else None
+        xa = xm if xh is None else xh
+        e = [m["angle"] - xa[0], m["rate"] - xa[1]]
         if d.form == "vector":
             dh_dot = _gdr.disturbance_rhs(e, d.gamma_d)
         else:
             dh_dot = _gdr.disturbance_rhs_btpe(e, p12, p22, inertia_used(th), d.gamma_d[0])
-        return th_xm_rhs(th, xm, m, uc) + [dh_dot]
+        if d.d_bounded:
+            g, outward = _gra.projection_condition(d_hat, dh_dot, lo, hi)
+            dh_dot = _gra.projected_rate(dh_dot, ca.if_else(ca.logic_and(g >= 0, outward > 0),
+                                                            1.0, 0.0))
+        rates = th_xm_rhs(th, xm, m, uc, xh) + [dh_dot]
+        if hedge:
+            delta = _gsat.deficit(m["applied"], z[8])
+            rates += _fsf.hedged_model_rhs(b, xh, uc, th, delta) + [0.0]
+        return rates
 
-    inner = sampled_step(AxisLaw(state_names=("theta1", "theta2", "theta3", "xm1", "xm2",
-                                              "d_hat"),
-                                 rhs=rhs, output=lambda z, m, uc: 0.0,
+    names = ("theta1", "theta2", "theta3", "xm1", "xm2", "d_hat") + \
+        (("xh1", "xh2", "u_filtered") if hedge else ())
+    inner = sampled_step(AxisLaw(state_names=names, rhs=rhs, output=lambda z, m, uc: 0.0,
                                  logs=lambda z, m, uc: {}), d.dt)
+    k_uf = nc  # index of u_filtered in the state
 
     def step(z, m, uc):
-        theta, xm, d_hat, uf = z[0:3], z[3:5], z[5], z[6]
+        theta, xm, d_hat, uf = z[0:3], z[3:5], z[5], z[k_uf]
         u_mrac = out(theta, m, uc)                          # Eq. 33
         u_d = _gdr.applied_input(u_mrac, d_hat)             # Eq. 59
         uf_next = _gdr.lowpass_step(uf, u_d, d.alpha)       # 45 Hz low-pass (Section V-E)
-        zc_next, _, _ = inner.step(z[0:6], m, uc)
+        zc_next, _, _ = inner.step(list(z[0:nc]) + ([uf] if hedge else []), m, uc)
+        zc_next = list(zc_next)[0:nc]
         if project is not None:                             # robust = 'projection'
-            zc_next = [project(zc_next[0])] + list(zc_next[1:])
+            zc_next[0] = project(zc_next[0])
+        if d.d_bounded:
+            zc_next[5] = _gra.discrete_projection(zc_next[5], lo, hi,
+                                                  ca.if_else(zc_next[5] < lo, 1.0, 0.0),
+                                                  ca.if_else(zc_next[5] > hi, 1.0, 0.0))
         logs = dict(lg(theta, xm, m))
         logs.update({"d_hat": d_hat, "u_mrac": u_mrac, "u_d": u_d})
-        return list(zc_next) + [uf_next], uf_next, logs
+        if hedge:
+            logs.update({"y_h": z[6], "deficit": _gsat.deficit(m["applied"], uf)})
+        return zc_next + [uf_next], uf_next, logs
 
-    return AxisStep(("theta1", "theta2", "theta3", "xm1", "xm2", "d_hat", "u_filtered"), step)
+    state = ("theta1", "theta2", "theta3", "xm1", "xm2", "d_hat") + \
+        (("xh1", "xh2") if hedge else ()) + ("u_filtered",)
+    return AxisStep(state, step)
 
 
 def initial_state(d, angle: float, rate: float) -> tuple:
-    """``theta0``, the reference model at the plant's initial state, ``d0`` and a filter at 0."""
-    return tuple(d.base.theta0) + (angle, rate, d.d0, 0.0)
+    """``theta0``, the reference model at the plant's initial state, ``d0`` (the hedged model
+    there too) and a filter at 0."""
+    hedged = (angle, rate) if reads_applied(d) else ()
+    return tuple(d.base.theta0) + (angle, rate, d.d0) + hedged + (0.0,)

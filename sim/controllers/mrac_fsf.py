@@ -13,6 +13,11 @@ boundary of ``d.theta1_bounds`` when it points out (continuous projection, in ev
 and clamps ``theta1`` after each step (the discrete projection), so ``I_hat = theta1 / bm0``
 stays in ``[inertia_min, inertia_max]``; ``'<law>+projection'`` projects the modified rate.  ``'none'`` is the paper's law, evaluated exactly as
 before.  The indicators (``chi``) are CasADi ``if_else`` of the emitted conditions.
+
+``d.saturation = 'hedge'`` (:mod:`derive.saturation`) adds pseudo-control hedging: a second,
+hedged reference model ``xh`` driven also by the deficit between the torque the actuator
+reports it applied (measurement ``'applied'``) and the previous command, ``theta`` adapting on
+``x - xh``; the logged ``y_m``, ``e`` stay those of the plain model (Eq. 32).
 """
 
 from __future__ import annotations
@@ -21,10 +26,12 @@ import casadi as ca
 
 from generated import mrac_fsf as _gfsf
 from generated import robust_adaptation as _gra
+from generated import saturation as _gsat
 from sim.controllers._base import AxisLaw, AxisStep, sampled_step
 
 __all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "PSI_MODES", "ROBUST_LAWS", "axis_law",
-           "initial_state", "pieces", "robust_rates", "projector"]
+           "initial_state", "pieces", "robust_rates", "projector", "reads_applied",
+           "hedged_model_rhs"]
 
 #: ``adapt=False`` freezes theta (``theta' = 0``).
 OPTIONS = {"adapt": True}
@@ -37,6 +44,18 @@ PSI_MODES = ("estimate", "absorbed", "true")
 #: Robust modifications of Eq. 43 (``design.designs.mrac_fsf.ROBUST_LAWS``).
 ROBUST_LAWS = ("none", "projection", "sigma", "emod", "deadzone", "sigma+projection",
                "emod+projection", "deadzone+projection")
+
+
+def reads_applied(d) -> bool:
+    """Whether the law of ``d`` reads the applied input (``saturation = 'hedge'``)."""
+    return getattr(d, "saturation", "none") == "hedge"
+
+
+def hedged_model_rhs(d, xh, uc, theta, delta) -> list:
+    """The hedged reference model ``xh' = Am xh + Bm u_c + [0, delta / I_hat]``
+    (:func:`generated.saturation.hedged_reference_model_rhs`), ``I_hat = theta1 / bm0``."""
+    i_hat = _gfsf.inertia_estimate(theta[0], d.bm0)
+    return list(_gsat.hedged_reference_model_rhs(xh, uc, d.bm0, d.am1, d.am2, delta, i_hat))
 
 
 def _indicator(cond):
@@ -117,12 +136,15 @@ def pieces(d, *, adapt: bool = True):
             return 1.0
         return d.inertia
 
-    def theta_xm_rhs(theta, xm, meas, uc):
+    def theta_xm_rhs(theta, xm, meas, uc, xh=None):
+        """``theta'`` (adapting on the error to ``xh``, the hedged model, when given) and
+        ``xm'`` (the plain reference model of Eq. 32)."""
         x = [meas["angle"], meas["rate"]]
+        xa = xm if xh is None else xh
         if adapt:
-            th_dot = list(_gfsf.adaptation_rhs(theta, x, xm, uc, p, gamma, inertia_used(theta)))
+            th_dot = list(_gfsf.adaptation_rhs(theta, x, xa, uc, p, gamma, inertia_used(theta)))
             if d.robust != "none":
-                th_dot = robust_rates(d, th_dot, theta, [x[0] - xm[0], x[1] - xm[1]])
+                th_dot = robust_rates(d, th_dot, theta, [x[0] - xa[0], x[1] - xa[1]])
         else:
             th_dot = [0.0, 0.0, 0.0]
         return th_dot + list(_gfsf.reference_model_rhs(xm, uc, d.bm0, d.am1, d.am2))
@@ -138,12 +160,55 @@ def pieces(d, *, adapt: bool = True):
     return theta_xm_rhs, output, logs, inertia_used
 
 
+def _hedged_axis_law(d, adapt: bool) -> AxisStep:
+    """``saturation = 'hedge'``: state ``[theta1..3, xm1, xm2, xh1, xh2, u_prev]``.
+
+    ``xm`` is the plain reference model (Eq. 32, logged as ``y_m``; ``e = angle - y_m``, so
+    the logs judge tracking against the model the user asked for); ``xh`` the hedged model
+    with the deficit ``delta = applied - u_prev`` (the torque the actuator reports it applied
+    over the last plant step minus the command of the last period), which Eq. 43 adapts on;
+    ``u_prev`` is the command held, updated after each step.
+    """
+    th_xm_rhs, out, lg, _ = pieces(d, adapt=adapt)
+
+    def rhs(z, m, uc, u):
+        theta, xm, xh, u_prev = z[0:3], z[3:5], z[5:7], z[7]
+        delta = _gsat.deficit(m["applied"], u_prev)
+        return (th_xm_rhs(theta, xm, m, uc, xh) + hedged_model_rhs(d, xh, uc, theta, delta)
+                + [0.0])
+
+    def logs(z, m, uc):
+        out_logs = dict(lg(z[0:3], z[3:5], m))
+        out_logs.update({"y_h": z[5], "deficit": _gsat.deficit(m["applied"], z[7])})
+        return out_logs
+
+    names = ("theta1", "theta2", "theta3", "xm1", "xm2", "xh1", "xh2", "u_prev")
+    inner = sampled_step(AxisLaw(state_names=names, rhs=rhs,
+                                 output=lambda z, m, uc: out(z[:3], m, uc), logs=logs), d.dt)
+    project = projector(d) if adapt else None
+
+    def step(z, m, uc):
+        z_next, u, lgs = inner.step(z, m, uc)
+        z_next = list(z_next)
+        if project is not None:
+            z_next[0] = project(z_next[0])
+        z_next[7] = u
+        return z_next, u, lgs
+
+    return AxisStep(names, step)
+
+
 def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
     """The law of one axis for design ``d`` (an MRACFullStateDesign).
 
     A continuous :class:`AxisLaw`; with ``robust = 'projection'`` (and adaptation on) the
-    sampled :class:`AxisStep` that clamps ``theta1`` after each step.
+    sampled :class:`AxisStep` that clamps ``theta1`` after each step; with ``saturation =
+    'hedge'`` the hedged law (:func:`_hedged_axis_law`).
     """
+    if getattr(d, "saturation", "none") not in ("none", "hedge"):
+        raise ValueError(f"saturation: must be 'none' or 'hedge', got {d.saturation!r}")
+    if reads_applied(d):
+        return _hedged_axis_law(d, adapt)
     th_xm_rhs, out, lg, _ = pieces(d, adapt=adapt)
     law = AxisLaw(state_names=("theta1", "theta2", "theta3", "xm1", "xm2"),
                   rhs=lambda z, m, uc, u: th_xm_rhs(z[:3], z[3:5], m, uc),
@@ -162,5 +227,8 @@ def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
 
 
 def initial_state(d, angle: float, rate: float) -> tuple:
-    """``theta0`` and the reference model at the plant's initial angle and rate."""
+    """``theta0`` and the reference model at the plant's initial angle and rate (with the
+    hedge: the hedged model there too and ``u_prev = 0``)."""
+    if reads_applied(d):
+        return tuple(d.theta0) + (angle, rate, angle, rate, 0.0)
     return tuple(d.theta0) + (angle, rate)

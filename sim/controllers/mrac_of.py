@@ -10,6 +10,11 @@ measured.  Logs ``y_m, e, b0_hat, theta1..theta5, inertia_hat (= 1/b0_hat), eta,
 (:func:`sim.controllers.mrac_fsf.robust_rates`, ``|e| = |eps|``, priors ``b0_initial`` and
 ``theta0``, gains ``gamma1``, ``gamma2``); the projection bounds ``b0_hat`` (clamped after each
 step too).
+
+``d.saturation = 'applied'`` (:mod:`derive.saturation`) drives the filter of ``u`` with the
+torque the actuator reports it applied over the last plant step (measurement ``'applied'``):
+the regressor, the augmented error and the ``R`` part of Eq. 54 then see what the motors did,
+so the identity behind Eq. 55-57 holds in saturation and the law's own filter cannot wind up.
 """
 
 from __future__ import annotations
@@ -20,7 +25,8 @@ from generated import mrac_of as _gof
 from sim.controllers._base import AxisLaw, AxisStep, sampled_step
 from sim.controllers.mrac_fsf import ROBUST_LAWS, projector, robust_rates
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state",
+           "reads_applied"]
 
 OPTIONS: dict = {}
 MEASUREMENTS = ("angle",)
@@ -41,6 +47,11 @@ def _robust_view(d):
                            Gamma=(d.gamma1,) + (d.gamma2,) * 5)
 
 
+def reads_applied(d) -> bool:
+    """Whether the law of ``d`` reads the applied input (``saturation = 'applied'``)."""
+    return getattr(d, "saturation", "none") == "applied"
+
+
 def axis_law(d) -> AxisLaw | AxisStep:
     """The law of one axis for design ``d`` (an MRACOutputDesign).
 
@@ -52,6 +63,11 @@ def axis_law(d) -> AxisLaw | AxisStep:
                          f"{d.robust!r}")
     a0, zeta, wn, gain = d.a0, d.zeta, d.wn, d.gain
     view = _robust_view(d)
+    applied = reads_applied(d)
+
+    def m_applied(meas, u):
+        """The input driving the filter of ``u``: the applied one (``'applied'``) or ``u``."""
+        return meas["applied"] if applied else u
 
     def rhs(z, meas, uc, u):
         wu, wy, wuc, xm, b0h, th = _parts(z)
@@ -61,7 +77,8 @@ def axis_law(d) -> AxisLaw | AxisStep:
         rates = list(_gof.adaptation_rhs(th, b0h, phi, eta, eps, d.gamma1, d.gamma2))
         if d.robust != "none":
             rates = robust_rates(view, rates, [b0h] + list(th), [eps])
-        return (list(_gof.filter_rhs(wu, u, a0, zeta, wn))
+        u_in = m_applied(meas, u)
+        return (list(_gof.filter_rhs(wu, u_in, a0, zeta, wn))
                 + list(_gof.filter_rhs(wy, y, a0, zeta, wn))
                 + list(_gof.filter_rhs(wuc, uc, a0, zeta, wn))
                 + list(_gof.reference_model_rhs(xm, uc, zeta, wn))
