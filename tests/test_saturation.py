@@ -1,0 +1,228 @@
+"""Saturation-aware laws (issue 20): derivations, the applied-input report, the laws on the rig.
+
+Oracles: the symbolic residuals of :mod:`derive.saturation` (each protection's error equation
+and Lyapunov derivative), NumPy's pseudo-inverse of the mixing written from the rig's motor
+layout, SciPy's ZOH discretization of the rig's per-axis model, and the paper's plain law run
+beside the protected one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy as sp
+
+from derive import saturation as ds
+from design.parameters import load_parameters, paper_parameters_path
+from generated import istr as gistr
+from generated import mrac_fsf as gfsf
+from generated import saturation as gsat
+
+
+# ------------------------------------------------------------------ derivations (symbolic)
+def test_hedged_error_equation_and_lyapunov():
+    h = ds.hedged_mrac()
+    assert h.error_equation_residual == sp.zeros(2, 1)
+    assert h.plain_model_residual == sp.zeros(2, 1)          # Delta = 0: Eq. 32 exactly
+    assert h.Vdot_residual == 0                              # V' = -1/2 e'Qe + e'P(B-B^)D
+    assert h.Vdot_off_saturation == 0                        # V' = -1/2 e'Qe <= 0
+    assert h.Vdot_exact_hedge == 0                           # I_hat = I: for every Delta
+    # and the deficit term is really there when I_hat != I (the residual is not vacuous)
+    e = h.base.e_sym
+    extra = sp.cancel(h.Vdot + sp.Rational(1, 2) * (e.T * h.base.Q * e)[0, 0])
+    assert extra != 0 and extra.has(h.delta) and extra.has(h.inertia_hat)
+
+
+def test_projection_keeps_the_estimate_in_bounds():
+    got = ds.projection_in_bounds()
+    v, lo, hi, _, _ = got["symbols"]
+    assert (got["inside"], got["below"], got["above"]) == (v, lo, hi)
+    from generated import robust_adaptation as gra  # the emitted clamp
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        a, b = sorted(rng.uniform(-2, 2, 2))
+        x = rng.uniform(-5, 5)
+        out = gra.discrete_projection(x, a, b, float(x < a), float(x > b))
+        assert a - 1e-15 <= out <= b + 1e-15
+        assert out == pytest.approx(min(max(x, a), b))
+
+
+def test_rls_with_applied_input_is_unbiased_and_gating_stops_trace_growth():
+    r = ds.applied_rls()
+    assert r.eps_applied == 0                    # theta* is a fixed point with applied input
+    assert r.bias_residual == 0                  # ... and biased with the command
+    assert r.eps_commanded != 0
+    assert r.trace_decrease_residual == 0        # chi = 0: tr P - tr P+ = |P phi|^2/(1+.) >= 0
+    assert sp.simplify(r.lam_gated.xreplace({r.chi: 1}) - r.lam) == 0
+    assert r.lam_gated.xreplace({r.chi: 0}) == 1
+
+
+def test_rst_anti_windup_is_eq24_without_saturation():
+    aw = ds.rst_anti_windup()
+    assert aw.plain_residual == 0
+    s = aw.symbols
+    assert aw.u.coeff(s["v1"]) == -s["r1"] and not aw.u.has(s["u1"])
+    vals = dict(r1=0.9, s0=2.0, s1=-1.5, t0=0.7, t1=0.1, y=0.05, y1=0.04, uc=0.1, uc1=0.1)
+    assert gsat.rst_anti_windup(**vals, v1=0.3) == pytest.approx(
+        gistr.control(vals["r1"], vals["s0"], vals["s1"], vals["t0"], vals["t1"], vals["y"],
+                      vals["y1"], vals["uc"], vals["uc1"], 0.3))
+
+
+def test_output_feedback_identity_holds_for_any_applied_input():
+    assert ds.output_feedback_applied_identity() == 0
+
+
+def test_emitted_hedged_model_is_eq32_at_zero_deficit():
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        xm, uc = rng.normal(size=2), rng.normal()
+        bm0, am1, am2 = rng.uniform(0.5, 3, 3)
+        plain = gfsf.reference_model_rhs(xm, uc, bm0, am1, am2)
+        hedged = gsat.hedged_reference_model_rhs(xm, uc, bm0, am1, am2, 0.0, 0.07)
+        assert np.allclose(plain, hedged, rtol=0, atol=1e-15)
+        dl = rng.normal()
+        h2 = gsat.hedged_reference_model_rhs(xm, uc, bm0, am1, am2, dl, 0.07)
+        assert h2[1] - plain[1] == pytest.approx(dl / 0.07)
+
+
+# ------------------------------------------------------------------ the applied-input report
+def _mixing(rig):
+    """M of tau = M V from the rig's layout (front/back pitch, right/left roll, yaw torque)."""
+    lk, kt = rig.arm_m * rig.kf_n_per_v, rig.kt_nm_per_v
+    return np.array([[lk, -lk, 0, 0], [0, 0, lk, -lk], [-kt, -kt, kt, kt]])
+
+
+def test_rig_actuator_reports_the_torque_of_the_applied_voltages():
+    from sim.rig import rig_actuator, rig_parameter_values
+
+    params = load_parameters()
+    rig = params.rig
+    act = rig_actuator(delay=3, v_bias=rig.v_bias)
+    p = rig_parameter_values(rig, params.plant.inertia)
+    M = _mixing(rig)
+    Mp = np.linalg.pinv(M)
+    cmds = [np.array([0.4, -0.05, 0.1]), np.array([-0.02, 0.3, -0.15]), np.zeros(3),
+            np.array([0.01, 0.0, 0.0]), np.array([0.5, 0.5, 0.17]), np.zeros(3)]
+    xa = np.asarray(act.xa0, float)
+    applied = []
+    for c in cmds:
+        volts, xa = act.step(c, xa, p)
+        xa = np.asarray(xa, float).ravel()
+        applied.append(np.asarray(volts, float).ravel())
+        rep = np.asarray(act.report(xa, p), float).ravel()
+        assert np.allclose(rep, M @ applied[-1], atol=1e-12)
+    # what was applied: the bias for 3 steps, then the commands allocated and clipped
+    for k in range(3):
+        assert np.allclose(applied[k], rig.v_bias)
+    for k in range(3, len(cmds)):
+        assert np.allclose(applied[k], np.clip(rig.v_bias + Mp @ cmds[k - 3], rig.v_min,
+                                               rig.v_max))
+    # the saturating pitch command of step 0 was applied at step 3: less than commanded
+    assert (M @ applied[3])[0] < 0.4 - 0.1
+
+
+def test_paper_plant_applied_equals_command_and_hedge_is_the_plain_law():
+    from sim.scenarios import run_scenario
+
+    params = load_parameters()
+    plain = run_scenario("mrac_fsf", params, duration=2.0, engine="sx")
+    hedged = run_scenario("mrac_fsf", params.with_controller("mrac_fsf", saturation="hedge"),
+                          duration=2.0, engine="sx")
+    assert np.array_equal(plain.y, hedged.y)
+    assert np.array_equal(plain.u, hedged.u)
+
+
+# ------------------------------------------------------------------ RLS on a clipped log
+def test_rls_with_applied_input_converges_to_the_rigs_true_numbers_on_a_clipped_log():
+    from scipy.signal import cont2discrete
+
+    from sim.rig import rig_actuator, rig_parameter_values
+
+    params = load_parameters()
+    rig, h = params.rig, params.istr.h_s
+    inertia = params.plant.inertia
+    act = rig_actuator(delay=0, v_bias=rig.v_bias)
+    p = rig_parameter_values(rig, inertia)
+    M = _mixing(rig)
+    rng = np.random.default_rng(3)
+    n = 300
+    cmd = rng.uniform(-0.3, 0.3, n)                         # pitch commands, often clipped
+    applied = np.empty(n)
+    for k in range(n):
+        v, _ = act.step(np.array([cmd[k], 0.0, 0.0]), np.full(act.na, rig.v_bias), p)
+        applied[k] = (M @ np.asarray(v, float).ravel())[0]
+    assert np.mean(np.abs(applied - cmd) > 1e-6) > 0.5     # the log is mostly clipped
+    # the rig's pitch axis, I x'' + c x' + k x = tau, ZOH-sampled (SciPy as the oracle)
+    I, c, kk = inertia[0], rig.damping_nms_per_rad[0], rig.stiffness_nm_per_rad[0]
+    num, den, _ = cont2discrete(([1.0], [I, c, kk]), h, method="zoh")
+    b = np.ravel(num)[-2:]
+    a = np.ravel(den)
+    true = np.array([a[1], a[2], b[0], b[1]])
+    y = np.zeros(n)
+    for k in range(2, n):
+        y[k] = -a[1] * y[k - 1] - a[2] * y[k - 2] + b[0] * applied[k - 1] + b[1] * applied[k - 2]
+
+    def run(u):
+        theta = (-1.5, 0.5, 2.0, 2.0)
+        P = tuple(1e8 if r == c_ else 0.0 for r in range(4) for c_ in range(r, 4))
+        for k in range(2, n):
+            phi = gistr.regressor(y[k - 1], y[k - 2], u[k - 1], u[k - 2])
+            theta, P, _ = gistr.rls_update(theta, P, phi, y[k], 1.0)
+        return np.array(theta, float)
+
+    got_applied, got_cmd = run(applied), run(cmd)
+    assert np.allclose(got_applied, true, rtol=1e-5, atol=0)
+    assert np.max(np.abs(got_cmd - true) / np.abs(true)) > 0.1   # the command is biased
+
+
+# ------------------------------------------------------------------ parameters
+def test_on_rig_defaults_apply_only_on_the_rig_and_the_real_unit_loads():
+    params = load_parameters()
+    assert params.mrac_fsf.saturation == "none" and params.istr.saturation == "none"
+    rig = params.for_plant("rig")
+    for name, changes in params.on_rig:
+        for k, v in changes:
+            assert getattr(rig.controller(name), k) == v
+    assert params.for_plant("nonlinear") is params
+    real = load_parameters(paper_parameters_path().parent / "real_unit.toml")
+    paper = params.rig
+    assert real.rig.kf_n_per_v == pytest.approx(0.4 * paper.kf_n_per_v)
+    assert real.rig.kt_nm_per_v == pytest.approx(0.4 * paper.kt_nm_per_v)
+    assert real.rig.damping_nms_per_rad[0] == pytest.approx(paper.damping_nms_per_rad[0] / 3)
+    assert real.rig.delay_s == 0.07
+    assert real.on_rig == params.on_rig
+
+
+def test_on_rig_keys_are_validated():
+    from design.parameters import ConfigError, parameters_from_dict
+
+    with pytest.raises(ConfigError, match=r"mrac_fsf\.on_rig\.saturaton: unknown key"):
+        parameters_from_dict({"mrac_fsf": {"on_rig": {"saturaton": "hedge"}}})
+    with pytest.raises(ConfigError, match=r"istr\.on_rig\.saturation: must be one of"):
+        parameters_from_dict({"istr": {"on_rig": {"saturation": "hedge"}}})
+
+
+# ------------------------------------------------------------------ the laws on the rig
+def _adaptive():
+    from design.registry import CONTROLLER_NAMES, law_module
+
+    return [c for c in CONTROLLER_NAMES if hasattr(law_module(c), "reads_applied")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", _adaptive())
+def test_each_adaptive_law_bounded_over_120_s_at_saturation_on_the_rig(controller):
+    from sim.scenarios import run_scenario
+
+    params = load_parameters()
+    name, _ = params.scenario_of(controller)
+    res = run_scenario(name, params, plant="rig", duration=120.0)
+    sat = np.asarray(res.voltages)
+    assert np.any((sat <= params.rig.v_min + 1e-9) | (sat >= params.rig.v_max - 1e-9))
+    assert np.all(np.isfinite(res.y))
+    last = res.t >= res.t[-1] - 20.0
+    assert np.max(np.abs(np.degrees(res.y[last]))) < 45.0
+    assert math.isfinite(float(np.max(np.abs(res.u))))
