@@ -217,8 +217,18 @@ def _adaptive():
 def test_each_adaptive_law_bounded_over_120_s_at_saturation_on_the_rig(controller):
     from sim.scenarios import run_scenario
 
-    params = load_parameters()
-    name, _ = params.scenario_of(controller)
+    from dataclasses import replace
+
+    from sim.rig import max_axis_torques
+
+    # the real unit (0.4 x the motors' gain, 70 ms): every law saturates the amplifier
+    params = load_parameters(paper_parameters_path().parent / "real_unit.toml")
+    name, rec = params.scenario_of(controller)
+    if rec.disturbance is not None:   # a step the motors can reject: half the authority
+        i = ("pitch", "roll", "yaw").index(rec.disturbance.axis)
+        half = 0.5 * max_axis_torques(params.rig)[i]
+        params = params.with_scenario(name, disturbance=replace(rec.disturbance,
+                                                                torque_nm=half))
     res = run_scenario(name, params, plant="rig", duration=120.0)
     sat = np.asarray(res.voltages)
     assert np.any((sat <= params.rig.v_min + 1e-9) | (sat >= params.rig.v_max - 1e-9))
