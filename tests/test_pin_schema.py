@@ -105,6 +105,13 @@ PINNED_RANGES: dict[str, Range | str] = {
     "mrac_dr.cutoff_hz": _positive(1e-3, 5e4),
     "mrac_dr.d0[*]": Range(ge=-1e3, le=1e3),
     "mrac_dr.gamma_d[*][*]": GAIN,
+    # saturation protections (derive/saturation.py) and the rig's defaults ([<c>.on_rig])
+    "istr.info_threshold": Range(ge=0, le=1e6),
+    "istr.inertia_min[*]": INERTIA,
+    "istr.inertia_max[*]": INERTIA,
+    "mrac_dr.d_max_nm[*]": Range(ge=0, le=1e3),
+    "mrac_dr.on_rig.gamma_d[*][*]": GAIN,
+    **{f"{sec}.on_rig.inertia_max[*]": INERTIA for sec in ("mrac_fsf", "mrac_of", "mrac_dr")},
     # robust adaptation (derive/robust_adaptation.py), the same keys in each MRAC section
     **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_of", "mrac_dr") for key, rng in (
         ("sigma[*]", Range(ge=0, le=1e6)), ("nu[*]", Range(ge=0, le=1e6)),
