@@ -96,7 +96,7 @@ def _mixing(rig):
 
 
 def test_rig_actuator_reports_the_torque_of_the_applied_voltages():
-    from sim.rig import rig_actuator, rig_parameter_values
+    from sim.plants.rig import rig_actuator, rig_parameter_values
 
     params = load_parameters()
     rig = params.rig
@@ -125,7 +125,7 @@ def test_rig_actuator_reports_the_torque_of_the_applied_voltages():
 
 
 def test_paper_plant_applied_equals_command_and_hedge_is_the_plain_law():
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     params = load_parameters()
     plain = run_scenario("mrac_fsf", params, duration=2.0, engine="sx")
@@ -139,7 +139,7 @@ def test_paper_plant_applied_equals_command_and_hedge_is_the_plain_law():
 def test_rls_with_applied_input_converges_to_the_rigs_true_numbers_on_a_clipped_log():
     from scipy.signal import cont2discrete
 
-    from sim.rig import rig_actuator, rig_parameter_values
+    from sim.plants.rig import rig_actuator, rig_parameter_values
 
     params = load_parameters()
     rig, h = params.rig, params.istr.h_s
@@ -215,11 +215,11 @@ def _adaptive():
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", _adaptive())
 def test_each_adaptive_law_bounded_over_120_s_at_saturation_on_the_rig(controller):
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     from dataclasses import replace
 
-    from sim.rig import max_axis_torques
+    from sim.plants.rig import max_axis_torques
 
     # the real unit (0.4 x the motors' gain, 70 ms): every law saturates the amplifier
     params = load_parameters(paper_parameters_path().parent / "real_unit.toml")

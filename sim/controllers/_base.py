@@ -45,7 +45,7 @@ __all__ = [
 
 #: Sensor output names of each axis's measurement kinds (the hover state of Eq. 7).
 #: ``'applied'`` is the torque the actuator reports it applied over the last plant step
-#: (:func:`sim.rig.rig_actuator`; on the paper's plants the previous command,
+#: (:func:`sim.plants.rig.rig_actuator`; on the paper's plants the previous command,
 #: :func:`sim.engine.applied_input_actuator`), read by the saturation-aware laws.
 MEASUREMENT_NAMES = {
     "pitch": {"angle": "phi", "rate": "phi_dot", "applied": "tau_x.applied"},
