@@ -87,6 +87,7 @@ class RigParams:
     damping_nms_per_rad: tuple[float, float, float]
     counts_per_rev: int
     rate_filter_hz: float
+    allocation: str = "linear"
 
 
 @dataclass(frozen=True)
@@ -379,6 +380,7 @@ _COMMON: dict[str, dict[str, Any]] = {
         "damping_nms_per_rad": vector(3, real(ge=0, le=1e3)),
         "counts_per_rev": integer(ge=0, le=2**31),
         "rate_filter_hz": positive(1e-2, 1e5),
+        "allocation": choice("linear", "desaturate"),
     },
     # robust proportional gains over an inertia interval (design.robust; not a controller)
     "robust": _ROBUST_SECTION,

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 from design.designs import mrac_fsf as _fsf
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, GAIN, choice, positive, real, vector
+from design.schema import AXES, GAIN, boolean, choice, positive, real, vector
 from generated import specs as _gspecs
 
 __all__ = ["SECTION", "Params", "MRACDisturbanceDesign", "FORMS", "design", "true_values",
@@ -34,6 +34,7 @@ SECTION = {
     "gamma_d": vector(3, vector(2, GAIN)),
     **_fsf.ROBUST_SECTION,
     "saturation": choice(*_fsf.SATURATION_MODES),
+    "project_gains": boolean,
     "d_max_nm": vector(3, real(ge=0, le=1e3)),   # N m; 0 = unbounded
 }
 
@@ -47,6 +48,7 @@ class Params(_fsf.RobustParams):
     form: str
     gamma_d: tuple[tuple[float, float], ...]
     saturation: str
+    project_gains: bool
     d_max_nm: tuple[float, float, float]
 
 
@@ -105,7 +107,8 @@ def _robust_base(params, dr, i: int):
     """Table II's full-state design of axis ``i`` with this section's robust law and
     saturation protection."""
     base = _fsf.axis_design(params, i)
-    return replace(base, **_fsf.robust_fields(dr, i, base.bm0), saturation=dr.saturation)
+    return replace(base, **_fsf.robust_fields(dr, i, base.bm0),
+                   **_fsf.saturation_fields(dr, i, base.am1, base.am2))
 
 
 def cross_check(section, params, where: str, problems: list) -> None:

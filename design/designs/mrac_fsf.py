@@ -23,13 +23,13 @@ import math
 from dataclasses import dataclass
 
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import (AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, choice, fmt, real,
-                           spd2, vector)
+from design.schema import (AXES, PO, SETTLING_S, TRIPLE_GAIN, TRIPLE_INERTIA, boolean, choice, fmt,
+                           real, spd2, vector)
 from generated import mrac_fsf as _gfsf
 from generated import specs as _gspecs
 
 __all__ = ["SECTION", "Params", "MRACFullStateDesign", "PSI_MODES", "ROBUST_LAWS",
-           "SATURATION_MODES",
+           "SATURATION_MODES", "saturation_fields",
            "ROBUST_SECTION", "RobustParams", "design", "axis_design", "robust_fields",
            "check_robust", "cross_check", "control_period", "true_values"]
 
@@ -65,6 +65,7 @@ SECTION = {
     "psi": choice(*PSI_MODES),
     **ROBUST_SECTION,
     "saturation": choice(*SATURATION_MODES),
+    "project_gains": boolean,
 }
 
 
@@ -91,6 +92,7 @@ class Params(RobustParams):
     gamma: tuple[float, float, float]
     psi: str
     saturation: str
+    project_gains: bool
 
 
 @dataclass(frozen=True)
@@ -132,6 +134,11 @@ class MRACFullStateDesign(AxisDesign):
     saturation : {'none', 'hedge'}
         ``'hedge'``: the reference model is hedged with the deficit ``u_applied - u_cmd``
         (:func:`generated.saturation.hedged_reference_model_rhs`, gain ``1 / I_hat``).
+    project_gains : bool
+        With a projection law: ``theta2, theta3`` are projected too, onto ``gain_bounds``.
+    gain_bounds : tuple of 2 pairs
+        ``[inertia_min, inertia_max] am2`` and ``[inertia_min, inertia_max] am1``: the ideal
+        feedback gains of Eq. 36 over the inertia bounds.
     dt : float
         Control period (s).
     """
@@ -157,6 +164,8 @@ class MRACFullStateDesign(AxisDesign):
     theta1_bounds: tuple = number()
     inertia_bounds: tuple = informational()
     saturation: str = structural()
+    project_gains: bool = structural()
+    gain_bounds: tuple = number()
     dt: float = structural()
 
 
@@ -181,6 +190,14 @@ def robust_fields(section, i: int, bm0: float) -> dict:
     return dict(robust=section.robust, sigma=float(section.sigma[i]), nu=float(section.nu[i]),
                 deadzone=math.radians(section.deadzone_deg[i]),
                 theta1_bounds=(bm0 * lo, bm0 * hi), inertia_bounds=(lo, hi))
+
+
+def saturation_fields(section, i: int, am1: float, am2: float) -> dict:
+    """``saturation, project_gains, gain_bounds`` of axis ``i`` from ``[mrac_fsf]`` or
+    ``[mrac_dr]`` (the gains' bounds: Eq. 36's ``I am2``, ``I am1`` over the inertia bounds)."""
+    lo, hi = float(section.inertia_min[i]), float(section.inertia_max[i])
+    return dict(saturation=section.saturation, project_gains=bool(section.project_gains),
+                gain_bounds=((am2 * lo, am2 * hi), (am1 * lo, am1 * hi)))
 
 
 def check_robust(section, where: str, problems: list) -> None:
@@ -221,7 +238,7 @@ def axis_design(params, i: int) -> MRACFullStateDesign:
         axis=AXES[i], po_pct=m.po_pct, ts_s=m.ts_s, zeta=zeta, wn=wn, bm0=bm0, am1=am1, am2=am2,
         Q=tuple(tuple(r) for r in m.q), P=((p11, p12), (p12, p22)), Gamma=(m.gamma[i],) * 3,
         psi=m.psi, inertia=params.plant.inertia[i], initial_inertia=m.initial_inertia[i],
-        theta0=theta0, **robust_fields(m, i, bm0), saturation=m.saturation,
+        theta0=theta0, **robust_fields(m, i, bm0), **saturation_fields(m, i, am1, am2),
         dt=1.0 / params.simulation.rate_hz)
 
 

@@ -89,7 +89,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
         zc_next, _, _ = inner.step(list(z[0:nc]) + ([uf] if hedge else []), m, uc)
         zc_next = list(zc_next)[0:nc]
         if project is not None:                             # robust = 'projection'
-            zc_next[0] = project(zc_next[0])
+            zc_next[0:3] = _fsf.project_theta(b, zc_next[0:3])
         if d.d_bounded:
             zc_next[5] = _gra.discrete_projection(zc_next[5], lo, hi,
                                                   ca.if_else(zc_next[5] < lo, 1.0, 0.0),

@@ -30,7 +30,7 @@ from generated import saturation as _gsat
 from sim.controllers._base import AxisLaw, AxisStep, sampled_step
 
 __all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "PSI_MODES", "ROBUST_LAWS", "axis_law",
-           "initial_state", "pieces", "robust_rates", "projector", "reads_applied",
+           "initial_state", "pieces", "robust_rates", "projector", "project_theta", "reads_applied",
            "hedged_model_rhs"]
 
 #: ``adapt=False`` freezes theta (``theta' = 0``).
@@ -97,11 +97,18 @@ def robust_rates(d, rates, theta, e, *, bounded: int = 0) -> list:
             chi = _indicator(e_sq > d.deadzone * d.deadzone)
             out = [_gra.dead_zone(r, chi) for r in out]
     if "projection" in (law, proj):  # projection last: it bounds the modified rate
-        lo, hi = d.theta1_bounds
-        g, outward = _gra.projection_condition(theta[bounded], out[bounded], lo, hi)
-        chi = _indicator(ca.logic_and(g >= 0, outward > 0))
-        out[bounded] = _gra.projected_rate(out[bounded], chi)
+        boxes = [(bounded, d.theta1_bounds)]
+        if getattr(d, "project_gains", False):
+            boxes += [(1, d.gain_bounds[0]), (2, d.gain_bounds[1])]
+        for k, (lo, hi) in boxes:
+            g, outward = _gra.projection_condition(theta[k], out[k], lo, hi)
+            chi = _indicator(ca.logic_and(g >= 0, outward > 0))
+            out[k] = _gra.projected_rate(out[k], chi)
     return out
+
+
+def _clamp(v, lo, hi):
+    return _gra.discrete_projection(v, lo, hi, _indicator(v < lo), _indicator(v > hi))
 
 
 def projector(d):
@@ -111,9 +118,21 @@ def projector(d):
     lo, hi = d.theta1_bounds
 
     def project(v):
-        return _gra.discrete_projection(v, lo, hi, _indicator(v < lo), _indicator(v > hi))
+        return _clamp(v, lo, hi)
 
     return project
+
+
+def project_theta(d, theta: list) -> list:
+    """``theta`` after the discrete projection of ``d`` (``theta1``; with ``project_gains``
+    also ``theta2, theta3`` onto ``d.gain_bounds``); unchanged without a projection law."""
+    if "projection" not in d.robust:
+        return list(theta)
+    out = [_clamp(theta[0], *d.theta1_bounds)] + list(theta[1:])
+    if getattr(d, "project_gains", False):
+        out[1] = _clamp(out[1], *d.gain_bounds[0])
+        out[2] = _clamp(out[2], *d.gain_bounds[1])
+    return out
 
 
 def pieces(d, *, adapt: bool = True):
@@ -185,13 +204,12 @@ def _hedged_axis_law(d, adapt: bool) -> AxisStep:
     names = ("theta1", "theta2", "theta3", "xm1", "xm2", "xh1", "xh2", "u_prev")
     inner = sampled_step(AxisLaw(state_names=names, rhs=rhs,
                                  output=lambda z, m, uc: out(z[:3], m, uc), logs=logs), d.dt)
-    project = projector(d) if adapt else None
 
     def step(z, m, uc):
         z_next, u, lgs = inner.step(z, m, uc)
         z_next = list(z_next)
-        if project is not None:
-            z_next[0] = project(z_next[0])
+        if adapt:
+            z_next[0:3] = project_theta(d, z_next[0:3])
         z_next[7] = u
         return z_next, u, lgs
 
@@ -221,7 +239,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
 
     def step(z, m, uc):
         z_next, u, logs = inner.step(z, m, uc)
-        return [project(z_next[0])] + list(z_next[1:]), u, logs
+        return project_theta(d, z_next[0:3]) + list(z_next[3:]), u, logs
 
     return AxisStep(law.state_names, step)
 

@@ -228,7 +228,9 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
     n_delay = _rig.delay_steps(rig.delay_s, plant_dt)
     plant = _rig.rig_plant(rig, inertia, motor_lag=lag)
     sensor = _rig.rig_sensor(control_dt=control_dt, quantize=quantize, nx=plant.nx)
-    actuator = _rig.rig_actuator(delay=n_delay, v_bias=rig.v_bias)
+    allocation = getattr(rig, "allocation", "linear")
+    actuator = _rig.rig_actuator(delay=n_delay, v_bias=rig.v_bias, allocation=allocation)
     return PlantSetup("rig", plant, _rig.rig_parameter_values(rig, inertia), sensor=sensor,
                       actuator=actuator,
-                      structure=("rig", lag, quantize, n_delay, float(control_dt)), rig=rig)
+                      structure=("rig", lag, quantize, n_delay, float(control_dt), allocation),
+                      rig=rig)

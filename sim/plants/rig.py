@@ -41,6 +41,8 @@ __all__ = [
     "VOLTAGE_NAMES",
     "MOTOR_STATE_NAMES",
     "APPLIED_NAMES",
+    "ALLOCATIONS",
+    "desaturate",
     "PARAMETER_NAMES",
     "rig_parameter_values",
     "rig_plant",
@@ -159,7 +161,28 @@ def delay_steps(delay_s: float, plant_dt: float) -> int:
     return int(round(float(delay_s) / float(plant_dt)))
 
 
-def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
+#: Allocations of the rig actuator: ``'linear'`` (``V = V_bias + M^+ tau``, then the clip:
+#: Quanser's) and ``'desaturate'`` (the same, shifted along the null space of ``M`` into the
+#: voltage box before the clip).
+ALLOCATIONS = ("linear", "desaturate")
+
+
+def desaturate(volts, v_min, v_max):
+    """``volts + s 1`` with the common shift ``s`` that brings them into ``[v_min, v_max]``.
+
+    Every row of the mixing sums to zero (``M 1 = 0``: the bias is in its null space), so a
+    common shift leaves the torques unchanged: ``s = clip(0, v_min - min V, v_max - max V)``
+    when the span ``max V - min V`` fits in the box (the torques are then delivered exactly),
+    else the shift that centres the span (the clip then trims both ends alike).  Multirotor
+    mixers call this desaturation (e.g. PX4's "airmode").  CasADi expressions or floats.
+    """
+    lo = v_min - ca.mmin(volts)
+    hi = v_max - ca.mmax(volts)
+    s = ca.if_else(lo <= hi, ca.fmin(ca.fmax(0.0, lo), hi), 0.5 * (lo + hi))
+    return volts + s
+
+
+def rig_actuator(*, delay: int = 0, v_bias: float = 2.0, allocation: str = "linear") -> Actuator:
     """Allocation, amplifier limits and transport delay (advanced every plant step).
 
     Parameters
@@ -168,6 +191,11 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
         Transport delay in plant steps (>= 0; see :func:`delay_steps`).
     v_bias : float, keyword-only
         Voltage the motors run at before the start (the initial contents of the delay line).
+    allocation : {'linear', 'desaturate'}, keyword-only
+        ``'desaturate'``: the allocated voltages are shifted along the null space of the
+        mixing into the box before the clip (:func:`desaturate`), so every torque within the
+        motors' authority is delivered (``'linear'`` loses half the gain once a motor of a pair
+        reaches 0 V: beyond ``4 l K_f`` = 0.094 N m on pitch with the datasheet numbers).
 
     Returns
     -------
@@ -183,6 +211,9 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
     """
     if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
         raise ValueError(f"delay: expected an int >= 0 (plant steps), got {delay!r}")
+    if allocation not in ALLOCATIONS:
+        raise ValueError(f"allocation: must be one of {', '.join(map(repr, ALLOCATIONS))}, got "
+                         f"{allocation!r}")
     delay = int(delay)
     tau = ca.SX.sym("tau_cmd", 3)
     xa = ca.SX.sym("xa", 4 * delay + 4)
@@ -190,6 +221,8 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
     q = _P(p)
     volts = ca.vertcat(*_grig.allocate(ca.vertsplit(tau), q.v_bias, q.kf_n_per_v,
                                        q.kt_nm_per_v, q.arm_m))
+    if allocation == "desaturate":
+        volts = desaturate(volts, q.v_min, q.v_max)
     clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
     if delay:
         out, line_next = xa[:4], ca.vertcat(xa[4:4 * delay], clipped)
