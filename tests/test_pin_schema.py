@@ -111,6 +111,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "istr.inertia_max[*]": INERTIA,
     "mrac_dr.d_max_nm[*]": Range(ge=0, le=1e3),
     "mrac_dr.on_rig.gamma_d[*][*]": GAIN,
+    "mrac_of.on_rig.gamma2[*]": GAIN,
     **{f"{sec}.on_rig.inertia_max[*]": INERTIA for sec in ("mrac_fsf", "mrac_of", "mrac_dr")},
     # robust adaptation (derive/robust_adaptation.py), the same keys in each MRAC section
     **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_of", "mrac_dr") for key, rng in (
