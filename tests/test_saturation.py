@@ -236,3 +236,66 @@ def test_each_adaptive_law_bounded_over_120_s_at_saturation_on_the_rig(controlle
     last = res.t >= res.t[-1] - 20.0
     assert np.max(np.abs(np.degrees(res.y[last]))) < 45.0
     assert math.isfinite(float(np.max(np.abs(res.u))))
+
+
+def test_desaturating_allocation_delivers_every_torque_within_authority():
+    from sim.plants.rig import max_axis_torques, rig_actuator, rig_parameter_values
+
+    params = load_parameters()
+    rig = params.rig
+    p = rig_parameter_values(rig, params.plant.inertia)
+    M = _mixing(rig)
+    lin = rig_actuator(delay=0, v_bias=rig.v_bias)
+    des = rig_actuator(delay=0, v_bias=rig.v_bias, allocation="desaturate")
+    auth = np.array(max_axis_torques(rig))
+    rng = np.random.default_rng(4)
+    delivered_more = 0
+    for _ in range(200):
+        tau = rng.uniform(-1, 1, 3) * auth * rng.uniform(0, 0.5)
+        v_lin = np.asarray(lin.step(tau, np.full(lin.na, rig.v_bias), p)[0], float).ravel()
+        v_des = np.asarray(des.step(tau, np.full(des.na, rig.v_bias), p)[0], float).ravel()
+        assert np.all((v_des >= rig.v_min - 1e-12) & (v_des <= rig.v_max + 1e-12))
+        # the span of the min-norm voltages fits the box: the torque is delivered exactly
+        span = np.ptp(rig.v_bias + np.linalg.pinv(M) @ tau)
+        if span <= rig.v_max - rig.v_min:
+            assert np.allclose(M @ v_des, tau, atol=1e-12)
+            delivered_more += not np.allclose(M @ v_lin, tau, atol=1e-9)
+    assert delivered_more > 50      # where the linear allocation clips, desaturation does not
+
+
+def test_scenario_on_the_rig_uses_on_rig_and_its_design_table_wins():
+    from sim.studies.scenarios import scenario_setup
+
+    params = load_parameters()
+    run = scenario_setup("mrac_dr_sigma", params, plant="rig")
+    a = run.design.axes[0]
+    assert a.base.robust == "sigma"                        # the scenario's design table
+    assert a.base.project_gains is True                    # on_rig, not overridden
+    assert a.gamma_d == tuple(params.rig_changes("mrac_dr")["gamma_d"][0])
+    assert scenario_setup("mrac_dr", params).design.axes[0].base.project_gains is False
+    istr = scenario_setup("istr_nonlinear", params, plant="rig").design.axes[0]
+    assert (istr.saturation, istr.design) == ("applied", "nocancel")
+
+
+def test_c_export_refuses_a_design_that_reads_the_applied_input():
+    from design.designs import design_for
+    from sim.export.ccode import c_export
+
+    params = load_parameters().with_controller("istr", saturation="applied")
+    with pytest.raises(ValueError, match="reads the applied torques"):
+        c_export("istr", params, design=design_for("istr", params))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", [None, "real_unit.toml"])
+def test_full_state_mrac_at_least_matches_the_lqr_on_both_rigs(config):
+    from sim.output.evaluate import scenario_metrics
+    from sim.studies.scenarios import run_scenario
+
+    path = None if config is None else paper_parameters_path().parent / config
+    params = load_parameters(path)
+    mrac = scenario_metrics(run_scenario("mrac_fsf", params, plant="rig"))
+    lqr = scenario_metrics(run_scenario("lqr", params, plant="rig"))
+    for axis in ("pitch", "roll", "yaw"):
+        assert mrac[axis]["rms_error_deg"] <= lqr[axis]["rms_error_deg"]
+        assert mrac[axis]["rms_error_deg"] <= 3.0

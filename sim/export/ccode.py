@@ -318,6 +318,12 @@ def c_export(variant: str, params: ParameterSet | None = None, *,
     elif not isinstance(design, Design) or design.controller != variant:
         raise TypeError(f"design: expected a design.designs.Design of {variant!r}, got "
                         f"{getattr(design, 'controller', type(design).__name__)!r}")
+    reads = getattr(law_module(variant), "reads_applied", None)
+    if reads is not None and reads(design.axes[0]):
+        raise ValueError(f"design: the C export takes the measured angles and rates only; the "
+                         f"{variant} saturation protection also reads the applied torques "
+                         f"('{design.axes[0].saturation}'): export it with saturation = "
+                         f"'none'")
     prefix = f"hover_{variant}"
     up = prefix.upper()
     ctrl = build_controller(design)
