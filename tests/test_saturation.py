@@ -108,12 +108,16 @@ def test_rig_actuator_reports_the_torque_of_the_applied_voltages():
             np.array([0.01, 0.0, 0.0]), np.array([0.5, 0.5, 0.17]), np.zeros(3)]
     xa = np.asarray(act.xa0, float)
     applied = []
-    for c in cmds:
+    assert act.report_names[3:] == ("tau_x.deficit", "tau_y.deficit", "tau_z.deficit")
+    for k, c in enumerate(cmds):
         volts, xa = act.step(c, xa, p)
         xa = np.asarray(xa, float).ravel()
         applied.append(np.asarray(volts, float).ravel())
         rep = np.asarray(act.report(xa, p), float).ravel()
-        assert np.allclose(rep, M @ applied[-1], atol=1e-12)
+        assert np.allclose(rep[:3], M @ applied[-1], atol=1e-12)
+        # the deficit: applied minus the command it came from (3 steps back; the bias before)
+        asked = cmds[k - 3] if k >= 3 else np.zeros(3)
+        assert np.allclose(rep[3:], M @ applied[-1] - asked, atol=1e-12)
     # what was applied: the bias for 3 steps, then the commands allocated and clipped
     for k in range(3):
         assert np.allclose(applied[k], rig.v_bias)

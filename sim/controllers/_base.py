@@ -46,11 +46,15 @@ __all__ = [
 #: Sensor output names of each axis's measurement kinds (the hover state of Eq. 7).
 #: ``'applied'`` is the torque the actuator reports it applied over the last plant step
 #: (:func:`sim.plants.rig.rig_actuator`; on the paper's plants the previous command,
-#: :func:`sim.engine.applied_input_actuator`), read by the saturation-aware laws.
+#: :func:`sim.engine.applied_input_actuator`), ``'deficit'`` what the amplifier's clip took
+#: off that step's command (0 on the paper's plants); read by the saturation-aware laws.
 MEASUREMENT_NAMES = {
-    "pitch": {"angle": "phi", "rate": "phi_dot", "applied": "tau_x.applied"},
-    "roll": {"angle": "theta", "rate": "theta_dot", "applied": "tau_y.applied"},
-    "yaw": {"angle": "psi", "rate": "psi_dot", "applied": "tau_z.applied"},
+    "pitch": {"angle": "phi", "rate": "phi_dot", "applied": "tau_x.applied",
+              "deficit": "tau_x.deficit"},
+    "roll": {"angle": "theta", "rate": "theta_dot", "applied": "tau_y.applied",
+             "deficit": "tau_y.deficit"},
+    "yaw": {"angle": "psi", "rate": "psi_dot", "applied": "tau_z.applied",
+            "deficit": "tau_z.deficit"},
 }
 
 
@@ -148,12 +152,12 @@ def check_options(module, options: dict) -> dict:
 
 def measurement_kinds(module, design) -> tuple[str, ...]:
     """The per-axis measurement kinds the law of ``design`` reads: ``module.MEASUREMENTS``,
-    plus ``'applied'`` when ``module.reads_applied(axis_design)`` says its saturation
-    protection needs the applied input."""
+    plus ``'applied'`` and ``'deficit'`` when ``module.reads_applied(axis_design)`` says its
+    saturation protection needs the applied input."""
     kinds = tuple(module.MEASUREMENTS)
     reads = getattr(module, "reads_applied", None)
     if reads is not None and reads(design.axes[0]) and "applied" not in kinds:
-        kinds += ("applied",)
+        kinds += ("applied", "deficit")
     return kinds
 
 

@@ -17,7 +17,6 @@ import casadi as ca
 
 from generated import mrac_dr as _gdr
 from generated import robust_adaptation as _gra
-from generated import saturation as _gsat
 from sim.controllers import mrac_fsf as _fsf
 from sim.controllers._base import AxisLaw, AxisStep, sampled_step
 
@@ -42,8 +41,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
 
     With ``d.base.saturation = 'hedge'`` the state gains the hedged model ``xh`` (after
     ``d_hat``): ``theta`` and ``d_hat`` adapt on ``x - xh``, ``xh`` is driven by the deficit
-    ``applied - u_filtered`` (the torque the actuator reports it applied over the last plant
-    step minus the last output); with ``d.d_bounded`` ``d_hat`` is projected onto
+    ``u_applied - u_cmd`` the actuator reports (measurement ``'deficit'``); with ``d.d_bounded`` ``d_hat`` is projected onto
     ``d.d_bounds`` (the rate on the boundary and the value after the step).
     """
     if d.form not in FORMS:
@@ -71,12 +69,11 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
                                                             1.0, 0.0))
         rates = th_xm_rhs(th, xm, m, uc, xh) + [dh_dot]
         if hedge:
-            delta = _gsat.deficit(m["applied"], z[8])
-            rates += _fsf.hedged_model_rhs(b, xh, uc, th, delta) + [0.0]
+            rates += _fsf.hedged_model_rhs(b, xh, uc, th, m["deficit"])
         return rates
 
     names = ("theta1", "theta2", "theta3", "xm1", "xm2", "d_hat") + \
-        (("xh1", "xh2", "u_filtered") if hedge else ())
+        (("xh1", "xh2") if hedge else ())
     inner = sampled_step(AxisLaw(state_names=names, rhs=rhs, output=lambda z, m, uc: 0.0,
                                  logs=lambda z, m, uc: {}), d.dt)
     k_uf = nc  # index of u_filtered in the state
@@ -86,8 +83,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
         u_mrac = out(theta, m, uc)                          # Eq. 33
         u_d = _gdr.applied_input(u_mrac, d_hat)             # Eq. 59
         uf_next = _gdr.lowpass_step(uf, u_d, d.alpha)       # 45 Hz low-pass (Section V-E)
-        zc_next, _, _ = inner.step(list(z[0:nc]) + ([uf] if hedge else []), m, uc)
-        zc_next = list(zc_next)[0:nc]
+        zc_next = list(inner.step(list(z[0:nc]), m, uc)[0])
         if project is not None:                             # robust = 'projection'
             zc_next[0:3] = _fsf.project_theta(b, zc_next[0:3])
         if d.d_bounded:
@@ -97,7 +93,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
         logs = dict(lg(theta, xm, m))
         logs.update({"d_hat": d_hat, "u_mrac": u_mrac, "u_d": u_d})
         if hedge:
-            logs.update({"y_h": z[6], "deficit": _gsat.deficit(m["applied"], uf)})
+            logs.update({"y_h": z[6], "deficit": m["deficit"]})
         return zc_next + [uf_next], uf_next, logs
 
     state = ("theta1", "theta2", "theta3", "xm1", "xm2", "d_hat") + \

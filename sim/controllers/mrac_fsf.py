@@ -15,9 +15,9 @@ stays in ``[inertia_min, inertia_max]``; ``'<law>+projection'`` projects the mod
 before.  The indicators (``chi``) are CasADi ``if_else`` of the emitted conditions.
 
 ``d.saturation = 'hedge'`` (:mod:`derive.saturation`) adds pseudo-control hedging: a second,
-hedged reference model ``xh`` driven also by the deficit between the torque the actuator
-reports it applied (measurement ``'applied'``) and the previous command, ``theta`` adapting on
-``x - xh``; the logged ``y_m``, ``e`` stay those of the plain model (Eq. 32).
+hedged reference model ``xh`` driven also by the deficit ``u_applied - u_cmd`` the actuator
+reports (measurement ``'deficit'``), ``theta`` adapting on ``x - xh``; the logged ``y_m``,
+``e`` stay those of the plain model (Eq. 32).
 """
 
 from __future__ import annotations
@@ -180,28 +180,27 @@ def pieces(d, *, adapt: bool = True):
 
 
 def _hedged_axis_law(d, adapt: bool) -> AxisStep:
-    """``saturation = 'hedge'``: state ``[theta1..3, xm1, xm2, xh1, xh2, u_prev]``.
+    """``saturation = 'hedge'``: state ``[theta1..3, xm1, xm2, xh1, xh2]``.
 
     ``xm`` is the plain reference model (Eq. 32, logged as ``y_m``; ``e = angle - y_m``, so
     the logs judge tracking against the model the user asked for); ``xh`` the hedged model
-    with the deficit ``delta = applied - u_prev`` (the torque the actuator reports it applied
-    over the last plant step minus the command of the last period), which Eq. 43 adapts on;
-    ``u_prev`` is the command held, updated after each step.
+    driven also by the deficit ``delta = u_applied - u_cmd`` the actuator reports (measurement
+    ``'deficit'``: what the amplifier's clip took off the command it applies now), on whose
+    error Eq. 43 adapts.
     """
     th_xm_rhs, out, lg, _ = pieces(d, adapt=adapt)
 
     def rhs(z, m, uc, u):
-        theta, xm, xh, u_prev = z[0:3], z[3:5], z[5:7], z[7]
-        delta = _gsat.deficit(m["applied"], u_prev)
-        return (th_xm_rhs(theta, xm, m, uc, xh) + hedged_model_rhs(d, xh, uc, theta, delta)
-                + [0.0])
+        theta, xm, xh = z[0:3], z[3:5], z[5:7]
+        return (th_xm_rhs(theta, xm, m, uc, xh)
+                + hedged_model_rhs(d, xh, uc, theta, m["deficit"]))
 
     def logs(z, m, uc):
         out_logs = dict(lg(z[0:3], z[3:5], m))
-        out_logs.update({"y_h": z[5], "deficit": _gsat.deficit(m["applied"], z[7])})
+        out_logs.update({"y_h": z[5], "deficit": m["deficit"]})
         return out_logs
 
-    names = ("theta1", "theta2", "theta3", "xm1", "xm2", "xh1", "xh2", "u_prev")
+    names = ("theta1", "theta2", "theta3", "xm1", "xm2", "xh1", "xh2")
     inner = sampled_step(AxisLaw(state_names=names, rhs=rhs,
                                  output=lambda z, m, uc: out(z[:3], m, uc), logs=logs), d.dt)
 
@@ -210,7 +209,6 @@ def _hedged_axis_law(d, adapt: bool) -> AxisStep:
         z_next = list(z_next)
         if adapt:
             z_next[0:3] = project_theta(d, z_next[0:3])
-        z_next[7] = u
         return z_next, u, lgs
 
     return AxisStep(names, step)
@@ -246,7 +244,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
 
 def initial_state(d, angle: float, rate: float) -> tuple:
     """``theta0`` and the reference model at the plant's initial angle and rate (with the
-    hedge: the hedged model there too and ``u_prev = 0``)."""
+    hedge: the hedged model there too)."""
     if reads_applied(d):
-        return tuple(d.theta0) + (angle, rate, angle, rate, 0.0)
+        return tuple(d.theta0) + (angle, rate, angle, rate)
     return tuple(d.theta0) + (angle, rate)

@@ -32,6 +32,7 @@ _EXPORTS = {
     "identity_sensor": "blocks", "Controller": "blocks", "signal_axis": "blocks",
     "rk4_step": "integrate", "rk4_function": "integrate",
     "ClosedLoop": "loop", "build_closed_loop": "loop", "APPLIED_SUFFIX": "loop",
+    "DEFICIT_SUFFIX": "loop",
     "applied_input_actuator": "loop",
     "DEFAULT_CHUNK_STEPS": "run", "AUTO_MIN_STEPS": "run", "DEFAULT_LIMITS": "run",
     "DivergenceError": "run", "Trajectory": "run", "simulate": "run",

@@ -18,7 +18,8 @@ from sim.engine.blocks import (Actuator, Controller, Plant, Sensor, _parameter_v
                                identity_sensor)
 from sim.engine.integrate import rk4_function, rk4_step
 
-__all__ = ["ClosedLoop", "build_closed_loop", "APPLIED_SUFFIX", "applied_input_actuator"]
+__all__ = ["ClosedLoop", "build_closed_loop", "APPLIED_SUFFIX", "DEFICIT_SUFFIX",
+           "applied_input_actuator"]
 
 #: Above this many plant steps per control period the period function is built in MX around an
 #: inner ``mapaccum`` of the plant step (instead of unrolling every step in SX).
@@ -265,8 +266,10 @@ def _measurement(plant: Plant, controller: Controller, sensor: Sensor | None,
         sensor
 
 
-#: Suffix of the measurement names of the applied inputs (``'tau_x.applied'``).
+#: Suffix of the measurement names of the applied inputs (``'tau_x.applied'``) and of the
+#: saturation deficits (``'tau_x.deficit'``: what the actuator's limits took off, 0 here).
 APPLIED_SUFFIX = ".applied"
+DEFICIT_SUFFIX = ".deficit"
 
 
 def applied_input_actuator(plant: Plant) -> Actuator:
@@ -274,7 +277,8 @@ def applied_input_actuator(plant: Plant) -> Actuator:
 
     ``u_applied = u_cmd`` (no mixing, limits or delay); its state is the input applied over the
     last plant step, reported as ``'<input>.applied'`` (e.g. ``'tau_x.applied'``), so a law that
-    reads the applied input sees exactly its previous command on the paper's plants.
+    reads the applied input sees exactly its previous command on the paper's plants; the
+    saturation deficits ``'<input>.deficit'`` are 0.
     :func:`build_closed_loop` adds it when a controller asks for these names and no actuator is
     given.
     """
@@ -283,11 +287,13 @@ def applied_input_actuator(plant: Plant) -> Actuator:
     pp = ca.SX.sym("p", plant.np)
     step = ca.Function("applied_input", [u, xa, pp], [u, u], ["u_cmd", "xa", "p"],
                        ["u", "xa_next"])
-    report = ca.Function("applied_report", [xa, pp], [xa], ["xa", "p"], ["applied"])
+    report = ca.Function("applied_report", [xa, pp], [ca.vertcat(xa, ca.SX.zeros(plant.nu))],
+                         ["xa", "p"], ["applied"])
     return Actuator("applied_input", step, xa0=np.zeros(plant.nu),
                     state_names=tuple(f"{n}.last_applied" for n in plant.input_names),
                     command_names=tuple(f"{n}.cmd" for n in plant.input_names), report=report,
-                    report_names=tuple(f"{n}{APPLIED_SUFFIX}" for n in plant.input_names))
+                    report_names=tuple(f"{n}{APPLIED_SUFFIX}" for n in plant.input_names)
+                    + tuple(f"{n}{DEFICIT_SUFFIX}" for n in plant.input_names))
 
 
 def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: int = 1,
@@ -334,7 +340,7 @@ def build_closed_loop(plant: Plant, controller: Controller, *, plant_dt, n_sub: 
     if M < 1 or abs(ratio - M) > 1e-9 * max(1.0, ratio):
         raise ValueError(f"plant_dt: controller.dt / plant_dt must be a positive integer, got "
                          f"{controller.dt!r} / {plant_dt!r} = {ratio!r}")
-    if actuator is None and any(n.endswith(APPLIED_SUFFIX) for n in
+    if actuator is None and any(n.endswith((APPLIED_SUFFIX, DEFICIT_SUFFIX)) for n in
                                 controller.measurement_names):
         actuator = applied_input_actuator(plant)
     nx, nu, nd = plant.nx, plant.nu, plant.nd

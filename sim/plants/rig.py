@@ -35,12 +35,14 @@ import numpy as np
 
 from design.schema import AXES
 from generated import rig as _grig
+from generated import saturation as _gsat
 from sim.engine import Actuator, Plant, Sensor
 
 __all__ = [
     "VOLTAGE_NAMES",
     "MOTOR_STATE_NAMES",
     "APPLIED_NAMES",
+    "DEFICIT_NAMES",
     "ALLOCATIONS",
     "desaturate",
     "PARAMETER_NAMES",
@@ -57,6 +59,9 @@ __all__ = [
 VOLTAGE_NAMES = ("V_F", "V_B", "V_R", "V_L")
 #: What the rig actuator reports it applied: the per-axis torques of the last applied voltages.
 APPLIED_NAMES = ("tau_x.applied", "tau_y.applied", "tau_z.applied")
+#: ... and the part the amplifier's clip took off the allocated command of that step (N m):
+#: ``M (clip(V) - V)``, the saturation deficit alone (no delay in it).
+DEFICIT_NAMES = ("tau_x.deficit", "tau_y.deficit", "tau_z.deficit")
 #: Motor-lag state names (only with ``motor_lag_s > 0``).
 MOTOR_STATE_NAMES = tuple(f"motor.{v}" for v in VOLTAGE_NAMES)
 _STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
@@ -202,9 +207,11 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0, allocation: str = "line
     sim.engine.Actuator
         ``(tau_cmd[3], xa[4 delay + 4], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y,
         tau_z`` (N m), applied voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``; the
-        state is the delay line, then the voltages applied over the last plant step.  It
-        reports ``tau_x.applied, tau_y.applied, tau_z.applied``: the per-axis torque ``M V``
-        those last voltages imply (N m).  That is the rig's estimate of what it applied, made
+        state is the delay line of allocated voltages, then the allocated voltages of the last
+        plant step.  It reports ``tau_x.applied, tau_y.applied, tau_z.applied``: the per-axis
+        torque ``M clip(V)`` those last voltages imply (N m), and ``tau_x.deficit, ...``:
+        ``M (clip(V) - V)``, what the clip took off (the saturation deficit, without the
+        delay).  That is the rig's estimate of what it applied, made
         from the commands alone (allocation, clipping, the nominal delay, the datasheet mixing
         ``M`` of ``[rig]``), which a real controller computes the same way without measuring a
         torque; a motor lag (``rig.motor_lag_s``) is not in it.
@@ -223,23 +230,34 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0, allocation: str = "line
                                        q.kt_nm_per_v, q.arm_m))
     if allocation == "desaturate":
         volts = desaturate(volts, q.v_min, q.v_max)
-    clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
+    def clip(v):
+        return ca.fmin(ca.fmax(v, q.v_min), q.v_max)
+
+    # the delay line holds the allocated voltages, the amplifier clips what leaves it (the
+    # same input to the plant as clipping before the line: the clip is memoryless)
     if delay:
-        out, line_next = xa[:4], ca.vertcat(xa[4:4 * delay], clipped)
+        allocated, line_next = xa[:4], ca.vertcat(xa[4:4 * delay], volts)
     else:
-        out, line_next = clipped, ca.SX(0, 1)
-    xa_next = ca.vertcat(line_next, out)
+        allocated, line_next = volts, ca.SX(0, 1)
+    out = clip(allocated)
+    xa_next = ca.vertcat(line_next, allocated)
     step = ca.Function("rig_actuator", [tau, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
                        ["u", "xa_next"])
-    last = ca.vertsplit(xa[4 * delay:])
-    applied = ca.vertcat(*_grig.motor_torques(last, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m))
-    report = ca.Function("rig_applied", [xa, p], [ca.densify(applied)], ["xa", "p"],
-                         ["applied"])
+    last = xa[4 * delay:]
+
+    def torques(v):
+        return ca.vertcat(*_grig.motor_torques(ca.vertsplit(v), q.kf_n_per_v, q.kt_nm_per_v,
+                                               q.arm_m))
+
+    applied = torques(clip(last))
+    deficit = _gsat.deficit(applied, torques(last))     # u_applied - u_cmd of this step
+    report = ca.Function("rig_applied", [xa, p], [ca.densify(ca.vertcat(applied, deficit))],
+                         ["xa", "p"], ["applied"])
     names = tuple(f"delay[{k}].{v}" for k in range(delay) for v in VOLTAGE_NAMES) + \
-        tuple(f"applied.{v}" for v in VOLTAGE_NAMES)
+        tuple(f"allocated.{v}" for v in VOLTAGE_NAMES)
     return Actuator("rig", step, xa0=np.full(4 * delay + 4, float(v_bias)), state_names=names,
                     command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"), report=report,
-                    report_names=APPLIED_NAMES)
+                    report_names=APPLIED_NAMES + DEFICIT_NAMES)
 
 
 def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sensor:
