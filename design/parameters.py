@@ -19,7 +19,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
+from design.registry import (CONTROLLER_NAMES, PLANT_KINDS, controller_names, default_scenario,
+                             design_module, section_defaults)
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
@@ -249,7 +250,8 @@ class ParameterSet:
         for key, value in self.controllers:
             if key == name:
                 return value
-        raise ValueError(f"controller: must be one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
+        raise ValueError(f"controller: must be one of {', '.join(controller_names())}, "
+                         f"got {name!r}")
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
@@ -371,17 +373,33 @@ _COMMON: dict[str, dict[str, Any]] = {
     },
 }
 
-#: Schema: section -> {key: validator | nested schema}; controller sections from the registry.
-_SCHEMA: dict[str, dict[str, Any]] = {
-    **_COMMON,
-    **{name: design_module(name).SECTION for name in CONTROLLER_NAMES},
-}
+def _schema() -> dict[str, dict[str, Any]]:
+    """Schema: section -> {key: validator | nested schema}; controller sections read from the
+    registry at every call (``_SCHEMA`` is the same, as a module attribute)."""
+    return {**_COMMON, **{name: design_module(name).SECTION for name in controller_names()}}
+
+
+class _ControllerName:
+    """Validator of a scenario's ``controller``: a registered name, read from the registry
+    when validating (``options`` is the registry's current list)."""
+
+    kind = "choice"
+
+    @property
+    def options(self) -> tuple[str, ...]:
+        return controller_names()
+
+    def __call__(self, path, value, problems):
+        return choice(*self.options)(path, value, problems)
+
+
+_controller_name = _ControllerName()
 
 _DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5)}
 
 #: Schema of one ``[scenario.<id>]`` table: key -> (validator or nested schema, required).
 SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
-    "controller": (choice(*CONTROLLER_NAMES), True),
+    "controller": (_controller_name, True),
     "description": (text(), False),
     "plant": (choice(*PLANT_KINDS), False),
     "plant_inertia": (TRIPLE_INERTIA, False),
@@ -397,9 +415,24 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "purpose": (text(), False),
 }
 
-_CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
-            "rig": RigParams, "robust": RobustParams, "montecarlo": MonteCarloParams,
-            **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
+_COMMON_CLASSES = {"plant": PlantParams, "reference": ReferenceParams,
+                   "simulation": SimulationParams, "rig": RigParams, "robust": RobustParams,
+                   "montecarlo": MonteCarloParams}
+
+
+def _classes() -> dict:
+    """Section -> dataclass; controller sections read from the registry."""
+    return {**_COMMON_CLASSES,
+            **{name: design_module(name).Params for name in controller_names()}}
+
+
+def __getattr__(name: str):
+    # live views of the registry-derived tables (kept for code that reads them by name)
+    if name == "_SCHEMA":
+        return _schema()
+    if name == "_CLASSES":
+        return _classes()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _key_name(key: str) -> str:
@@ -446,13 +479,13 @@ def _validate(schema: dict, data: dict, path: str, problems: list) -> dict:
     return out
 
 
-def _build(section: str, values: dict):
-    cls = _CLASSES[section]
+def _build(section: str, values: dict, classes=None):
+    cls = (classes or _classes())[section]
     kwargs = {}
     for f in fields(cls):
         v = values[f.name]
         if isinstance(v, dict):
-            v = _build(f"{section}.{f.name}", v)
+            v = _build(f"{section}.{f.name}", v, classes)
         kwargs[f.name] = v
     return cls(**kwargs)
 
@@ -535,7 +568,7 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
                 problems.append(f"{where}: expected a table of [{controller}] keys, got "
                                 f"{type(value).__name__}")
                 continue
-            schema = _SCHEMA[controller]
+            schema = design_module(controller).SECTION
             checked = []
             for k, v in value.items():
                 if k not in schema:
@@ -598,9 +631,10 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     if overlay:
         base = _read_toml(paper_parameters_path(), "paper.toml")
         data = _merge(base, data)
+    data = _with_registry_defaults(data)
     problems: list[str] = []
     scen_data = data.get("scenario", {})
-    values = _validate(_SCHEMA, {k: v for k, v in data.items() if k != "scenario"}, "",
+    values = _validate(_schema(), {k: v for k, v in data.items() if k != "scenario"}, "",
                        problems)
     scenarios = []
     if not isinstance(scen_data, dict):
@@ -618,14 +652,36 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
                 scenarios.append((name, got))
     if problems:
         raise ConfigError(problems, source=source)
-    sections = {name: _build(name, values[name]) for name in _COMMON}
-    controllers = tuple((name, _build(name, values[name])) for name in CONTROLLER_NAMES)
+    classes = _classes()
+    sections = {name: _build(name, values[name], classes) for name in _COMMON}
+    controllers = tuple((name, _build(name, values[name], classes))
+                        for name in controller_names())
     params = ParameterSet(**sections, controllers=controllers, scenarios=tuple(scenarios),
                           source=source)
     _cross_checks(params, problems)
     if problems:
         raise ConfigError(problems, source=source)
     return params
+
+
+def _with_registry_defaults(data: dict) -> dict:
+    """``data`` with the registry's defaults for what it lacks: a controller's whole section
+    (its design module's ``DEFAULTS``) and, when no scenario runs the controller, its default
+    scenario ``[scenario.<name>]`` (its ``SCENARIO``)."""
+    out = dict(data)
+    scen = out.get("scenario", {})
+    for name in controller_names():
+        if name not in out:
+            defaults = section_defaults(name)
+            if defaults is not None:
+                out[name] = defaults
+        if isinstance(scen, dict) and name not in scen and not any(
+                isinstance(v, dict) and v.get("controller") == name for v in scen.values()):
+            record = default_scenario(name)
+            if record is not None:
+                scen = {**scen, name: {"controller": name, **record}}
+                out["scenario"] = scen
+    return out
 
 
 #: ``reference.period_s`` spans at least this many control periods of every scenario.
@@ -697,7 +753,7 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
 
     # a controller section's own cross-checks (design module ``cross_check``), also on every
     # scenario's overrides of it (e.g. the robust adaptation's bounds)
-    for cname in CONTROLLER_NAMES:
+    for cname in controller_names():
         check = getattr(design_module(cname), "cross_check", None)
         if check is None:
             continue
