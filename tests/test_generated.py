@@ -1,4 +1,4 @@
-"""Tests of the emitted code (generated/) and of its generator (design/codegen.py).
+"""Tests of the emitted code (generated/) and of its generator (the design.codegen package).
 
 (a) staleness: the committed generated/ equals what the generator writes; the CLI check;
 (b) every generated function equals the SymPy expression it was printed from, on floats,
@@ -26,6 +26,8 @@ import pytest
 import sympy as sp
 
 from design import codegen
+from design.codegen import fingerprint as cfp
+from design.codegen import python as cpy
 from design.codegen import MODULE_SPECS, check_generated, write_generated
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -122,12 +124,12 @@ def test_fingerprint_covers_derive_sources_spec_generator_and_sympy(monkeypatch,
         codegen.input_fingerprint("nope")
 
     def fresh():
-        codegen._input_fingerprint_cached.cache_clear()
+        cfp._input_fingerprint_for.cache_clear()
         return codegen.input_fingerprint("mrac_fsf").sha256
 
     try:
         assert fresh() == fp.sha256  # deterministic
-        monkeypatch.setattr(codegen, "GENERATOR_VERSION", codegen.GENERATOR_VERSION + 1)
+        monkeypatch.setattr(cfp, "GENERATOR_VERSION", codegen.GENERATOR_VERSION + 1)
         assert fresh() != fp.sha256
         monkeypatch.undo()
         monkeypatch.setattr(sp, "__version__", "0.0.0")
@@ -138,7 +140,7 @@ def test_fingerprint_covers_derive_sources_spec_generator_and_sympy(monkeypatch,
 
         fake = tmp_path / "derive"
         shutil.copytree(codegen.DERIVE_DIR, fake, ignore=shutil.ignore_patterns("__pycache__"))
-        monkeypatch.setattr(codegen, "DERIVE_DIR", fake)
+        monkeypatch.setattr(cfp, "DERIVE_DIR", fake)
         assert fresh() == fp.sha256
         (fake / "mrac.py").write_text((fake / "mrac.py").read_text() + "\n# edit\n")
         assert fresh() != fp.sha256
@@ -147,7 +149,7 @@ def test_fingerprint_covers_derive_sources_spec_generator_and_sympy(monkeypatch,
         text, _ = codegen._spec_sources(MODULE_SPECS["mrac_fsf"])
         assert "def _mrac_fsf_spec" in text
     finally:
-        codegen._input_fingerprint_cached.cache_clear()
+        cfp._input_fingerprint_for.cache_clear()
 
 
 def test_check_says_inputs_changed_without_regenerating(tmp_path, capsys, monkeypatch):
@@ -256,7 +258,7 @@ def _subs(fn, values, k=None):
 
 
 def _flat_outputs(outputs):
-    return codegen._flatten(outputs)
+    return cpy._flatten(outputs)
 
 
 def _flat_result(result):
