@@ -1,7 +1,8 @@
 """Symbolic core of hover-adaptive: every model, design and adaptation law, derived with SymPy.
 
 Pure SymPy: importing :mod:`derive` (or any submodule) never loads NumPy or CasADi.
-Submodules (one topic each) are loaded on first attribute access:
+Submodules (one topic each; ``__all__`` lists the modules present) are loaded on first
+attribute access:
 
 ``rigid_body``  Euler's equation and the nonlinear model (Eq. 1-6)
 ``linearize``   hover linearization, decoupled axes, transfer functions (Eq. 10-17, 44)
@@ -21,12 +22,11 @@ Submodules (one topic each) are loaded on first attribute access:
 from __future__ import annotations
 
 import importlib
+import pkgutil
 
-__all__ = [
-    "rigid_body", "linearize", "specs", "sampling", "placement", "diophantine",
-    "estimation", "mrac", "mrac_output", "disturbance", "rig", "robust_adaptation", "catalog",
-    "symbols",
-]
+#: The submodules present in the package (public names, sorted): a new ``derive/<name>.py``
+#: is listed with no edit here.
+__all__ = sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
 
 
 def __getattr__(name: str):

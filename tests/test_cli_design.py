@@ -6,9 +6,14 @@ import json
 
 import pytest
 
+from design import registry
 from design.cli import main
 
-VARIANTS = ["proportional", "istr", "mrac_fsf", "mrac_of", "mrac_dr"]
+#: The paper's controllers (symbolic tables) and every registered one (numeric designs).
+VARIANTS = list(registry.PAPER_CONTROLLER_NAMES)
+ALL = list(registry.CONTROLLER_NAMES)
+#: Controllers whose design module exports matrices (the LQR's voltage gain).
+MATRICES = [n for n in ALL if hasattr(registry.design_module(n), "matrices")]
 
 
 def run(capsys, *argv):
@@ -28,7 +33,7 @@ def test_gains_all_formats(capsys):
     assert list(doc) == VARIANTS and all(list(doc[v]) == ["pitch", "roll", "yaw"] for v in VARIANTS)
     assert doc["proportional"]["pitch"]["K"][0] == pytest.approx(2.527, abs=5e-4)
     code, out, _ = run(capsys, "gains", "--tables", "--format", "latex")
-    assert code == 0 and out.count(r"\begin{tabular}") == 5
+    assert code == 0 and out.count(r"\begin{tabular}") == len(VARIANTS)
     # default: the numeric designs (design.designs, JSON schema_version 2)
     code, out, err = run(capsys, "gains")
     assert code == 0 and err == ""
@@ -37,14 +42,14 @@ def test_gains_all_formats(capsys):
     assert code == 0
     doc = json.loads(out)
     assert list(doc) == ["schema_version", "source", "designs", "matrices"]
-    assert list(doc["matrices"]) == ["lqr"]          # the LQR's 4 x 6 voltage gain
+    assert list(doc["matrices"]) == MATRICES == ["lqr"]   # the LQR's 4 x 6 voltage gain
     assert doc["schema_version"] == 2 and doc["source"] == "paper.toml"
     designs = doc["designs"]
-    assert list(designs) == VARIANTS + ["lqr"]
-    assert all(list(designs[v]) == ["pitch", "roll", "yaw"] for v in VARIANTS + ["lqr"])
+    assert list(designs) == ALL
+    assert all(list(designs[v]) == ["pitch", "roll", "yaw"] for v in ALL)
     assert designs["proportional"]["pitch"]["K"][0] == pytest.approx(2.527, abs=5e-4)
     code, out, _ = run(capsys, "gains", "--format", "latex")
-    assert code == 0 and out.count(r"\begin{tabular}") == 6
+    assert code == 0 and out.count(r"\begin{tabular}") == len(ALL)
 
 
 def test_gains_filtering(capsys):

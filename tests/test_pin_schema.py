@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import pytest
 
+from design import registry
 from design import parameters as dp
 from design.parameters import ConfigError, paper_parameters_path, parameters_from_dict
 
@@ -66,6 +67,10 @@ GAIN = Range(gt=0, le=1e12)      # adaptation and RLS gains
 PO = Range(gt=0, lt=100)              # percent overshoot, open interval
 #: A symmetric positive-definite 2 x 2 matrix, entries in [-1e6, 1e6] (``design.schema.spd2``).
 SPD = ("symmetric positive definite 2 x 2", Range(ge=-1e6, le=1e6))
+
+#: Controller sections with the robust-adaptation keys (sigma, nu, dead zone, projection).
+_ROBUST_SECTIONS = tuple(n for n in registry.CONTROLLER_NAMES
+                         if "sigma" in registry.design_module(n).SECTION)
 
 #: Key pattern ([*] = every list index; scenario.* = every [scenario.<id>] table) -> range.
 PINNED_RANGES: dict[str, Range | str] = {
@@ -105,8 +110,9 @@ PINNED_RANGES: dict[str, Range | str] = {
     "mrac_dr.cutoff_hz": _positive(1e-3, 5e4),
     "mrac_dr.d0[*]": Range(ge=-1e3, le=1e3),
     "mrac_dr.gamma_d[*][*]": GAIN,
-    # robust adaptation (derive/robust_adaptation.py), the same keys in each MRAC section
-    **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_of", "mrac_dr") for key, rng in (
+    # robust adaptation (derive/robust_adaptation.py), the same keys in each controller
+    # section that declares them (the MRAC sections, read from the registry)
+    **{f"{sec}.{key}": rng for sec in _ROBUST_SECTIONS for key, rng in (
         ("sigma[*]", Range(ge=0, le=1e6)), ("nu[*]", Range(ge=0, le=1e6)),
         ("deadzone_deg[*]", Range(ge=0, le=90)), ("inertia_min[*]", INERTIA),
         ("inertia_max[*]", INERTIA))},
