@@ -342,3 +342,55 @@ def test_errata_follow_the_config():
     z, w = spec(15, 1)
     assert e.reproduced_by["value"] == pytest.approx([0.0552 * w**2, 0.0552 * 2 * z * w], rel=1e-5)
     assert "(does not reproduce)" in e.summary
+
+
+def test_the_table_is_data_and_every_row_names_a_live_computation():
+    """errata.toml holds claims and names of computations, never a result; every name
+    resolves, and the computed fields are what the erratum shows."""
+    import importlib
+    from importlib import resources
+
+    from design.errata import table
+
+    assert len({r.id for r in table.ERRATA}) == len(table.ERRATA)
+    for row in table.ERRATA:
+        assert row.claim in table.PRINTED or (row.claim == "" and row.where), row.id
+        module, _, name = row.computation.rpartition(".")
+        fn = getattr(importlib.import_module(f"design.errata.compute_{module}"), name)
+        assert callable(fn), row.id
+        assert bool(row.choice) != bool(row.choice_function), row.id
+    raw = (resources.files("design.errata") / table.TABLE_FILE).read_text()
+    for stored in ("agrees", "derived", "summary", "reproduced_by"):
+        assert f"\n{stored} =" not in raw, f"the table stores a result field {stored!r}"
+
+
+def test_a_new_erratum_is_a_row_plus_a_function(monkeypatch, params):
+    """A row added to the table (here with a new computation) is computed and rendered."""
+    import sys
+    import types
+
+    from design import errata as er
+    from design.errata import table
+
+    mod = types.ModuleType("design.errata.compute_extra")
+
+    def ts_sum(params, *, key):          # new arithmetic: Table I's inertias summed
+        total = sum(params.plant.inertia)
+        printed = sum(table.PRINTED[key]["value"])
+        return dict(summary=f"sum {total:.4g}", printed=printed, derived=total,
+                    reproduced_by=None, agrees=abs(total - printed) < 1e-3)
+
+    mod.ts_sum = ts_sum
+    monkeypatch.setitem(sys.modules, "design.errata.compute_extra", mod)
+    row = table.ErratumRow(id="E99", kind="erratum", title="test row", claim="table_I",
+                           computation="extra.ts_sum", arguments={"key": "table_I"},
+                           choice="plant.inertia = {p.plant.inertia[2]}")
+    monkeypatch.setattr(er, "ERRATA", er.ERRATA + (row,))
+    er._compute_errata.cache_clear()
+    try:
+        got = {e.id: e for e in er.compute_errata(params)}["E99"]
+    finally:
+        er._compute_errata.cache_clear()
+    assert got.where == "Table I" and got.derived == pytest.approx(sum(params.plant.inertia))
+    assert got.choice == f"plant.inertia = {params.plant.inertia[2]}"
+    assert got.agrees == (abs(sum(params.plant.inertia) - 0.2208) < 1e-3)
