@@ -154,3 +154,18 @@ int main(void) {
     angle, rate, ref = (0.01, -0.02, 0.03), (0.2, 0.1, -0.3), (0.05, -0.04, 0.02)
     want = [kp * (r - a) - kd * w for (kp, kd), a, w, r in zip(_oracle_gains(), angle, rate, ref)]
     assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
+
+
+def test_the_docs_page_shows_these_files():
+    """docs/adding-a-controller.md walks through exactly these files (byte for byte)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    page = (root / "docs" / "adding-a-controller.md").read_text(encoding="utf-8")
+    shown = dict(re.findall(r"File `(tests/extra_pd/[a-z_]+\.py)`:\n\n```python\n(.*?)```",
+                            page, flags=re.S))
+    files = sorted(p.relative_to(root).as_posix() for p in (root / "tests" / "extra_pd").glob("*.py"))
+    assert sorted(shown) == files
+    for rel, text in shown.items():
+        assert text == (root / rel).read_text(encoding="utf-8"), rel
