@@ -6,7 +6,6 @@ the derive modules it imports are the file's input fingerprint.
 
 from __future__ import annotations
 
-import sympy as sp
 
 from design.codegen.base import CodegenError, FunctionSpec, ModuleSpec
 from design.codegen.specs._common import _cached, _sym
