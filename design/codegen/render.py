@@ -1,8 +1,8 @@
 """Whole generated files: the header (inputs and body fingerprints), a module, the index.
 
 Every file starts with :data:`~design.codegen.base.HEADER_LINE`, names the command and the
-derive functions used, then ``# inputs-sha256:`` (:func:`design.codegen.fingerprint.input_fingerprint`)
-and ``# body-sha256:``, the checksum of the text below the header.
+derive functions used, then ``# inputs-sha256:``
+(:func:`design.codegen.fingerprint.input_fingerprint`) and ``# body-sha256:``, the checksum of the text below the header.
 """
 
 from __future__ import annotations

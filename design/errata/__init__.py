@@ -1,8 +1,8 @@
 """The paper's discrepancies and our interpretation choices, with stable ids (``hover-design errata``).
 
 Every :class:`Erratum` sets a value *printed* in the paper (quoted in :data:`PRINTED`, read
-from the table ``design/errata/errata.toml``, the only place where the paper's numbers appear) against a value *derived* with
-:mod:`derive` under the paper's stated assumptions, and -- where one exists -- the assumption
+from the table ``design/errata/errata.toml``, the only place where the paper's numbers
+appear) against a value *derived* with :mod:`derive` under the paper's stated assumptions, and -- where one exists -- the assumption
 that *reproduces* the printed value, also computed. ``agrees`` tells whether the printed
 claim holds (numbers compared at the precision they are printed with).
 

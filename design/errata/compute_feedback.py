@@ -1,4 +1,5 @@
-"""Computations of the state-feedback and model errata: PO formula, poles, gains, Section V-A plant, Euler, ZOH, reference model (E1-E3, C1-C3).
+"""Computations of the state-feedback and model errata: PO formula, poles, gains, Section V-A
+plant, Euler, ZOH, reference model (E1-E3, C1-C3).
 
 Each public function ``f(params, **arguments) -> dict`` is a named computation of the errata
 table (``design/errata/errata.toml``): it derives the value live with :mod:`derive` and

@@ -1,4 +1,5 @@
-"""Computations of the self-tuning regulator errata: Diophantine design, zero cancellation, regressor, RLS (E4-E7, E12, C4-C5).
+"""Computations of the self-tuning regulator errata: Diophantine design, zero cancellation,
+regressor, RLS (E4-E7, E12, C4-C5).
 
 Each public function ``f(params, **arguments) -> dict`` is a named computation of the errata
 table (``design/errata/errata.toml``): it derives the value live with :mod:`derive` and

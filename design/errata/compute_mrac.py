@@ -1,4 +1,5 @@
-"""Computations of the MRAC errata: state vector, error equation, Psi, Lyapunov, output-feedback wiring, disturbance gain (E8-E11, C6-C10).
+"""Computations of the MRAC errata: state vector, error equation, Psi, Lyapunov, output-feedback
+wiring, disturbance gain (E8-E11, C6-C10).
 
 Each public function ``f(params, **arguments) -> dict`` is a named computation of the errata
 table (``design/errata/errata.toml``): it derives the value live with :mod:`derive` and

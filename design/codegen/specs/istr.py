@@ -1,4 +1,5 @@
-"""Codegen spec of ``generated/istr.py``: indirect self-tuning regulator (Section IV-B, Eq. 20-29, 60-62).
+"""Codegen spec of ``generated/istr.py``: indirect self-tuning regulator (Section IV-B, Eq. 20-29,
+60-62).
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.

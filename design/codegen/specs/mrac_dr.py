@@ -1,11 +1,11 @@
-"""Codegen spec of ``generated/mrac_dr.py``: disturbance rejection and input low-pass (Section IV-E, Eq. 58-59).
+"""Codegen spec of ``generated/mrac_dr.py``: disturbance rejection and input low-pass (Section
+IV-E, Eq. 58-59).
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.
 """
 
 from __future__ import annotations
-
 
 from design.codegen.base import CodegenError, FunctionSpec, ModuleSpec
 from design.codegen.specs._common import _cached, _sym

@@ -1,4 +1,5 @@
-"""Codegen spec of ``generated/mrac_of.py``: output-feedback MRAC with augmented error (Section IV-D, Eq. 44-57).
+"""Codegen spec of ``generated/mrac_of.py``: output-feedback MRAC with augmented error (Section
+IV-D, Eq. 44-57).
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.

@@ -1,4 +1,5 @@
-"""Codegen spec of ``generated/proportional.py``: proportional state feedback (Section IV-A, Eq. 12-19).
+"""Codegen spec of ``generated/proportional.py``: proportional state feedback (Section IV-A, Eq.
+12-19).
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.

@@ -1,4 +1,5 @@
-"""Codegen spec of ``generated/rig.py``: the real rig: motor voltages, mixing, allocation, voltage-driven model.
+"""Codegen spec of ``generated/rig.py``: the real rig: motor voltages, mixing, allocation, voltage-
+driven model.
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.

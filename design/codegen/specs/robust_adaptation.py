@@ -1,4 +1,5 @@
-"""Codegen spec of ``generated/robust_adaptation.py``: robust adaptive laws (sigma/e-modification, dead zone, projection, RLS guards).
+"""Codegen spec of ``generated/robust_adaptation.py``: robust adaptive laws (sigma/e-modification,
+dead zone, projection, RLS guards).
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.

@@ -1,4 +1,5 @@
-"""Codegen spec of ``generated/specs.py``: design-time specification helpers (Eq. 11-12, 22-23, input low-pass).
+"""Codegen spec of ``generated/specs.py``: design-time specification helpers (Eq. 11-12, 22-23,
+input low-pass).
 
 ``spec()`` builds the :class:`~design.codegen.base.ModuleSpec` (cached); its source text and
 the derive modules it imports are the file's input fingerprint.
