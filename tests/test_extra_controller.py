@@ -169,3 +169,35 @@ def test_the_docs_page_shows_these_files():
     assert sorted(shown) == files
     for rel, text in shown.items():
         assert text == (root / rel).read_text(encoding="utf-8"), rel
+
+
+def test_register_rejects_what_would_collide_and_registered_cleans_up():
+    from dataclasses import replace
+
+    with pytest.raises(registry.RegistryError, match="already taken"):
+        registry.register(replace(ENTRY, name="istr"))
+    with pytest.raises(registry.RegistryError, match="already taken"):
+        registry.register(replace(ENTRY, name="plant"))      # a common parameter section
+    with pytest.raises(registry.RegistryError, match="generated module file"):
+        registry.register(replace(ENTRY, generated="elsewhere.mrac_fsf"))
+    with pytest.raises(TypeError, match="ControllerEntry"):
+        registry.register("pd")
+    with pytest.raises(registry.RegistryError, match="identifier"):
+        registry.ControllerEntry("not a name", "t")
+    names = registry.controller_names()
+    with pytest.raises(RuntimeError):
+        with registry.registered(ENTRY):
+            assert registry.CONTROLLER_NAMES == names + ("pd",)
+            raise RuntimeError
+    assert registry.CONTROLLER_NAMES == names
+    with pytest.raises(ValueError, match="must be one of"):
+        registry.controller_entry("pd")
+    with pytest.raises(registry.RegistryError, match="cannot import"):
+        registry.resolve("no_such_module_here:spec")
+    with pytest.raises(registry.RegistryError, match="no attribute"):
+        registry.resolve("design.registry:no_such_name")
+    # the convention: a part left out is found by the controller's name
+    entry = registry.controller_entry("istr")
+    assert entry.ref("design") == "design.designs.istr" and entry.generated_file == "istr.py"
+    assert registry.codegen_spec("istr") is importlib.import_module(
+        "design.codegen.specs.istr").spec
