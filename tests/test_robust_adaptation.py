@@ -267,8 +267,12 @@ def test_cli_rejects_a_bad_robust_law_in_one_line(capsys):
 
 
 def test_paper_defaults_are_the_papers_laws():
+    from design import registry
+
     p = load_parameters()
-    for name in ("mrac_fsf", "mrac_of", "mrac_dr", "istr"):
+    robust = [n for n in registry.CONTROLLER_NAMES if "robust" in registry.design_module(n).SECTION]
+    assert {"mrac_fsf", "mrac_of", "mrac_dr", "istr"} <= set(robust)   # the adaptive laws
+    for name in robust:
         assert p.controller(name).robust == "none"
 
 

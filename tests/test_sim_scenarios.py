@@ -18,11 +18,19 @@ AMP = math.radians(PARAMS.reference.amplitude_deg)
 
 
 def test_registry_lists_the_six_section_v_scenarios():
-    assert tuple(SCENARIOS) == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
-                                "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear",
-                                "proportional_robust", "lqr", "drift", "drift_sigma",
-                                "drift_projection", "drift_emod", "drift_deadzone",
-                                "mrac_dr_sigma")
+    import tomllib
+
+    from design import registry
+    from design.parameters import paper_parameters_path
+
+    # the shipped file's [scenario.*] tables in file order (read here with tomllib), then the
+    # default scenario of each registered controller the file runs none of
+    shipped = tomllib.loads(paper_parameters_path().read_text(encoding="utf-8"))["scenario"]
+    run = {rec["controller"] for rec in shipped.values()}
+    defaults = tuple(n for n in registry.CONTROLLER_NAMES
+                     if n not in run and registry.default_scenario(n) is not None)
+    assert tuple(SCENARIOS) == tuple(shipped) + defaults
+    assert {s.controller for s in SCENARIOS.values()} == set(registry.CONTROLLER_NAMES)
     section_v = tuple(k for k, s in SCENARIOS.items() if not s.supplementary)
     assert section_v == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
                          "mrac_of", "mrac_dr")
