@@ -174,24 +174,25 @@ def test_the_docs_page_shows_these_files():
 def test_register_rejects_what_would_collide_and_registered_cleans_up():
     from dataclasses import replace
 
+    other = replace(ENTRY, name="pd_other", generated="pdgen.pd_other")
     with pytest.raises(registry.RegistryError, match="already taken"):
-        registry.register(replace(ENTRY, name="istr"))
+        registry.register(replace(other, name="istr"))
     with pytest.raises(registry.RegistryError, match="already taken"):
-        registry.register(replace(ENTRY, name="plant"))      # a common parameter section
+        registry.register(replace(other, name="plant"))      # a common parameter section
     with pytest.raises(registry.RegistryError, match="generated module file"):
-        registry.register(replace(ENTRY, generated="elsewhere.mrac_fsf"))
+        registry.register(replace(other, generated="elsewhere.mrac_fsf"))
     with pytest.raises(TypeError, match="ControllerEntry"):
-        registry.register("pd")
+        registry.register("pd_other")
     with pytest.raises(registry.RegistryError, match="identifier"):
         registry.ControllerEntry("not a name", "t")
     names = registry.controller_names()
     with pytest.raises(RuntimeError):
-        with registry.registered(ENTRY):
-            assert registry.CONTROLLER_NAMES == names + ("pd",)
+        with registry.registered(other):
+            assert registry.CONTROLLER_NAMES == names + ("pd_other",)
             raise RuntimeError
     assert registry.CONTROLLER_NAMES == names
     with pytest.raises(ValueError, match="must be one of"):
-        registry.controller_entry("pd")
+        registry.controller_entry("pd_other")
     with pytest.raises(registry.RegistryError, match="cannot import"):
         registry.resolve("no_such_module_here:spec")
     with pytest.raises(registry.RegistryError, match="no attribute"):

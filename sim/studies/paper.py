@@ -77,17 +77,18 @@ def figure_catalogue(params=None) -> dict[str, tuple[str, list]]:
     and the ids whose figures repeat a paper figure drawn by an earlier scenario ("As Fig.").
 
     Derived from the data: each scenario's controller module declares its figures
-    (``sim.controllers.<c>.FIGURES``: kind and axes), the scenario record numbers them
+    (:func:`design.registry.figures`: by default ``sim.controllers.<c>.FIGURES``, kind and
+    axes), the scenario record numbers them
     (``figures``: the paper's figure numbers, 0 = not in the paper).  Kinds: tracking, error,
     input, inertia, str_estimates, eps, dhat.
     """
     from design.parameters import load_parameters
-    from design.registry import controller_entry, law_module
+    from design.registry import controller_entry, figures
 
     params = load_parameters() if params is None else params
     out, seen = {}, set()
     for name, rec in params.scenarios:
-        kinds = law_module(rec.controller).FIGURES
+        kinds = figures(rec.controller)
         nums = list(rec.figures) + [0] * (len(kinds) - len(rec.figures))
         specs = [(n or None, kind, axes) for n, (kind, axes) in zip(nums, kinds)]
         title = controller_entry(rec.controller).title
