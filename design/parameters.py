@@ -35,6 +35,7 @@ __all__ = [
     "RigParams",
     "SimulationParams",
     "DisturbanceStep",
+    "DEFAULT_FRACTION_OF_AUTHORITY",
     "MonteCarloParams",
     "ScenarioParams",
     "SCENARIO_SCHEMA",
@@ -149,13 +150,23 @@ class MonteCarloParams:
     runs_per_task: int
 
 
+#: Default share of an axis' torque authority a disturbance step has on the rig.
+DEFAULT_FRACTION_OF_AUTHORITY = 0.5
+
+
 @dataclass(frozen=True)
 class DisturbanceStep:
-    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E)."""
+    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E).
+
+    On the paper's plants the step is ``torque_nm``.  On the rig it is ``fraction_of_authority``
+    times the axis' torque authority computed from ``[rig]`` (:mod:`design.authority`), with the
+    sign of ``torque_nm``; a fraction above 1 is refused there (the motors cannot reject it).
+    """
 
     axis: str
     torque_nm: float
     time_s: float
+    fraction_of_authority: float = DEFAULT_FRACTION_OF_AUTHORITY
 
 
 @dataclass(frozen=True)
@@ -377,7 +388,10 @@ _SCHEMA: dict[str, dict[str, Any]] = {
     **{name: design_module(name).SECTION for name in CONTROLLER_NAMES},
 }
 
-_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5)}
+_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5),
+                "fraction_of_authority": real(ge=0, le=100)}
+#: Keys of a ``disturbance`` table that may be left out, with their defaults.
+_DISTURBANCE_DEFAULTS = {"fraction_of_authority": DEFAULT_FRACTION_OF_AUTHORITY}
 
 #: Schema of one ``[scenario.<id>]`` table: key -> (validator or nested schema, required).
 SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
@@ -559,6 +573,8 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
             if not isinstance(value, dict):
                 problems.append(f"{where}: expected a table, got {type(value).__name__}")
                 continue
+            if key == "disturbance":
+                value = {**_DISTURBANCE_DEFAULTS, **value}
             got = _validate(rule, value, where, problems)
             complete = len(got) == len(rule) and None not in got.values()
             out[key] = DisturbanceStep(**got) if complete else None

@@ -327,13 +327,14 @@ def spec_for_axis(params, axis: str, *, max_torque_nm: float | None = None,
 def rig_torque_bounds(rig) -> tuple[float, float, float]:
     """Input bounds ``(pitch, roll, yaw)`` (N m) of the real rig (``[rig]``).
 
-    One side's motors driven from the bias ``v_bias`` to ``v_max``, the other side's held at
-    the bias (``tau = M V`` of :mod:`generated.rig`): pitch and roll ``l K_f (v_max -
-    v_bias)``, yaw ``2 K_t (v_max - v_bias)`` (two motors turn each way).
+    The torque each axis gets from the rig's allocation around the bias without a motor at an
+    amplifier limit (:func:`design.authority.torque_authority`): pitch and roll ``2 l K_f
+    min(v_max - v_bias, v_bias - v_min)``, yaw ``4 K_t min(v_max - v_bias, v_bias - v_min)``.
+    Beyond it the actuator clips and is no longer the linear input of the LMI design.
     """
-    head = rig.v_max - rig.v_bias
-    tilt = rig.arm_m * rig.kf_n_per_v * head
-    return (tilt, tilt, 2.0 * rig.kt_nm_per_v * head)
+    from design.authority import torque_authority
+
+    return tuple(a.authority_nm for a in torque_authority(rig))
 
 
 # --------------------------------------------------------------------------------------------

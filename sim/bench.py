@@ -100,7 +100,7 @@ def _setup(duration: float):
     loop = _cached_loop(run)
     n = round(run.duration / loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
-    inputs = scenario_inputs(_SCENARIO, run.params, t, n_noise=loop.n_noise)
+    inputs = scenario_inputs(_SCENARIO, run.params, t, n_noise=loop.n_noise, plant=run.plant)
     body = [math.radians(v) for v in run.params.simulation.initial_state_deg]
     x0 = np.asarray(run.setup.x0(body), dtype=float)
     kwargs = dict(x0=x0, duration=run.duration, reference=inputs["reference"],

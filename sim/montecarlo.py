@@ -290,9 +290,11 @@ def run_parameters(params: ParameterSet, scenario: str, draws: Draws, j: int) ->
     changes = {"plant_inertia": tuple(float(v) for v in draws.inertia[j]),
                "noise_std_deg": float(draws.noise_std_deg[j])}
     if rec.disturbance is not None and draws.disturbance_torque_nm is not None:
-        changes["disturbance"] = DisturbanceStep(rec.disturbance.axis,
-                                                 float(draws.disturbance_torque_nm[j]),
-                                                 float(draws.disturbance_time_s[j]))
+        d, torque = rec.disturbance, float(draws.disturbance_torque_nm[j])
+        scale = torque / d.torque_nm if d.torque_nm else 1.0   # the same factor on the rig's
+        changes["disturbance"] = DisturbanceStep(d.axis, torque,
+                                                 float(draws.disturbance_time_s[j]),
+                                                 d.fraction_of_authority * scale)
     out = replace(params, simulation=replace(params.simulation, seed=int(draws.noise_seed[j])))
     if draws.estimate_key is not None:
         section, key = draws.estimate_key.split(".")
@@ -343,7 +345,7 @@ def _run_block(task: _Task) -> list:
     for r in runs:
         if _cached_loop(r) is not loop:  # pragma: no cover - draws change numbers only
             raise RuntimeError("montecarlo: a draw changed the loop's structure")
-        inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise)
+        inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise, plant=r.plant)
         states = r.initial_states()
         x0.append(states["x0"])
         z0.append(states["z0"])

@@ -245,16 +245,10 @@ def motor_torques(volts, rig) -> np.ndarray:
 
 
 def max_axis_torques(rig) -> tuple[float, float, float]:
-    """Largest torque magnitude the motors can give each axis alone (N m).
+    """Largest torque magnitude the motors can give each axis alone (N m), with motors at
+    their limits: the box limit of :func:`design.authority.torque_authority` (pitch and roll
+    ``l K_f (v_max - v_min)``, yaw ``2 K_t (v_max - v_min)``).  Without a motor at a limit the
+    allocation around the bias gives less: ``AxisAuthority.authority_nm``."""
+    from design.authority import torque_authority
 
-    The maximum of ``|(M V)_i|`` over the voltage box ``[v_min, v_max]^4``: every row of the
-    mixing sums to zero (the bias is in its null space), so it is ``(v_max - v_min) / 2 *
-    sum_k |M_ik|``: pitch and roll ``l K_f (v_max - v_min)`` (front at the top, back at the
-    bottom), yaw ``2 K_t (v_max - v_min)`` (right and left at the top, front and back at the
-    bottom).  ``M`` is read off :func:`generated.rig.motor_torques`.
-    """
-    cols = [_grig.motor_torques([1.0 if j == k else 0.0 for j in range(4)], rig.kf_n_per_v,
-                                rig.kt_nm_per_v, rig.arm_m) for k in range(4)]
-    half = (rig.v_max - rig.v_min) / 2.0
-    return tuple(half * sum(abs(float(c[i])) for c in cols) for i in range(3))
-
+    return tuple(a.box_limit_nm for a in torque_authority(rig))

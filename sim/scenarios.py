@@ -41,6 +41,7 @@ __all__ = [
     "scenario_setup",
     "scenario_loop",
     "scenario_inputs",
+    "scenario_disturbance",
     "run_scenario",
 ]
 
@@ -128,6 +129,12 @@ class ScenarioRun:
                                    voltage_limits=(setup.rig.v_min, setup.rig.v_max))
 
     @property
+    def disturbance(self):
+        """The disturbance step this run gets: ``(axis, torque_nm, time_s)`` or None (on the
+        rig a fraction of the axis' torque authority, :func:`scenario_disturbance`)."""
+        return scenario_disturbance(self.name, self.params, plant=self.plant)
+
+    @property
     def true_values(self) -> dict:
         """True values of the estimated quantities on the simulated plant."""
         return design_module(self.design.controller).true_values(self.design, self.inertia)
@@ -182,6 +189,7 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     from design.registry import law_module
 
     opts = check_options(law_module(rec.controller), options)
+    scenario_disturbance(name, params, plant=kind)      # refuse a step above authority now
     return ScenarioRun(name, rec, sparams, design, kind, tuple(inertia), plant_dt, duration, opts)
 
 
@@ -245,15 +253,49 @@ def scenario_loop(name: str, params: ParameterSet | None = None, *, plant: str |
     return loop, spec
 
 
-def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: int = 6
-                    ) -> dict:
+def scenario_disturbance(name: str, params: ParameterSet, *, plant: str | None = None
+                         ) -> tuple[str, float, float] | None:
+    """The disturbance step of scenario ``name`` on ``plant``: ``(axis, torque_nm, time_s)``.
+
+    On the paper's plants it is the record's ``torque_nm``; on the rig it is
+    ``fraction_of_authority`` times the axis' torque authority from ``[rig]``
+    (:func:`design.authority.rig_disturbance`), with the record's sign.  None without a
+    disturbance.
+
+    Raises
+    ------
+    design.parameters.ConfigError
+        On the rig, a fraction above 1 (the step cannot be rejected: the message gives the
+        arithmetic).
+    """
+    rec = params.scenario(name)
+    dist = rec.disturbance
+    if dist is None:
+        return None
+    kind = rec.plant if plant is None else plant
+    if kind != "rig":
+        return (dist.axis, float(dist.torque_nm), float(dist.time_s))
+    from design.authority import AuthorityError, rig_disturbance
+    from design.parameters import ConfigError
+
+    try:
+        got = rig_disturbance(params.rig, dist, key=f"scenario.{name}.disturbance")
+    except AuthorityError as exc:
+        raise ConfigError([str(exc)], source=params.source) from None
+    return (got.axis, got.torque_nm, got.time_s)
+
+
+def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: int = 6,
+                    plant: str | None = None) -> dict:
     """Reference ``(N, 3)``, disturbance ``(N, 3)``, noise ``(N, n_noise)`` and limits.
 
     ``n_noise`` is the loop's noise width (6 for the ideal sensor: every state; 3 for the rig's
     encoders: the angles).
 
     * reference: ``square_wave(amplitude_deg, period_s, start_high)`` (rad) on all three axes;
-    * disturbance: the record's torque step (``disturbance``), else zero (N m);
+    * disturbance: the record's torque step on ``plant`` (default the record's;
+      :func:`scenario_disturbance`: on the rig a fraction of the axis' authority), else zero
+      (N m);
     * noise: white Gaussian, the record's ``noise_std_deg`` or ``simulation.noise_std_deg``
       (rad after conversion) on every measured state, seeded with ``simulation.seed``; None
       when the standard deviation is 0;
@@ -267,10 +309,11 @@ def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: 
     wave = signals.square_wave(t, amplitude=math.radians(ref.amplitude_deg),
                                period=ref.period_s, start_high=ref.start_high)
     reference = np.repeat(np.asarray(wave, dtype=float).reshape(-1, 1), 3, axis=1)
-    if rec.disturbance is not None:
-        dist = rec.disturbance
-        value = [dist.torque_nm if a == dist.axis else 0.0 for a in AXES]
-        disturbance = signals.step(t, t0=dist.time_s, value=value)
+    step = scenario_disturbance(name, params, plant=plant)
+    if step is not None:
+        axis, torque, t0 = step
+        value = [torque if a == axis else 0.0 for a in AXES]
+        disturbance = signals.step(t, t0=t0, value=value)
     else:
         disturbance = np.zeros((t.size, 3))
     sim = params.simulation
@@ -327,7 +370,7 @@ def run_scenario(name: str, params: ParameterSet | None = None, *, duration: flo
     loop = _cached_loop(run)
     n = signals.step_count(run.duration, loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
-    inputs = scenario_inputs(name, run.params, t, n_noise=loop.n_noise)
+    inputs = scenario_inputs(name, run.params, t, n_noise=loop.n_noise, plant=run.plant)
     traj = simulate(loop, duration=run.duration, reference=inputs["reference"],
                     disturbance=inputs["disturbance"], noise=inputs["noise"],
                     limits=inputs["limits"], p=run.p, engine=engine, **run.initial_states())

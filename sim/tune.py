@@ -336,7 +336,7 @@ def _setup(name, params, duration, plant):
     M = loop.steps_per_period
     n_periods = n // M
     t = np.arange(n_periods * M) * loop.plant_dt
-    inp = scenario_inputs(name, run.params, t, n_noise=loop.n_noise)
+    inp = scenario_inputs(name, run.params, t, n_noise=loop.n_noise, plant=run.plant)
     noise = inp["noise"] if inp["noise"] is not None else np.zeros((t.size, loop.n_noise))
     W = np.hstack([inp["reference"], inp["disturbance"], noise]).T
     s0 = _initial_state(loop, **run.initial_states())

@@ -143,6 +143,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "scenario.*.plant_dt_s": _positive(1e-5, 100.0),
     "scenario.*.disturbance.torque_nm": Range(ge=-1e3, le=1e3),
     "scenario.*.disturbance.time_s": Range(ge=0, le=1e5),
+    "scenario.*.disturbance.fraction_of_authority": Range(ge=0, le=100),
     "scenario.*.noise_std_deg": Range(ge=0, le=90),
     "scenario.*.duration_s": Range(gt=0, le=1e5),
     "scenario.*.figures[*]": Range(ge=0, le=999, integer=True),

@@ -305,18 +305,23 @@ def test_text_output_and_plot(tmp_path, capsys):
     assert "--plot: expected a .png file" in capsys.readouterr().err
 
 
-def test_rig_torque_bounds_follow_the_motor_map():
+def test_rig_torque_bounds_are_the_allocation_s_unclipped_range():
     if not hasattr(PARAMS, "rig"):
         pytest.skip("no [rig] section")
-    from generated.rig import motor_torques
+    from generated.rig import allocate
 
     rig = PARAMS.rig
-    lo, hi = rig.v_bias, rig.v_max
     args = (rig.kf_n_per_v, rig.kt_nm_per_v, rig.arm_m)
-    pitch = motor_torques((hi, lo, lo, lo), *args)[0] - motor_torques((lo,) * 4, *args)[0]
-    roll = motor_torques((lo, lo, hi, lo), *args)[1] - motor_torques((lo,) * 4, *args)[1]
-    yaw = motor_torques((lo, lo, hi, hi), *args)[2] - motor_torques((lo,) * 4, *args)[2]
-    assert rb.rig_torque_bounds(rig) == pytest.approx((pitch, roll, yaw), rel=1e-12)
+    bounds = rb.rig_torque_bounds(rig)
+    for i, b in enumerate(bounds):
+        e = [0.0, 0.0, 0.0]
+        e[i] = b
+        v = np.array(allocate(e, rig.v_bias, *args), float)        # on the bound: in the box
+        assert v.min() >= rig.v_min - 1e-9 and v.max() <= rig.v_max + 1e-9
+        assert min(v.min() - rig.v_min, rig.v_max - v.max()) == pytest.approx(0.0, abs=1e-9)
+        e[i] = b * (1 + 1e-6)                                       # beyond: a motor leaves it
+        v = np.array(allocate(e, rig.v_bias, *args), float)
+        assert v.min() < rig.v_min or v.max() > rig.v_max
 
 
 def test_plant_rig_takes_the_input_bound_from_the_rig(capsys):
