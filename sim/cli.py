@@ -194,7 +194,10 @@ def _cmd_run(args) -> int:
     if outcome.diverged:
         print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
         return EXIT_DIVERGED
-    text = metrics_to_json({args.scenario: outcome.metrics}, diverged={})
+    from sim.verdict import verdicts_json
+
+    text = metrics_to_json({args.scenario: outcome.metrics}, diverged={},
+                           verdicts=verdicts_json([outcome.verdict]))
     sys.stdout.write(text)
     return 0
 

@@ -50,6 +50,11 @@ output_reversals, model_reversals
     (hysteresis count: 0 = monotone, 1 = one overshoot, more = oscillation).
 rms_error_deg, rms_window_start_s
     RMS of ``e = y - y_m`` over the tracking window (at the sampling instants for the STR).
+tracks, lost_at_s
+    The tracking verdict of :mod:`sim.verdict` (one definition of "stable"): 1.0 when
+    ``rms_error_deg <= sim.verdict.TRACKING_BOUND_DEG`` (3 deg), else 0.0; the time from which
+    ``|e|`` stays above that bound to the end of the tracking record, when that is at least a
+    half period ``H`` (nan: not lost).
 rms_error_first_period_deg, rms_error_first_half_deg
     RMS of ``e`` over ``[0, P]`` and ``[0, H]`` (clipped to the run).
 max_abs_error_deg, max_error_deg, min_error_deg, error_range_deg
@@ -136,6 +141,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from sim import metrics as _m
+from sim import verdict as _verdict
 
 __all__ = [
     "AXES",
@@ -169,7 +175,7 @@ _TOL = 1e-9
 METRIC_NAMES = (
     "reference_step_deg", "switch_time_s", "step_deg", "overshoot_pct", "settling_time_s", "settled",
     "model_overshoot_pct", "model_settling_time_s", "output_reversals", "model_reversals",
-    "rms_error_deg", "rms_window_start_s", "rms_error_first_period_deg",
+    "rms_error_deg", "rms_window_start_s", "tracks", "lost_at_s", "rms_error_first_period_deg",
     "rms_error_first_half_deg", "max_abs_error_deg", "max_error_deg", "min_error_deg",
     "error_range_deg", "final_abs_error_deg", "error_peak_first_deg", "error_peak_last_deg", "error_peak_ratio",
     "error_peaks_decreasing", "max_abs_input_nm", "input_sign_changes_per_s",
@@ -198,7 +204,8 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
     "step_response": ("switch_time_s", "step_deg", "overshoot_pct", "settling_time_s",
                       "settled", "model_overshoot_pct", "model_settling_time_s",
                       "output_reversals", "model_reversals", "input_reversals"),
-    "tracking": ("rms_error_deg", "rms_window_start_s", "rms_error_first_period_deg",
+    "tracking": ("rms_error_deg", "rms_window_start_s", "tracks", "lost_at_s",
+                 "rms_error_first_period_deg",
                  "rms_error_first_half_deg", "max_abs_error_deg", "max_error_deg",
                  "min_error_deg", "error_range_deg", "final_abs_error_deg",
                  "error_peak_first_deg", "error_peak_last_deg", "error_peak_ratio",
@@ -535,6 +542,10 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     w0 = max(float(t[0]), T - P) if math.isfinite(P) and T >= P - 1e-9 else float(t[0])
     m["rms_window_start_s"] = w0
     m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T_eff) * _DEG
+    m["tracks"] = _verdict.tracks(m["rms_error_deg"])
+    keep = te <= T_eff + _TOL
+    m["lost_at_s"] = _verdict.lost_at(te[keep], ee[keep] * _DEG, _verdict.TRACKING_BOUND_DEG,
+                                      min_duration=H if math.isfinite(H) else 0.0)
     if math.isfinite(P):
         m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0],
                                                 t1=min(P - half, T_eff)) * _DEG

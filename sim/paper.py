@@ -157,6 +157,14 @@ class ScenarioOutcome:
     figure_seconds: float = 0.0
     trajectory_seconds: float = 0.0
 
+    @property
+    def verdict(self):
+        """:class:`sim.verdict.ScenarioVerdict`: bounded and tracking (the one "stable")."""
+        from sim.verdict import scenario_verdict
+
+        return scenario_verdict(self.name, self.metrics, diverged=self.diverged,
+                                failed=self.failed)
+
 
 @dataclass(frozen=True)
 class PaperResult:
@@ -642,8 +650,11 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         kind = plant or _scenario_info(base or name).get("plant", "")
         return ScenarioOutcome(name=name, plant=str(kind), metrics=None, diverged=div,
                                sim_seconds=ts), None
-    extra = {"metrics.json": metrics_to_json({name: metrics}, diverged={})} \
-        if write_metrics else None
+    from sim.verdict import scenario_verdict, verdicts_json
+
+    extra = {"metrics.json": metrics_to_json(
+        {name: metrics}, diverged={},
+        verdicts=verdicts_json([scenario_verdict(name, metrics)]))} if write_metrics else None
     figs, trajs, tf, tt = ((), (), 0.0, 0.0) if out is None else \
         _render(name, result, Path(out), figures, trajectories, full_rate, csv, extra)
     return (ScenarioOutcome(name=name, plant=str(result.plant), metrics=metrics, diverged=None,
@@ -813,8 +824,11 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     timings["total_s"] = time.perf_counter() - t_start
 
     metrics_path = out / "metrics.json"
-    _write_text_atomic(metrics_path, metrics_to_json(metrics, diverged=diverged,
-                                                     extra={"failed": failed} if failed else None))
+    from sim.verdict import verdicts_json
+
+    _write_text_atomic(metrics_path, metrics_to_json(
+        metrics, diverged=diverged, extra={"failed": failed} if failed else None,
+        verdicts=verdicts_json([o.verdict for o in outcomes])))
     claims_path = out / "claims.json"
     _write_text_atomic(claims_path, json.dumps({"claims": [a.to_dict() for a in assessments]},
                                                indent=2, allow_nan=False) + "\n")

@@ -1215,6 +1215,24 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
         lines.append(f"| {o.id} | {o.scenario} | {_md(o.text)} | {_md(txt)} |")
     lines.append("")
 
+    # stability: one rule (sim.verdict) for every table
+    from sim.verdict import TRACKING_BOUND_DEG, scenario_verdict
+
+    verdicts = {name: scenario_verdict(name, metrics.get(name), diverged=diverged.get(name),
+                                       failed=failed.get(name)) for name in scenarios}
+    lines += ["## Stability", "",
+              f"Stable means bounded *and* tracking: the run reached its end without "
+              f"divergence and every axis' RMS tracking error `e = y - y_m` over the last "
+              f"reference period is at most {TRACKING_BOUND_DEG:g} deg "
+              f"(`sim.verdict.TRACKING_BOUND_DEG`, 30 % of the paper's 10 deg step). An axis "
+              f"is *lost at t* when `|e|` stays above that bound from t to the end (at least "
+              f"half a period). `metrics.json` holds the same verdicts (`verdicts`).", "",
+              "| scenario | plant | stable |", "|---|---|---|"]
+    for name, info in scenarios.items():
+        lines.append(f"| {name} | {_md(str(info.get('plant', '')))} | "
+                     f"{_md(_verdict_cell(verdicts[name]))} |")
+    lines.append("")
+
     # scenarios
     lines += ["## Scenarios", ""]
     for name, info in scenarios.items():
@@ -1227,6 +1245,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
         meta = [m for m in meta if m]
         if meta:
             lines += ["- " + "; ".join(meta), ""]
+        lines += [f"**Stable**: {_verdict_cell(verdicts[name])}", ""]
         if name in diverged:
             lines += [f"**Diverged**: {diverged[name]} (no metrics, no figures).", ""]
             continue
@@ -1252,23 +1271,35 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
     return "\n".join(lines).rstrip() + "\n"
 
 
+def _verdict_cell(v) -> str:
+    """A verdict for a table cell: ``yes`` or ``**no**: why`` (``**not run**: why``)."""
+    text = v.text
+    if text.startswith("no: "):
+        return "**no**: " + text[4:]
+    if text.startswith("not run: "):
+        return "**not run**: " + text[9:]
+    return text
+
+
 def rig_section(params, outcomes) -> str:
     """The "On the rig" section of a ``hover-sim paper --plant rig`` report (markdown).
 
-    Per scenario: whether it stayed stable (or where it diverged), RMS tracking error and
-    overshoot per axis, the share of samples with a motor of the axis at an amplifier limit and
-    the largest voltage; then the motors' torque authority per axis against each disturbance
-    step: the share of the step the motors can reject at all.
+    Per scenario: the verdict of :mod:`sim.verdict` (bounded and tracking; where it diverged
+    or which axis it lost), RMS tracking error and overshoot per axis, the share of samples
+    with a motor of the axis at an amplifier limit and the largest voltage; then every
+    controller against Quanser's LQR (scenario ``lqr``) on the same rig; then the torque
+    authority per axis (:mod:`design.authority`) and each disturbance step as the rig runs it
+    (a stated fraction of that authority, with the arithmetic).
 
     Parameters
     ----------
     params : design.parameters.ParameterSet
     outcomes : sequence of sim.paper.ScenarioOutcome
     """
-    from sim.rig import max_axis_torques
+    from design.authority import AuthorityError, rig_disturbance, torque_authority
 
     rig = params.rig
-    tmax = max_axis_torques(rig)
+    auth = torque_authority(rig)
     lines = ["## On the rig", "",
              f"Every controller unchanged on the voltage-driven rig (`[rig]`: K_f = "
              f"{rig.kf_n_per_v:g} N/V, K_t = {rig.kt_nm_per_v:g} N m/V, l = {rig.arm_m:g} m, "
@@ -1276,8 +1307,13 @@ def rig_section(params, outcomes) -> str:
              f"{rig.delay_s * 1e3:g} ms, motor lag {rig.motor_lag_s * 1e3:g} ms, stiffness "
              f"{list(rig.stiffness_nm_per_rad)} N m/rad, damping {list(rig.damping_nms_per_rad)}"
              f" N m s/rad, {rig.counts_per_rev} counts/rev, rate filter "
-             f"{rig.rate_filter_hz:g} Hz). Torque authority of the motors alone: pitch and "
-             f"roll {tmax[0]:.3g} N m, yaw {tmax[2]:.3g} N m.", "",
+             f"{rig.rate_filter_hz:g} Hz).", "",
+             "Torque authority per axis (the torque the allocation around the bias gives with "
+             "no motor at an amplifier limit, the other axes at zero; `design/authority.py`): "
+             + "; ".join(f"{a.axis} {a.arithmetic}" for a in auth)
+             + ". With motors at their limits and the other axes re-balancing, at most "
+             + " / ".join(f"{a.box_limit_nm:.3g}" for a in auth) + " N m (pitch / roll / yaw).",
+             "",
              "| scenario | controller | stable | RMS error (deg) p/r/y | overshoot (%) p/r/y | "
              "oscillation at the end (deg pk-pk) p/r/y | saturated (% of samples) p/r/y | "
              "max voltage (V) |",
@@ -1286,36 +1322,54 @@ def rig_section(params, outcomes) -> str:
     def trio(m, key, scale=1.0):
         return " / ".join(format_value(m[a].get(key, float("nan")) * scale) for a in AXES)
 
+    def ran(o):
+        m = o.metrics or {}
+        return not (o.failed or o.diverged) and m and \
+            "saturated_fraction" in next(iter(m.values()))
+
     for o in outcomes:
         rec = params.scenario(o.name)
-        if o.failed or o.diverged:
-            why = o.failed or o.diverged
-            lines.append(f"| {o.name} | {rec.controller} | **no**: {_md(why)} | - | - | - | - | - |")
+        cell = _md(_verdict_cell(o.verdict))
+        if not ran(o):
+            lines.append(f"| {o.name} | {rec.controller} | {cell} | - | - | - | - | - |")
             continue
-        m = o.metrics or {}
-        if not m or "saturated_fraction" not in next(iter(m.values())):
-            continue
+        m = o.metrics
         vmax = max(m[a].get("max_voltage", float("nan")) for a in AXES)
-        lines.append(f"| {o.name} | {rec.controller} | yes | {trio(m, 'rms_error_deg')} | "
+        lines.append(f"| {o.name} | {rec.controller} | {cell} | {trio(m, 'rms_error_deg')} | "
                      f"{trio(m, 'overshoot_pct')} | {trio(m, 'oscillation_pkpk_deg')} | "
                      f"{trio(m, 'saturated_fraction', 100.0)} | "
                      f"{format_value(vmax)} |")
     lines.append("")
+    lqr = next((o for o in outcomes if params.scenario(o.name).controller == "lqr" and ran(o)),
+               None)
+    if lqr is not None:
+        ref = lqr.metrics
+        lines += ["### Against Quanser's LQR on the same rig", "",
+                  f"RMS tracking error over the last period and the share of samples with a "
+                  f"motor at a limit, each controller beside Quanser's LQR (scenario "
+                  f"`{lqr.name}`); \"/ LQR\" below 1 is better than the LQR on that axis.", "",
+                  "| scenario | controller | stable | RMS error (deg) p/r/y | RMS / LQR's p/r/y | "
+                  "saturated (%) p/r/y |", "|---|---|---|---|---|---|"]
+        for o in outcomes:
+            rec = params.scenario(o.name)
+            if not ran(o):
+                lines.append(f"| {o.name} | {rec.controller} | {_md(_verdict_cell(o.verdict))}"
+                             f" | - | - | - |")
+                continue
+            m = o.metrics
+            ratio = " / ".join(format_value(m[a]["rms_error_deg"] / ref[a]["rms_error_deg"])
+                               if ref[a]["rms_error_deg"] > 0 else "-" for a in AXES)
+            lines.append(f"| {o.name} | {rec.controller} | {_md(_verdict_cell(o.verdict))} | "
+                         f"{trio(m, 'rms_error_deg')} | {ratio} | "
+                         f"{trio(m, 'saturated_fraction', 100.0)} |")
+        lines.append("")
     for name, rec in params.scenarios:
         if rec.disturbance is None or name not in {o.name for o in outcomes}:
             continue
-        dist = rec.disturbance
-        j = AXES.index(dist.axis)
-        share = min(1.0, tmax[j] / abs(dist.torque_nm)) if dist.torque_nm else 1.0
-        k = rig.stiffness_nm_per_rad[j]
-        rest = abs(dist.torque_nm) - tmax[j]
-        tail = (f" The remaining {rest:.3g} N m can only be balanced by the body's restoring "
-                f"moment: a steady deflection of at least {math.degrees(rest / k):.3g} deg "
-                f"(k = {k:g} N m/rad)." if rest > 0 and k > 0 else
-                " The rest is not balanced at all (no restoring moment on this axis)."
-                if rest > 0 else "")
-        lines.append(f"- **{name}**: the {dist.torque_nm:g} N m {dist.axis} disturbance step at "
-                     f"t = {dist.time_s:g} s against at most {tmax[j]:.3g} N m of motor torque "
-                     f"on that axis: the motors can reject at most {100 * share:.0f} % of the "
-                     f"step." + tail)
+        try:
+            got = rig_disturbance(rig, rec.disturbance, key=f"scenario.{name}.disturbance")
+        except AuthorityError as exc:
+            lines.append(f"- **{name}**: not run: {_md(str(exc))}.")
+            continue
+        lines.append(f"- **{name}**: at t = {got.time_s:g} s {_md(got.text)}.")
     return "\n".join(lines) + "\n"

@@ -411,7 +411,7 @@ def decode_metrics(data, *, where: str = "metrics"):
 
 
 def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = None,
-                    extra: Mapping | None = None) -> str:
+                    extra: Mapping | None = None, verdicts: Mapping | None = None) -> str:
     """The ``metrics.json`` text of a run (layout in the module docstring).
 
     Parameters
@@ -422,7 +422,11 @@ def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = No
         Scenario id -> divergence message.
     extra : dict, optional
         Further top-level keys merged into the document (values encoded the same way; not
-        ``'schema_version'``, ``'non_finite'``, ``'scenarios'`` or ``'diverged'``).
+        ``'schema_version'``, ``'non_finite'``, ``'scenarios'``, ``'diverged'`` or
+        ``'verdicts'``).
+    verdicts : dict, optional
+        The ``'verdicts'`` key as it is (:func:`sim.verdict.verdicts_json`: stable / tracks /
+        lost at, per scenario and axis; plain JSON, null for not measurable).
 
     Returns
     -------
@@ -441,6 +445,8 @@ def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = No
                         f"{type(metrics).__name__}")
     doc = {"schema_version": METRICS_SCHEMA_VERSION, "non_finite": dict(NON_FINITE),
            "scenarios": encode_metrics(metrics), "diverged": dict(diverged or {})}
+    if verdicts is not None:
+        doc["verdicts"] = dict(verdicts)
     if extra:
         clash = sorted(set(extra) & set(doc))
         if clash:
@@ -488,7 +494,7 @@ def read_metrics(path) -> dict:
                          f"{METRICS_SCHEMA_VERSION}")
     out = {}
     for key, value in doc.items():
-        if key in ("schema_version", "non_finite", "diverged"):
+        if key in ("schema_version", "non_finite", "diverged", "verdicts"):
             out[key] = value
         else:
             try:
