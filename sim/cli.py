@@ -15,6 +15,12 @@ Commands
     trajectories in DIR (default ``out``); one progress line per scenario on stderr.
 ``list``
     The scenario ids with their descriptions.
+``robustness CONTROLLER|all [--gain-scale LO:HI:N] [--delay LO:HI:M] [--duration S]
+[--scenario ID] [--threads T] [--out DIR] [--format text|json] [--no-figures] [--quiet]``
+    Stable / tracks (:mod:`sim.verdict`) of a controller on the rig over input-gain scale x
+    dead time (:mod:`sim.robustness`); ``robustness.json`` and ``robustness.png`` per
+    controller in DIR (default ``out/robustness/<CONTROLLER>``), ``comparison.png`` for
+    ``all``.
 ``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
@@ -165,6 +171,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not draw boxplots.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    p = sub.add_parser("robustness", help="stable / tracks on the rig over input-gain scale x "
+                                          "dead time, per controller (a heat map)",
+                       description="Run a controller's scenario on the rig over a grid of "
+                                   "input-gain scales x dead times (batched: one loop per dead "
+                                   "time); robustness.json and robustness.png per controller "
+                                   "in --out, comparison.png for 'all'.")
+    p.add_argument("controller", metavar="CONTROLLER",
+                   help="a controller of the registry, or 'all' (the five laws and the LQR)")
+    add_config(p)
+    p.add_argument("--gain-scale", metavar="LO:HI:N",
+                   help="input-gain scales of the motors' K_f, K_t (default 0.3:1.5:5)")
+    p.add_argument("--delay", metavar="LO:HI:M",
+                   help="dead times in s (default 0:0.12:4)")
+    p.add_argument("--duration", type=_duration, metavar="S",
+                   help="simulated time of every cell in s (default 40: two periods)")
+    p.add_argument("--scenario", metavar="ID",
+                   help="the scenario to run (default: the controller's first)")
+    p.add_argument("--threads", type=int, default=2, metavar="T",
+                   help="threads per batch (default 2)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: out/robustness)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="stdout: a text grid per controller (default) or the JSON")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the PNGs")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
     add_config(p)
@@ -239,8 +270,14 @@ def _cmd_montecarlo(args) -> int:
     return command(args)
 
 
+def _cmd_robustness(args) -> int:
+    from sim.robustness import command
+
+    return command(args)
+
+
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,
-             "montecarlo": _cmd_montecarlo}
+             "montecarlo": _cmd_montecarlo, "robustness": _cmd_robustness}
 
 
 def _divergence(exc):

@@ -1353,13 +1353,13 @@ def rig_section(params, outcomes) -> str:
         for o in outcomes:
             rec = params.scenario(o.name)
             if not ran(o):
-                lines.append(f"| {o.name} | {rec.controller} | {_md(_verdict_cell(o.verdict))}"
-                             f" | - | - | - |")
+                lines.append(f"| {o.name} | {rec.controller} | **no** (see above) | - | - | - |")
                 continue
             m = o.metrics
             ratio = " / ".join(format_value(m[a]["rms_error_deg"] / ref[a]["rms_error_deg"])
                                if ref[a]["rms_error_deg"] > 0 else "-" for a in AXES)
-            lines.append(f"| {o.name} | {rec.controller} | {_md(_verdict_cell(o.verdict))} | "
+            lines.append(f"| {o.name} | {rec.controller} | "
+                         f"{'yes' if o.verdict.stable else '**no**'} | "
                          f"{trio(m, 'rms_error_deg')} | {ratio} | "
                          f"{trio(m, 'saturated_fraction', 100.0)} |")
         lines.append("")

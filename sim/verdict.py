@@ -111,7 +111,7 @@ class AxisVerdict:
         track (...)``."""
         if self.tracks != 0.0:
             return ""
-        why = f"last-period RMS {self.rms_error_deg:.3g} deg > {TRACKING_BOUND_DEG:g} deg"
+        why = f"RMS {self.rms_error_deg:.3g} > {TRACKING_BOUND_DEG:g} deg"
         if math.isfinite(self.lost_at_s):
             return f"lost {self.axis} at t = {self.lost_at_s:.2f} s ({why})"
         return f"{self.axis} does not track ({why})"
