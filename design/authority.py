@@ -1,6 +1,6 @@
 """The rig's torque authority per axis, from the mixing over the voltage box (beyond the paper).
 
-The rig's actuator (:func:`sim.rig.rig_actuator`) allocates a torque command symmetrically
+The rig's actuator (:func:`sim.plants.rig.rig_actuator`) allocates a torque command symmetrically
 around the bias, ``V = v_bias 1 + M^+ tau`` (:func:`generated.rig.allocate`, minimum norm: the
 bias is in the null space of ``M``), and the amplifier clips every motor to ``[v_min, v_max]``.
 Two numbers per axis follow from that, both computed here from the generated mixing (never

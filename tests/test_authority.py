@@ -1,7 +1,7 @@
 """The rig's torque authority (design.authority) from first principles, and the disturbance
 step the rig runs (a fraction of it; refused above it).
 
-Oracles: the rig's own actuator (sim.rig.rig_actuator: allocation, clipping) probed by
+Oracles: the rig's own actuator (sim.plants.rig.rig_actuator: allocation, clipping) probed by
 bisection for the largest torque it passes unclipped; SciPy's linprog for the largest torque
 over the voltage box with the other two torques zero; the hand formulas of the mixing.
 """
@@ -27,7 +27,7 @@ RIGS = [PARAMS.rig,
 
 def _applied(rig, tau):
     """Torques the motors give for command ``tau``: the rig actuator's clipped voltages, M V."""
-    from sim.rig import rig_actuator, rig_parameter_values
+    from sim.plants.rig import rig_actuator, rig_parameter_values
 
     act = rig_actuator(delay=0, v_bias=rig.v_bias)
     p = rig_parameter_values(rig, (0.0552, 0.0552, 0.1104))
@@ -97,7 +97,7 @@ def test_the_rig_disturbance_is_the_stated_fraction_with_the_record_s_sign():
 
 
 def test_paper_plants_keep_the_record_s_torque_and_the_rig_gets_the_fraction():
-    from sim.scenarios import scenario_disturbance
+    from sim.studies.scenarios import scenario_disturbance
 
     assert scenario_disturbance("mrac_dr", PARAMS) == ("pitch", 1.0, 30.0)
     axis, torque, t0 = scenario_disturbance("mrac_dr", PARAMS, plant="rig")
@@ -109,7 +109,7 @@ def test_paper_plants_keep_the_record_s_torque_and_the_rig_gets_the_fraction():
 
 
 def test_a_step_above_authority_is_refused_with_one_line_and_exit_2(capsys, tmp_path):
-    from sim.cli import main
+    from sim.commands.hover_sim import main
 
     code = main(["run", "mrac_dr", "--plant", "rig", "--duration", "1", "--no-figures",
                  "--out", str(tmp_path / "o"),

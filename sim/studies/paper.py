@@ -1,18 +1,18 @@
 """Reproduce Section V: run every scenario, measure, plot the paper's figures, judge the claims.
 
-:func:`run_paper` runs all :data:`sim.scenarios.SCENARIOS` (plus the supplementary variants of
-:data:`sim.report.SUPPLEMENTARY_SCENARIOS`) with one parameter set and writes, under ``out``::
+:func:`run_paper` runs all :data:`sim.studies.scenarios.SCENARIOS` (plus the supplementary variants of
+:data:`sim.output.report.SUPPLEMENTARY_SCENARIOS`) with one parameter set and writes, under ``out``::
 
     metrics.json                 {"schema_version": 2, "scenarios": {id: {axis: {metric: value}}},
                                  "diverged": {...}}: only the metric families that apply;
-                                 "inf" = not settled, "nan" = not measurable (sim.results;
-                                 definitions in sim.evaluate; read back: sim.results.read_metrics)
-    claims.json                  the judged claims of Sections V-VI (sim.report.CLAIMS)
+                                 "inf" = not settled, "nan" = not measurable (sim.output.results;
+                                 definitions in sim.output.evaluate; read back: sim.output.results.read_metrics)
+    claims.json                  the judged claims of Sections V-VI (sim.output.report.CLAIMS)
     report.md                    header, claims table, metrics per scenario, figure links
     <scenario>/figNN_*.png       the paper's figures (Fig. 4-28) for that scenario
     <scenario>/trajectory.npz    trajectory, SI units (rad, rad/s, N m), versioned, compressed,
                                  at NPZ_RATE_HZ (``full_rate``: every plant step)
-                                 (sim.trajectory_files; read back: read_trajectory)
+                                 (sim.output.trajectory_files; read back: read_trajectory)
     <scenario>/trajectory.csv    only with ``csv``: decimated to 100 Hz (degrees, N m)
 
 :func:`run_one` does the same for one scenario (the ``hover-sim run`` command).  A scenario that
@@ -42,11 +42,11 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from sim.evaluate import METRIC_NAMES
-from sim.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
+from sim.output.evaluate import METRIC_NAMES
+from sim.output.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
                         rig_section)
-from sim.results import metrics_to_json
-from sim.trajectory_files import NPZ_RATE_HZ, write_trajectories
+from sim.output.results import metrics_to_json
+from sim.output.trajectory_files import NPZ_RATE_HZ, write_trajectories
 
 __all__ = [
     "FIGURES",
@@ -141,7 +141,7 @@ class ScenarioOutcome:
 
     Notes
     -----
-    ``metrics`` is :meth:`sim.results.SimResult.metrics`: axes pitch, roll, yaw, angles in
+    ``metrics`` is :meth:`sim.output.results.SimResult.metrics`: axes pitch, roll, yaw, angles in
     degrees, only the metric families that apply to the scenario.
     """
 
@@ -159,8 +159,8 @@ class ScenarioOutcome:
 
     @property
     def verdict(self):
-        """:class:`sim.verdict.ScenarioVerdict`: bounded and tracking (the one "stable")."""
-        from sim.verdict import scenario_verdict
+        """:class:`sim.output.verdict.ScenarioVerdict`: bounded and tracking (the one "stable")."""
+        from sim.output.verdict import scenario_verdict
 
         return scenario_verdict(self.name, self.metrics, diverged=self.diverged,
                                 failed=self.failed)
@@ -178,8 +178,8 @@ class PaperResult:
         One per scenario run (including the supplementary variants), in run order.
     metrics : dict
         ``{scenario: {axis: {metric: float}}}`` of the scenarios that did not diverge.
-    assessments : tuple of sim.report.Assessment
-        The judged claims (:data:`sim.report.CLAIMS`).
+    assessments : tuple of sim.output.report.Assessment
+        The judged claims (:data:`sim.output.report.CLAIMS`).
     metrics_path, claims_path, report_path : Path
         ``metrics.json``, ``claims.json`` and ``report.md`` under ``out``.
     timings : dict
@@ -293,9 +293,9 @@ def _fname(num, kind: str, axes) -> str:
 
 
 def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Path:
-    """PNG of free-form panels (:func:`sim.figures.plot_lines`): ``panels`` is a list of lists
+    """PNG of free-form panels (:func:`sim.output.figures.plot_lines`): ``panels`` is a list of lists
     of ``(label, t, array, style_dict)``."""
-    from sim import figures as F
+    from sim.output import figures as F
 
     return F.plot_lines(path, t, panels=panels, title=title, ylabels=ylabels, logy=logy)
 
@@ -314,7 +314,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     Parameters
     ----------
     result : SimResult
-        A :class:`sim.scenarios.SimResult` (radians, N m inside).
+        A :class:`sim.studies.scenarios.SimResult` (radians, N m inside).
     out_dir : Path
         Directory of the PNG files (created).
     name : str, optional
@@ -333,7 +333,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     ``e = y - u_c``), at the sampling instants only for the STR; the STR estimation error
     is the ``eps`` of Eq. 62.
     """
-    from sim import figures as F
+    from sim.output import figures as F
 
     name = name or result.scenario
     specs = FIGURES.get(name, FIGURES.get(result.scenario, (name, [])))[1]
@@ -344,7 +344,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     mask = np.asarray(result.sample_mask, dtype=bool)
     est = result.estimates
     true = result.true_values
-    from sim.scenarios import SCENARIOS
+    from sim.studies.scenarios import SCENARIOS
 
     default_plant = getattr(SCENARIOS.get(result.scenario), "plant", result.plant)
     note = f" [{result.plant} plant]" if result.plant != default_plant else ""
@@ -454,7 +454,7 @@ def _voltage_figure(path: Path, t, volts, limits, *, title: str) -> Path:
 # --------------------------------------------------------------------------------------------
 
 def _scenario_info(name: str) -> dict:
-    from sim.scenarios import SCENARIOS
+    from sim.studies.scenarios import SCENARIOS
 
     spec = SCENARIOS.get(name)
     if spec is None:
@@ -584,7 +584,7 @@ def _render(name: str, result, out: Path, figures: bool, trajectories: bool,
 def _simulate(name: str, params, *, duration, plant, base, engine="auto"):
     """``(result or None, metrics or None, divergence text or None, sim_s, metrics_s)``."""
     from sim.engine import DivergenceError
-    from sim.scenarios import run_scenario
+    from sim.studies.scenarios import run_scenario
 
     t0 = time.perf_counter()
     try:
@@ -639,7 +639,7 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
     Raises
     ------
     TypeError, ValueError
-        As :func:`sim.scenarios.run_scenario` (unknown scenario or plant, bad parameter set or
+        As :func:`sim.studies.scenarios.run_scenario` (unknown scenario or plant, bad parameter set or
         duration); a :class:`DivergenceError` is not raised but recorded.
     """
     result, metrics, div, ts, tm = _simulate(name, params, duration=duration, plant=plant,
@@ -650,7 +650,7 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         kind = plant or _scenario_info(base or name).get("plant", "")
         return ScenarioOutcome(name=name, plant=str(kind), metrics=None, diverged=div,
                                sim_seconds=ts), None
-    from sim.verdict import scenario_verdict, verdicts_json
+    from sim.output.verdict import scenario_verdict, verdicts_json
 
     extra = {"metrics.json": metrics_to_json(
         {name: metrics}, diverged={},
@@ -703,7 +703,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     figures, trajectories : bool
         Draw the figures / write the trajectory files (default True).
     supplementary : bool
-        Also run :data:`sim.report.SUPPLEMENTARY_SCENARIOS` (e.g. the authors' OF wiring).
+        Also run :data:`sim.output.report.SUPPLEMENTARY_SCENARIOS` (e.g. the authors' OF wiring).
     scenarios : sequence of str, optional
         Subset of :data:`SCENARIOS` (default all, in registry order).
     workers : int, optional
@@ -713,7 +713,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         :data:`NPZ_RATE_HZ`) / also write ``trajectory.csv`` (default False).
     plant : str, optional
         Run every scenario on this plant kind instead of its own (``'rig'``: the voltage-driven
-        rig of :mod:`sim.rig`; the supplementary scenarios whose own plant is this kind, e.g.
+        rig of :mod:`sim.plants.rig`; the supplementary scenarios whose own plant is this kind, e.g.
         Quanser's ``lqr``, run too, and the report adds a rig section).
     engine : {'auto', 'sx', 'compiled'}
         Simulation engine of every scenario (:func:`sim.engine.simulate`; 'auto': compiled C
@@ -824,7 +824,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     timings["total_s"] = time.perf_counter() - t_start
 
     metrics_path = out / "metrics.json"
-    from sim.verdict import verdicts_json
+    from sim.output.verdict import verdicts_json
 
     _write_text_atomic(metrics_path, metrics_to_json(
         metrics, diverged=diverged, extra={"failed": failed} if failed else None,

@@ -7,7 +7,7 @@ A scenario run is **stable** when
    angle within ``simulation.max_angle_deg``, every torque within ``max_torque_nm``, every
    value finite), and
 2. every axis **tracks**: the RMS of the tracking error ``e = y - y_m`` over the last full
-   reference period (``rms_error_deg`` of :mod:`sim.evaluate`; the STR at its sampling
+   reference period (``rms_error_deg`` of :mod:`sim.output.evaluate`; the STR at its sampling
    instants) is at most :data:`TRACKING_BOUND_DEG`.
 
 An axis that does not track is **lost at** ``t`` (``lost_at_s``) when ``|e|`` stays above the

@@ -4,7 +4,7 @@ Each :class:`Claim` quotes (or closely paraphrases) one statement of the paper, 
 it rests on, and carries two functions:
 
 ``measure(metrics) -> dict[str, float]``
-    The measured values, computed only from the metrics of :func:`sim.evaluate.scenario_metrics`
+    The measured values, computed only from the metrics of :func:`sim.output.evaluate.scenario_metrics`
     arranged as ``{scenario: {axis: {metric: float}}}`` (so the table can be judged on synthetic
     metrics in tests, and re-judged from ``metrics.json``).
 ``rule(values) -> verdict``
@@ -180,7 +180,7 @@ class Claim:
 
     Notes
     -----
-    ``measure`` reads only the metrics of :func:`sim.evaluate.scenario_metrics`, arranged as
+    ``measure`` reads only the metrics of :func:`sim.output.evaluate.scenario_metrics`, arranged as
     ``{scenario: {axis: {metric: float}}}`` (angles in degrees); a missing value is nan.
     Thresholds are fractions of the reference step ``A`` (10 deg in the paper).
     """
@@ -1190,7 +1190,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
     # claims table
     lines += ["## Claims", "",
               "Thresholds are fractions of the reference step A (10 deg); they are "
-              "interpretations, fixed in `sim/report.py`. Reasons cite the ids of "
+              "interpretations, fixed in `sim/output/report.py`. Reasons cite the ids of "
               "`hover-design errata` (E: a discrepancy in the paper, I: an interpretation "
               "choice); `hover-design errata --format markdown` explains each.", "",
               "| id | scenario | figure | paper | measured | criterion | verdict | reason |",
@@ -1215,8 +1215,8 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
         lines.append(f"| {o.id} | {o.scenario} | {_md(o.text)} | {_md(txt)} |")
     lines.append("")
 
-    # stability: one rule (sim.verdict) for every table
-    from sim.verdict import TRACKING_BOUND_DEG, scenario_verdict
+    # stability: one rule (sim.output.verdict) for every table
+    from sim.output.verdict import TRACKING_BOUND_DEG, scenario_verdict
 
     verdicts = {name: scenario_verdict(name, metrics.get(name), diverged=diverged.get(name),
                                        failed=failed.get(name)) for name in scenarios}
@@ -1224,7 +1224,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
               f"Stable means bounded *and* tracking: the run reached its end without "
               f"divergence and every axis' RMS tracking error `e = y - y_m` over the last "
               f"reference period is at most {TRACKING_BOUND_DEG:g} deg "
-              f"(`sim.verdict.TRACKING_BOUND_DEG`, 30 % of the paper's 10 deg step). An axis "
+              f"(`sim.output.verdict.TRACKING_BOUND_DEG`, 30 % of the paper's 10 deg step). An axis "
               f"is *lost at t* when `|e|` stays above that bound from t to the end (at least "
               f"half a period). `metrics.json` holds the same verdicts (`verdicts`).", "",
               "| scenario | plant | stable |", "|---|---|---|"]
@@ -1284,7 +1284,7 @@ def _verdict_cell(v) -> str:
 def rig_section(params, outcomes) -> str:
     """The "On the rig" section of a ``hover-sim paper --plant rig`` report (markdown).
 
-    Per scenario: the verdict of :mod:`sim.verdict` (bounded and tracking; where it diverged
+    Per scenario: the verdict of :mod:`sim.output.verdict` (bounded and tracking; where it diverged
     or which axis it lost), RMS tracking error and overshoot per axis, the share of samples
     with a motor of the axis at an amplifier limit and the largest voltage; then every
     controller against Quanser's LQR (scenario ``lqr``) on the same rig; then the torque
@@ -1294,7 +1294,7 @@ def rig_section(params, outcomes) -> str:
     Parameters
     ----------
     params : design.parameters.ParameterSet
-    outcomes : sequence of sim.paper.ScenarioOutcome
+    outcomes : sequence of sim.studies.paper.ScenarioOutcome
     """
     from design.authority import AuthorityError, rig_disturbance, torque_authority
 

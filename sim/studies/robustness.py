@@ -3,18 +3,18 @@
 :func:`robustness_map` runs one controller's scenario on the rig (``--plant rig``) over a grid
 of **input-gain scales** ``s`` (the simulated motors' ``K_f`` and ``K_t`` are ``s`` times
 ``[rig]``'s, as a worn unit's are: issue 20's real unit has ``s = 0.4``) and **dead times**
-(``rig.delay_s``), and judges every cell with the one rule of :mod:`sim.verdict` (bounded and
+(``rig.delay_s``), and judges every cell with the one rule of :mod:`sim.output.verdict` (bounded and
 tracking: last-period RMS <= 3 deg on every axis).  The controller's design is the one of the
 nominal parameter set, in every cell: the controller does not know the cell's numbers.
 
 How it runs: the gain is a run-time parameter of the rig loop (``rig.kf_n_per_v``,
 ``rig.kt_nm_per_v``), so one built loop serves a whole row of gain scales, simulated side by
-side by :func:`sim.batch.simulate_batch`; the dead time is the length of the actuator's delay
+side by :func:`sim.engine.batch.simulate_batch`; the dead time is the length of the actuator's delay
 line (structural), so there is one loop per delay value (cached and compiled once per
-structure by :mod:`sim.scenarios`).
+structure by :mod:`sim.studies.scenarios`).
 
 What the gain scale does on this rig model: the actuator allocates with the same ``K_f, K_t``
-as the motors (:func:`sim.rig.rig_actuator`), so a lower gain asks for proportionally more
+as the motors (:func:`sim.plants.rig.rig_actuator`), so a lower gain asks for proportionally more
 volts per N m: it shrinks the torque authority (:mod:`design.authority`) and the linear range
 by ``s``, and the disturbance step (a fraction of the authority) with it; it is not a torque
 gain the controller has to learn.
@@ -136,7 +136,7 @@ class RobustnessMap:
         return np.array([[worst(c) for c in row] for row in self.cells])
 
     def to_dict(self) -> dict:
-        from sim.verdict import TRACKING_BOUND_DEG
+        from sim.output.verdict import TRACKING_BOUND_DEG
 
         return {"schema_version": 1, "controller": self.controller, "scenario": self.scenario,
                 "plant": "rig", "duration_s": self.duration_s,
@@ -148,7 +148,7 @@ class RobustnessMap:
 
 
 def _cell(name, status, metrics) -> dict:
-    from sim.verdict import scenario_verdict
+    from sim.output.verdict import scenario_verdict
 
     v = scenario_verdict(name, metrics, diverged=None if status.completed else status.message)
     d = v.to_dict()
@@ -191,9 +191,9 @@ def robustness_map(controller: str, params=None, *, gain_scales: Sequence[float]
     RobustnessMap
     """
     from design.parameters import load_parameters
-    from sim import signals
-    from sim.batch import simulate_batch
-    from sim.scenarios import _cached_loop, scenario_inputs, scenario_setup
+    from sim.engine import signals
+    from sim.engine.batch import simulate_batch
+    from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     params = load_parameters() if params is None else params
     name = scenario or controller_scenario(controller, params)
@@ -270,7 +270,7 @@ def _draw(ax, rmap: RobustnessMap, *, labels: bool = True):
 def _legend(fig):
     from matplotlib.patches import Patch
 
-    from sim.verdict import TRACKING_BOUND_DEG
+    from sim.output.verdict import TRACKING_BOUND_DEG
 
     fig.legend(handles=[Patch(color=_COLOURS[2], label=f"stable (RMS <= {TRACKING_BOUND_DEG:g}"
                                                          f" deg every axis)"),
@@ -356,7 +356,7 @@ def command(args) -> int:
 
     from design.parameters import ConfigError, load_parameters
     from design.registry import CONTROLLER_NAMES
-    from sim.paper import check_out_dir
+    from sim.studies.paper import check_out_dir
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.controller != "all" and args.controller not in CONTROLLER_NAMES:
