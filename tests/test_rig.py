@@ -232,7 +232,15 @@ def test_paper_on_the_rig_writes_a_rig_section(tmp_path, capsys):
     assert "saturated_fraction" in doc["scenarios"]["lqr"]["pitch"]
     report = (out / "report.md").read_text()
     assert "## On the rig" in report
-    assert "the motors can reject at most 56 % of the step" in report
+    from design.authority import torque_authority
+
+    a = torque_authority(RIG)[0].authority_nm                  # 2 l K_f min(22, 2) V
+    assert a == pytest.approx(2 * L * KF * min(RIG.v_max - RIG.v_bias, RIG.v_bias - RIG.v_min))
+    assert f"the pitch step is 0.5 x the axis' torque authority: {0.5 * a:.4g} N m = 0.5 x " \
+           f"{a:.4g} N m" in report
+    assert "### Against Quanser's LQR on the same rig" in report
+    v = doc["verdicts"]["scenarios"]["lqr"]
+    assert v["bounded"] and set(v["axes"]) == {"pitch", "roll", "yaw"}
 
 
 def test_sensor_starts_without_a_derivative_kick():

@@ -426,7 +426,7 @@ def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = No
         ``'verdicts'``).
     verdicts : dict, optional
         The ``'verdicts'`` key as it is (:func:`sim.verdict.verdicts_json`: stable / tracks /
-        lost at, per scenario and axis; plain JSON, null for not measurable).
+        lost at, per scenario and axis; plain JSON, ``"nan"`` for not measurable).
 
     Returns
     -------

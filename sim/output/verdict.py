@@ -154,12 +154,13 @@ class ScenarioVerdict:
         return "yes" if not bad else "no: " + "; ".join(bad)
 
     def to_dict(self) -> dict:
-        """JSON-ready (nan -> None)."""
+        """JSON-ready; not measurable (nan) is the string ``"nan"``, as everywhere in
+        ``metrics.json``."""
         def num(v):
-            return None if v is None or not math.isfinite(v) else float(v)
+            return "nan" if v is None or not math.isfinite(v) else float(v)
 
         return {"stable": self.stable, "bounded": self.bounded, "text": self.text,
-                "axes": {a.axis: {"tracks": None if math.isnan(a.tracks) else bool(a.tracks),
+                "axes": {a.axis: {"tracks": "nan" if math.isnan(a.tracks) else bool(a.tracks),
                                   "rms_error_deg": num(a.rms_error_deg),
                                   "lost_at_s": num(a.lost_at_s)} for a in self.axes}}
 

@@ -113,7 +113,7 @@ class RobustnessMap:
     cells : tuple of tuple of dict
         ``cells[i][j]`` for delay ``i`` and gain ``j``: ``{'stable', 'bounded', 'text',
         'axes': {axis: {'tracks', 'rms_error_deg', 'lost_at_s', 'saturated_fraction'}}}``
-        (JSON-ready; null = not measurable).
+        (JSON-ready; ``"nan"`` = not measurable).
     """
 
     controller: str
@@ -131,7 +131,8 @@ class RobustnessMap:
     def worst_rms(self) -> np.ndarray:
         """Largest per-axis last-period RMS (deg) of each cell (nan when diverged)."""
         def worst(c):
-            v = [a["rms_error_deg"] for a in c["axes"].values() if a["rms_error_deg"] is not None]
+            v = [a["rms_error_deg"] for a in c["axes"].values()
+                 if isinstance(a["rms_error_deg"], float)]
             return max(v) if v else math.nan
         return np.array([[worst(c) for c in row] for row in self.cells])
 
@@ -155,7 +156,7 @@ def _cell(name, status, metrics) -> dict:
     for a in AXES:
         if a in d["axes"]:
             sat = (metrics or {}).get(a, {}).get("saturated_fraction", math.nan)
-            d["axes"][a]["saturated_fraction"] = None if not math.isfinite(sat) else float(sat)
+            d["axes"][a]["saturated_fraction"] = "nan" if not math.isfinite(sat) else float(sat)
     return d
 
 
