@@ -88,3 +88,17 @@ def test_a_run_that_leaves_the_reference_is_lost_at_the_crossing():
     assert m["roll"]["rms_error_deg"] == pytest.approx(1.0, rel=1e-9)
     v = scenario_verdict("synthetic", m)
     assert v.text.startswith("no: lost pitch at t = 25.20 s")
+
+
+def test_the_report_tables_use_the_rule():
+    from sim.output.report import render_report
+
+    lost = {"pitch": {"rms_error_deg": 114.0, "lost_at_s": 30.02},
+            "roll": {"rms_error_deg": 1.0, "lost_at_s": math.nan},
+            "yaw": {"rms_error_deg": 1.0, "lost_at_s": math.nan}}
+    text = render_report(metrics={"bad": lost}, assessments=(), header={},
+                         scenarios={"bad": {"plant": "rig"}, "gone": {"plant": "rig"}},
+                         diverged={"gone": "diverged at t = 1.000 s: signal 'phi'"})
+    assert "| bad | rig | **no**: lost pitch at t = 30.02 s (RMS 114 > 3 deg) |" in text
+    assert "| gone | rig | **no**: diverged at t = 1.000 s: signal 'phi' |" in text
+    assert "**Stable**: **no**: lost pitch at t = 30.02 s" in text

@@ -280,13 +280,26 @@ def _legend(fig):
                loc="lower center", ncol=3, fontsize=8, frameon=False)
 
 
+def _replace_into(path: Path, write) -> Path:
+    """``write(tmp)`` a sibling temporary file, then rename it to ``path`` (never half a file)."""
+    import os
+
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
 def write_map(rmap: RobustnessMap, out, *, figure: bool = True) -> tuple[Path, ...]:
-    """Write ``robustness.json`` (and ``robustness.png``) in directory ``out``; the paths."""
+    """Write ``robustness.json`` (and ``robustness.png``) in directory ``out``; the paths.
+    Each file is written to a temporary sibling and renamed into place."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / "robustness.json"
-    path.write_text(json.dumps(rmap.to_dict(), indent=2, allow_nan=False) + "\n")
-    paths = [path]
+    text = json.dumps(rmap.to_dict(), indent=2, allow_nan=False) + "\n"
+    paths = [_replace_into(out / "robustness.json", lambda p: p.write_text(text))]
     if figure:
         import matplotlib
 
@@ -299,10 +312,8 @@ def write_map(rmap: RobustnessMap, out, *, figure: bool = True) -> tuple[Path, .
                      f"last-period RMS (deg)", fontsize=9)
         fig.subplots_adjust(bottom=0.25)
         _legend(fig)
-        png = out / "robustness.png"
-        fig.savefig(png, dpi=90)
+        paths.append(_replace_into(out / "robustness.png", lambda p: fig.savefig(p, dpi=90)))
         plt.close(fig)
-        paths.append(png)
     return tuple(paths)
 
 
@@ -328,7 +339,7 @@ def comparison_figure(maps: Sequence[RobustnessMap], path) -> Path:
     _legend(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
+    _replace_into(path, lambda p: fig.savefig(p, dpi=80))
     plt.close(fig)
     return path
 
