@@ -44,6 +44,9 @@ stderr, never a traceback; for ``paper``: some scenario could not be run on thes
 the others are written and the report says which failed); 3 a simulation diverged (one line:
 time, signal, axis).
 ``import sim`` and ``hover-sim --help`` load neither SymPy nor CasADi.
+A run that completes but is not stable (:mod:`sim.output.verdict`: an axis lost or not
+tracking) still exits 0 (or 3 if another scenario diverged) and prints one line on stderr
+(``hover-sim: mrac_dr: not stable: lost pitch at t = 30.02 s (RMS 114 > 3 deg)``).
 """
 
 from __future__ import annotations
@@ -230,6 +233,9 @@ def _cmd_run(args) -> int:
     text = metrics_to_json({args.scenario: outcome.metrics}, diverged={},
                            verdicts=verdicts_json([outcome.verdict]))
     sys.stdout.write(text)
+    if not outcome.verdict.stable:
+        print(f"hover-sim: {args.scenario}: not stable: {outcome.verdict.text[4:]}",
+              file=sys.stderr)
     return 0
 
 
@@ -249,6 +255,9 @@ def _cmd_paper(args) -> int:
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     for name, msg in result.failed.items():
         print(f"hover-sim: {name}: not run: {msg}", file=sys.stderr)
+    for o in result.outcomes:
+        if o.verdict.bounded and not o.verdict.stable:
+            print(f"hover-sim: {o.name}: not stable: {o.verdict.text[4:]}", file=sys.stderr)
     print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "
           f"({result.timings['total_s']:.1f} s)")
     if result.failed:

@@ -425,7 +425,7 @@ def metrics_to_json(metrics: Mapping, *, diverged: Mapping[str, str] | None = No
         ``'schema_version'``, ``'non_finite'``, ``'scenarios'``, ``'diverged'`` or
         ``'verdicts'``).
     verdicts : dict, optional
-        The ``'verdicts'`` key as it is (:func:`sim.verdict.verdicts_json`: stable / tracks /
+        The ``'verdicts'`` key as it is (:func:`sim.output.verdict.verdicts_json`: stable / tracks /
         lost at, per scenario and axis; plain JSON, ``"nan"`` for not measurable).
 
     Returns
