@@ -129,12 +129,6 @@ class ScenarioRun:
                                    voltage_limits=(setup.rig.v_min, setup.rig.v_max))
 
     @property
-    def disturbance(self):
-        """The disturbance step this run gets: ``(axis, torque_nm, time_s)`` or None (on the
-        rig a fraction of the axis' torque authority, :func:`scenario_disturbance`)."""
-        return scenario_disturbance(self.name, self.params, plant=self.plant)
-
-    @property
     def true_values(self) -> dict:
         """True values of the estimated quantities on the simulated plant."""
         return design_module(self.design.controller).true_values(self.design, self.inertia)
