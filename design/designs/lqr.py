@@ -7,7 +7,11 @@ through the mixing ``tau = M V``, linearized at hover, ``x' = A x + B dV``, ``dV
 shipped controller uses the state order ``[yaw, pitch, roll, yaw', pitch', roll']`` with
 ``Q = diag(500, 350, 350, 0, 20, 20)`` and ``R = 0.01 I_4``: the ``[lqr]`` defaults.
 
-``K = lqr(A, B, Q, R)`` (python-control, ``u = -K x``) is the 4 x 6 voltage gain,
+``K = R^-1 B^T X`` with ``X`` the stabilizing solution of the continuous algebraic Riccati
+equation ``A^T X + X A - X B R^-1 B^T X + Q = 0`` (:func:`care`: the stable invariant subspace
+of the Hamiltonian, refined by Newton-Kleinman steps, in NumPy so that ``hover-design gains``
+starts without importing python-control or SciPy; the tests compare it with
+``scipy.linalg.solve_continuous_are`` and ``control.lqr``; ``u = -K x``) is the 4 x 6 voltage gain,
 ``dV = -K (x - x_ref)``, ``x_ref = (u_c, 0)`` per axis.  Its torque form ``K_tau = M K``
 (:func:`generated.lqr.torque_gain`) is block diagonal (the torque-space problem decouples: the
 rows of ``M`` are orthogonal and ``R = r I``), so each axis runs the law ``tau = -k1 (angle -
@@ -26,7 +30,7 @@ from generated import lqr as _glqr
 from generated import rig as _grig
 
 __all__ = ["SECTION", "Params", "LQRDesign", "QUANSER_STATE_ORDER", "INPUT_ORDER", "design",
-           "true_values", "control_period", "matrices"]
+           "true_values", "control_period", "matrices", "care"]
 
 #: Quanser's state order for Q and the printed K.
 QUANSER_STATE_ORDER = ("yaw", "pitch", "roll", "yaw_rate", "pitch_rate", "roll_rate")
@@ -97,19 +101,79 @@ def _model(params):
     return np.array(A, dtype=float), np.array(B, dtype=float)
 
 
-def _solve(params):
-    """``(K (4 x 6, Eq. 7 state order), A, B, Q)`` by python-control's ``lqr``."""
+def care(A, B, Q, R, *, refinements: int = 2):
+    """Stabilizing solution ``X`` of ``A^T X + X A - X B R^-1 B^T X + Q = 0``.
+
+    The columns of the Hamiltonian ``[[A, -G], [-Q, -A^T]]`` (``G = B R^-1 B^T``) that belong
+    to its ``n`` eigenvalues with negative real part span ``[I; X]``; ``Newton-Kleinman``
+    steps (each a Lyapunov equation ``A_k^T X + X A_k = -(Q + X_k G X_k)``, ``A_k = A - G
+    X_k``, solved through its Kronecker form) then take ``X`` to round-off.
+
+    Parameters
+    ----------
+    A, B, Q, R : array_like
+        ``n x n``, ``n x m``, ``n x n`` (symmetric, positive semidefinite) and ``m x m``
+        (symmetric, positive definite).
+    refinements : int, keyword-only
+        Newton-Kleinman steps after the eigenvector solution.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``X`` (``n x n``, symmetric): ``A - G X`` is Hurwitz.
+
+    Raises
+    ------
+    ValueError
+        Wrong shapes, or no stabilizing solution (the Hamiltonian has eigenvalues on the
+        imaginary axis: ``(A, B)`` not stabilizable or ``(Q, A)`` with an unobservable mode on
+        it).
+    """
     import numpy as np
 
-    import control
+    A, B, Q, R = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, Q, R))
+    n, m = B.shape
+    if A.shape != (n, n) or Q.shape != (n, n) or R.shape != (m, m):
+        raise ValueError(f"care: expected A {n}x{n}, B {n}x{m}, Q {n}x{n}, R {m}x{m}, got "
+                         f"A {A.shape}, B {B.shape}, Q {Q.shape}, R {R.shape}")
+    G = B @ np.linalg.solve(R, B.T)
+    H = np.block([[A, -G], [-Q, -A.T]])
+    w, V = np.linalg.eig(H)
+    scale = max(1.0, float(np.max(np.abs(w))))
+    stable = w.real < -1e-10 * scale
+    if int(stable.sum()) != n:
+        raise ValueError("care: no stabilizing solution (the Hamiltonian has eigenvalues on "
+                         "the imaginary axis: (A, B) is not stabilizable or Q leaves a mode "
+                         "on it unobservable)")
+    U = V[:, stable]
+    if np.linalg.cond(U[:n]) > 1e12:
+        raise ValueError("care: no stabilizing solution (the stable subspace of the "
+                         "Hamiltonian is not a graph: (A, B) is not stabilizable)")
+    X = np.real(np.linalg.solve(U[:n].T, U[n:].T).T)
+    X = 0.5 * (X + X.T)
+    eye = np.eye(n)
+    for _ in range(refinements):
+        Ak = A - G @ X
+        L = np.kron(eye, Ak.T) + np.kron(Ak.T, eye)     # vec(Ak^T X + X Ak), column-major
+        rhs = -(Q + X @ G @ X)
+        X = np.linalg.solve(L, rhs.reshape(-1, order="F")).reshape(n, n, order="F")
+        X = 0.5 * (X + X.T)
+    if np.max(np.linalg.eigvals(A - G @ X).real) >= 0 or not np.all(np.isfinite(X)):
+        raise ValueError("care: no stabilizing solution (A - B R^-1 B^T X is not Hurwitz)")
+    return X
+
+
+def _solve(params):
+    """``(K (4 x 6, Eq. 7 state order), A, B, Q)``: ``K = R^-1 B^T X`` (:func:`care`)."""
+    import numpy as np
 
     A, B = _model(params)
     Q = np.zeros((6, 6))
     for i_q, i_x in enumerate(_TO_EQ7):
         Q[i_x, i_x] = params.lqr.q[i_q]
     R = params.lqr.r * np.eye(4)
-    K, _, _ = control.lqr(A, B, Q, R)
-    K = np.asarray(K, dtype=float)
+    X = care(A, B, Q, R)
+    K = np.linalg.solve(R, B.T @ X)
     K[np.abs(K) < 1e-9 * np.max(np.abs(K))] = 0.0   # round-off of exactly-zero entries
     return K, A, B, Q
 
