@@ -36,6 +36,10 @@ simulation times, loops already built by a first pass), and batched throughput
 (:func:`sim.engine.batch.simulate_batch`, 60 s runs with per-run inertias, recorded at 100 Hz, all
 cores).
 
+Also the cold start of ``hover-design gains`` and ``hover-sim run proportional --duration 1``
+as a ratio to a NumPy import in the same run (:mod:`sim.studies.startup`; target <= 3x for
+``gains``); ``--startup-only`` measures that part alone.
+
 Targets (reported, never asserted: timings depend on the machine and its load): compiled
 <= 20 ms and >= 50x python-control, SX >= 10x, paper simulations < 1 s compiled, >= 40 batched
 60 s runs per second.
@@ -353,8 +357,25 @@ def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int 
                       "record_every": 20}
         say(f"batch ({eng}): {n / sec:.1f} runs/s")
     rec["batch"] = batch
+    from sim.studies.startup import cold_starts
+
+    rec["startup"] = cold_starts(repeats=max(3, repeats))
+    say("cold start: " + ", ".join(f"{k} {v['ratio_vs_numpy']:.2f}x"
+                                   for k, v in rec["startup"]["commands"].items()))
     rec["machine"]["load_average_end"] = _load()
     return rec
+
+
+def render_startup(st: dict) -> list[str]:
+    """Lines of the cold-start table (:func:`sim.studies.startup.cold_starts`)."""
+    lines = [f"cold start (fresh interpreter, median of {st['repeats']}; ratio to a NumPy "
+             "import in the same run):"]
+    for label, v in st["commands"].items():
+        target = st["targets"].get(label)
+        tail = f" (target <= {target:g}x)" if target else ""
+        lines.append(f"  {label:<42} {_fmt_s(v['median_s']):>9} {v['ratio_vs_numpy']:>6.2f}x"
+                     f"{tail}")
+    return lines
 
 
 def _load() -> list[float] | None:
@@ -418,6 +439,8 @@ def render_text(rec: dict) -> str:
                   t["compiled_s"] * 1e3, t["compiled_ratio_vs_python_control"],
                   t["sx_ratio_vs_python_control"], t["paper_compiled_s"],
                   t["batch_runs_per_s"])]
+    if "startup" in rec:
+        lines += [""] + render_startup(rec["startup"])
     return "\n".join(lines) + "\n"
 
 
@@ -435,9 +458,20 @@ def main(argv=None) -> int:
                     help="timed runs per engine, median reported (default 3)")
     ap.add_argument("--batch-runs", type=int, default=40, metavar="N",
                     help="runs of the compiled batch (default 40; SX: a tenth)")
+    ap.add_argument("--startup-only", action="store_true",
+                    help="measure only the cold start of the commands (sim.studies.startup)")
     args = ap.parse_args(argv)
     if args.repeats < 1 or args.batch_runs < 2:
         ap.error("--repeats must be >= 1 and --batch-runs >= 2")
+    if args.startup_only:
+        from sim.studies.startup import cold_starts
+
+        st = cold_starts(repeats=args.repeats)
+        if args.json:
+            print(json.dumps({"startup": st}, indent=2, allow_nan=False))
+        else:
+            sys.stdout.write("\n".join(render_startup(st)) + "\n")
+        return 0
     rec = run_benchmark(repeats=args.repeats, batch_runs=args.batch_runs,
                         progress=None if args.json else
                         (lambda msg: print(msg, file=sys.stderr, flush=True)))
