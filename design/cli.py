@@ -58,6 +58,7 @@ import sys
 from typing import Callable, Mapping, Sequence
 
 from design.registry import CONTROLLER_NAMES as VARIANTS
+from design.suggest import Parser
 from design.registry import PLANT_KINDS
 from design.parameters import AXES
 
@@ -66,7 +67,7 @@ __all__ = ["COMMANDS", "main", "build_parser"]
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hover-design`` (one sub-parser per command)."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hover-design",
         description="Derive, design and emit adaptive controllers for the Quanser 3 DOF Hover.",
     )

@@ -19,6 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from design.suggest import unknown_name
 from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
@@ -267,8 +268,7 @@ class ParameterSet:
         for key, value in self.scenarios:
             if key == name:
                 return value
-        raise ValueError(f"scenario: unknown scenario {name!r}; known: "
-                         f"{', '.join(self.scenario_names)}")
+        raise ValueError(f"scenario: {unknown_name('scenario', name, self.scenario_names)}")
 
     def scenario_of(self, controller: str) -> tuple[str | None, ScenarioParams | None]:
         """``(id, record)`` of the first scenario running ``controller`` (``(None, None)``)."""

@@ -47,7 +47,9 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from design.suggest import unknown_name
 from design._cli import EXIT_USAGE
+from design.suggest import Parser
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
 from sim.engine.compiled import ENGINES  # stdlib only: --help stays free of CasADi
 
@@ -80,7 +82,7 @@ def _duration(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hover-sim`` (one sub-parser per command)."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hover-sim",
         description="Simulate the adaptive controllers of the Quanser 3 DOF Hover and reproduce "
                     "Section V of the paper (figures, metrics, claim-by-claim report).",
@@ -184,8 +186,7 @@ def _cmd_run(args) -> int:
 
     params = _load(args)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
     outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
                          plant=args.plant, figures=not args.no_figures,

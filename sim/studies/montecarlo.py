@@ -69,6 +69,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from design.suggest import unknown_name
 from design.parameters import ConfigError, DisturbanceStep, ParameterSet, load_parameters
 from sim._checks import ArgumentError, ArgumentTypeError
 from sim._checks import integer as _integer
@@ -840,8 +841,7 @@ def command(args) -> int:
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
     n = _cli_int("--n", args.n, minimum=1, maximum=10_000_000)
     workers = _cli_int("--workers", args.workers, minimum=1, maximum=1024)
     seed = None if args.seed is None else _cli_int("--seed", args.seed, minimum=0,

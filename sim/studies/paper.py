@@ -64,6 +64,7 @@ __all__ = [
     "check_out_dir",
 ]
 
+from design.suggest import unknown_name
 from design.parameters import ConfigError  # noqa: E402
 from design.registry import PLANT_KINDS  # noqa: E402
 from design.schema import AXES  # noqa: E402  (the one definition of the axes)
@@ -732,8 +733,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     names = main if scenarios is None else list(scenarios)
     for n in names:
         if n not in params.scenario_names:
-            raise ValueError(f"scenarios: unknown scenario {n!r}; known: "
-                             f"{', '.join(params.scenario_names)}")
+            raise ValueError(f"scenarios: {unknown_name('scenario', n, params.scenario_names)}")
     if plant is not None and plant not in PLANT_KINDS:
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")

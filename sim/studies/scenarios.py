@@ -23,6 +23,7 @@ from typing import Mapping
 
 import numpy as np
 
+from design.suggest import unknown_name
 from design.designs import Design, design_for
 from design.parameters import AXES, ParameterSet, ScenarioParams, load_parameters
 from design.registry import PLANT_KINDS, design_module
@@ -158,8 +159,7 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     if not isinstance(name, str):
         raise TypeError(f"name: expected a scenario id (str), got {type(name).__name__}")
     if name not in params.scenario_names:
-        raise ValueError(f"name: unknown scenario {name!r}; known: "
-                         f"{', '.join(params.scenario_names)}")
+        raise ValueError(f"name: {unknown_name('scenario', name, params.scenario_names)}")
     rec = params.scenario(name)
     kind = rec.plant if plant is None else plant
     if kind not in PLANT_KINDS:

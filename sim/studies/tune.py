@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from design.suggest import unknown_name
 from design.designs import Design
 from design.schema import AXES
 
@@ -478,8 +479,7 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
     if scenario is None:
         scenario = params.scenario_of(variant)[0]
     if scenario not in params.scenario_names:
-        raise _fail(f"--scenario: unknown scenario {scenario!r}; known: "
-                    f"{', '.join(params.scenario_names)}")
+        raise _fail(f"--scenario: {unknown_name('scenario', scenario, params.scenario_names)}")
     if params.scenario(scenario).controller != variant:
         raise _fail(f"--scenario: {scenario!r} runs {params.scenario(scenario).controller!r}, "
                     f"not {variant!r}")
