@@ -688,6 +688,9 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
                             f"frequency simulation.rate_hz / 2 = {fmt(nyquist)} Hz, got "
                             f"{fmt(cutoff)}")
         period = design_module(s.controller).control_period(section, p.simulation)
+        if s.duration_s is not None and s.duration_s < period:
+            problems.append(f"scenario.{name}.duration_s: must be >= one {s.controller} "
+                            f"control period {fmt(period)} s, got {fmt(s.duration_s)}")
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):

@@ -297,6 +297,11 @@ def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Pat
 # figures
 # --------------------------------------------------------------------------------------------
 
+#: The estimate each figure kind draws (a scenario whose controller differs from the one its
+#: figure list was written for skips the figures its controller has no estimate for).
+_FIGURE_NEEDS = {"inertia": "inertia_hat", "str_estimates": "a1", "eps": "eps", "dhat": "d_hat"}
+
+
 def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple[Path, ...]:
     """Draw the paper's figures of one scenario into ``out_dir`` (PNG); returns the paths.
 
@@ -345,6 +350,9 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     show_model = not np.array_equal(np.asarray(result.y_m), np.asarray(result.u_c))
     paths = []
     for num, kind, axes in specs:
+        need = _FIGURE_NEEDS.get(kind)
+        if need is not None and need not in est:
+            continue        # the scenario's controller was swapped: it has no such estimate
         cols = [ix[a] for a in axes]
         labels = [_LABEL[a] for a in axes]
         path = out_dir / _fname(num, kind, axes)
