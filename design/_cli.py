@@ -14,7 +14,10 @@ once. Only the project's own errors for bad input exit :data:`EXIT_USAGE` (2):
 Anything else is a bug of the project, not bad usage: it prints one line saying so, with the
 exception type, and exits :data:`EXIT_INTERNAL` (1); with the environment variable
 ``HOVER_DEBUG=1`` (:data:`DEBUG_ENV`) it is re-raised instead, for the traceback. A closed
-pipe (``hover-sim list | head -1``) and Ctrl-C end quietly.
+pipe (``hover-sim list | head -1``) ends quietly.  Ctrl-C (SIGINT) and SIGTERM stop a command
+with one line, ``<prog>: interrupted (SIGINT): <what was finished, where it is>``, and exit
+130 / 143 (:func:`console_entry`; the notes come from :func:`note_interrupt`, e.g. an output
+folder being staged), never a traceback.
 """
 
 from __future__ import annotations
@@ -24,14 +27,73 @@ import os
 import sys
 from typing import Callable, Mapping, Sequence
 
-__all__ = ["EXIT_USAGE", "EXIT_INTERNAL", "DEBUG_ENV", "Handler", "run_cli", "console_entry",
-           "internal_error_line"]
+__all__ = ["EXIT_USAGE", "EXIT_INTERNAL", "EXIT_SIGINT", "EXIT_SIGTERM", "DEBUG_ENV", "Handler",
+           "Terminated", "run_cli", "console_entry", "internal_error_line", "note_interrupt",
+           "ignore_interrupts", "kill_pool", "raise_if_interrupted"]
 
 #: Exit code of bad usage or bad input (argparse, parameter files, user paths).
 EXIT_USAGE = 2
 
 #: Exit code of an internal error (an unexpected exception: a bug of the project).
 EXIT_INTERNAL = 1
+
+#: Exit codes of a command stopped by SIGINT (Ctrl-C) and SIGTERM (128 + the signal number).
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143
+
+_NOTES: list[str] = []
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread on SIGTERM (a ``KeyboardInterrupt``, so the same clean-ups
+    run as for Ctrl-C)."""
+
+
+def note_interrupt(text: str) -> None:
+    """Add what an interrupted command finished (one clause) to its interrupt line."""
+    _NOTES.append(" ".join(str(text).split()))
+
+
+def ignore_interrupts() -> None:
+    """Worker-process initializer: leave SIGINT and SIGTERM to the parent, which kills its
+    workers when it is interrupted (no worker tracebacks, no broken pool on Ctrl-C)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def kill_pool(pool) -> None:
+    """Stop a :class:`concurrent.futures.ProcessPoolExecutor` now: cancel what is queued and
+    kill its worker processes (they ignore SIGINT/SIGTERM: :func:`ignore_interrupts`)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.kill()
+            proc.join(timeout=5)
+        except (OSError, ValueError, AttributeError):  # pragma: no cover - already gone
+            pass
+
+
+_RECEIVED: list[int] = []
+
+
+def _on_signal(signum, frame):  # pragma: no cover - exercised in a child process
+    """Record the signal and raise; :func:`raise_if_interrupted` raises again at the next safe
+    point if the first exception was swallowed (e.g. raised inside a finalizer)."""
+    import signal
+
+    _RECEIVED.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def raise_if_interrupted() -> None:
+    """Raise the interrupt again if a SIGINT/SIGTERM was received (call at safe points: between
+    scenarios, before an output folder is committed)."""
+    import signal
+
+    if _RECEIVED:
+        raise Terminated() if _RECEIVED[-1] == signal.SIGTERM else KeyboardInterrupt()
 
 #: Environment variable: set to anything but "" or "0" to get the traceback of an internal
 #: error instead of the one-line message.
@@ -172,20 +234,45 @@ def _silence_stdout() -> None:
         pass
 
 
-def console_entry(main: Callable[[], int]) -> None:
-    """Console-script wrapper: exit with ``main()``'s code; quiet on a closed pipe or Ctrl-C.
+def console_entry(main: Callable[[], int], *, prog: str | None = None) -> None:
+    """Console-script wrapper: exit with ``main()``'s code; quiet on a closed pipe.
+
+    SIGTERM is turned into :class:`Terminated` (a ``KeyboardInterrupt``) so that the clean-ups
+    of an interrupted command run; either interrupt prints one line (``<prog>: interrupted
+    (SIGINT): ...`` with the notes of :func:`note_interrupt`) and exits :data:`EXIT_SIGINT`
+    (130) or :data:`EXIT_SIGTERM` (143).
 
     Parameters
     ----------
     main : callable
         Returns the exit code.
+    prog : str, keyword-only, optional
+        Program name of the interrupt line (default: the script's name).
     """
+    import signal
+
+    prog = prog or os.path.basename(sys.argv[0] or "hover")
+    try:
+        signal.signal(signal.SIGTERM, _on_signal)
+        signal.signal(signal.SIGINT, _on_signal)
+    except ValueError:  # pragma: no cover - not the main thread
+        pass
     try:
         code = main()
+        raise_if_interrupted()      # an interrupt swallowed on the way (see _on_signal)
         sys.stdout.flush()
     except BrokenPipeError:  # e.g. `hover-design derive | head`
         _silence_stdout()
         code = 0
-    except KeyboardInterrupt:
-        code = 130
+    except KeyboardInterrupt as exc:
+        term = isinstance(exc, Terminated)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)    # a second Ctrl-C: no traceback
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        notes = "; ".join(_NOTES) or "nothing was written"
+        try:
+            print(f"{prog}: interrupted ({'SIGTERM' if term else 'SIGINT'}): {notes}",
+                  file=sys.stderr, flush=True)
+        except (OSError, ValueError):  # pragma: no cover - stderr gone
+            pass
+        code = EXIT_SIGTERM if term else EXIT_SIGINT
     sys.exit(code)

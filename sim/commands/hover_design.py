@@ -96,4 +96,4 @@ def main_entry() -> None:
     """Console-script entry point of ``hover-design``."""
     from design._cli import console_entry
 
-    console_entry(main)
+    console_entry(main, prog="hover-design")

@@ -180,7 +180,8 @@ def _load(args):
 
 
 def _cmd_run(args) -> int:
-    from sim.studies.paper import check_out_dir, metrics_to_json, run_one
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import RESULT_FILES, metrics_to_json, run_one
 
     from design.parameters import ConfigError
 
@@ -188,10 +189,15 @@ def _cmd_run(args) -> int:
     if args.scenario not in params.scenario_names:
         raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
-    outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
-                         plant=args.plant, figures=not args.no_figures,
-                         full_rate=args.full_rate, csv=args.csv, write_metrics=True,
-                         engine=args.engine)
+    with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
+        outcome, _ = run_one(args.scenario, params, out=stage, duration=args.duration,
+                             plant=args.plant, figures=not args.no_figures,
+                             full_rate=args.full_rate, csv=args.csv, write_metrics=True,
+                             engine=args.engine)
+        written = sorted(p.name for p in stage.iterdir()) if stage.is_dir() else []
+    # stdout carries the metrics JSON: the files written are named on stderr
+    if written:
+        print("hover-sim: wrote " + ", ".join(str(out / n) for n in written), file=sys.stderr)
     if outcome.diverged:
         print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
         return EXIT_DIVERGED
@@ -201,7 +207,8 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from sim.studies.paper import check_out_dir, run_paper
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import PAPER_FILES, run_paper
 
     params = _load(args)
     out = check_out_dir(args.out or (Path("out") / args.plant if args.plant else "out"))
@@ -209,14 +216,19 @@ def _cmd_paper(args) -> int:
     def progress(line):
         print(line, file=sys.stderr, flush=True)
 
-    result = run_paper(params, out=out, progress=None if args.quiet else progress,
-                       figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
-                       plant=args.plant, engine=args.engine)
+    ran = [n for n, rec in params.scenarios]        # folders an earlier paper run may have left
+    with staged_output(out, what="the paper run", stale=(*PAPER_FILES, *ran)) as stage:
+        result = run_paper(params, out=stage, progress=None if args.quiet else progress,
+                           figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
+                           plant=args.plant, engine=args.engine)
+        written = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     for name, msg in result.failed.items():
         print(f"hover-sim: {name}: not run: {msg}", file=sys.stderr)
-    print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "
+    folders = sorted({p.parts[0] for p in written if len(p.parts) > 1})
+    print(f"wrote {out / 'report.md'}, {out / 'metrics.json'}, {out / 'claims.json'} and "
+          f"{len(written) - 3} files in {len(folders)} scenario folders under {out} "
           f"({result.timings['total_s']:.1f} s)")
     if result.failed:
         return EXIT_USAGE
@@ -286,4 +298,4 @@ def main_entry() -> None:
     """Console-script entry point (``hover-sim``)."""
     from design._cli import console_entry
 
-    console_entry(main)
+    console_entry(main, prog="hover-sim")

@@ -500,7 +500,11 @@ class _Dispatch:
                 return _Inline()
             # the platform's start method (Linux: fork, so a script without a
             # ``if __name__ == "__main__"`` guard still works)
-            pool = _cf.ProcessPoolExecutor(max_workers=self.workers)
+            from design._cli import ignore_interrupts
+
+            pool = _cf.ProcessPoolExecutor(max_workers=self.workers,
+                                           initializer=ignore_interrupts)
+            self._pool = pool
             self._close.append(lambda: pool.shutdown(wait=True, cancel_futures=True))
             self.where = f"{self.workers} processes"
             return pool
@@ -527,6 +531,10 @@ class _Dispatch:
         return client
 
     def __exit__(self, *exc):
+        if isinstance(exc[1], KeyboardInterrupt) and getattr(self, "_pool", None) is not None:
+            from design._cli import kill_pool
+
+            kill_pool(self._pool)      # do not wait for the running blocks
         while self._close:
             try:
                 self._close.pop()()
@@ -837,7 +845,7 @@ def _cli_int(flag: str, text, *, minimum: int, maximum: int | None = None) -> in
 
 def command(args) -> int:
     """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`); exit code."""
-    from sim.studies.paper import check_out_dir
+    from sim.output.staging import check_out_dir, staged_output
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.scenario not in params.scenario_names:
@@ -856,11 +864,13 @@ def command(args) -> int:
     out = check_out_dir(Path(args.out) if args.out else
                         Path("out") / "montecarlo" / args.scenario)
     bar = _Progress(args.scenario) if not args.quiet and sys.stderr.isatty() else None
-    result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
-                            executor=args.executor, scheduler=args.scheduler, plant=args.plant,
-                            duration=args.duration, engine=args.engine, progress=bar,
-                            connect_timeout_s=CONNECT_TIMEOUT_S)
-    paths = write_results(result, out, figures=not args.no_figures)
+    with staged_output(out, what=f"montecarlo {args.scenario}",
+                       stale=("summary.json", "boxplots.png")) as stage:
+        result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
+                                executor=args.executor, scheduler=args.scheduler,
+                                plant=args.plant, duration=args.duration, engine=args.engine,
+                                progress=bar, connect_timeout_s=CONNECT_TIMEOUT_S)
+        paths = [out / p.name for p in write_results(result, stage, figures=not args.no_figures)]
     if args.format == "json":
         sys.stdout.write(summary_json(result.summary))
     else:

@@ -64,6 +64,7 @@ __all__ = [
     "check_out_dir",
 ]
 
+from design._cli import raise_if_interrupted
 from design.suggest import unknown_name
 from design.parameters import ConfigError  # noqa: E402
 from design.registry import PLANT_KINDS  # noqa: E402
@@ -762,11 +763,15 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
 
         # fork where available (no re-import of the caller's __main__), else spawn
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+        from design._cli import ignore_interrupts
+
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
+                                   initializer=ignore_interrupts)
     t_start = time.perf_counter()
     pending, partial = {}, {}
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
+            raise_if_interrupted()
             try:
                 result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
                                                          base=base, engine=engine)
@@ -800,6 +805,13 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
                             trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
+    except BaseException:     # an interrupt: stop the workers now, not after their queue
+        if pool is not None:
+            from design._cli import kill_pool
+
+            kill_pool(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
