@@ -21,6 +21,7 @@ from typing import Any
 
 from design.registry import (CONTROLLER_NAMES, PLANT_KINDS, controller_names, default_scenario,
                              design_module, section_defaults)
+from design.suggest import unknown_name
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
@@ -280,8 +281,7 @@ class ParameterSet:
         for key, value in self.scenarios:
             if key == name:
                 return value
-        raise ValueError(f"scenario: unknown scenario {name!r}; known: "
-                         f"{', '.join(self.scenario_names)}")
+        raise ValueError(f"scenario: {unknown_name('scenario', name, self.scenario_names)}")
 
     def scenario_of(self, controller: str) -> tuple[str | None, ScenarioParams | None]:
         """``(id, record)`` of the first scenario running ``controller`` (``(None, None)``)."""
@@ -760,6 +760,9 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
                             f"frequency simulation.rate_hz / 2 = {fmt(nyquist)} Hz, got "
                             f"{fmt(cutoff)}")
         period = design_module(s.controller).control_period(section, p.simulation)
+        if s.duration_s is not None and s.duration_s < period:
+            problems.append(f"scenario.{name}.duration_s: must be >= one {s.controller} "
+                            f"control period {fmt(period)} s, got {fmt(s.duration_s)}")
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):

@@ -56,7 +56,9 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from design.suggest import unknown_name
 from design._cli import EXIT_USAGE
+from design.suggest import Parser
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
 from sim.engine.compiled import ENGINES  # stdlib only: --help stays free of CasADi
 
@@ -89,7 +91,7 @@ def _duration(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hover-sim`` (one sub-parser per command)."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hover-sim",
         description="Simulate the adaptive controllers of the Quanser 3 DOF Hover and reproduce "
                     "Section V of the paper (figures, metrics, claim-by-claim report).",
@@ -212,19 +214,24 @@ def _load(args):
 
 
 def _cmd_run(args) -> int:
-    from sim.studies.paper import check_out_dir, metrics_to_json, run_one
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import RESULT_FILES, metrics_to_json, run_one
 
     from design.parameters import ConfigError
 
     params = _load(args)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
-    outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
-                         plant=args.plant, figures=not args.no_figures,
-                         full_rate=args.full_rate, csv=args.csv, write_metrics=True,
-                         engine=args.engine)
+    with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
+        outcome, _ = run_one(args.scenario, params, out=stage, duration=args.duration,
+                             plant=args.plant, figures=not args.no_figures,
+                             full_rate=args.full_rate, csv=args.csv, write_metrics=True,
+                             engine=args.engine)
+        written = sorted(p.name for p in stage.iterdir()) if stage.is_dir() else []
+    # stdout carries the metrics JSON: the files written are named on stderr
+    if written:
+        print("hover-sim: wrote " + ", ".join(str(out / n) for n in written), file=sys.stderr)
     if outcome.diverged:
         print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
         return EXIT_DIVERGED
@@ -240,7 +247,8 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from sim.studies.paper import check_out_dir, run_paper
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import PAPER_FILES, run_paper
 
     params = _load(args)
     out = check_out_dir(args.out or (Path("out") / args.plant if args.plant else "out"))
@@ -248,9 +256,12 @@ def _cmd_paper(args) -> int:
     def progress(line):
         print(line, file=sys.stderr, flush=True)
 
-    result = run_paper(params, out=out, progress=None if args.quiet else progress,
-                       figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
-                       plant=args.plant, engine=args.engine)
+    ran = [n for n, rec in params.scenarios]        # folders an earlier paper run may have left
+    with staged_output(out, what="the paper run", stale=(*PAPER_FILES, *ran)) as stage:
+        result = run_paper(params, out=stage, progress=None if args.quiet else progress,
+                           figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
+                           plant=args.plant, engine=args.engine)
+        written = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     for name, msg in result.failed.items():
@@ -258,7 +269,9 @@ def _cmd_paper(args) -> int:
     for o in result.outcomes:
         if o.verdict.bounded and not o.verdict.stable:
             print(f"hover-sim: {o.name}: not stable: {o.verdict.text[4:]}", file=sys.stderr)
-    print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "
+    folders = sorted({p.parts[0] for p in written if len(p.parts) > 1})
+    print(f"wrote {out / 'report.md'}, {out / 'metrics.json'}, {out / 'claims.json'} and "
+          f"{len(written) - 3} files in {len(folders)} scenario folders under {out} "
           f"({result.timings['total_s']:.1f} s)")
     if result.failed:
         return EXIT_USAGE
@@ -334,4 +347,4 @@ def main_entry() -> None:
     """Console-script entry point (``hover-sim``)."""
     from design._cli import console_entry
 
-    console_entry(main)
+    console_entry(main, prog="hover-sim")

@@ -69,6 +69,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from design.suggest import unknown_name
 from design.parameters import ConfigError, DisturbanceStep, ParameterSet, load_parameters
 from sim._checks import ArgumentError, ArgumentTypeError
 from sim._checks import integer as _integer
@@ -501,7 +502,11 @@ class _Dispatch:
                 return _Inline()
             # the platform's start method (Linux: fork, so a script without a
             # ``if __name__ == "__main__"`` guard still works)
-            pool = _cf.ProcessPoolExecutor(max_workers=self.workers)
+            from design._cli import ignore_interrupts
+
+            pool = _cf.ProcessPoolExecutor(max_workers=self.workers,
+                                           initializer=ignore_interrupts)
+            self._pool = pool
             self._close.append(lambda: pool.shutdown(wait=True, cancel_futures=True))
             self.where = f"{self.workers} processes"
             return pool
@@ -528,6 +533,10 @@ class _Dispatch:
         return client
 
     def __exit__(self, *exc):
+        if isinstance(exc[1], KeyboardInterrupt) and getattr(self, "_pool", None) is not None:
+            from design._cli import kill_pool
+
+            kill_pool(self._pool)      # do not wait for the running blocks
         while self._close:
             try:
                 self._close.pop()()
@@ -838,12 +847,11 @@ def _cli_int(flag: str, text, *, minimum: int, maximum: int | None = None) -> in
 
 def command(args) -> int:
     """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`); exit code."""
-    from sim.studies.paper import check_out_dir
+    from sim.output.staging import check_out_dir, staged_output
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
     n = _cli_int("--n", args.n, minimum=1, maximum=10_000_000)
     workers = _cli_int("--workers", args.workers, minimum=1, maximum=1024)
     seed = None if args.seed is None else _cli_int("--seed", args.seed, minimum=0,
@@ -858,11 +866,13 @@ def command(args) -> int:
     out = check_out_dir(Path(args.out) if args.out else
                         Path("out") / "montecarlo" / args.scenario)
     bar = _Progress(args.scenario) if not args.quiet and sys.stderr.isatty() else None
-    result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
-                            executor=args.executor, scheduler=args.scheduler, plant=args.plant,
-                            duration=args.duration, engine=args.engine, progress=bar,
-                            connect_timeout_s=CONNECT_TIMEOUT_S)
-    paths = write_results(result, out, figures=not args.no_figures)
+    with staged_output(out, what=f"montecarlo {args.scenario}",
+                       stale=("summary.json", "boxplots.png")) as stage:
+        result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
+                                executor=args.executor, scheduler=args.scheduler,
+                                plant=args.plant, duration=args.duration, engine=args.engine,
+                                progress=bar, connect_timeout_s=CONNECT_TIMEOUT_S)
+        paths = [out / p.name for p in write_results(result, stage, figures=not args.no_figures)]
     if args.format == "json":
         sys.stdout.write(summary_json(result.summary))
     else:

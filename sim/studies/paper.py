@@ -64,6 +64,8 @@ __all__ = [
     "check_out_dir",
 ]
 
+from design._cli import raise_if_interrupted
+from design.suggest import unknown_name
 from design.parameters import ConfigError  # noqa: E402
 from design.registry import PLANT_KINDS  # noqa: E402
 from design.schema import AXES  # noqa: E402  (the one definition of the axes)
@@ -305,6 +307,11 @@ def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Pat
 # figures
 # --------------------------------------------------------------------------------------------
 
+#: The estimate each figure kind draws (a scenario whose controller differs from the one its
+#: figure list was written for skips the figures its controller has no estimate for).
+_FIGURE_NEEDS = {"inertia": "inertia_hat", "str_estimates": "a1", "eps": "eps", "dhat": "d_hat"}
+
+
 def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple[Path, ...]:
     """Draw the paper's figures of one scenario into ``out_dir`` (PNG); returns the paths.
 
@@ -353,6 +360,9 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     show_model = not np.array_equal(np.asarray(result.y_m), np.asarray(result.u_c))
     paths = []
     for num, kind, axes in specs:
+        need = _FIGURE_NEEDS.get(kind)
+        if need is not None and need not in est:
+            continue        # the scenario's controller was swapped: it has no such estimate
         cols = [ix[a] for a in axes]
         labels = [_LABEL[a] for a in axes]
         path = out_dir / _fname(num, kind, axes)
@@ -744,8 +754,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     names = main if scenarios is None else list(scenarios)
     for n in names:
         if n not in params.scenario_names:
-            raise ValueError(f"scenarios: unknown scenario {n!r}; known: "
-                             f"{', '.join(params.scenario_names)}")
+            raise ValueError(f"scenarios: {unknown_name('scenario', n, params.scenario_names)}")
     if plant is not None and plant not in PLANT_KINDS:
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
@@ -766,11 +775,15 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
 
         # fork where available (no re-import of the caller's __main__), else spawn
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+        from design._cli import ignore_interrupts
+
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
+                                   initializer=ignore_interrupts)
     t_start = time.perf_counter()
     pending, partial = {}, {}
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
+            raise_if_interrupted()
             try:
                 result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
                                                          base=base, engine=engine)
@@ -804,6 +817,13 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
                             trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
+    except BaseException:     # an interrupt: stop the workers now, not after their queue
+        if pool is not None:
+            from design._cli import kill_pool
+
+            kill_pool(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
