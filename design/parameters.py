@@ -19,7 +19,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
+from design.registry import (CONTROLLER_NAMES, PLANT_KINDS, controller_names, default_scenario,
+                             design_module, section_defaults)
+from design.suggest import unknown_name
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
@@ -35,6 +37,7 @@ __all__ = [
     "RigParams",
     "SimulationParams",
     "DisturbanceStep",
+    "DEFAULT_FRACTION_OF_AUTHORITY",
     "MonteCarloParams",
     "ScenarioParams",
     "SCENARIO_SCHEMA",
@@ -150,13 +153,23 @@ class MonteCarloParams:
     runs_per_task: int
 
 
+#: Default share of an axis' torque authority a disturbance step has on the rig.
+DEFAULT_FRACTION_OF_AUTHORITY = 0.5
+
+
 @dataclass(frozen=True)
 class DisturbanceStep:
-    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E)."""
+    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E).
+
+    On the paper's plants the step is ``torque_nm``.  On the rig it is ``fraction_of_authority``
+    times the axis' torque authority computed from ``[rig]`` (:mod:`design.authority`), with the
+    sign of ``torque_nm``; a fraction above 1 is refused there (the motors cannot reject it).
+    """
 
     axis: str
     torque_nm: float
     time_s: float
+    fraction_of_authority: float = DEFAULT_FRACTION_OF_AUTHORITY
 
 
 @dataclass(frozen=True)
@@ -253,7 +266,8 @@ class ParameterSet:
         for key, value in self.controllers:
             if key == name:
                 return value
-        raise ValueError(f"controller: must be one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
+        raise ValueError(f"controller: must be one of {', '.join(controller_names())}, "
+                         f"got {name!r}")
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
@@ -271,8 +285,7 @@ class ParameterSet:
         for key, value in self.scenarios:
             if key == name:
                 return value
-        raise ValueError(f"scenario: unknown scenario {name!r}; known: "
-                         f"{', '.join(self.scenario_names)}")
+        raise ValueError(f"scenario: {unknown_name('scenario', name, self.scenario_names)}")
 
     def scenario_of(self, controller: str) -> tuple[str | None, ScenarioParams | None]:
         """``(id, record)`` of the first scenario running ``controller`` (``(None, None)``)."""
@@ -398,17 +411,36 @@ _COMMON: dict[str, dict[str, Any]] = {
     },
 }
 
-#: Schema: section -> {key: validator | nested schema}; controller sections from the registry.
-_SCHEMA: dict[str, dict[str, Any]] = {
-    **_COMMON,
-    **{name: design_module(name).SECTION for name in CONTROLLER_NAMES},
-}
+def _schema() -> dict[str, dict[str, Any]]:
+    """Schema: section -> {key: validator | nested schema}; controller sections read from the
+    registry at every call (``_SCHEMA`` is the same, as a module attribute)."""
+    return {**_COMMON, **{name: design_module(name).SECTION for name in controller_names()}}
 
-_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5)}
+
+class _ControllerName:
+    """Validator of a scenario's ``controller``: a registered name, read from the registry
+    when validating (``options`` is the registry's current list)."""
+
+    kind = "choice"
+
+    @property
+    def options(self) -> tuple[str, ...]:
+        return controller_names()
+
+    def __call__(self, path, value, problems):
+        return choice(*self.options)(path, value, problems)
+
+
+_controller_name = _ControllerName()
+
+_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5),
+                "fraction_of_authority": real(ge=0, le=100)}
+#: Keys of a ``disturbance`` table that may be left out, with their defaults.
+_DISTURBANCE_DEFAULTS = {"fraction_of_authority": DEFAULT_FRACTION_OF_AUTHORITY}
 
 #: Schema of one ``[scenario.<id>]`` table: key -> (validator or nested schema, required).
 SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
-    "controller": (choice(*CONTROLLER_NAMES), True),
+    "controller": (_controller_name, True),
     "description": (text(), False),
     "plant": (choice(*PLANT_KINDS), False),
     "plant_inertia": (TRIPLE_INERTIA, False),
@@ -424,9 +456,24 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "purpose": (text(), False),
 }
 
-_CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
-            "rig": RigParams, "robust": RobustParams, "montecarlo": MonteCarloParams,
-            **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
+_COMMON_CLASSES = {"plant": PlantParams, "reference": ReferenceParams,
+                   "simulation": SimulationParams, "rig": RigParams, "robust": RobustParams,
+                   "montecarlo": MonteCarloParams}
+
+
+def _classes() -> dict:
+    """Section -> dataclass; controller sections read from the registry."""
+    return {**_COMMON_CLASSES,
+            **{name: design_module(name).Params for name in controller_names()}}
+
+
+def __getattr__(name: str):
+    # live views of the registry-derived tables (kept for code that reads them by name)
+    if name == "_SCHEMA":
+        return _schema()
+    if name == "_CLASSES":
+        return _classes()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _key_name(key: str) -> str:
@@ -473,13 +520,13 @@ def _validate(schema: dict, data: dict, path: str, problems: list) -> dict:
     return out
 
 
-def _build(section: str, values: dict):
-    cls = _CLASSES[section]
+def _build(section: str, values: dict, classes=None):
+    cls = (classes or _classes())[section]
     kwargs = {}
     for f in fields(cls):
         v = values[f.name]
         if isinstance(v, dict):
-            v = _build(f"{section}.{f.name}", v)
+            v = _build(f"{section}.{f.name}", v, classes)
         kwargs[f.name] = v
     return cls(**kwargs)
 
@@ -541,7 +588,7 @@ def _read_toml(path: Path, what: str) -> dict:
 def _section_changes(controller: str, value: dict, where: str, problems: list) -> tuple:
     """Keys of section ``[controller]`` (a scenario's ``design``, a section's ``on_rig``)
     validated by the section's own rules: ``((key, value), ...)``."""
-    schema = _SCHEMA[controller]
+    schema = design_module(controller).SECTION
     checked = []
     for k, v in value.items():
         if k not in schema:
@@ -592,6 +639,8 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
             if not isinstance(value, dict):
                 problems.append(f"{where}: expected a table, got {type(value).__name__}")
                 continue
+            if key == "disturbance":
+                value = {**_DISTURBANCE_DEFAULTS, **value}
             got = _validate(rule, value, where, problems)
             complete = len(got) == len(rule) and None not in got.values()
             out[key] = DisturbanceStep(**got) if complete else None
@@ -631,10 +680,11 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     if overlay:
         base = _read_toml(paper_parameters_path(), "paper.toml")
         data = _merge(base, data)
+    data = _with_registry_defaults(data)
     problems: list[str] = []
     scen_data = data.get("scenario", {})
     data, on_rig = _split_on_rig(data, problems)
-    values = _validate(_SCHEMA, {k: v for k, v in data.items() if k != "scenario"}, "",
+    values = _validate(_schema(), {k: v for k, v in data.items() if k != "scenario"}, "",
                        problems)
     scenarios = []
     if not isinstance(scen_data, dict):
@@ -652,8 +702,10 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
                 scenarios.append((name, got))
     if problems:
         raise ConfigError(problems, source=source)
-    sections = {name: _build(name, values[name]) for name in _COMMON}
-    controllers = tuple((name, _build(name, values[name])) for name in CONTROLLER_NAMES)
+    classes = _classes()
+    sections = {name: _build(name, values[name], classes) for name in _COMMON}
+    controllers = tuple((name, _build(name, values[name], classes))
+                        for name in controller_names())
     params = ParameterSet(**sections, controllers=controllers, scenarios=tuple(scenarios),
                           source=source, on_rig=on_rig)
     _cross_checks(params, problems)
@@ -666,7 +718,7 @@ def _split_on_rig(data: dict, problems: list) -> tuple[dict, tuple]:
     """``data`` without the controller sections' ``on_rig`` tables, and those tables validated
     (``((controller, ((key, value), ...)), ...)``; an ``on_rig`` key of its own is refused)."""
     out, on_rig = dict(data), []
-    for name in CONTROLLER_NAMES:
+    for name in controller_names():
         section = out.get(name)
         if not isinstance(section, dict) or "on_rig" not in section:
             continue
@@ -680,6 +732,26 @@ def _split_on_rig(data: dict, problems: list) -> tuple[dict, tuple]:
             continue
         on_rig.append((name, _section_changes(name, value, where, problems)))
     return out, tuple(on_rig)
+
+
+def _with_registry_defaults(data: dict) -> dict:
+    """``data`` with the registry's defaults for what it lacks: a controller's whole section
+    (its design module's ``DEFAULTS``) and, when no scenario runs the controller, its default
+    scenario ``[scenario.<name>]`` (its ``SCENARIO``)."""
+    out = dict(data)
+    scen = out.get("scenario", {})
+    for name in controller_names():
+        if name not in out:
+            defaults = section_defaults(name)
+            if defaults is not None:
+                out[name] = defaults
+        if isinstance(scen, dict) and name not in scen and not any(
+                isinstance(v, dict) and v.get("controller") == name for v in scen.values()):
+            record = default_scenario(name)
+            if record is not None:
+                scen = {**scen, name: {"controller": name, **record}}
+                out["scenario"] = scen
+    return out
 
 
 #: ``reference.period_s`` spans at least this many control periods of every scenario.
@@ -742,6 +814,9 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
                             f"frequency simulation.rate_hz / 2 = {fmt(nyquist)} Hz, got "
                             f"{fmt(cutoff)}")
         period = design_module(s.controller).control_period(section, p.simulation)
+        if s.duration_s is not None and s.duration_s < period:
+            problems.append(f"scenario.{name}.duration_s: must be >= one {s.controller} "
+                            f"control period {fmt(period)} s, got {fmt(s.duration_s)}")
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
@@ -751,7 +826,7 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
 
     # a controller section's own cross-checks (design module ``cross_check``), also on every
     # scenario's overrides of it (e.g. the robust adaptation's bounds)
-    for cname in CONTROLLER_NAMES:
+    for cname in controller_names():
         check = getattr(design_module(cname), "cross_check", None)
         if check is None:
             continue

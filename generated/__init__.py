@@ -5,7 +5,7 @@
 #   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
 #   derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py, derive/sampling.py,
 #   derive/saturation.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: f21247496d8e0f2162d41750351f1c39714908f6bfbbb105931cc9731cc16fe2
+# inputs-sha256: 228f5b5b78e99587b04f4179ca3d4dae45727f538375bb4ba86ac4e9493ba684
 # body-sha256: 03d36d942c6174b4cfe342ab5301420f9b666af81dc11979fe397a1347f1fb99
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 

@@ -8,7 +8,7 @@
 # Inputs: generator version 2, SymPy 1.14.0, module spec saturation, derive sources
 #   derive/_checks.py, derive/estimation.py, derive/mrac.py, derive/robust_adaptation.py,
 #   derive/saturation.py, derive/symbols.py.
-# inputs-sha256: 9b22c39ec7198c059cbc8c306f6365d57bef56654ecba658076f18829a2e9852
+# inputs-sha256: c9e685936a456cc8cb2b613e8003eec166079869370edcc5715b2383671499d3
 # body-sha256: 6dbb33e1d48314f7709e9f7291e11b70d84b5eddbec70754221daf20aff0662d
 """Saturation-aware adaptive laws (beyond the paper): the pseudo-control hedged reference model,
 the RLS's information-gated forgetting and the RST's anti-windup form.
