@@ -97,7 +97,7 @@ def design(params) -> Design:
     axes = tuple(
         MRACDisturbanceDesign(axis=axis, base=_robust_base(params, dr, i), form=dr.form,
                               gamma_d=tuple(dr.gamma_d[i]), d0=dr.d0[i], cutoff_hz=dr.cutoff_hz,
-                              alpha=alpha, d_bounds=(-dr.d_max_nm[i], dr.d_max_nm[i]),
+                              alpha=alpha, d_bounds=(0.0 - dr.d_max_nm[i], dr.d_max_nm[i]),
                               d_bounded=dr.d_max_nm[i] > 0, dt=dt)
         for i, axis in enumerate(AXES))
     return Design("mrac_dr", axes, params.source)
