@@ -40,7 +40,7 @@ EXIT_INTERNAL = 1
 #: Exit codes of a command stopped by SIGINT (Ctrl-C) and SIGTERM (128 + the signal number).
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143
 
-_INTERRUPT_NOTES: list[str] = []
+_INTERRUPT_LOG: list[str] = []
 
 
 class Terminated(KeyboardInterrupt):
@@ -50,7 +50,7 @@ class Terminated(KeyboardInterrupt):
 
 def note_interrupt(text: str) -> None:
     """Add what an interrupted command finished (one clause) to its interrupt line."""
-    _INTERRUPT_NOTES.append(" ".join(str(text).split()))
+    _INTERRUPT_LOG.append(" ".join(str(text).split()))
 
 
 def ignore_interrupts() -> None:
@@ -268,7 +268,7 @@ def console_entry(main: Callable[[], int], *, prog: str | None = None) -> None:
         term = isinstance(exc, Terminated)
         signal.signal(signal.SIGINT, signal.SIG_IGN)    # a second Ctrl-C: no traceback
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        notes = "; ".join(_INTERRUPT_NOTES) or "nothing was written"
+        notes = "; ".join(_INTERRUPT_LOG) or "nothing was written"
         try:
             print(f"{prog}: interrupted ({'SIGTERM' if term else 'SIGINT'}): {notes}",
                   file=sys.stderr, flush=True)
