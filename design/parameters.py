@@ -19,7 +19,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from design.registry import CONTROLLER_NAMES, PLANT_KINDS, design_module
+from design.registry import (CONTROLLER_NAMES, PLANT_KINDS, controller_names, default_scenario,
+                             design_module, section_defaults)
+from design.suggest import unknown_name
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
@@ -37,6 +39,7 @@ __all__ = [
     "RigChannels",
     "SimulationParams",
     "DisturbanceStep",
+    "DEFAULT_FRACTION_OF_AUTHORITY",
     "MonteCarloParams",
     "ScenarioParams",
     "SCENARIO_SCHEMA",
@@ -123,6 +126,7 @@ class RigParams:
     damping_nms_per_rad: tuple[float, float, float]
     counts_per_rev: int
     rate_filter_hz: float
+    allocation: str = "linear"
     input_gain: tuple[float, float, float] | None = None
     stiffness_per_inertia: tuple[float, float, float] | None = None
     damping_per_inertia: tuple[float, float, float] | None = None
@@ -191,13 +195,23 @@ class MonteCarloParams:
     runs_per_task: int
 
 
+#: Default share of an axis' torque authority a disturbance step has on the rig.
+DEFAULT_FRACTION_OF_AUTHORITY = 0.5
+
+
 @dataclass(frozen=True)
 class DisturbanceStep:
-    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E)."""
+    """A torque step ``torque_nm`` on ``axis`` from ``time_s`` on (Section V-E).
+
+    On the paper's plants the step is ``torque_nm``.  On the rig it is ``fraction_of_authority``
+    times the axis' torque authority computed from ``[rig]`` (:mod:`design.authority`), with the
+    sign of ``torque_nm``; a fraction above 1 is refused there (the motors cannot reject it).
+    """
 
     axis: str
     torque_nm: float
     time_s: float
+    fraction_of_authority: float = DEFAULT_FRACTION_OF_AUTHORITY
 
 
 @dataclass(frozen=True)
@@ -271,6 +285,9 @@ class ParameterSet:
     controllers: tuple
     scenarios: tuple
     source: str = "paper.toml"
+    #: ``((controller, ((key, value), ...)), ...)``: each section's ``on_rig`` table, the keys
+    #: ``--plant rig`` changes (:meth:`for_plant`).
+    on_rig: tuple = ()
 
     def __getattr__(self, name):
         if name.startswith("__"):
@@ -291,7 +308,8 @@ class ParameterSet:
         for key, value in self.controllers:
             if key == name:
                 return value
-        raise ValueError(f"controller: must be one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
+        raise ValueError(f"controller: must be one of {', '.join(controller_names())}, "
+                         f"got {name!r}")
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
@@ -309,8 +327,7 @@ class ParameterSet:
         for key, value in self.scenarios:
             if key == name:
                 return value
-        raise ValueError(f"scenario: unknown scenario {name!r}; known: "
-                         f"{', '.join(self.scenario_names)}")
+        raise ValueError(f"scenario: {unknown_name('scenario', name, self.scenario_names)}")
 
     def scenario_of(self, controller: str) -> tuple[str | None, ScenarioParams | None]:
         """``(id, record)`` of the first scenario running ``controller`` (``(None, None)``)."""
@@ -325,6 +342,26 @@ class ParameterSet:
         ctrl = tuple((k, section if k == name else v) for k, v in self.controllers)
         return replace(self, controllers=ctrl)
 
+    def rig_changes(self, name: str) -> dict:
+        """The keys of controller section ``name`` that ``--plant rig`` changes (its
+        ``[<name>.on_rig]`` table), ``{}`` when none."""
+        for key, changes in self.on_rig:
+            if key == name:
+                return dict(changes)
+        return {}
+
+    def for_plant(self, kind: str) -> "ParameterSet":
+        """The set as a run on plant ``kind`` sees it: on ``'rig'`` every controller section
+        with its ``on_rig`` keys applied (the saturation-aware defaults of the real rig); on
+        the paper's plants (``'nonlinear'``, ``'linear'``) the set itself."""
+        if kind != "rig" or not self.on_rig:
+            return self
+        out = self
+        for key, changes in self.on_rig:
+            if changes:
+                out = out.with_controller(key, **dict(changes))
+        return out
+
     def with_scenario(self, name: str, **changes) -> "ParameterSet":
         """A copy with fields of scenario ``name`` changed (values already validated), e.g.
         ``with_scenario('mrac_fsf', plant_inertia=(0.06, 0.05, 0.12))``."""
@@ -336,6 +373,8 @@ class ParameterSet:
         """Plain nested dict (tuples as lists) in the file's layout, e.g. for JSON output."""
         out = {name: _to_plain(getattr(self, name)) for name in _COMMON}
         out.update({k: _to_plain(v) for k, v in self.controllers})
+        for k, changes in self.on_rig:
+            out[k]["on_rig"] = {kk: _to_plain(vv) for kk, vv in changes}
         scen = {}
         for k, s in self.scenarios:
             d = {}
@@ -398,6 +437,7 @@ _COMMON: dict[str, dict[str, Any]] = {
         "damping_nms_per_rad": vector(3, real(ge=0, le=1e3)),
         "counts_per_rev": integer(ge=0, le=2**31),
         "rate_filter_hz": positive(1e-2, 1e5),
+        "allocation": choice("linear", "desaturate"),
         # per-axis numbers a voltage log identifies (issue 19); absent: from the keys above
         "input_gain": optional(vector(3, positive(1e-6, 1e4))),
         "stiffness_per_inertia": optional(vector(3, real(ge=0, le=1e5))),
@@ -427,17 +467,36 @@ _COMMON: dict[str, dict[str, Any]] = {
     },
 }
 
-#: Schema: section -> {key: validator | nested schema}; controller sections from the registry.
-_SCHEMA: dict[str, dict[str, Any]] = {
-    **_COMMON,
-    **{name: design_module(name).SECTION for name in CONTROLLER_NAMES},
-}
+def _schema() -> dict[str, dict[str, Any]]:
+    """Schema: section -> {key: validator | nested schema}; controller sections read from the
+    registry at every call (``_SCHEMA`` is the same, as a module attribute)."""
+    return {**_COMMON, **{name: design_module(name).SECTION for name in controller_names()}}
 
-_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5)}
+
+class _ControllerName:
+    """Validator of a scenario's ``controller``: a registered name, read from the registry
+    when validating (``options`` is the registry's current list)."""
+
+    kind = "choice"
+
+    @property
+    def options(self) -> tuple[str, ...]:
+        return controller_names()
+
+    def __call__(self, path, value, problems):
+        return choice(*self.options)(path, value, problems)
+
+
+_controller_name = _ControllerName()
+
+_DISTURBANCE = {"axis": axis_name, "torque_nm": real(ge=-1e3, le=1e3), "time_s": real(ge=0, le=1e5),
+                "fraction_of_authority": real(ge=0, le=100)}
+#: Keys of a ``disturbance`` table that may be left out, with their defaults.
+_DISTURBANCE_DEFAULTS = {"fraction_of_authority": DEFAULT_FRACTION_OF_AUTHORITY}
 
 #: Schema of one ``[scenario.<id>]`` table: key -> (validator or nested schema, required).
 SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
-    "controller": (choice(*CONTROLLER_NAMES), True),
+    "controller": (_controller_name, True),
     "description": (text(), False),
     "plant": (choice(*PLANT_KINDS), False),
     "plant_inertia": (TRIPLE_INERTIA, False),
@@ -453,9 +512,25 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "purpose": (text(), False),
 }
 
-_CLASSES = {"plant": PlantParams, "reference": ReferenceParams, "simulation": SimulationParams,
-            "rig": RigParams, "rig.channels": RigChannels, "robust": RobustParams, "montecarlo": MonteCarloParams,
-            **{name: design_module(name).Params for name in CONTROLLER_NAMES}}
+_COMMON_CLASSES = {"plant": PlantParams, "reference": ReferenceParams,
+                   "simulation": SimulationParams, "rig": RigParams, "rig.channels": RigChannels,
+                   "robust": RobustParams,
+                   "montecarlo": MonteCarloParams}
+
+
+def _classes() -> dict:
+    """Section -> dataclass; controller sections read from the registry."""
+    return {**_COMMON_CLASSES,
+            **{name: design_module(name).Params for name in controller_names()}}
+
+
+def __getattr__(name: str):
+    # live views of the registry-derived tables (kept for code that reads them by name)
+    if name == "_SCHEMA":
+        return _schema()
+    if name == "_CLASSES":
+        return _classes()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _key_name(key: str) -> str:
@@ -505,15 +580,15 @@ def _validate(schema: dict, data: dict, path: str, problems: list) -> dict:
     return out
 
 
-def _build(section: str, values: dict):
-    cls = _CLASSES[section]
+def _build(section: str, values: dict, classes=None):
+    cls = (classes or _classes())[section]
     kwargs = {}
     for f in fields(cls):
         if f.name not in values:      # an optional key left out: the field's default
             continue
         v = values[f.name]
         if isinstance(v, dict):
-            v = _build(f"{section}.{f.name}", v)
+            v = _build(f"{section}.{f.name}", v, classes)
         kwargs[f.name] = v
     return cls(**kwargs)
 
@@ -572,6 +647,23 @@ def _read_toml(path: Path, what: str) -> dict:
         raise fail("nested too deeply to be a parameter file") from None
 
 
+def _section_changes(controller: str, value: dict, where: str, problems: list) -> tuple:
+    """Keys of section ``[controller]`` (a scenario's ``design``, a section's ``on_rig``)
+    validated by the section's own rules: ``((key, value), ...)``."""
+    schema = design_module(controller).SECTION
+    checked = []
+    for k, v in value.items():
+        if k not in schema:
+            problems.append(_unknown(where, k, schema))
+            continue
+        rule_k = schema[k]
+        got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
+               else rule_k(f"{where}.{k}", v, problems))
+        if got is not None:
+            checked.append((k, got))
+    return tuple(checked)
+
+
 def _validate_scenario(name: str, data, sections: dict, problems: list):
     path = f"scenario.{name}"
     if not isinstance(data, dict):
@@ -596,18 +688,7 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
                 problems.append(f"{where}: expected a table of [{controller}] keys, got "
                                 f"{type(value).__name__}")
                 continue
-            schema = _SCHEMA[controller]
-            checked = []
-            for k, v in value.items():
-                if k not in schema:
-                    problems.append(_unknown(where, k, schema))
-                    continue
-                rule_k = schema[k]
-                got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
-                       else rule_k(f"{where}.{k}", v, problems))
-                if got is not None:
-                    checked.append((k, got))
-            out[key] = tuple(checked)
+            out[key] = _section_changes(controller, value, where, problems)
         elif key == "figures":
             if not isinstance(value, list) or not all(
                     isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 999
@@ -620,6 +701,8 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
             if not isinstance(value, dict):
                 problems.append(f"{where}: expected a table, got {type(value).__name__}")
                 continue
+            if key == "disturbance":
+                value = {**_DISTURBANCE_DEFAULTS, **value}
             got = _validate(rule, value, where, problems)
             complete = len(got) == len(rule) and None not in got.values()
             out[key] = DisturbanceStep(**got) if complete else None
@@ -659,9 +742,11 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     if overlay:
         base = _read_toml(paper_parameters_path(), "paper.toml")
         data = _merge(base, data)
+    data = _with_registry_defaults(data)
     problems: list[str] = []
     scen_data = data.get("scenario", {})
-    values = _validate(_SCHEMA, {k: v for k, v in data.items() if k != "scenario"}, "",
+    data, on_rig = _split_on_rig(data, problems)
+    values = _validate(_schema(), {k: v for k, v in data.items() if k != "scenario"}, "",
                        problems)
     scenarios = []
     if not isinstance(scen_data, dict):
@@ -679,14 +764,56 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
                 scenarios.append((name, got))
     if problems:
         raise ConfigError(problems, source=source)
-    sections = {name: _build(name, values[name]) for name in _COMMON}
-    controllers = tuple((name, _build(name, values[name])) for name in CONTROLLER_NAMES)
+    classes = _classes()
+    sections = {name: _build(name, values[name], classes) for name in _COMMON}
+    controllers = tuple((name, _build(name, values[name], classes))
+                        for name in controller_names())
     params = ParameterSet(**sections, controllers=controllers, scenarios=tuple(scenarios),
-                          source=source)
+                          source=source, on_rig=on_rig)
     _cross_checks(params, problems)
     if problems:
         raise ConfigError(problems, source=source)
     return params
+
+
+def _split_on_rig(data: dict, problems: list) -> tuple[dict, tuple]:
+    """``data`` without the controller sections' ``on_rig`` tables, and those tables validated
+    (``((controller, ((key, value), ...)), ...)``; an ``on_rig`` key of its own is refused)."""
+    out, on_rig = dict(data), []
+    for name in controller_names():
+        section = out.get(name)
+        if not isinstance(section, dict) or "on_rig" not in section:
+            continue
+        section = dict(section)
+        value = section.pop("on_rig")
+        out[name] = section
+        where = f"{name}.on_rig"
+        if not isinstance(value, dict):
+            problems.append(f"{where}: expected a table of [{name}] keys, got "
+                            f"{type(value).__name__}")
+            continue
+        on_rig.append((name, _section_changes(name, value, where, problems)))
+    return out, tuple(on_rig)
+
+
+def _with_registry_defaults(data: dict) -> dict:
+    """``data`` with the registry's defaults for what it lacks: a controller's whole section
+    (its design module's ``DEFAULTS``) and, when no scenario runs the controller, its default
+    scenario ``[scenario.<name>]`` (its ``SCENARIO``)."""
+    out = dict(data)
+    scen = out.get("scenario", {})
+    for name in controller_names():
+        if name not in out:
+            defaults = section_defaults(name)
+            if defaults is not None:
+                out[name] = defaults
+        if isinstance(scen, dict) and name not in scen and not any(
+                isinstance(v, dict) and v.get("controller") == name for v in scen.values()):
+            record = default_scenario(name)
+            if record is not None:
+                scen = {**scen, name: {"controller": name, **record}}
+                out["scenario"] = scen
+    return out
 
 
 #: ``reference.period_s`` spans at least this many control periods of every scenario.
@@ -749,6 +876,9 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
                             f"frequency simulation.rate_hz / 2 = {fmt(nyquist)} Hz, got "
                             f"{fmt(cutoff)}")
         period = design_module(s.controller).control_period(section, p.simulation)
+        if s.duration_s is not None and s.duration_s < period:
+            problems.append(f"scenario.{name}.duration_s: must be >= one {s.controller} "
+                            f"control period {fmt(period)} s, got {fmt(s.duration_s)}")
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
@@ -758,11 +888,14 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
 
     # a controller section's own cross-checks (design module ``cross_check``), also on every
     # scenario's overrides of it (e.g. the robust adaptation's bounds)
-    for cname in CONTROLLER_NAMES:
+    for cname in controller_names():
         check = getattr(design_module(cname), "cross_check", None)
         if check is None:
             continue
         check(p.controller(cname), p, cname, problems)
+        if p.rig_changes(cname):
+            check(replace(p.controller(cname), **p.rig_changes(cname)), p, f"{cname}.on_rig",
+                  problems)
         for name, s in p.scenarios:
             if s.controller == cname and s.design:
                 check(replace(p.controller(cname), **dict(s.design)), p,

@@ -213,7 +213,8 @@ def _allocate_function(name: str) -> ca.Function:
     rig = ca.SX.sym("rig", len(RIG_NAMES))
     slot = {f"rig.{n}": rig[j] for j, n in enumerate(RIG_NAMES)}
     full = ca.vertcat(*[slot.get(n, ca.SX(0)) for n in PARAMETER_NAMES])
-    volts, _ = rig_actuator(delay=0).step(tau, ca.SX(0, 1), full)
+    slot_fn = rig_actuator(delay=0)
+    volts, _ = slot_fn.step(tau, ca.SX.zeros(slot_fn.na), full)
     return ca.Function(name, [tau, rig], [ca.densify(volts)], ["tau", "rig"], ["volts"])
 
 
@@ -330,6 +331,12 @@ def c_export(variant: str, params: ParameterSet | None = None, *,
     elif not isinstance(design, Design) or design.controller != variant:
         raise TypeError(f"design: expected a design.designs.Design of {variant!r}, got "
                         f"{getattr(design, 'controller', type(design).__name__)!r}")
+    reads = getattr(law_module(variant), "reads_applied", None)
+    if reads is not None and reads(design.axes[0]):
+        raise ValueError(f"design: the C export takes the measured angles and rates only; the "
+                         f"{variant} saturation protection also reads the applied torques "
+                         f"('{design.axes[0].saturation}'): export it with saturation = "
+                         f"'none'")
     prefix = f"hover_{variant}"
     up = prefix.upper()
     ctrl = build_controller(design)

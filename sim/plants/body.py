@@ -254,8 +254,9 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
                                plant_dt)
     plant = _rig.rig_plant(rig, inertia, motor_lag=lag, reference_inertia=ref)
     sensor = _rig.rig_sensor(control_dt=control_dt, quantize=quantize, nx=plant.nx)
-    actuator = _rig.rig_actuator(delay=n_delay, v_bias=rig.v_bias)
+    allocation = getattr(rig, "allocation", "linear")
+    actuator = _rig.rig_actuator(delay=n_delay, v_bias=rig.v_bias, allocation=allocation)
     return PlantSetup("rig", plant, _rig.rig_parameter_values(rig, inertia, reference_inertia=ref),
                       sensor=sensor, actuator=actuator,
-                      structure=("rig", lags, quantize, n_delay, float(control_dt)), rig=rig,
-                      model=model)
+                      structure=("rig", lags, quantize, n_delay, float(control_dt), allocation),
+                      rig=rig, model=model)

@@ -52,11 +52,16 @@ import numpy as np
 
 from design.schema import AXES
 from generated import rig as _grig
+from generated import saturation as _gsat
 from sim.engine import Actuator, Plant, Sensor
 
 __all__ = [
     "VOLTAGE_NAMES",
     "MOTOR_STATE_NAMES",
+    "APPLIED_NAMES",
+    "DEFICIT_NAMES",
+    "ALLOCATIONS",
+    "desaturate",
     "PARAMETER_NAMES",
     "rig_parameter_values",
     "rig_plant",
@@ -72,6 +77,11 @@ __all__ = [
 
 #: Plant input names: the four amplifier output voltages (V).
 VOLTAGE_NAMES = ("V_F", "V_B", "V_R", "V_L")
+#: What the rig actuator reports it applied: the per-axis torques of the last applied voltages.
+APPLIED_NAMES = ("tau_x.applied", "tau_y.applied", "tau_z.applied")
+#: ... and the part the amplifier's clip took off the allocated command of that step (N m):
+#: ``M (clip(V) - V)``, the saturation deficit alone (no delay in it).
+DEFICIT_NAMES = ("tau_x.deficit", "tau_y.deficit", "tau_z.deficit")
 #: Motor-lag state names (only with ``motor_lag_s > 0``).
 MOTOR_STATE_NAMES = tuple(f"motor.{v}" for v in VOLTAGE_NAMES)
 _STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
@@ -106,9 +116,8 @@ def rig_model_of(rig, inertia, *, reference_inertia=None):
 
 def _gain_scale(rig, model) -> tuple[float, float, float]:
     """``s_i`` = the model's torque per axis volt over the datasheet's (1.0 exactly when the
-    input gain is the datasheet's)."""
-    datasheet = (rig.arm_m * rig.kf_n_per_v, rig.arm_m * rig.kf_n_per_v, rig.kt_nm_per_v)
-    return tuple(g / g0 for g, g0 in zip(model.torque_gain, datasheet))
+    input gain is the datasheet's): :attr:`design.rig_model.RigModel.gain_scale`."""
+    return model.gain_scale
 
 
 def rig_parameter_values(rig, inertia, *, reference_inertia=None) -> np.ndarray:
@@ -257,6 +266,27 @@ def delay_steps(delay_s, plant_dt: float):
     return int(round(float(delay_s) / float(plant_dt)))
 
 
+#: Allocations of the rig actuator: ``'linear'`` (``V = V_bias + M^+ tau``, then the clip:
+#: Quanser's) and ``'desaturate'`` (the same, shifted along the null space of ``M`` into the
+#: voltage box before the clip).
+ALLOCATIONS = ("linear", "desaturate")
+
+
+def desaturate(volts, v_min, v_max):
+    """``volts + s 1`` with the common shift ``s`` that brings them into ``[v_min, v_max]``.
+
+    Every row of the mixing sums to zero (``M 1 = 0``: the bias is in its null space), so a
+    common shift leaves the torques unchanged: ``s = clip(0, v_min - min V, v_max - max V)``
+    when the span ``max V - min V`` fits in the box (the torques are then delivered exactly),
+    else the shift that centres the span (the clip then trims both ends alike).  Multirotor
+    mixers call this desaturation (e.g. PX4's "airmode").  CasADi expressions or floats.
+    """
+    lo = v_min - ca.mmin(volts)
+    hi = v_max - ca.mmax(volts)
+    s = ca.if_else(lo <= hi, ca.fmin(ca.fmax(0.0, lo), hi), 0.5 * (lo + hi))
+    return volts + s
+
+
 def _delays(delay):
     """``(per_axis, delays)``: validated delay(s) in plant steps (3 equal ones count as one)."""
     def bad(value):
@@ -270,31 +300,55 @@ def _delays(delay):
     return len(set(delays)) > 1, delays
 
 
-def _clip_and_delay(name, command, volts, p, delay, v_bias, command_names) -> Actuator:
-    """The amplifier's clip to ``[v_min, v_max]`` and the transport delay line of ``volts``."""
+def _line(name, command, volts, p, delay, v_bias, command_names) -> Actuator:
+    """The transport delay line of the voltages ``volts`` (of the symbol ``command``) and the
+    amplifier's clip of what leaves it, with the report of :func:`rig_actuator`.
+
+    The state is the line (oldest first), then the voltages that left it at the last plant
+    step.  Equal delays shift the line; differing ones take each axis' component of the
+    voltages from its own tap (:func:`axis_projectors`; the collective follows pitch).
+    """
     q = _P(p)
-    clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
+
+    def clip(v):
+        return ca.fmin(ca.fmax(v, q.v_min), q.v_max)
+
     per_axis, delays = _delays(delay)
     n = max(delays)
-    xa = ca.SX.sym("xa", 4 * n)
+    xa = ca.SX.sym("xa", 4 * n + 4)
+    line_next = ca.vertcat(xa[4:4 * n], volts) if n else ca.SX(0, 1)
     if per_axis:
-        def tap(k):    # V(t - k): the buffer holds V(t - n) ... V(t - 1), oldest first
-            return clipped if k == 0 else xa[4 * (n - k):4 * (n - k) + 4]
+        def tap(k):    # V(t - k): the line holds V(t - n) ... V(t - 1), oldest first
+            return volts if k == 0 else xa[4 * (n - k):4 * (n - k) + 4]
 
-        out = _combine([tap(delays[0]), tap(delays[1]), tap(delays[2]), tap(delays[0])])
-        xa_next = ca.vertcat(xa[4:], clipped)
-    elif n:
-        out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
+        leaving = _combine([tap(delays[0]), tap(delays[1]), tap(delays[2]), tap(delays[0])])
     else:
-        out, xa_next = clipped, xa
+        leaving = xa[:4] if n else volts
+    # the line holds the allocated voltages, the amplifier clips what leaves it (the same input
+    # to the plant as clipping before the line: the clip is memoryless)
+    out = clip(leaving)
+    xa_next = ca.vertcat(line_next, leaving)
     step = ca.Function(name, [command, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
                        ["u", "xa_next"])
-    names = tuple(f"delay[{k}].{v}" for k in range(n) for v in VOLTAGE_NAMES)
-    return Actuator("rig", step, xa0=np.full(4 * n, float(v_bias)), state_names=names,
-                    command_names=command_names)
+    last = xa[4 * n:]
+    scale = q.rig("gain_scale")
+
+    def torques(v):
+        return ca.vertcat(*[s * t for s, t in zip(scale, _grig.motor_torques(
+            ca.vertsplit(v), q.kf_n_per_v, q.kt_nm_per_v, q.arm_m))])
+
+    applied = torques(clip(last))
+    deficit = _gsat.deficit(applied, torques(last))     # u_applied - u_cmd of this step
+    report = ca.Function("rig_applied", [xa, p], [ca.densify(ca.vertcat(applied, deficit))],
+                         ["xa", "p"], ["applied"])
+    names = tuple(f"delay[{k}].{v}" for k in range(n) for v in VOLTAGE_NAMES) + \
+        tuple(f"allocated.{v}" for v in VOLTAGE_NAMES)
+    return Actuator("rig", step, xa0=np.full(4 * n + 4, float(v_bias)), state_names=names,
+                    command_names=command_names, report=report,
+                    report_names=APPLIED_NAMES + DEFICIT_NAMES)
 
 
-def rig_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
+def rig_actuator(*, delay=0, v_bias: float = 2.0, allocation: str = "linear") -> Actuator:
     """Allocation, amplifier limits and transport delay (advanced every plant step).
 
     Parameters
@@ -304,36 +358,54 @@ def rig_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
         one per axis (pitch, roll, yaw; the collective follows pitch).
     v_bias : float, keyword-only
         Voltage the motors run at before the start (the initial contents of the delay line).
+    allocation : {'linear', 'desaturate'}, keyword-only
+        ``'desaturate'``: the allocated voltages are shifted along the null space of the
+        mixing into the box before the clip (:func:`desaturate`), so every torque within the
+        motors' authority is delivered (``'linear'`` loses half the gain once a motor of a pair
+        reaches 0 V: beyond ``4 l K_f`` = 0.094 N m on pitch with the datasheet numbers).
 
     Returns
     -------
     sim.engine.Actuator
-        ``(tau_cmd[3], xa[4 max delay], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y,
-        tau_z`` (N m), allocated with the identified gains (``V = V_bias + M^+ (tau / s)``),
-        clipped to ``[rig.v_min, rig.v_max]`` and delayed.
+        ``(tau_cmd[3], xa[4 max delay + 4], p) -> (V[4], xa_next)``: commands ``tau_x,
+        tau_y, tau_z`` (N m), allocated with the unit's gains (``V = V_bias + M^+ (tau / s)``,
+        ``s`` the gain scale of :mod:`design.rig_model`, 1 with the datasheet's), applied
+        voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``; the state is the delay line
+        of allocated voltages, then the allocated voltages of the last plant step.  It reports
+        ``tau_x.applied, tau_y.applied, tau_z.applied``: the per-axis torque ``s M clip(V)``
+        those last voltages imply (N m), and ``tau_x.deficit, ...``: ``s M (clip(V) - V)``,
+        what the clip took off (the saturation deficit, without the delay).  That is the rig's
+        estimate of what it applied, made from the commands alone (allocation, clipping, the
+        nominal delay, the mixing of ``[rig]``), which a real controller computes the same way
+        without measuring a torque; a motor lag (``rig.motor_lag_s``) is not in it.
     """
     _delays(delay)
+    if allocation not in ALLOCATIONS:
+        raise ValueError(f"allocation: must be one of {', '.join(map(repr, ALLOCATIONS))}, got "
+                         f"{allocation!r}")
     tau = ca.SX.sym("tau_cmd", 3)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q = _P(p)
     scaled = [t / s for t, s in zip(ca.vertsplit(tau), q.rig("gain_scale"))]
     volts = ca.vertcat(*_grig.allocate(scaled, q.v_bias, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m))
-    return _clip_and_delay("rig_actuator", tau, volts, p, delay, v_bias,
-                           ("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
+    if allocation == "desaturate":
+        volts = desaturate(volts, q.v_min, q.v_max)
+    return _line("rig_actuator", tau, volts, p, delay, v_bias,
+                 ("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
 
 
 def rig_voltage_actuator(*, delay=0, v_bias: float = 2.0) -> Actuator:
-    """The amplifier limits and transport delay of :func:`rig_actuator`, for voltage commands.
+    """The transport delay and amplifier limits of :func:`rig_actuator`, for voltage commands.
 
     What a logged experiment replays (:mod:`sim.studies.validate`): the four voltages the
-    unit's real-time target wrote, clipped to ``[rig.v_min, rig.v_max]`` and delayed like the
-    allocated ones.  ``(V_cmd[4], xa, p) -> (V[4], xa_next)``.
+    unit's real-time target wrote, delayed like the allocated ones and clipped to
+    ``[rig.v_min, rig.v_max]``.  ``(V_cmd[4], xa, p) -> (V[4], xa_next)``.
     """
     _delays(delay)
     cmd = ca.SX.sym("v_cmd", 4)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
-    return _clip_and_delay("rig_voltage_actuator", cmd, cmd, p, delay, v_bias,
-                           tuple(f"{v}.cmd" for v in VOLTAGE_NAMES))
+    return _line("rig_voltage_actuator", cmd, cmd, p, delay, v_bias,
+                 tuple(f"{v}.cmd" for v in VOLTAGE_NAMES))
 
 
 def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sensor:
@@ -396,17 +468,11 @@ def motor_torques(volts, rig, *, model=None) -> np.ndarray:
 
 
 def max_axis_torques(rig, *, model=None) -> tuple[float, float, float]:
-    """Largest torque magnitude the motors can give each axis alone (N m).
+    """Largest torque magnitude the motors can give each axis alone (N m), with motors at
+    their limits: the box limit of :func:`design.authority.torque_authority` (pitch and roll
+    ``l K_f (v_max - v_min)``, yaw ``2 K_t (v_max - v_min)``; with ``model``, a
+    :class:`design.rig_model.RigModel`, the unit's torque per volt).  Without a motor at a
+    limit the allocation around the bias gives less: ``AxisAuthority.authority_nm``."""
+    from design.authority import torque_authority
 
-    The maximum of ``|(M V)_i|`` over the voltage box ``[v_min, v_max]^4``: every row of the
-    mixing sums to zero (the bias is in its null space), so it is ``(v_max - v_min) / 2 *
-    sum_k |M_ik|``: pitch and roll ``l K_f (v_max - v_min)`` (front at the top, back at the
-    bottom), yaw ``2 K_t (v_max - v_min)`` (right and left at the top, front and back at the
-    bottom).  ``M`` is read off :func:`generated.rig.motor_torques`; with ``model`` (a
-    :class:`design.rig_model.RigModel`) its rows are scaled to the model's torque gains.
-    """
-    cols = [_grig.motor_torques([1.0 if j == k else 0.0 for j in range(4)], rig.kf_n_per_v,
-                                rig.kt_nm_per_v, rig.arm_m) for k in range(4)]
-    half = (rig.v_max - rig.v_min) / 2.0
-    scale = _gain_scale(rig, model) if model is not None else (1.0, 1.0, 1.0)
-    return tuple(scale[i] * half * sum(abs(float(c[i])) for c in cols) for i in range(3))
+    return tuple(a.box_limit_nm for a in torque_authority(rig, model=model))

@@ -128,6 +128,7 @@ class _Replay:
         act = rig_voltage_actuator(delay=delay, v_bias=rig.v_bias)
         sensor = rig_sensor(control_dt=dt, quantize=rig.counts_per_rev > 0, nx=plant.nx)
         self.nx, self.na = plant.nx, act.step.numel_in(1)
+        self.n_line = self.na // 4 - 1          # the actuator: the line, then what left it
         self.delays, self.lag = (delays if isinstance(delays, tuple) else (delays,) * 3), lag
         self.v_min, self.v_max = rig.v_min, rig.v_max
         self.model = model
@@ -149,17 +150,20 @@ class _Replay:
         self.state_step = only
 
     def initial_state(self, body, volts_before) -> np.ndarray:
-        """Full state ``[body; motor states; delay line]`` for the body state ``body`` (6,)
-        whose past voltages (``(n_plant_steps, 4)``, oldest first, already clipped) fill the
-        delay line and set the motor states."""
+        """Full state ``[body; motor states; actuator]`` for the body state ``body`` (6,)
+        whose past voltages (``(k, 4)``, oldest first, already clipped; ``k >= 1``) fill the
+        delay line (the actuator's state: the line, then the voltages that left it last) and
+        set the motor states."""
+        past = np.asarray(volts_before, float).reshape(-1, 4)
         out = list(np.asarray(body, float))
-        last = volts_before[-1] if len(volts_before) else None
         if self.nx == 10:
-            out += list(last)
-        n = self.na // 4
-        if n:
-            past = np.asarray(volts_before[-n:], float)
-            out += list(past.ravel())
+            out += list(past[-1])
+        n = self.n_line
+        line = past[-n:] if n else np.zeros((0, 4))
+        if len(line) < n:
+            line = np.vstack([np.repeat(past[:1], n - len(line), axis=0), line])
+        left = past[-n - 1] if len(past) > n else past[0]
+        out += list(line.ravel()) + list(left)
         return np.asarray(out, float)
 
     def clipped(self, volts) -> np.ndarray:
@@ -208,14 +212,14 @@ class _Replay:
         return cache[rows]
 
     def past_voltages(self, volts_clipped, starts) -> np.ndarray:
-        """The delay line's contents at each start row ``(len(starts), 4 n)``: the plant steps
-        before the start, the first row's voltages before the log."""
-        n = self.na // 4
-        if n == 0:
-            return np.zeros((len(starts), 0))
-        steps = np.asarray(starts)[:, None] * self.m - n + np.arange(n)[None, :]
+        """The actuator's state at each start row ``(len(starts), 4 n + 4)``: the delay line
+        (the plant steps before the start, oldest first; the first row's voltages before the
+        log), then the voltages that left it at the step before."""
+        n = self.n_line
+        steps = np.asarray(starts)[:, None] * self.m - n + np.arange(-1, n)[None, :]
         rows = np.clip(np.floor_divide(steps, self.m), 0, None)
-        return volts_clipped[rows].reshape(len(starts), 4 * n)
+        v = volts_clipped[rows]                      # (starts, n + 1, 4): V(s-n-1) ... V(s-1)
+        return np.concatenate([v[:, 1:], v[:, :1]], axis=1).reshape(len(starts), 4 * n + 4)
 
     def predict(self, x0s, volts, starts, horizon: int) -> np.ndarray:
         """The angles ``horizon`` rows after each start ``(len(starts), 3)``: one ``map`` over
@@ -263,7 +267,7 @@ def replay(params, volts, dt: float, *, body0=None, noise_rad=None) -> np.ndarra
     r = _Replay(params, float(dt), volts.shape[0])
     clipped = r.clipped(volts)
     body = np.zeros(6) if body0 is None else np.asarray(body0, float)
-    x0 = r.initial_state(body, np.repeat(clipped[:1], max(r.na // 4, 1), axis=0))
+    x0 = r.initial_state(body, clipped[:1])
     return r.run(x0, clipped, noise_rad)
 
 
@@ -366,7 +370,7 @@ def validate(log: ValidationLog, params, *, axes=AXES, horizon_s: float | None =
     for a, y in log.angles.items():
         i = AXES.index(a)
         body[:, 2 * i], body[:, 2 * i + 1] = y, rates[a]
-    past0 = np.repeat(clipped[:1], max(r.na // 4, 1), axis=0)
+    past0 = clipped[:1]
     body0 = _initial_rates(r, body[0], clipped, log, dt)
     motors = np.zeros((n, 4)) if r.nx == 10 else None
     pred = r.run(r.initial_state(body0, past0), clipped, motors=motors)
@@ -410,7 +414,7 @@ def _initial_rates(r: _Replay, body0, clipped, log: ValidationLog, dt: float) ->
     log's edge would start the replay with a spurious swing."""
     n0 = min(log.n, max(int(round(INITIAL_FIT_S / dt)) + 1, 3))
     axes = [a for a in AXES if a in log.angles]
-    past = np.repeat(clipped[:1], max(r.na // 4, 1), axis=0)
+    past = clipped[:1]
     base = np.array(body0, float)
     for a in axes:
         base[2 * AXES.index(a) + 1] = 0.0
