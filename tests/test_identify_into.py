@@ -125,15 +125,21 @@ def test_three_axes_build_one_file_and_a_rerun_replaces_one(logs, tmp_path, caps
                     "delay_s = 0.05   # the old scalar\n", encoding="utf-8")
     docs = {}
     for axis in ("pitch", "roll", "yaw"):
+        fmt = ("--format", "json") if axis != "roll" else ()
         code, out, err = run(capsys, "identify", logs[axis][0], "--axis", axis, "--model",
                              "pendulum", "--columns", COLUMNS, "--angle-units", "deg",
-                             "--into", into, "--no-heldout")
+                             "--into", into, "--no-heldout", *fmt)
         assert code == 0, err
-        assert f"wrote the {axis} numbers in {into}" in out
-        code, out, err = run(capsys, "identify", logs[axis][0], "--axis", axis, "--model",
-                             "pendulum", "--columns", COLUMNS, "--angle-units", "deg",
-                             "--no-heldout", "--format", "json")
-        docs[axis] = json.loads(out)["estimates"]
+        if fmt:       # JSON on stdout, the line on stderr
+            docs[axis] = json.loads(out)["estimates"]
+            assert f"wrote the {axis} numbers in {into}" in err
+        else:         # text: the line on stdout; the estimates from the API
+            assert f"wrote the {axis} numbers in {into}" in out
+            log = read_log(logs[axis][0], axis=axis, angle_units="deg",
+                           columns=dict(item.split("=") for item in COLUMNS.split(",")))
+            ident = identify(log.t, log.u, log.y, model="pendulum", axis=axis,
+                             input_units="V", heldout=False)
+            docs[axis] = {k: e.to_dict() for k, e in ident.estimates.items()}
     params = load_parameters(into)
     model = rig_model(params)
     assert params.proportional.po_pct == 12.0 and params.rig.v_bias == 6.0
