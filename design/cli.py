@@ -332,6 +332,7 @@ def _cmd_identify(args) -> int:
 
     from design.identify import (identification_json, identify, plot_identification,
                                  read_log, render_identification, render_snippet, write_into)
+    from design.identify.into import log_channels
     from design.parameters import ConfigError
 
     for option, path in (("--plot", args.plot), ("--snippet", args.snippet),
@@ -351,7 +352,8 @@ def _cmd_identify(args) -> int:
         raise ConfigError([line.replace("max_delay:", "--max-delay:", 1)
                            .replace("horizon:", "--horizon:", 1)
                            for line in exc.problems]) from None
-    written = write_into(args.into, ident, source=args.log) if args.into else None
+    written = write_into(args.into, ident, source=args.log,
+                         channels=log_channels(log, ident)) if args.into else None
     if args.format == "json":
         doc = identification_json(ident, source=args.log)
         doc["written"] = written.to_dict() if written is not None else None

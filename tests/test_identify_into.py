@@ -155,6 +155,11 @@ def test_three_axes_build_one_file_and_a_rerun_replaces_one(logs, tmp_path, caps
         # and the unit's own numbers
         assert model.input_gain[j] == pytest.approx(UNIT[axis][0], rel=0.05)
     assert model.stiffness_per_inertia[2] == 0.0
+    # the logs' channel names: validate reads the unit's logs without --columns
+    ch = params.rig.channels
+    assert (ch.time, ch.pitch, ch.roll, ch.yaw) == ("t_s", "enc", "enc", "enc")
+    assert (ch.front, ch.back, ch.right, ch.left) == ("F_u", "B_u", "R_u", "L_u")
+    assert ch.angle_units == "deg" and ch.v_operating == pytest.approx(6.025)
     text = into.read_text(encoding="utf-8")
     assert text.count("# identify: pitch") == 1 and "# my unit" in text
     assert len(tomllib.loads(text)["rig"]["input_gain"]) == 3

@@ -11,25 +11,32 @@ the datasheet keys keeps that value), else the datasheet defaults.
 The file is created (a parameter file holding only this ``[rig]`` section) or edited in place:
 inside ``[rig]`` the assignments of these keys are replaced (other keys, sections and comments
 are kept), and a comment line ``# identify: <axis> from <log>`` records which axes were
-identified, so that a second run on an axis says it replaced that axis' numbers.  The new text
+identified, so that a second run on an axis says it replaced that axis' numbers.  A log read through the
+four motor columns also sets ``[rig.channels]``: its column names (``time``, the axis' angle,
+``front, back, right, left``), ``angle_units`` (``deg`` or ``rad``) and ``v_operating`` (the
+mean motor voltage over the rest segment), so that ``hover-sim validate`` reads the unit's logs
+without ``--columns`` (the last run's names win where logs differ).  The new text
 is loaded with :func:`design.parameters.load_parameters` before it replaces the file, and it
 replaces it atomically (a temporary file in the same folder, then :func:`os.replace`).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
 import tempfile
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from design.parameters import ConfigError
 from design.schema import AXES
 
-__all__ = ["WRITTEN_KEYS", "IntoResult", "rig_keys", "write_into"]
+__all__ = ["WRITTEN_KEYS", "IntoResult", "rig_keys", "log_channels", "write_into"]
 
 #: The per-axis keys ``--into`` writes (``motor_lag_s`` only when a lag was fitted).
 WRITTEN_KEYS = ("input_gain", "stiffness_per_inertia", "damping_per_inertia", "accel_bias",
@@ -41,16 +48,18 @@ _HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\-\" ]+?)\s*\]\s*(#.*)?$")
 @dataclass(frozen=True)
 class IntoResult:
     """What ``--into`` wrote: ``file``, ``axis``, ``keys`` (key -> the axis' value),
-    ``replaced`` (the file held numbers identified for this axis before)."""
+    ``replaced`` (the file held numbers identified for this axis before), ``channels`` (the
+    ``[rig.channels]`` entries set)."""
 
     file: str
     axis: str
     keys: dict
     replaced: bool
+    channels: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"file": self.file, "axis": self.axis, "keys": dict(self.keys),
-                "replaced": self.replaced}
+                "replaced": self.replaced, "channels": dict(self.channels)}
 
 
 def _num(x: float) -> str:
@@ -118,18 +127,23 @@ def _assignment_end(lines, i) -> int:
     return k
 
 
-def _edit(text: str, axis: str, keys: dict, source: str | None):
+def _edit(text: str, section_name: str, lines_new: list, keys, *, mark: str | None = None,
+          axis: str | None = None):
+    """Replace the assignments of ``keys`` in the table ``[section_name]`` (appending the
+    table when absent) by ``lines_new``; with ``mark``, drop ``axis``' old mark and add it.
+
+    Returns the new text and whether ``axis`` had a mark (its numbers are replaced)."""
     lines = text.splitlines()
     start = None
     for i, line in enumerate(lines):
         m = _HEADER.match(line)
-        if m and m.group(1).replace(" ", "") == "rig":
+        if m and m.group(1).replace(" ", "") == section_name:
             start = i
             break
-    mark = f"# identify: {axis}" + (f" from {source}" if source else "")
-    new = [_line(k, v) for k, v in keys.items()]
+    head = [mark] if mark else []
     if start is None:
-        body = ([] if not lines or not lines[-1].strip() else [""]) + ["[rig]", mark] + new
+        body = ([] if not lines or not lines[-1].strip() else [""]) \
+            + [f"[{section_name}]"] + head + lines_new
         return "\n".join(lines + body) + "\n", False
     end = len(lines)
     for i in range(start + 1, len(lines)):
@@ -139,16 +153,15 @@ def _edit(text: str, axis: str, keys: dict, source: str | None):
     section = lines[start + 1:end]
     kept, replaced = [], False
     i = 0
-    pattern = re.compile(r"^\s*(" + "|".join(keys) + r")\s*=")
+    pattern = re.compile(r"^\s*(" + "|".join(map(re.escape, keys)) + r")\s*=")
     while i < len(section):
         line = section[i]
         mk = _MARK.match(line.strip())
-        if mk:
+        if mk and mark:
             if mk.group(1) == axis:
                 replaced = True
-                i += 1
-                continue
-            kept.append(line)
+            else:
+                kept.append(line)
             i += 1
             continue
         if pattern.match(line):
@@ -159,11 +172,18 @@ def _edit(text: str, axis: str, keys: dict, source: str | None):
     while kept and not kept[-1].strip():
         kept.pop()
     tail = [""] if end < len(lines) else []
-    out = lines[:start + 1] + kept + [mark] + new + tail + lines[end:]
+    out = lines[:start + 1] + kept + head + lines_new + tail + lines[end:]
     return "\n".join(out) + "\n", replaced
 
 
-def write_into(path, ident, *, source: str | None = None) -> IntoResult:
+def _channel_line(key, value) -> str:
+    if isinstance(value, str):
+        return f"{key} = {json.dumps(value)}"
+    return f"{key} = {_num(float(value))}"
+
+
+def write_into(path, ident, *, source: str | None = None,
+               channels: dict | None = None) -> IntoResult:
     """Create or update the parameter file ``path`` with ``ident``'s axis (atomically).
 
     Parameters
@@ -172,6 +192,9 @@ def write_into(path, ident, *, source: str | None = None) -> IntoResult:
     ident : Identification
     source : str, optional
         The log's name (recorded in the file's comment).
+    channels : dict, optional
+        ``[rig.channels]`` entries to set (the log's column names ``time``, the axis' angle,
+        ``front, back, right, left``; ``angle_units``; ``v_operating``), other entries kept.
 
     Returns
     -------
@@ -208,7 +231,12 @@ def write_into(path, ident, *, source: str | None = None) -> IntoResult:
         text = ("# Parameter file written by `hover-design identify --into`: the [rig] numbers of "
                 "one unit\n# (per axis: pitch, roll, yaw). Keys not set keep the paper's "
                 "values.\n")
-    new_text, replaced = _edit(text, ident.axis, keys, source)
+    mark = f"# identify: {ident.axis}" + (f" from {source}" if source else "")
+    new_text, replaced = _edit(text, "rig", [_line(k, v) for k, v in keys.items()], keys,
+                               mark=mark, axis=ident.axis)
+    if channels:
+        new_text, _ = _edit(new_text, "rig.channels",
+                            [_channel_line(k, v) for k, v in channels.items()], channels)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -224,4 +252,27 @@ def write_into(path, ident, *, source: str | None = None) -> IntoResult:
             os.unlink(tmp)
     j = AXES.index(ident.axis)
     return IntoResult(file=str(p), axis=ident.axis, keys={k: v[j] for k, v in keys.items()},
-                      replaced=replaced)
+                      replaced=replaced, channels=dict(channels or {}))
+
+
+def log_channels(log, ident) -> dict:
+    """The ``[rig.channels]`` entries of a log read through the motor columns (else ``{}``).
+
+    Parameters
+    ----------
+    log : design.identify.logs.Log
+    ident : Identification
+        Its operating point's rest segment gives ``v_operating``.
+    """
+    if log.motors is None or ident.axis not in AXES:
+        return {}
+    names = log.columns
+    out = {"time": names["time"], ident.axis: names["angle"]}
+    out.update({r: names[r] for r in ("front", "back", "right", "left")})
+    if log.source and getattr(log, "angle_units", None) in ("deg", "rad"):
+        out["angle_units"] = log.angle_units
+    u = np.asarray(log.u)
+    moved = np.flatnonzero(np.abs(u - u[0]) > 0.05 * float(np.ptp(u)))
+    k = max(int(moved[0]) if moved.size else 1, 1)
+    out["v_operating"] = float(f"{float(np.mean(log.motors[:k])):.6g}")
+    return out

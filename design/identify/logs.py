@@ -75,6 +75,8 @@ class Log:
         +1 or -1 (the sign applied to the logged angle).
     motors : ndarray (N, 4) or None
         The motor voltages (F, B, R, L) when the log gave them.
+    angle_units : str
+        The logged angle's unit (converted).
     """
 
     t: np.ndarray
@@ -86,6 +88,7 @@ class Log:
     columns: Mapping[str, str] = field(default_factory=dict)
     angle_sign: int = 1
     motors: np.ndarray | None = None
+    angle_units: str = "rad"
 
 
 def vector(name, value) -> np.ndarray:
@@ -379,7 +382,8 @@ def read_log(path, *, axis: str = "pitch", columns: Mapping[str, str] | None = N
     if angle_sign == -1:
         y = -y
     return Log(t=t, u=u, y=y, axis=axis, input_units=input_units, source=str(p),
-               columns={r: names[r] for r in roles}, angle_sign=int(angle_sign), motors=V)
+               columns={r: names[r] for r in roles}, angle_sign=int(angle_sign), motors=V,
+               angle_units=angle_units)
 
 
 _MIX_TEXT = {"pitch": "V_F - V_B", "roll": "V_R - V_L", "yaw": "V_R + V_L - V_F - V_B"}
