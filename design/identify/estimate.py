@@ -93,8 +93,8 @@ def identify(t, u, y, *, model: str = "double-integrator",
     axis : str, optional
         The axis' name; ``'yaw'`` selects the integrator's model and criterion.
     horizon : float, optional
-        Segment length (s) of the k-step-ahead criterion (default 2 s on yaw, open loop
-        elsewhere).
+        Segment length (s) of the k-step-ahead criterion (default on yaw 2 s, at most a third
+        of the log; open loop elsewhere).
     heldout : bool
         Run the held-out check (default True).
     angle_sign : int
@@ -132,9 +132,9 @@ def identify(t, u, y, *, model: str = "double-integrator",
     structure = model
     if model == "pendulum" and axis == "yaw":
         structure = "damped-integrator"
-    if horizon is None and axis == "yaw":
-        horizon = DEFAULT_YAW_HORIZON
     horizon = _number("horizon", horizon, lo=0, allow_none=True)
+    if horizon is None and axis == "yaw":   # at most a third of a short log
+        horizon = min(DEFAULT_YAW_HORIZON, (t.size // 3) * dt)
     segment = None
     if horizon is not None:
         segment = int(round(horizon / dt))
