@@ -270,6 +270,12 @@ def test_bad_logs_give_one_line_and_exit_2(logs, tmp_path, capsys):
     code, _, err = run(capsys, "identify", _bad(tmp_path, "ok.csv", good), "--axis", "pitch",
                        "--angle-sign", "2", "--columns", COLUMNS)
     assert code == 2 and "--angle-sign" in err
+    # the single input column form: a constant input
+    flat = np.column_stack([t, np.full(t.size, 0.3), y])
+    code, _, err = run(capsys, "identify", _bad(tmp_path, "flat.csv", flat, "time,input,angle"),
+                       "--axis", "roll")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "column 'input': constant (0.3): nothing excites the plant" in err
 
 
 def test_a_bad_into_file_is_refused_and_left_alone(logs, tmp_path, capsys):
