@@ -19,7 +19,7 @@ __all__ = ["render_snippet", "identification_json", "render_identification",
 _UNITS = {"input_gain": "rad/s^2 per {u}", "damping": "1/s", "stiffness": "1/s^2",
           "dead_time_s": "s", "accel_bias": "rad/s^2"}
 _SYMBOLS = {"input_gain": "b = g/J", "damping": "a1 = c/J", "stiffness": "a0 = k/J",
-            "dead_time_s": "tau", "accel_bias": "d"}
+            "dead_time_s": "tau", "accel_bias": "a"}
 _UNIT_TEXT = {"Nm": "N m", "V": "V"}
 
 
@@ -73,7 +73,7 @@ def render_snippet(ident: Identification, *, source: str | None = None) -> str:
     lines = [f"# hover-design identify: {axis or 'one'} axis"
              + (f" from {source}" if source else "")
              + f" ({ident.model} model, {ident.n_samples} samples at {_g(1.0 / ident.dt)} Hz)",
-             "# model: theta'' = -a1 theta' - a0 theta + b u(t - tau) + d, per unit inertia J:",
+             "# model: theta'' = b u(t - tau) - a1 theta' - a0 theta + a, per unit inertia J:",
              f"#   b   = g/J = {_g(b.value)} rad/s^2 per {unit} ({ci(b)}): input gain",
              f"#   a1  = c/J = {_g(a1.value)} 1/s"
              + (" (fixed: double integrator)" if fixed else f" ({ci(a1)}): damping"),
@@ -171,7 +171,8 @@ def render_identification(ident: Identification, *, fmt: str = "text",
                  f"from its own fitted state)")
     ls = ident.least_squares
     lines = [head,
-             "model: theta'' = -a1 theta' - a0 theta + b u(t - tau) + d"
+             "model: theta'' = b u(t - tau) - a1 theta' - a0 theta + a (absolute input and angle; "
+             "the fit removes the operating point)"
              + (" (yaw: no restoring moment, a0 = 0)" if ident.structure == "damped-integrator"
                 else ""),
              f"fit: {crit}, from the state-variable-filter least squares (b {_g(ls['b'], 4)}, "
@@ -182,7 +183,7 @@ def render_identification(ident: Identification, *, fmt: str = "text",
         f"RMS residual {_g(ident.fit.rms_residual, 4)} rad "
         f"({_g(math.degrees(ident.fit.rms_residual), 4)} deg), R^2 {ident.fit.r2:.6f}",
         f"operating point: input {_g(u_op)} {unit}, angle {_g(math.degrees(y_op))} deg, "
-        f"deviation bias d {_g(ident.bias, 4)} rad/s^2 (trim input "
+        f"bias of the deviations d {_g(ident.bias, 4)} rad/s^2 (trim input "
         f"{_g(ident.trim_input, 4)} {unit})",
         f"SVF lambda {_g(ident.filter_bandwidth, 4)} rad/s, "
         f"effective samples {ident.n_eff:.0f} of {ident.n_samples}"]
