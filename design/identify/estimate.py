@@ -225,6 +225,8 @@ def _profile(ud, yd, dt, ls, start, noise_var, segment, free, max_delay):
                                        start_initial=np.array(ls["initial"]), segment=segment,
                                        free=free, noise_var=noise_var)
             cache[key] = fit
+            if fit.success:          # the next dead time starts from this fit
+                warm["p"], warm["x0"] = fit.params, fit.initial[0]
         return cache[key]
 
     tau_ls = ls["tau"]
