@@ -427,6 +427,9 @@ def test_cli_choices_are_the_modules():
     assert choices["model"] == ID.MODELS
     assert choices["input_units"] == ID.INPUT_UNITS
     assert choices["angle_units"] == ID.ANGLE_UNITS
+    from design import cli
+    from design.identify.logs import ROLES
+    assert cli._ROLES == ROLES
 
 
 def test_the_module_loads_no_sympy_sim_cvxpy_or_matplotlib():
