@@ -3,6 +3,7 @@
 ``scenarios``   the one way to run a scenario of the parameter set (:func:`run_scenario`)
 ``paper``       the paper's Section V run (``hover-sim paper``)
 ``montecarlo``  seeded Monte Carlo over the uncertain quantities (``hover-sim montecarlo``)
+``robustness``  stable / tracks on the rig over gain scale x dead time (``hover-sim robustness``)
 ``tune``        adaptation gains tuned through the simulated loop (``hover-design tune``)
 ``bench``       timing benchmarks of the engines
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from design.suggest import unknown_name
 from design.designs import Design
 from design.schema import AXES
 
@@ -336,7 +337,7 @@ def _setup(name, params, duration, plant):
     M = loop.steps_per_period
     n_periods = n // M
     t = np.arange(n_periods * M) * loop.plant_dt
-    inp = scenario_inputs(name, run.params, t, n_noise=loop.n_noise)
+    inp = scenario_inputs(name, run.params, t, n_noise=loop.n_noise, plant=run.plant)
     noise = inp["noise"] if inp["noise"] is not None else np.zeros((t.size, loop.n_noise))
     W = np.hstack([inp["reference"], inp["disturbance"], noise]).T
     s0 = _initial_state(loop, **run.initial_states())
@@ -478,8 +479,7 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
     if scenario is None:
         scenario = params.scenario_of(variant)[0]
     if scenario not in params.scenario_names:
-        raise _fail(f"--scenario: unknown scenario {scenario!r}; known: "
-                    f"{', '.join(params.scenario_names)}")
+        raise _fail(f"--scenario: {unknown_name('scenario', scenario, params.scenario_names)}")
     if params.scenario(scenario).controller != variant:
         raise _fail(f"--scenario: {scenario!r} runs {params.scenario(scenario).controller!r}, "
                     f"not {variant!r}")
