@@ -183,12 +183,16 @@ def test_three_axes_build_one_file_and_a_rerun_replaces_one(logs, tmp_path, caps
 
 
 def test_into_creates_a_file_with_the_datasheet_values_for_the_other_axes(logs, tmp_path,
-                                                                          capsys):
+                                                                          capsys, monkeypatch):
     into = tmp_path / "new.toml"
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
     code, out, err = run(capsys, "identify", logs["roll"][0], "--axis", "roll", "--model",
                          "pendulum", "--columns", COLUMNS, "--angle-units", "deg", "--into",
                          into, "--no-heldout", "--format", "json")
     assert code == 0, err
+    assert list(cwd.iterdir()) == []        # nothing left in the working folder (the JIT's)
     written = json.loads(out)["written"]
     assert written["replaced"] is False and set(written["keys"]) == {
         "input_gain", "stiffness_per_inertia", "damping_per_inertia", "accel_bias", "delay_s",

@@ -248,9 +248,10 @@ def _profile(ud, yd, dt, ls, start, noise_var, segment, free, max_delay):
     if 0 < i < len(grid) - 1:
         x = np.array(grid[i - 1:i + 2])
         r = np.array(rss[i - 1:i + 2])
-        c2 = np.polyfit(x, r, 2)
+        span = x[2] - x[0]
+        c2 = np.polyfit((x - x[1]) / span, r / max(float(r.min()), 1e-300), 2)
         if c2[0] > 0:
-            tau = float(min(max(-c2[1] / (2 * c2[0]), x[0]), x[2]))
+            tau = float(min(max(x[1] - span * c2[1] / (2 * c2[0]), x[0]), x[2]))
     best = fit_at(tau)
     if best.rss > rss[i]:
         tau, best = grid[i], fit_at(grid[i])

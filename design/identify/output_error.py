@@ -116,14 +116,39 @@ def _step_functions(dt: float):
     return plain, aug
 
 
+@functools.lru_cache(maxsize=1)
+def _jit_directory() -> str:
+    """A private temporary folder for the compiled steps (removed at exit), never the cwd."""
+    import atexit
+    import shutil
+    import tempfile
+
+    folder = tempfile.mkdtemp(prefix="hover_identify_jit_")
+
+    def cleanup():   # free the compiled functions (CasADi removes its files), then the folder
+        import gc
+
+        _solver.cache_clear()
+        _step_functions.cache_clear()
+        gc.collect()
+        shutil.rmtree(folder, ignore_errors=True)
+
+    atexit.register(cleanup)
+    return folder
+
+
 def _jit_options() -> dict:
     """Compile the two step functions with the system's C compiler (``HOVER_NO_JIT=1``: do
-    not); the per-sample sweeps are then about twice as fast."""
+    not); the per-sample sweeps are then about twice as fast.  Sources and objects go to a
+    private temporary folder."""
     import os
 
     if os.environ.get("HOVER_NO_JIT"):
         return {}
-    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
+    return {"jit": True, "compiler": "shell", "jit_name": "hover_oe_step",
+            "jit_temp_suffix": True,
+            "jit_options": {"flags": ["-O2"], "verbose": False,
+                            "directory": _jit_directory() + os.sep}}
 
 
 @functools.lru_cache(maxsize=8)
