@@ -513,8 +513,8 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
 }
 
 _COMMON_CLASSES = {"plant": PlantParams, "reference": ReferenceParams,
-                   "simulation": SimulationParams, "rig": RigParams, "rig.channels": RigChannels,
-                   "robust": RobustParams,
+                   "simulation": SimulationParams, "rig": RigParams,
+                   "rig.channels": RigChannels, "robust": RobustParams,
                    "montecarlo": MonteCarloParams}
 
 

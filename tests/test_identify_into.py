@@ -125,15 +125,21 @@ def test_three_axes_build_one_file_and_a_rerun_replaces_one(logs, tmp_path, caps
                     "delay_s = 0.05   # the old scalar\n", encoding="utf-8")
     docs = {}
     for axis in ("pitch", "roll", "yaw"):
+        fmt = ("--format", "json") if axis != "roll" else ()
         code, out, err = run(capsys, "identify", logs[axis][0], "--axis", axis, "--model",
                              "pendulum", "--columns", COLUMNS, "--angle-units", "deg",
-                             "--into", into, "--no-heldout")
+                             "--into", into, "--no-heldout", *fmt)
         assert code == 0, err
-        assert f"wrote the {axis} numbers in {into}" in out
-        code, out, err = run(capsys, "identify", logs[axis][0], "--axis", axis, "--model",
-                             "pendulum", "--columns", COLUMNS, "--angle-units", "deg",
-                             "--no-heldout", "--format", "json")
-        docs[axis] = json.loads(out)["estimates"]
+        if fmt:       # JSON on stdout, the line on stderr
+            docs[axis] = json.loads(out)["estimates"]
+            assert f"wrote the {axis} numbers in {into}" in err
+        else:         # text: the line on stdout; the estimates from the API
+            assert f"wrote the {axis} numbers in {into}" in out
+            log = read_log(logs[axis][0], axis=axis, angle_units="deg",
+                           columns=dict(item.split("=") for item in COLUMNS.split(",")))
+            ident = identify(log.t, log.u, log.y, model="pendulum", axis=axis,
+                             input_units="V", heldout=False)
+            docs[axis] = {k: e.to_dict() for k, e in ident.estimates.items()}
     params = load_parameters(into)
     model = rig_model(params)
     assert params.proportional.po_pct == 12.0 and params.rig.v_bias == 6.0
@@ -149,6 +155,11 @@ def test_three_axes_build_one_file_and_a_rerun_replaces_one(logs, tmp_path, caps
         # and the unit's own numbers
         assert model.input_gain[j] == pytest.approx(UNIT[axis][0], rel=0.05)
     assert model.stiffness_per_inertia[2] == 0.0
+    # the logs' channel names: validate reads the unit's logs without --columns
+    ch = params.rig.channels
+    assert (ch.time, ch.pitch, ch.roll, ch.yaw) == ("t_s", "enc", "enc", "enc")
+    assert (ch.front, ch.back, ch.right, ch.left) == ("F_u", "B_u", "R_u", "L_u")
+    assert ch.angle_units == "deg" and ch.v_operating == pytest.approx(6.025)
     text = into.read_text(encoding="utf-8")
     assert text.count("# identify: pitch") == 1 and "# my unit" in text
     assert len(tomllib.loads(text)["rig"]["input_gain"]) == 3
@@ -172,12 +183,16 @@ def test_three_axes_build_one_file_and_a_rerun_replaces_one(logs, tmp_path, caps
 
 
 def test_into_creates_a_file_with_the_datasheet_values_for_the_other_axes(logs, tmp_path,
-                                                                          capsys):
+                                                                          capsys, monkeypatch):
     into = tmp_path / "new.toml"
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
     code, out, err = run(capsys, "identify", logs["roll"][0], "--axis", "roll", "--model",
                          "pendulum", "--columns", COLUMNS, "--angle-units", "deg", "--into",
                          into, "--no-heldout", "--format", "json")
     assert code == 0, err
+    assert list(cwd.iterdir()) == []        # nothing left in the working folder (the JIT's)
     written = json.loads(out)["written"]
     assert written["replaced"] is False and set(written["keys"]) == {
         "input_gain", "stiffness_per_inertia", "damping_per_inertia", "accel_bias", "delay_s",
@@ -259,6 +274,12 @@ def test_bad_logs_give_one_line_and_exit_2(logs, tmp_path, capsys):
     code, _, err = run(capsys, "identify", _bad(tmp_path, "ok.csv", good), "--axis", "pitch",
                        "--angle-sign", "2", "--columns", COLUMNS)
     assert code == 2 and "--angle-sign" in err
+    # the single input column form: a constant input
+    flat = np.column_stack([t, np.full(t.size, 0.3), y])
+    code, _, err = run(capsys, "identify", _bad(tmp_path, "flat.csv", flat, "time,input,angle"),
+                       "--axis", "roll")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "column 'input': constant (0.3): nothing excites the plant" in err
 
 
 def test_a_bad_into_file_is_refused_and_left_alone(logs, tmp_path, capsys):

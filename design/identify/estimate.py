@@ -93,8 +93,8 @@ def identify(t, u, y, *, model: str = "double-integrator",
     axis : str, optional
         The axis' name; ``'yaw'`` selects the integrator's model and criterion.
     horizon : float, optional
-        Segment length (s) of the k-step-ahead criterion (default 2 s on yaw, open loop
-        elsewhere).
+        Segment length (s) of the k-step-ahead criterion (default on yaw 2 s, at most a third
+        of the log; open loop elsewhere).
     heldout : bool
         Run the held-out check (default True).
     angle_sign : int
@@ -132,9 +132,9 @@ def identify(t, u, y, *, model: str = "double-integrator",
     structure = model
     if model == "pendulum" and axis == "yaw":
         structure = "damped-integrator"
-    if horizon is None and axis == "yaw":
-        horizon = DEFAULT_YAW_HORIZON
     horizon = _number("horizon", horizon, lo=0, allow_none=True)
+    if horizon is None and axis == "yaw":   # at most a third of a short log
+        horizon = min(DEFAULT_YAW_HORIZON, (t.size // 3) * dt)
     segment = None
     if horizon is not None:
         segment = int(round(horizon / dt))
@@ -225,6 +225,8 @@ def _profile(ud, yd, dt, ls, start, noise_var, segment, free, max_delay):
                                        start_initial=np.array(ls["initial"]), segment=segment,
                                        free=free, noise_var=noise_var)
             cache[key] = fit
+            if fit.success:          # the next dead time starts from this fit
+                warm["p"], warm["x0"] = fit.params, fit.initial[0]
         return cache[key]
 
     tau_ls = ls["tau"]
@@ -246,9 +248,10 @@ def _profile(ud, yd, dt, ls, start, noise_var, segment, free, max_delay):
     if 0 < i < len(grid) - 1:
         x = np.array(grid[i - 1:i + 2])
         r = np.array(rss[i - 1:i + 2])
-        c2 = np.polyfit(x, r, 2)
+        span = x[2] - x[0]
+        c2 = np.polyfit((x - x[1]) / span, r / max(float(r.min()), 1e-300), 2)
         if c2[0] > 0:
-            tau = float(min(max(-c2[1] / (2 * c2[0]), x[0]), x[2]))
+            tau = float(min(max(x[1] - span * c2[1] / (2 * c2[0]), x[0]), x[2]))
     best = fit_at(tau)
     if best.rss > rss[i]:
         tau, best = grid[i], fit_at(grid[i])
