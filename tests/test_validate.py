@@ -593,3 +593,25 @@ def test_per_axis_key_ranges(key, lo, lo_strict, hi):
     assert problems(lo - 1e-9 * max(1.0, abs(lo)))
     assert not problems(hi) and problems(hi * (1 + 1e-9))
     assert problems(math.nan) and problems(math.inf)
+
+
+def test_the_rig_has_the_identified_accelerations():
+    """On the rig plant (no delay, no encoder rounding) a held pitch voltage difference u gives
+    angle'' = b u - (k/J) angle - (c/J) rate + a with the file's per-inertia numbers: the
+    closed form of that second-order system, independent of the datasheet's K_f and J."""
+    from sim.studies.validate import replay
+
+    b, k, c, a, u = 0.2, 3.0, 0.3, 0.05, 2.0
+    unit = parameters_from_dict({"simulation": FAST, "rig": {
+        "counts_per_rev": 0, "delay_s": 0.0, "input_gain": [b, 0.4, 0.03],
+        "stiffness_per_inertia": [k, 4.0, 0.0], "damping_per_inertia": [c, 0.4, 0.09],
+        "accel_bias": [a, 0.0, 0.0]}, "plant": {"inertia": [0.09, 0.05, 0.2]}})
+    n = 200
+    V = np.full((n, 4), 6.0)
+    V[:, 0], V[:, 1] = 6.0 + u / 2, 6.0 - u / 2
+    got = replay(unit, V, DT)[:, 0]
+    A = np.array([[0.0, 1.0], [-k, -c]])
+    t = np.arange(n) * DT
+    steady = (b * u + a) / k
+    want = [steady - (scipy.linalg.expm(A * tk) @ np.array([steady, 0.0]))[0] for tk in t]
+    np.testing.assert_allclose(got, want, atol=1e-9)
