@@ -215,7 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the logged initial state; per axis R^2, the NRMSE fit % "
                                    "(MATLAB compare) and the RMS error, and with --horizon the "
                                    "S-second-ahead prediction re-started at every sample.")
-    p.add_argument("log", metavar="LOG", help="the log (CSV with a header row)")
+    p.add_argument("log", metavar="LOG", help="the log (CSV with a header row; .gz too)")
     add_config(p)
     p.add_argument("--axis", action="append", metavar="AX",
                    help="pitch, roll, yaw or all (repeatable; default: every axis the log has)")
