@@ -102,9 +102,7 @@ def test_every_list_comes_from_the_registry():
     from design import codegen
     from design.cli import build_parser
     from design.parameters import _SCHEMA
-    from sim.controllers import CONTROLLER_KINDS
 
-    assert CONTROLLER_KINDS == names
     assert set(names) <= set(_SCHEMA), "a controller has no parameter section"
     assert set(names) <= set(codegen.MODULE_SPECS), "a controller has no codegen spec"
     gains = build_parser()._subparsers._group_actions[0].choices["gains"]
@@ -186,15 +184,17 @@ def test_design_replace_validates():
         d.replace(axis="pich", Gamma=(1, 1, 1))
     with pytest.raises(ValueError, match="non-finite"):
         d.replace(Gamma=(float("nan"), 1.0, 1.0))
+    with pytest.raises(ValueError, match="^theta0: expected the shape"):
+        d.replace(theta0=(1.0, 2.0))
 
 
 def test_measurements_are_picked_by_name():
-    from sim.controllers import controller_spec
+    from sim.controllers import build_controller
 
-    assert controller_spec("mrac_of", PARAMS).controller.measurement_names == ("phi", "theta",
-                                                                               "psi")
-    assert controller_spec("mrac_fsf", PARAMS).controller.measurement_names[:2] == ("phi",
-                                                                                     "phi_dot")
+    assert build_controller(design_for("mrac_of", PARAMS)).measurement_names == ("phi", "theta",
+                                                                                 "psi")
+    assert build_controller(design_for("mrac_fsf", PARAMS)).measurement_names[:2] == ("phi",
+                                                                                       "phi_dot")
 
 
 def test_one_definition_of_the_axes():

@@ -73,7 +73,8 @@ def test_test_extra_covers_what_only_the_tests_import():
     test = _requirement_names(extras["test"])
     assert {"pytest", "hypothesis"} <= test and not (test & runtime)
     imported = _imports(sorted((ROOT / "tests").glob("*.py")))
-    assert imported - {"conftest"} <= runtime | test, sorted(imported - runtime - test)
+    local = {p.stem for p in (ROOT / "tests").glob("*.py")}   # conftest, test oracles
+    assert imported - local <= runtime | test, sorted(imported - local - runtime - test)
     assert _requirement_names(extras["opt"]) == {"cvxpy"}
 
 

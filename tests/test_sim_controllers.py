@@ -21,7 +21,9 @@ from generated import mrac_fsf as gfsf
 from generated import mrac_of as gof
 from generated import proportional as gprop
 from generated import specs as gspecs
-from sim import controllers as C
+from continuous_laws import (continuous_loop, control_law, controller, design_with,
+                             sampled_controller)
+from design.designs import design_for
 from sim import plants as P
 from sim.engine import signals
 from sim.engine import DivergenceError, build_closed_loop, simulate
@@ -51,7 +53,7 @@ def _ideal_theta(params=PARAMS):
 # ----------------------------------------------------------------------------- design numbers
 def test_continuous_reference_model_is_the_textbook_one():
     zeta, wn = gspecs.second_order(20.0, 5.0)
-    bm0, am1, am2 = C.continuous_reference_model(zeta, wn)
+    bm0, am1, am2 = (float(v) for v in gfsf.reference_model_coefficients(zeta, wn))
     assert bm0 == pytest.approx(wn**2, rel=1e-15)
     assert am1 == pytest.approx(2 * zeta * wn, rel=1e-15)
     assert am2 == pytest.approx(wn**2, rel=1e-15)
@@ -60,12 +62,12 @@ def test_continuous_reference_model_is_the_textbook_one():
 
 
 def test_controllers_sample_at_the_papers_rates_and_name_logs_by_axis():
-    for ctrl in (C.proportional_controller(PARAMS), C.mrac_fsf_controller(PARAMS), C.mrac_of_controller(PARAMS),
-                 C.mrac_dr_controller(PARAMS)):
+    for ctrl in (controller("proportional", PARAMS), controller("mrac_fsf", PARAMS), controller("mrac_of", PARAMS),
+                 controller("mrac_dr", PARAMS)):
         assert ctrl.dt == pytest.approx(1 / 2000)
         assert all(n.split(".", 1)[0] in AXES for n in ctrl.log_names)
         assert {f"{a}.y_m" for a in AXES} <= set(ctrl.log_names)
-    stc = C.istr_controller(PARAMS)
+    stc = controller("istr", PARAMS)
     assert stc.dt == PARAMS.istr.h_s == 0.5
     for key in ("a1", "a2", "b0", "b1", "eps", "inertia_hat", "y_m"):
         assert f"pitch.{key}" in stc.log_names
@@ -74,8 +76,8 @@ def test_controllers_sample_at_the_papers_rates_and_name_logs_by_axis():
 # ----------------------------------------------------------------------------- MRAC full state
 def test_mrac_fsf_ideal_parameters_continuous_mode_tracks_reference_model_exactly():
     """Eq. 36: with theta = theta0(I_true) fixed, A_c = A_m and B_c = B_m, so e = x - x_m = 0."""
-    law = C.mrac_fsf_law(PARAMS, adapt=False, theta0=_ideal_theta())
-    setup = C.continuous_loop(law, P.linear_plant(PARAMS.plant.inertia), dt=DT)
+    law = control_law(design_with("mrac_fsf", PARAMS, theta0=_ideal_theta()), adapt=False)
+    setup = continuous_loop(law, P.linear_plant(PARAMS.plant.inertia), dt=DT)
     loop = build_closed_loop(setup.plant, setup.controller, plant_dt=DT)
     tr = simulate(loop, x0=setup.x0(np.zeros(6)), duration=30.0, reference=_square)
     for i, axis in enumerate(AXES):
@@ -88,8 +90,8 @@ def test_mrac_fsf_ideal_parameters_continuous_mode_tracks_reference_model_exactl
 def test_mrac_fsf_ideal_parameters_sampled_mode_error_is_of_order_dt():
     """Sampled at 2 kHz (u held over dt) the error is O(dt): measured 4.9e-5 rad (2.8e-3 deg)
     for the 5 deg square wave, i.e. about |x_dot|max * dt / 2."""
-    law = C.mrac_fsf_law(PARAMS, adapt=False, theta0=_ideal_theta())
-    loop = build_closed_loop(P.linear_plant(PARAMS.plant.inertia), C.sampled_controller(law),
+    law = control_law(design_with("mrac_fsf", PARAMS, theta0=_ideal_theta()), adapt=False)
+    loop = build_closed_loop(P.linear_plant(PARAMS.plant.inertia), sampled_controller(law),
                              plant_dt=DT)
     tr = simulate(loop, x0=np.zeros(6), duration=12.0, reference=_square)
     err = np.abs(tr.x[:, 0] - tr.signal("pitch.y_m")).max()
@@ -104,8 +106,8 @@ def test_mrac_fsf_lyapunov_function_never_increases(psi):
     bm0, am1, am2 = _fsf_model()
     (q11, q12), (_, q22) = PARAMS.mrac_fsf.q
     p = gfsf.lyapunov(am1, am2, q11, q12, q22)
-    law = C.mrac_fsf_law(PARAMS, psi=psi)
-    setup = C.continuous_loop(law, P.linear_plant(PARAMS.plant.inertia), dt=DT)
+    law = control_law(design_with("mrac_fsf", PARAMS, psi=psi))
+    setup = continuous_loop(law, P.linear_plant(PARAMS.plant.inertia), dt=DT)
     loop = build_closed_loop(setup.plant, setup.controller, plant_dt=DT)
     tr = simulate(loop, x0=setup.x0(np.zeros(6)), duration=30.0, reference=_square)
     for i, axis in enumerate(AXES):
@@ -128,8 +130,8 @@ def test_mrac_of_ideal_parameters_continuous_mode_tracks_reference_model_exactly
     """Eq. 47-57 with theta(0) = theta0 and b0_hat(0) = 1/I (initial_inertia = Table I): the
     closed loop realizes wn^2 / Am, so e = 0, eps = 0 and nothing adapts."""
     params = parameters_from_dict({"mrac_of": {"initial_inertia": list(PARAMS.plant.inertia)}})
-    law = C.mrac_of_law(params)
-    setup = C.continuous_loop(law, P.linear_plant(params.plant.inertia), dt=DT)
+    law = control_law(design_for("mrac_of", params))
+    setup = continuous_loop(law, P.linear_plant(params.plant.inertia), dt=DT)
     loop = build_closed_loop(setup.plant, setup.controller, plant_dt=DT)
     tr = simulate(loop, x0=setup.x0(np.zeros(6)), duration=30.0, reference=_square)
     for i, axis in enumerate(AXES):
@@ -140,7 +142,7 @@ def test_mrac_of_ideal_parameters_continuous_mode_tracks_reference_model_exactly
         b0 = tr.signal(f"{axis}.b0_hat")
         assert np.abs(b0 - 1 / params.plant.inertia[i]).max() < 1e-9
     # with the paper's I0 = 0.04 the same loop does not follow the model exactly
-    setup0 = C.continuous_loop(C.mrac_of_law(PARAMS), P.linear_plant(PARAMS.plant.inertia),
+    setup0 = continuous_loop(control_law(design_for("mrac_of", PARAMS)), P.linear_plant(PARAMS.plant.inertia),
                                dt=DT)
     loop0 = build_closed_loop(setup0.plant, setup0.controller, plant_dt=DT)
     tr0 = simulate(loop0, x0=setup0.x0(np.zeros(6)), duration=5.0, reference=_square)
@@ -155,7 +157,7 @@ def _random_steps(t, seed=1, hold=1.0, max_deg=10.0):
 
 
 def _run_istr(params, *, design="cancel", duration=60.0, reference=_random_steps):
-    ctrl = C.istr_controller(params, design=design)
+    ctrl = controller("istr", params.with_controller("istr", design=design))
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl,
                              plant_dt=params.scenario("istr_linear").plant_dt_s)
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=reference), loop
@@ -232,7 +234,7 @@ def test_mrac_dr_estimate_converges_to_the_applied_step(form, tol):
         "mrac_dr": {"form": form},
         "scenario": {"mrac_dr": {"disturbance": {"axis": "roll", "torque_nm": 0.5,
                                                  "time_s": 1.0}}}})
-    ctrl = C.mrac_dr_controller(params)
+    ctrl = controller("mrac_dr", params)
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl, plant_dt=DT)
     dist = lambda t: signals.step(t, t0=1.0, value=[0.0, 0.5, -0.2])  # noqa: E731
     tr = simulate(loop, x0=np.zeros(6), duration=30.0, reference=0.0, disturbance=dist)
@@ -245,7 +247,7 @@ def test_mrac_dr_estimate_converges_to_the_applied_step(form, tol):
 # ----------------------------------------------------------------------------- plants
 def _run_fsf(plant, amplitude_deg, inertia=None, duration=5.0):
     params = PARAMS if inertia is None else parameters_from_dict({"plant": {"inertia": inertia}})
-    loop = build_closed_loop(plant(params.plant.inertia), C.mrac_fsf_controller(params), plant_dt=DT)
+    loop = build_closed_loop(plant(params.plant.inertia), controller("mrac_fsf", params), plant_dt=DT)
     ref = lambda t: _square(t) * amplitude_deg / 5.0  # noqa: E731
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=ref).x
 
@@ -457,15 +459,15 @@ def _random_state(ctrl, rng):
 
 
 CASES = [
-    ("proportional", lambda: C.proportional_controller(PARAMS), _float_proportional),
-    ("mrac_fsf-estimate", lambda: C.mrac_fsf_controller(PARAMS, psi="estimate"), _float_fsf("estimate")),
-    ("mrac_fsf-absorbed", lambda: C.mrac_fsf_controller(PARAMS, psi="absorbed"), _float_fsf("absorbed")),
-    ("mrac_of-paper", lambda: C.mrac_of_controller(PARAMS, wiring="paper"), _float_of("paper")),
-    ("mrac_of-authors", lambda: C.mrac_of_controller(PARAMS, wiring="authors"), _float_of("authors")),
-    ("mrac_dr-vector", lambda: C.mrac_dr_controller(PARAMS, form="vector"), _float_dr("vector")),
-    ("mrac_dr-btpe", lambda: C.mrac_dr_controller(PARAMS, form="btpe"), _float_dr("btpe")),
-    ("istr-cancel", lambda: C.istr_controller(PARAMS, design="cancel"), _float_istr("cancel")),
-    ("istr-nocancel", lambda: C.istr_controller(PARAMS, design="nocancel"), _float_istr("nocancel")),
+    ("proportional", lambda: controller("proportional", PARAMS), _float_proportional),
+    ("mrac_fsf-estimate", lambda: controller("mrac_fsf", PARAMS, psi="estimate"), _float_fsf("estimate")),
+    ("mrac_fsf-absorbed", lambda: controller("mrac_fsf", PARAMS, psi="absorbed"), _float_fsf("absorbed")),
+    ("mrac_of-paper", lambda: controller("mrac_of", PARAMS.with_controller("mrac_of", wiring="paper")), _float_of("paper")),
+    ("mrac_of-authors", lambda: controller("mrac_of", PARAMS.with_controller("mrac_of", wiring="authors")), _float_of("authors")),
+    ("mrac_dr-vector", lambda: controller("mrac_dr", PARAMS, form="vector"), _float_dr("vector")),
+    ("mrac_dr-btpe", lambda: controller("mrac_dr", PARAMS, form="btpe"), _float_dr("btpe")),
+    ("istr-cancel", lambda: controller("istr", PARAMS.with_controller("istr", design="cancel")), _float_istr("cancel")),
+    ("istr-nocancel", lambda: controller("istr", PARAMS.with_controller("istr", design="nocancel")), _float_istr("nocancel")),
 ]
 
 
@@ -494,7 +496,7 @@ def test_unstable_mrac_raises_divergence_error_naming_time_signal_axis():
     """Negative effective gain on pitch only (theta2 < 0: positive position feedback)."""
     theta = [list(t) for t in _ideal_theta()]
     theta[0][1] = -0.5
-    ctrl = C.mrac_fsf_controller(PARAMS, adapt=False, theta0=theta)
+    ctrl = controller("mrac_fsf", PARAMS, theta0=theta, options={"adapt": False})
     loop = build_closed_loop(P.nonlinear_plant(PARAMS.plant.inertia), ctrl, plant_dt=DT)
     with pytest.raises(DivergenceError) as info:
         simulate(loop, x0=np.zeros(6), duration=10.0, reference=_square,
@@ -507,7 +509,7 @@ def test_unstable_mrac_raises_divergence_error_naming_time_signal_axis():
 
 def test_enormous_adaptation_gain_diverges():
     params = parameters_from_dict({"mrac_fsf": {"gamma": [1e9, 5.0, 10.0]}})
-    loop = build_closed_loop(P.nonlinear_plant(params.plant.inertia), C.mrac_fsf_controller(params),
+    loop = build_closed_loop(P.nonlinear_plant(params.plant.inertia), controller("mrac_fsf", params),
                              plant_dt=DT)
     with pytest.raises(DivergenceError) as info:
         simulate(loop, x0=np.zeros(6), duration=5.0, reference=_square,
@@ -516,24 +518,26 @@ def test_enormous_adaptation_gain_diverges():
 
 
 # ----------------------------------------------------------------------------- option checks
-def test_builder_options_are_validated():
+def test_the_one_way_in_validates_choices_and_options():
+    """build_controller on a design: structural choices are checked by the law (psi, form),
+    parameter-file choices by the schema (istr.design, mrac_of.wiring), changed numbers by
+    Design.replace (shape), law options by build_controller (name and type)."""
+    from design.parameters import ConfigError
+    from sim.controllers import build_controller
+
     with pytest.raises(ValueError, match=r"^psi:"):
-        C.mrac_fsf_controller(PARAMS, psi="guess")
-    with pytest.raises(ValueError, match=r"^design:"):
-        C.istr_controller(PARAMS, design="bogus")
-    with pytest.raises(ValueError, match=r"^wiring:"):
-        C.mrac_of_controller(PARAMS, wiring="spaghetti")
+        controller("mrac_fsf", PARAMS, psi="guess")
     with pytest.raises(ValueError, match=r"^form:"):
-        C.mrac_dr_controller(PARAMS, form="matrix")
-    with pytest.raises(ValueError, match=r"^theta0:"):
-        C.mrac_fsf_controller(PARAMS, theta0=[[1, 2, 3]])
+        controller("mrac_dr", PARAMS, form="matrix")
+    with pytest.raises(ConfigError, match=r"istr\.design"):
+        parameters_from_dict({"istr": {"design": "bogus"}})
+    with pytest.raises(ConfigError, match=r"mrac_of\.wiring"):
+        parameters_from_dict({"mrac_of": {"wiring": "spaghetti"}})
+    with pytest.raises(ValueError, match=r"^theta0: expected the shape"):
+        design_for("mrac_fsf", PARAMS).replace(theta0=(1.0, 2.0))
     with pytest.raises(TypeError, match=r"^params:"):
-        C.proportional_controller({"plant": {}})
-    with pytest.raises(TypeError, match=r"^adapt:"):
-        C.mrac_fsf_controller(PARAMS, adapt="yes")
-
-
-def test_builders_are_cached_per_parameter_set():
-    assert C.mrac_fsf_controller(PARAMS) is C.mrac_fsf_controller(PARAMS)
-    other = parameters_from_dict({"mrac_fsf": {"gamma": [1.0, 1.0, 1.0]}})
-    assert C.mrac_fsf_controller(other) is not C.mrac_fsf_controller(PARAMS)
+        design_for("proportional", {"plant": {}})
+    with pytest.raises(TypeError, match=r"^adapt: expected bool"):
+        build_controller(design_for("mrac_fsf", PARAMS), adapt="yes")
+    with pytest.raises(TypeError, match=r"^options: 'proportional' takes no options"):
+        build_controller(design_for("proportional", PARAMS), adapt=False)

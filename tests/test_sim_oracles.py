@@ -26,7 +26,9 @@ import scipy.integrate
 import scipy.signal
 
 from design.parameters import AXES, load_parameters, parameters_from_dict
-from sim import controllers as C
+from continuous_laws import continuous_loop, control_law, controller, design_with
+from design.designs import design_for
+from design.registry import design_module
 from sim import plants as P
 from sim.engine import Controller, build_closed_loop, simulate
 from sim.studies.scenarios import run_scenario
@@ -79,7 +81,8 @@ def test_proportional_gains_are_the_pole_placement_gains():
     zeta, wn = _zeta_wn(p.po_pct, p.ts_s)
     poles = [complex(-zeta * wn, wn * math.sqrt(1 - zeta**2)),
              complex(-zeta * wn, -wn * math.sqrt(1 - zeta**2))]
-    tv = C.controller_spec("proportional", PARAMS).true_values
+    tv = design_module("proportional").true_values(design_for("proportional", PARAMS),
+                                                  PARAMS.plant.inertia)
     for i, inertia in enumerate(p.design_inertia):
         sys = _axis_ss(inertia)
         K = control.place(sys.A, sys.B, poles)
@@ -132,7 +135,7 @@ def test_frozen_ideal_mrac_fsf_equals_python_control_and_continuous_reference_mo
     (c) since the ideal loop realizes G_m only in continuous time, y - y_m is O(dt), not 0.
     """
     zeta, wn, theta = _fsf_ideal(PARAMS)
-    ctrl = C.mrac_fsf_controller(PARAMS, adapt=False, theta0=theta)
+    ctrl = controller("mrac_fsf", PARAMS, theta0=theta, options={"adapt": False})
     loop = build_closed_loop(P.linear_plant(PARAMS.plant.inertia), ctrl, plant_dt=DT)
     t = _grid(12.0)
     amp = math.radians(5.0)
@@ -152,11 +155,11 @@ def test_frozen_ideal_mrac_fsf_equals_python_control_and_continuous_reference_mo
 
 
 def test_continuous_mode_ideal_mrac_fsf_is_the_reference_model():
-    """Continuous-time law integrated with the plant (sim.controllers.continuous_loop): with
+    """Continuous-time law integrated with the plant (tests/continuous_laws.py): with
     theta at Eq. 36 the closed loop is G_m(s) exactly, so y equals lsim of G_m."""
     zeta, wn, theta = _fsf_ideal(PARAMS)
-    law = C.mrac_fsf_law(PARAMS, adapt=False, theta0=theta)
-    setup = C.continuous_loop(law, P.linear_plant(PARAMS.plant.inertia), dt=DT)
+    law = control_law(design_with("mrac_fsf", PARAMS, theta0=theta), adapt=False)
+    setup = continuous_loop(law, P.linear_plant(PARAMS.plant.inertia), dt=DT)
     loop = build_closed_loop(setup.plant, setup.controller, plant_dt=DT)
     t = _grid(6.0)
     ref = np.column_stack([_square(t, a, 6.0) for a in (0.1, -0.05, 0.02)])
@@ -274,7 +277,7 @@ def test_istr_with_known_parameters_equals_independent_rst_loop(design, rls):
 def _run_fsf_engine(plant_kind, ref, inertia, duration):
     params = parameters_from_dict({"plant": {"inertia": list(inertia)}})
     plant = P.make_plant(plant_kind, params.plant.inertia)
-    loop = build_closed_loop(plant, C.mrac_fsf_controller(params), plant_dt=DT)
+    loop = build_closed_loop(plant, controller("mrac_fsf", params), plant_dt=DT)
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=ref)
 
 
@@ -369,7 +372,7 @@ def test_mrac_dr_frozen_equilibrium_with_nonzero_command():
     # I s^3 + theta3 s^2 + (theta2 + gd1) s + gd1 has poles -0.31 +/- 9.6j: too slow for a test)
     theta = [[1.3 * row[0], row[1], 1.0] for row in ideal]
     params = parameters_from_dict({"mrac_dr": {"d0": [0.0, 0.0, 0.0]}})
-    ctrl = C.mrac_dr_controller(params, adapt=False, theta0=theta)
+    ctrl = controller("mrac_dr", params, theta0=theta, options={"adapt": False})
     loop = build_closed_loop(P.linear_plant(params.plant.inertia), ctrl, plant_dt=DT)
     uc = np.array([0.05, -0.03, 0.02])
     d = np.array([1.0, -0.5, 0.2])
@@ -396,7 +399,7 @@ def test_lowpass_step_response_is_the_zoh_of_wc_over_s_plus_wc():
     (python-control), ADVANCED by one sample -- the filter output that includes u_d(k) is
     applied over [t_k, t_k+1), i.e. H(q) = (1 - alpha) q / (q - alpha)."""
     params = parameters_from_dict({"mrac_dr": {"d0": [-1.0, -1.0, -1.0]}})
-    ctrl = C.mrac_dr_controller(params)
+    ctrl = controller("mrac_dr", params)
     n = 200
     z = np.array(ctrl.z0)
     u = np.empty((n, 3))
@@ -418,7 +421,7 @@ def test_frozen_mrac_dr_equals_independent_discrete_loop():
     u_d = theta1 u_c - theta2 x1 - theta3 x2 - d_hat (Eq. 33, 59) through the ZOH low-pass
     applied with its one-sample advance (see the low-pass test)."""
     zeta, wn, theta = _fsf_ideal(PARAMS)
-    ctrl = C.mrac_dr_controller(PARAMS, adapt=False, theta0=theta)
+    ctrl = controller("mrac_dr", PARAMS, theta0=theta, options={"adapt": False})
     loop = build_closed_loop(P.linear_plant(PARAMS.plant.inertia), ctrl, plant_dt=DT)
     t = _grid(3.0)
     ref = np.column_stack([_square(t, a, 2.0) for a in (0.1, -0.05, 0.02)])

@@ -432,7 +432,7 @@ def test_sample_mask_of_a_decimated_record_is_the_full_records_at_the_kept_rows(
 
     params = load_parameters()
     run = scenario_setup("istr_linear", params, duration=3.0)
-    loop, spec = scenario_loop("istr_linear", params)
+    loop, _ = scenario_loop("istr_linear", params)
     t = np.arange(3001) * loop.plant_dt
     inp = scenario_inputs("istr_linear", params, t)
     x0 = [0.0] * 6

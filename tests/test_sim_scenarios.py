@@ -143,8 +143,8 @@ def test_default_duration_plant_override_and_errors():
 
 
 def test_closed_loops_are_cached_per_scenario_and_parameters():
-    a, spec = scenario_loop("mrac_fsf", PARAMS)
-    assert spec.controller is a.controller
+    a, run = scenario_loop("mrac_fsf", PARAMS)
+    assert run.design.controller == "mrac_fsf" and a.n_p == run.p.size
     assert scenario_loop("mrac_fsf", PARAMS)[0] is a
     assert scenario_loop("mrac_fsf", PARAMS, plant="linear")[0] is not a
     # cached by structure: other numbers (p at simulate time) share the loop

@@ -49,6 +49,13 @@ def _rebuild(value, it):
     return next(it)
 
 
+def _shape(value):
+    """Nesting of tuples/lists (their lengths), ``()`` for a scalar or a nested design."""
+    if isinstance(value, (tuple, list)):
+        return (len(value),) + tuple(_shape(v) for v in value)
+    return ()
+
+
 def _plain(value):
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
@@ -157,7 +164,8 @@ class Design:
         Raises
         ------
         ValueError
-            ``axis`` unknown, or a changed field does not exist / gives a non-finite value.
+            ``axis`` unknown, or a changed field does not exist, changes its shape or gives a
+            non-finite value.
         """
         if axis is not None and axis not in AXES:
             raise ValueError(f"axis: must be one of {AXES} or None, got {axis!r}")
@@ -166,6 +174,11 @@ class Design:
         if bad:
             raise ValueError(f"changes: {self.controller} designs have no field(s) {bad}; "
                              f"fields: {sorted(names)}")
+        old = self.axes[0]
+        for key, value in changes.items():
+            if _shape(value) != _shape(getattr(old, key)):
+                raise ValueError(f"{key}: expected the shape of the design's value "
+                                 f"{_plain(getattr(old, key))!r}, got {value!r}")
         new = tuple(replace(a, **changes) if axis in (None, a.axis) else a for a in self.axes)
         what = ", ".join(f"{k}" for k in changes)
         return Design(self.controller, new, f"{self.source} with {what} changed"

@@ -36,6 +36,9 @@ __all__ = [
     "MEASUREMENT_NAMES",
     "sampled_step",
     "build_controller",
+    "initial_state",
+    "check_options",
+    "control_period",
     "vcat",
     "split",
 ]
@@ -130,12 +133,22 @@ def _axis_step(module, d, options) -> AxisStep:
 
 
 def check_options(module, options: dict) -> dict:
-    """``options`` merged over ``module.OPTIONS``; unknown names raise TypeError."""
+    """``options`` merged over ``module.OPTIONS``.
+
+    Raises
+    ------
+    TypeError
+        An unknown option name, or a value not of its default's type (``adapt='yes'``).
+    """
     allowed = dict(getattr(module, "OPTIONS", {}))
     bad = sorted(set(options) - set(allowed))
     if bad:
         raise TypeError(f"options: {module.__name__.rsplit('.', 1)[-1]!r} takes "
                         f"{tuple(allowed) or 'no options'}, got {bad}")
+    for key, value in options.items():
+        kind = type(allowed[key])
+        if not isinstance(value, kind):
+            raise TypeError(f"{key}: expected {kind.__name__}, got {type(value).__name__}")
     allowed.update(options)
     return allowed
 
@@ -163,7 +176,9 @@ def build_controller(design, *, name: str | None = None, **options) -> Controlle
     -------
     sim.engine.Controller
         ``step(z, meas, ref, p)``; ``meas`` picked by name from the sensor
-        (:data:`MEASUREMENT_NAMES`), ``ref = u_c`` (rad), ``u`` the torques (N m).
+        (:data:`MEASUREMENT_NAMES`), ``ref = u_c`` (rad), ``u`` the torques (N m); ``z0`` the
+        design's initial state with the plant at rest (:func:`initial_state` at ``x0 = 0``; a
+        run from another state passes its own).
     """
     module = law_module(design.controller)
     options = check_options(module, options)
@@ -194,7 +209,8 @@ def build_controller(design, *, name: str | None = None, **options) -> Controlle
     step = ca.Function(f"{cname}_step", [z, meas, ref, psym],
                        [ca.densify(vcat(z_next)), ca.densify(vcat(u)), ca.densify(vcat(logs))],
                        ["z", "meas", "ref", "p"], ["z_next", "u", "log"])
-    return Controller(name=cname, step=step, z0=np.zeros(sum(nzs)), dt=control_period(design),
+    return Controller(name=cname, step=step, z0=initial_state(design, np.zeros(2 * len(AXES))),
+                      dt=control_period(design),
                       state_names=tuple(f"{a}.{n}" for a, s in zip(AXES, steps, strict=True)
                                         for n in s.state_names),
                       log_names=tuple(log_names), reference_names=tuple(f"{a}.u_c" for a in AXES),

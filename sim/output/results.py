@@ -230,7 +230,7 @@ def result_from_trajectory(traj, *, scenario: str, plant: str,
         Plant kind (``'nonlinear'`` or ``'linear'``).
     true_values : dict of str -> sequence of 3 floats
         True value per axis of the estimated quantities (e.g.
-        ``sim.controllers.ControllerSpec.true_values``); only the names that are logged on all
+        ``sim.studies.scenarios.ScenarioRun.true_values``); only the names that are logged on all
         three axes are kept.
     steps_per_period : int
         Plant steps per control period (``ClosedLoop.steps_per_period``): the sampling mask.

@@ -27,7 +27,7 @@ from design.designs import Design, design_for
 from design.parameters import AXES, ParameterSet, ScenarioParams, load_parameters
 from design.registry import PLANT_KINDS, design_module
 from sim.engine import signals
-from sim.controllers import ControllerSpec, build_controller, initial_state
+from sim.controllers import build_controller, initial_state
 from sim.controllers._base import check_options, control_period
 from sim.engine import ClosedLoop, build_closed_loop, simulate
 from sim.plants import PlantSetup, plant_setup
@@ -232,17 +232,15 @@ _LOOPS: dict = {}
 
 
 def scenario_loop(name: str, params: ParameterSet | None = None, *, plant: str | None = None
-                  ) -> tuple[ClosedLoop, ControllerSpec]:
-    """The (cached) closed loop of scenario ``name`` and its controller spec.
+                  ) -> tuple[ClosedLoop, ScenarioRun]:
+    """The (cached) closed loop of scenario ``name`` and the resolved run.
 
-    The loop is shared by every scenario of the same structure; pass the spec's parameters
-    (``ScenarioRun.p``) to :func:`sim.engine.simulate`.
+    The loop is shared by every scenario of the same structure; pass the run's parameters
+    (``ScenarioRun.p``) and initial states (``ScenarioRun.initial_states()``) to
+    :func:`sim.engine.simulate`.
     """
     run = scenario_setup(name, params, plant=plant)
-    loop = _cached_loop(run)
-    spec = ControllerSpec(run.design.controller, loop.controller, run.true_values,
-                          run.plant_dt, run.design)
-    return loop, spec
+    return _cached_loop(run), run
 
 
 def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: int = 6
