@@ -124,15 +124,15 @@ def _loop_and_run(design, inertia, *, fresh):
     from sim.engine import signals
     from sim.controllers import build_controller, initial_state
     from sim.engine import build_closed_loop, simulate
-    from sim.plants import make_plant
+    from sim.plants import nonlinear_plant
 
     if fresh:
-        loop = build_closed_loop(make_plant("nonlinear", inertia), build_controller(design),
+        loop = build_closed_loop(nonlinear_plant(inertia), build_controller(design),
                                  plant_dt=design.axes[0].dt)
         p = None                          # the loop's own defaults (baked-in values)
     else:
         loop = _SHARED.setdefault("loop", build_closed_loop(
-            make_plant("nonlinear", (1.0, 1.0, 1.0)), build_controller(design_for(
+            nonlinear_plant((1.0, 1.0, 1.0)), build_controller(design_for(
                 "mrac_fsf", PARAMS)), plant_dt=design.axes[0].dt))
         p = np.concatenate([inertia, design.vector()])
     t = np.arange(4001) * 5e-4

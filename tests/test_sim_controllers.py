@@ -301,7 +301,7 @@ def test_plant_inertia_is_validated():
     with pytest.raises(ValueError, match=r"^inertia:"):
         P.linear_plant([0.05, 0.1])
     with pytest.raises(ValueError, match=r"^plant:"):
-        P.make_plant("quadratic", [1, 1, 1])
+        P.plant_setup("quadratic", inertia=[1, 1, 1])
 
 
 # ----------------------------------------------------------------------------- float composition

@@ -276,7 +276,8 @@ def test_istr_with_known_parameters_equals_independent_rst_loop(design, rls):
 # ----------------------------------------------------------------------------- 4. nonlinear plant
 def _run_fsf_engine(plant_kind, ref, inertia, duration):
     params = parameters_from_dict({"plant": {"inertia": list(inertia)}})
-    plant = P.make_plant(plant_kind, params.plant.inertia)
+    plant = {"nonlinear": P.nonlinear_plant, "linear": P.linear_plant}[plant_kind](
+        params.plant.inertia)
     loop = build_closed_loop(plant, controller("mrac_fsf", params), plant_dt=DT)
     return simulate(loop, x0=np.zeros(6), duration=duration, reference=ref)
 

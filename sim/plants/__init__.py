@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = ("STATE_NAMES", "INPUT_NAMES", "DISTURBANCE_NAMES", "PLANT_KINDS", "PARAMETER_NAMES",
-            "nonlinear_plant", "linear_plant", "make_plant", "PlantSetup", "plant_setup")
+            "nonlinear_plant", "linear_plant", "PlantSetup", "plant_setup")
 
 __all__ = list(_EXPORTS)
 

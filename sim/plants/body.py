@@ -40,7 +40,6 @@ __all__ = [
     "PARAMETER_NAMES",
     "nonlinear_plant",
     "linear_plant",
-    "make_plant",
     "PlantSetup",
     "plant_setup",
 ]
@@ -51,7 +50,7 @@ STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
 INPUT_NAMES = ("tau_x", "tau_y", "tau_z")
 #: Disturbance torque names (Eq. 9).
 DISTURBANCE_NAMES = ("tau_wx", "tau_wy", "tau_wz")
-#: Known plant kinds for :func:`make_plant` (from :data:`design.registry.PLANT_KINDS`).
+#: Plant kinds :func:`plant_setup` builds (:data:`design.registry.PLANT_KINDS`).
 PLANT_KINDS = _REGISTRY_PLANTS
 
 _STATE_AXES = tuple(a for a in AXES for _ in range(2))
@@ -127,15 +126,8 @@ def linear_plant(inertia) -> Plant:
     return _build("linear", _gplant.linear_rhs, inertia)
 
 
-def make_plant(kind: str, inertia) -> Plant:
-    """:func:`nonlinear_plant` or :func:`linear_plant` by name (``'nonlinear'``/``'linear'``;
-    the rig needs its parameters: :func:`plant_setup`)."""
-    if kind == "nonlinear":
-        return nonlinear_plant(inertia)
-    if kind == "linear":
-        return linear_plant(inertia)
-    raise ValueError(f"plant: must be one of 'nonlinear', 'linear' (the rig: plant_setup), got "
-                     f"{kind!r}")
+#: The torque-driven plants of the body by kind (the rig, voltage-driven, is :mod:`.rig`).
+_BODY_PLANTS = {"nonlinear": nonlinear_plant, "linear": linear_plant}
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,8 +205,8 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
         derivative filter at the control period).
     """
     inertia = _inertia(inertia)
-    if kind in ("nonlinear", "linear"):
-        return PlantSetup(kind, make_plant(kind, (1.0, 1.0, 1.0)), np.asarray(inertia, float),
+    if kind in _BODY_PLANTS:
+        return PlantSetup(kind, _BODY_PLANTS[kind]((1.0, 1.0, 1.0)), np.asarray(inertia, float),
                           structure=(kind,))
     if kind != "rig":
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
