@@ -204,3 +204,156 @@ def test_one_definition_of_the_axes():
 
     assert AXES == derive_axes == engine.AXES
     assert plants.nonlinear_plant((1, 1, 1)).input_axes == AXES
+
+
+# --------------------------------------------------------------------------------------------
+# the direction of every import (issue 17 item 2)
+# --------------------------------------------------------------------------------------------
+import ast  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+PROJECT = ("derive", "design", "generated", "sim")
+#: ``python -m`` launchers: files of the command layer that Python requires inside a package
+#: (nothing imports them).
+LAUNCHERS = ("design.__main__", "sim.__main__")
+#: The rooms of ``sim`` in layer order: a room may import the rooms before it, never after
+#: nor a sibling of its level (``sim._checks`` and ``sim``'s lazy ``__init__`` are shared by
+#: all).
+SIM_ROOMS = ("sim.engine", ("sim.plants", "sim.controllers"), "sim.output", "sim.export",
+             "sim.studies", "sim.commands")
+
+
+def _module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def module_imports(path: Path, module: str) -> list[tuple[str, int]]:
+    """``(imported module, line)`` of every import of one file: ``import``/``from`` statements
+    anywhere (inside functions too), relative ones resolved against ``module``, each imported
+    name also as a possible submodule (``from sim import commands`` -> ``sim.commands``), and
+    ``importlib.import_module``/``__import__`` calls with a literal name.  (Names computed at
+    run time, e.g. the registry's lookup of a controller's modules, are data, not imports.)"""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(alias.name, node.lineno) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module
+            out.append((target, node.lineno))
+            out += [(f"{target}.{alias.name}", node.lineno) for alias in node.names
+                    if alias.name != "*"]
+        elif isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant) \
+                and isinstance(node.args[0].value, str):
+            func = node.func
+            name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+            if name in ("import_module", "__import__"):
+                out.append((node.args[0].value, node.lineno))
+    return out
+
+
+def _within(name: str, prefix: str) -> bool:
+    return name == prefix or name.startswith(prefix + ".")
+
+
+def _room(name: str) -> tuple[int, str] | None:
+    """``(level, room)`` of a module of ``sim`` (None: shared or not in ``sim``)."""
+    for level, rooms in enumerate(SIM_ROOMS):
+        for room in (rooms,) if isinstance(rooms, str) else rooms:
+            if _within(name, room):
+                return level, room
+    return None
+
+
+def import_violation(importer: str, imported: str) -> str | None:
+    """Why ``importer`` may not import ``imported`` (None: it may)."""
+    top = imported.split(".")[0]
+    if importer in LAUNCHERS or _within(importer, "sim.commands"):
+        return None                                   # the command layer: everything below
+    if _within(importer, "derive"):
+        if top in PROJECT and top != "derive" or top not in PROJECT and top not in (
+                "sympy", "mpmath") and top not in sys.stdlib_module_names:
+            return "derive imports only derive, the standard library, SymPy and mpmath"
+        return None
+    if _within(importer, "generated"):
+        if top in PROJECT and top != "generated":
+            return "generated imports nothing of the project beyond generated"
+        return None
+    if _within(importer, "design"):
+        if top == "sim":
+            return "design never imports sim (the command layer serves what needs both)"
+        return None
+    if _within(importer, "sim"):
+        if top in ("sympy", "derive"):
+            return "sim never imports SymPy (nor derive, which is SymPy)"
+        mine, theirs = _room(importer), _room(imported)
+        if theirs is None or mine == theirs:
+            return None
+        if mine is None or theirs[0] >= mine[0]:
+            return (f"{mine[1] if mine else importer} may not import {theirs[1]} (sim's rooms, "
+                    f"in layer order: {SIM_ROOMS})")
+    return None
+
+
+def import_violations(root: Path) -> list[str]:
+    """Every import of the packages under ``root`` that runs against the layers."""
+    found = {}
+    for pkg in PROJECT:
+        for path in sorted((root / pkg).rglob("*.py")):
+            module = _module_name(path, root)
+            for imported, line in module_imports(path, module):
+                why = import_violation(module, imported)
+                where = f"{path.relative_to(root)}:{line}"
+                if why and where not in found:       # one line per import statement
+                    found[where] = f"{where}: {module} imports {imported}: {why}"
+    return list(found.values())
+
+
+def test_every_import_points_down_the_layers():
+    """derive -> design -> generated -> sim -> commands, and inside sim engine -> plants and
+    controllers -> output -> export -> studies -> commands: no import runs against them."""
+    assert import_violations(ROOT) == []
+
+
+@pytest.mark.parametrize("where, text, expect", [
+    ("design/bad.py", "def f():\n    from sim.studies import tune\n", "design never imports sim"),
+    ("design/bad.py", "import importlib\nX = importlib.import_module('sim.engine')\n",
+     "design never imports sim"),
+    ("derive/bad.py", "import numpy\n", "derive imports only"),
+    ("derive/bad.py", "from design import schema\n", "derive imports only"),
+    ("generated/bad.py", "def f():\n    import design.schema\n", "generated imports nothing"),
+    ("sim/engine/bad.py", "def f():\n    from ..output import results\n",
+     "sim.engine may not import sim.output"),
+    ("sim/engine/bad.py", "from sim import studies\n", "sim.engine may not import sim.studies"),
+    ("sim/output/bad.py", "from sim.studies.scenarios import run_scenario\n",
+     "sim.output may not import sim.studies"),
+    ("sim/studies/bad.py", "from sim.commands import hover_sim\n",
+     "sim.studies may not import sim.commands"),
+    ("sim/controllers/bad.py", "import sympy\n", "sim never imports SymPy"),
+    ("sim/controllers/bad.py", "from sim.plants import plant_setup\n",
+     "sim.controllers may not import sim.plants"),
+    ("sim/bad.py", "from sim.commands.hover_sim import main\n", "may not import sim.commands"),
+])
+def test_the_import_checker_catches_an_added_import(tmp_path, where, text, expect):
+    """The checker on a synthetic package tree: one wrong import (lazy, relative or by name)
+    is reported; the same tree without it is clean."""
+    for pkg in ("derive", "design", "generated", "sim", "sim/engine", "sim/output",
+                "sim/studies", "sim/controllers", "sim/plants", "sim/commands"):
+        (tmp_path / pkg).mkdir(parents=True, exist_ok=True)
+        (tmp_path / pkg / "__init__.py").write_text("")
+    (tmp_path / "sim" / "studies" / "ok.py").write_text(
+        "from sim.engine import simulate\nfrom ..output import results\n"
+        "from design.schema import AXES\n")
+    (tmp_path / "sim" / "commands" / "ok.py").write_text("from sim.studies import paper\n")
+    assert import_violations(tmp_path) == []
+    (tmp_path / where).write_text(text)
+    found = import_violations(tmp_path)
+    assert len(found) == 1 and expect in found[0], found
