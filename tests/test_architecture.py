@@ -357,3 +357,24 @@ def test_the_import_checker_catches_an_added_import(tmp_path, where, text, expec
     (tmp_path / where).write_text(text)
     found = import_violations(tmp_path)
     assert len(found) == 1 and expect in found[0], found
+
+
+@pytest.mark.parametrize("name", registry.CONTROLLER_NAMES)
+def test_per_controller_study_data_lives_in_the_law_module(name):
+    """tune's TUNABLE and Monte Carlo's INITIAL_ESTIMATE come from the controller's own
+    module: each names a field of its design and a key of the parameter file, and a factor
+    of 1 leaves the estimate as it is (the identity of ``value * f**power``)."""
+    law = registry.law_module(name)
+    design = design_for(name, PARAMS)
+    for field_name, how in getattr(law, "TUNABLE", {}).items():
+        assert hasattr(design.axes[0], field_name), f"{name}.TUNABLE: no design field"
+        section, key = how.key.split(".")
+        assert hasattr(PARAMS.controller(section), key), f"{name}.TUNABLE: no {how.key}"
+    estimate = getattr(law, "INITIAL_ESTIMATE", None)
+    if estimate is not None:
+        section, key = estimate.key.split(".")
+        base = getattr(PARAMS.controller(section), key)
+        assert estimate.perturbed(base, (1.0, 1.0, 1.0)) == tuple(
+            tuple(map(float, v)) if isinstance(v, (tuple, list)) else float(v) for v in base)
+        doubled = estimate.perturbed(base, (2.0, 2.0, 2.0))
+        assert doubled != estimate.perturbed(base, (1.0, 1.0, 1.0))

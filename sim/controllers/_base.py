@@ -9,7 +9,10 @@ with
   symbols;
 * ``OPTIONS``: ``{option: default}`` of the structural law options it accepts;
 * ``MEASUREMENTS``: per-axis measurement kinds it reads (``'angle'``, ``'rate'``);
-* ``FIGURES``: its figure catalogue ``((kind, axes), ...)``.
+* ``FIGURES``: its figure catalogue ``((kind, axes), ...)``;
+* optionally ``TUNABLE``: ``{design field: Tunable}``, the adaptation gains ``hover-design
+  tune`` may tune, and ``INITIAL_ESTIMATE``: the :class:`InitialEstimate` that Monte Carlo
+  perturbs (an adaptive law's initial guess); a module without them has neither.
 
 :func:`build_controller` turns a :class:`design.designs.Design` into one engine
 :class:`~sim.engine.Controller` for the three decoupled axes (pitch, roll, yaw; paper phi/I_x,
@@ -33,6 +36,8 @@ from sim.engine import Controller, rk4_step
 __all__ = [
     "AxisStep",
     "AxisLaw",
+    "Tunable",
+    "InitialEstimate",
     "MEASUREMENT_NAMES",
     "sampled_step",
     "build_controller",
@@ -49,6 +54,59 @@ MEASUREMENT_NAMES = {
     "roll": {"angle": "theta", "rate": "theta_dot"},
     "yaw": {"angle": "psi", "rate": "psi_dot"},
 }
+
+
+@dataclass(frozen=True)
+class Tunable:
+    """A design field ``hover-design tune`` may tune (:mod:`sim.studies.tune`).
+
+    Attributes
+    ----------
+    key : str
+        Where the parameter file keeps it, ``'section.key'`` (e.g. ``'mrac_fsf.gamma'``).
+    tie : bool
+        One tuned value for all the field's entries (``Gamma = gamma I_3``, Eq. 43); the file
+        holds that value per axis.
+    shared : bool
+        One value for all axes (the file's key is a scalar, e.g. ``istr.forgetting``).
+    bounds : (float, float) or None
+        None: a positive gain, tuned in log scale between the factors ``--bounds`` on its
+        start; else absolute bounds, tuned linearly (the RLS forgetting factor: 0.5 to 1).
+    """
+
+    key: str
+    tie: bool = False
+    shared: bool = False
+    bounds: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class InitialEstimate:
+    """An adaptive law's initial estimate, as Monte Carlo perturbs it (:mod:`sim.studies.montecarlo`).
+
+    Attributes
+    ----------
+    key : str
+        Where the parameter file keeps it, ``'section.key'`` (``'mrac_fsf.initial_inertia'``).
+    powers : int or tuple of int
+        How it scales with a factor ``f`` on the axis inertia: each entry times ``f**power``
+        (1: an inertia guess; per entry of a row, e.g. the STR's ``theta0 = [a1, a2, b0, b1]``
+        has ``(0, 0, -1, -1)``: ``b0, b1`` scale as ``h^2 / I``, Eq. 60-62).
+    """
+
+    key: str
+    powers: int | tuple[int, ...] = 1
+
+    def perturbed(self, base, factor) -> tuple:
+        """``base`` (one value or row per axis) with the axes' factors applied."""
+        def scale(v, power, f):
+            return float(v) if power == 0 else float(v * f ** power) if power > 0 else \
+                float(v / f ** -power)
+
+        if isinstance(self.powers, int):
+            return tuple(scale(b, self.powers, f) for b, f in zip(base, factor))
+        return tuple(tuple(scale(v, pw, f) for v, pw in zip(row, self.powers, strict=True))
+                     for row, f in zip(base, factor))
 
 
 def vcat(items) -> ca.SX:

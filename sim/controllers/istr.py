@@ -19,14 +19,18 @@ import casadi as ca
 
 from generated import istr as _gistr
 from generated import robust_adaptation as _gra
-from sim.controllers._base import AxisStep
+from sim.controllers._base import AxisStep, InitialEstimate, Tunable
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "STATE_NAMES", "axis_law", "initial_state"]
 
 OPTIONS: dict = {}
 MEASUREMENTS = ("angle",)
 _ALL = ("pitch", "roll", "yaw")
 FIGURES = (("tracking", _ALL), ("str_estimates", _ALL), ("eps", ("pitch",)), ("input", _ALL))
+#: ``hover-design tune``: the RLS forgetting factor, one for all axes (a scalar in the file).
+TUNABLE = {"forgetting": Tunable("istr.forgetting", shared=True, bounds=(0.5, 1.0))}
+#: Monte Carlo: theta(0) = [a1, a2, b0, b1]; b0, b1 scale as h^2 / I (Eq. 60-62).
+INITIAL_ESTIMATE = InitialEstimate("istr.theta0", powers=(0, 0, -1, -1))
 STATE_NAMES = ("a1", "a2", "b0", "b1", "p00", "p01", "p02", "p03", "p11", "p12", "p13",
                "p22", "p23", "p33", "y1", "y2", "u1", "u2", "uc1", "uc2", "ym1", "ym2")
 

@@ -15,15 +15,20 @@ from __future__ import annotations
 
 from generated import mrac_dr as _gdr
 from sim.controllers import mrac_fsf as _fsf
-from sim.controllers._base import AxisLaw, AxisStep, sampled_step
+from sim.controllers._base import (AxisLaw, AxisStep, InitialEstimate, Tunable,
+                                   sampled_step)
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "FORMS", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "FORMS", "axis_law", "initial_state"]
 
 OPTIONS = {"adapt": True}
 MEASUREMENTS = ("angle", "rate")
 FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
            ("dhat", ("pitch", "yaw")), ("input", ("pitch", "yaw")),
            ("inertia", ("pitch", "yaw")))
+#: ``hover-design tune``: the disturbance-estimate gains gamma_d (Eq. 58).
+TUNABLE = {"gamma_d": Tunable("mrac_dr.gamma_d")}
+#: Monte Carlo: the initial inertia guess of the full-state base (built on ``[mrac_fsf]``).
+INITIAL_ESTIMATE = InitialEstimate("mrac_fsf.initial_inertia")
 FORMS = ("vector", "btpe")
 
 

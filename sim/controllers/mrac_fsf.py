@@ -21,9 +21,10 @@ import casadi as ca
 
 from generated import mrac_fsf as _gfsf
 from generated import robust_adaptation as _gra
-from sim.controllers._base import AxisLaw, AxisStep, sampled_step
+from sim.controllers._base import (AxisLaw, AxisStep, InitialEstimate, Tunable,
+                                   sampled_step)
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "PSI_MODES", "ROBUST_LAWS", "axis_law",
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "PSI_MODES", "ROBUST_LAWS", "axis_law",
            "initial_state", "pieces", "robust_rates", "projector"]
 
 #: ``adapt=False`` freezes theta (``theta' = 0``).
@@ -31,6 +32,10 @@ OPTIONS = {"adapt": True}
 MEASUREMENTS = ("angle", "rate")
 FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
            ("input", ("pitch", "yaw")), ("inertia", ("pitch", "yaw")))
+#: ``hover-design tune``: Gamma = gamma I_3 (Eq. 43), one gain per axis.
+TUNABLE = {"Gamma": Tunable("mrac_fsf.gamma", tie=True)}
+#: Monte Carlo: the initial inertia guess I0 that sets theta(0) by Eq. 36.
+INITIAL_ESTIMATE = InitialEstimate("mrac_fsf.initial_inertia")
 #: How Psi (Eq. 39) replaces the unknown 1/I: the estimate theta1/bm0, 1 (absorbed into
 #: Gamma), or the true inertia (oracle tests).
 PSI_MODES = ("estimate", "absorbed", "true")

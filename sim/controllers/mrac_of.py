@@ -17,15 +17,20 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 from generated import mrac_of as _gof
-from sim.controllers._base import AxisLaw, AxisStep, sampled_step
+from sim.controllers._base import (AxisLaw, AxisStep, InitialEstimate, Tunable,
+                                   sampled_step)
 from sim.controllers.mrac_fsf import ROBUST_LAWS, projector, robust_rates
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "STATE_NAMES", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "STATE_NAMES", "axis_law", "initial_state"]
 
 OPTIONS: dict = {}
 MEASUREMENTS = ("angle",)
 FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
            ("input", ("pitch", "yaw")), ("inertia", ("pitch", "yaw")))
+#: ``hover-design tune``: the adaptation gains gamma1, gamma2 (Eq. 55-57).
+TUNABLE = {"gamma1": Tunable("mrac_of.gamma1"), "gamma2": Tunable("mrac_of.gamma2")}
+#: Monte Carlo: the initial inertia guess that sets theta(0) and b0_hat(0).
+INITIAL_ESTIMATE = InitialEstimate("mrac_of.initial_inertia")
 STATE_NAMES = ("wu0", "wu1", "wu2", "wy0", "wy1", "wy2", "wuc0", "wuc1", "wuc2", "xm1", "xm2",
                "b0_hat", "theta1", "theta2", "theta3", "theta4", "theta5")
 

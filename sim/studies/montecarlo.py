@@ -10,9 +10,9 @@ drawn from the distributions of the ``[montecarlo]`` section (:class:`MonteCarlo
 * the **measurement noise**: its standard deviation (deg, on every measured angle and rate, as
   ``noise_std_deg``) and the seed of its realisation (``simulation.seed`` of the run);
 * the **initial estimates** of the adaptive controllers, a relative spread per axis around
-  the design's (:data:`INITIAL_ESTIMATES`: the MRAC initial inertia guess ``I0`` that sets
-  ``theta(0)`` by Eq. 36, the STR's ``b0, b1`` of ``theta(0)`` for Eq. 60-62; none for the
-  proportional and LQR controllers).
+  the design's (:func:`initial_estimate`, each law module's ``INITIAL_ESTIMATE``: the MRAC
+  initial inertia guess ``I0`` that sets ``theta(0)`` by Eq. 36, the STR's ``b0, b1`` of
+  ``theta(0)`` for Eq. 60-62; none for the proportional and LQR controllers).
 
 Draw order (:func:`draw_runs`)
 ------------------------------
@@ -75,7 +75,7 @@ from sim._checks import integer as _integer
 
 __all__ = [
     "PERCENTILES",
-    "INITIAL_ESTIMATES",
+    "initial_estimate",
     "EXECUTORS",
     "CONNECT_TIMEOUT_S",
     "SUMMARY_SCHEMA",
@@ -96,16 +96,13 @@ __all__ = [
 #: Percentiles of every metric in the summary.
 PERCENTILES = (5, 25, 50, 75, 95)
 
-#: Controller -> ``(section, key)`` of the initial estimate the draws perturb: the MRAC
-#: initial inertia guess (``mrac_dr`` is built on ``[mrac_fsf]``), the STR's ``theta(0)``
-#: (its ``b0, b1`` divided by the factor: they scale as ``h^2 / I``).  Other controllers have
-#: no initial estimate.
-INITIAL_ESTIMATES: Mapping[str, tuple[str, str]] = {
-    "mrac_fsf": ("mrac_fsf", "initial_inertia"),
-    "mrac_of": ("mrac_of", "initial_inertia"),
-    "mrac_dr": ("mrac_fsf", "initial_inertia"),
-    "istr": ("istr", "theta0"),
-}
+def initial_estimate(controller: str):
+    """The :class:`~sim.controllers._base.InitialEstimate` of ``controller`` that the draws
+    perturb (its law module's ``INITIAL_ESTIMATE``; None: it has no initial estimate)."""
+    from design.registry import law_module
+
+    return getattr(law_module(controller), "INITIAL_ESTIMATE", None)
+
 
 #: Named executors of :func:`run_montecarlo`.
 EXECUTORS = ("process", "dask")
@@ -149,7 +146,7 @@ class Draws:
     estimate_factor : ndarray (n, 3) or None
         Factor on the initial estimate per axis (None: the controller has none).
     estimate_key : str or None
-        ``'section.key'`` of the perturbed initial estimate (:data:`INITIAL_ESTIMATES`).
+        ``'section.key'`` of the perturbed initial estimate (:func:`initial_estimate`).
     """
 
     seed: int
@@ -257,22 +254,13 @@ def draw_runs(params: ParameterSet, scenario: str, n_runs: int, *, seed: int) ->
     else:
         torque = t_d = None
     noise = span(U[:, 5], mc.noise_std_deg)
-    target = INITIAL_ESTIMATES.get(rec.controller)
+    target = initial_estimate(rec.controller)
     if target is not None:
         factor = _factor(U[:, 6:9], (mc.initial_estimate_rel_spread,) * 3, mc.distribution)
-        key = ".".join(target)
+        key = target.key
     else:
         factor = key = None
     return Draws(seed, 0, inertia, torque, t_d, noise, seeds, factor, key)
-
-
-def _estimate_value(base, factor: np.ndarray, key: str):
-    """The perturbed initial estimate (``base`` the design's): inertias times the factor, or
-    the STR's ``[a1, a2, b0, b1]`` rows with ``b0, b1`` divided by it."""
-    if key == "theta0":
-        return tuple((float(r[0]), float(r[1]), float(r[2] / f), float(r[3] / f))
-                     for r, f in zip(base, factor))
-    return tuple(float(b * f) for b, f in zip(base, factor))
 
 
 def run_parameters(params: ParameterSet, scenario: str, draws: Draws, j: int) -> ParameterSet:
@@ -300,7 +288,7 @@ def run_parameters(params: ParameterSet, scenario: str, draws: Draws, j: int) ->
         overrides = rec.design_overrides()
         base = overrides[key] if own and key in overrides else \
             getattr(params.controller(section), key)
-        value = _estimate_value(base, draws.estimate_factor[j], key)
+        value = initial_estimate(rec.controller).perturbed(base, draws.estimate_factor[j])
         if own:
             changes["design"] = tuple((k, v) for k, v in rec.design if k != key) + \
                 ((key, value),)

@@ -340,7 +340,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
 
     default_plant = getattr(SCENARIOS.get(result.scenario), "plant", result.plant)
     note = f" [{result.plant} plant]" if result.plant != default_plant else ""
-    # the proportional loop has no reference model (y_m = u_c): draw no model line then
+    # a loop without a reference model (y_m = u_c: proportional, LQR) draws no model line
     show_model = not np.array_equal(np.asarray(result.y_m), np.asarray(result.u_c))
     paths = []
     for num, kind, axes in specs:
@@ -360,7 +360,7 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
             else:
                 tt, e = t_full, np.asarray(result.e)[:, cols]
             sel = _plot_indices(tt.size, [e])
-            lab = "$e = y - u_c$" if name == "proportional" else "$e = y - y_m$"
+            lab = "$e = y - y_m$" if show_model else "$e = y - u_c$"
             paths.append(F.plot_error(path, tt[sel], e=e[sel], title=title, axis_labels=labels,
                                       label=lab))
         elif kind == "input":

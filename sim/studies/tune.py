@@ -44,27 +44,28 @@ import numpy as np
 from design.designs import Design
 from design.schema import AXES
 
-__all__ = ["TUNABLE", "COSTS", "Variable", "TuneRun", "TuneResult", "tune", "cost_function",
+__all__ = ["tunable", "tunable_variants", "COSTS", "Variable", "TuneRun", "TuneResult", "tune", "cost_function",
            "trajectory_cost", "render_tune", "plot_tune"]
 
 #: Cost names.
 COSTS = ("ise", "itae")
 
-#: Variant -> tunable design field -> (tie its entries to one value, log-scaled, one value for
-#: all axes: the parameter file's key is a scalar).
-TUNABLE: dict[str, dict[str, tuple[bool, bool, bool]]] = {
-    "mrac_fsf": {"Gamma": (True, True, False)},
-    "mrac_of": {"gamma1": (False, True, False), "gamma2": (False, True, False)},
-    "mrac_dr": {"gamma_d": (False, True, False)},
-    "istr": {"forgetting": (False, False, True)},
-}
+def tunable(variant: str) -> dict:
+    """``{design field: Tunable}`` of controller ``variant`` (its law module's ``TUNABLE``;
+    empty when it has no adaptation gains, or is not registered)."""
+    from design.registry import CONTROLLER_NAMES, law_module
 
-#: Where each tunable field lives in the parameter file (section, key).
-_KEYS = {("mrac_fsf", "Gamma"): ("mrac_fsf", "gamma"),
-         ("mrac_of", "gamma1"): ("mrac_of", "gamma1"),
-         ("mrac_of", "gamma2"): ("mrac_of", "gamma2"),
-         ("mrac_dr", "gamma_d"): ("mrac_dr", "gamma_d"),
-         ("istr", "forgetting"): ("istr", "forgetting")}
+    if variant not in CONTROLLER_NAMES:
+        return {}
+    return dict(getattr(law_module(variant), "TUNABLE", {}))
+
+
+def tunable_variants() -> tuple[str, ...]:
+    """The registered controllers with adaptation gains to tune, in registry order."""
+    from design.registry import CONTROLLER_NAMES
+
+    return tuple(n for n in CONTROLLER_NAMES if tunable(n))
+
 
 _EPS = 1e-6
 
@@ -191,14 +192,15 @@ def _finite_json(obj):
 
 def _variables(design: Design, names: tuple[str, ...], bounds) -> list[Variable]:
     variant = design.controller
-    spec = TUNABLE.get(variant)
-    if spec is None:
+    spec = tunable(variant)
+    if not spec:
         raise _fail(f"VARIANT: {variant!r} has no adaptation gains to tune; tunable: "
-                    f"{', '.join(TUNABLE)}")
+                    f"{', '.join(tunable_variants())}")
     lo, hi = bounds
     out = []
     for a in design.axes:
-        for fname, (tie, log, _shared) in spec.items():
+        for fname, how in spec.items():
+            tie = how.tie
             value = getattr(a, fname)
             flat = list(np.ravel(np.asarray(value, dtype=float)))
             pnames = [n for n in names if n == f"{a.axis}.{fname}"
@@ -211,15 +213,15 @@ def _variables(design: Design, names: tuple[str, ...], bounds) -> list[Variable]
                  enumerate(zip(pnames, flat))]
             for index, pn, start in groups:
                 name = f"{a.axis}.{fname}" + ("" if index is None else f"[{index}]")
-                if log:
+                if how.bounds is None:      # a gain: log scale, factors on its start
                     out.append(Variable(name, a.axis, fname, index, pn, float(start), True,
                                         float(start) * lo, float(start) * hi))
-                else:   # the forgetting factor
+                else:                       # absolute bounds (the forgetting factor)
                     out.append(Variable(name, a.axis, fname, index, pn, float(start), False,
-                                        0.5, 1.0))
+                                        float(how.bounds[0]), float(how.bounds[1])))
     # a field whose parameter-file key is one number for all axes is one variable
-    for fname, (_tie, _log, shared) in spec.items():
-        if shared:
+    for fname, how in spec.items():
+        if how.shared:
             mine = [v for v in out if v.field == fname]
             merged = Variable(fname, "", fname, None,
                               tuple(n for v in mine for n in v.parameter_names), mine[0].start,
@@ -392,21 +394,20 @@ def _tuplify(a):
 
 
 def _snippet(design: Design, variables, values) -> str:
-    per_key: dict[tuple[str, str], list] = {}
+    spec = tunable(design.controller)
     tuned = _design_with(design, variables, values)
     lines = ["# Adaptation gains tuned by `hover-design tune` (paste into your parameter file)."]
-    for var in variables:
-        per_key.setdefault(_KEYS[(design.controller, var.field)], [])
-    for (section, key) in per_key:
-        field_name = next(f for (c, f), sk in _KEYS.items() if sk == (section, key)
-                          and c == design.controller)
+    fields = list(dict.fromkeys(var.field for var in variables))   # in order, once each
+    for field_name in fields:
+        how = spec[field_name]
+        section, key = how.key.split(".")
         vals = []
         for a in tuned.axes:
             v = getattr(a, field_name)
-            if field_name == "Gamma":
+            if how.tie:                                 # one value for the field's entries
                 v = v[0]
             vals.append(v)
-        if TUNABLE[design.controller][field_name][2]:     # one number for all axes
+        if how.shared:                                  # one number for all axes
             vals = vals[0]
         lines += [f"[{section}]", f"{key} = {_toml(vals)}"]
     return "\n".join(lines) + "\n"
@@ -431,7 +432,8 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
     Parameters
     ----------
     variant : str
-        ``'mrac_fsf'``, ``'mrac_of'``, ``'mrac_dr'`` or ``'istr'`` (:data:`TUNABLE`).
+        A controller with adaptation gains (:func:`tunable_variants`: its law module's
+        ``TUNABLE``; the paper's ``'mrac_fsf'``, ``'mrac_of'``, ``'mrac_dr'``, ``'istr'``).
     params : design.parameters.ParameterSet, optional
         Default: the paper's set.
     scenario : str, keyword-only
@@ -472,9 +474,9 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
 
     params = load_parameters() if params is None else params
     say = progress or (lambda _line: None)
-    if variant not in TUNABLE:
-        raise _fail(f"VARIANT: must be one of {', '.join(TUNABLE)} (the adaptive variants), "
-                    f"got {variant!r}")
+    if not tunable(variant):
+        raise _fail(f"VARIANT: must be one of {', '.join(tunable_variants())} (the adaptive "
+                    f"variants), got {variant!r}")
     if scenario is None:
         scenario = params.scenario_of(variant)[0]
     if scenario not in params.scenario_names:
