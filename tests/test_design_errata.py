@@ -154,7 +154,7 @@ def test_ids_cited_in_the_project_exist():
     root = Path(__file__).resolve().parent.parent
     known = set(ERRATUM_IDS) | set(INTERPRETATION_IDS) | {
         i[:-1] for i in ERRATUM_IDS if i[-1].isalpha()}  # "E2" cites E2a-E2c
-    files = [root / "README.md", root / "sim" / "output" / "report.py",
+    files = [root / "README.md", *sorted((root / "sim" / "output" / "report").glob("*.py")),
              root / "sim" / "engine" / "signals.py",
              *sorted((root / "derive").glob("*.py")), *sorted((root / "design").glob("*.py")),
              *sorted((root / "generated").glob("*.py"))]

@@ -1,0 +1,257 @@
+"""report.md: the metrics per scenario, the judged claims, the observations and the figures."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from design.schema import AXES
+from sim.output.report.claims import OBSERVATIONS
+from sim.output.report.verdicts import NOT_MEASURABLE, VERDICTS, Assessment, _Metrics
+
+__all__ = ["format_value", "render_report", "rig_section"]
+
+# --------------------------------------------------------------------------------------------
+# report.md
+# --------------------------------------------------------------------------------------------
+
+def format_value(v) -> str:
+    """Compact display of a metric value (nan -> 'n/a', inf -> 'not settled').
+
+    Parameters
+    ----------
+    v : float or None
+        The value (None -> 'n/a'; ``-inf`` -> '-inf').
+
+    Returns
+    -------
+    str
+        ``'0'`` for zero, 3 significant digits below 1e-3 or from 1e4, one decimal from 100,
+        else 4 significant digits.
+    """
+    if v is None:
+        return "n/a"
+    v = float(v)
+    if math.isnan(v):
+        return "n/a"
+    if math.isinf(v):
+        return "not settled" if v > 0 else "-inf"
+    if v == 0:
+        return "0"
+    a = abs(v)
+    if a >= 1e4 or a < 1e-3:
+        return f"{v:.3g}"
+    if a >= 100:
+        return f"{v:.1f}"
+    return f"{v:.4g}"
+
+
+def _md(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _measured_text(a: Assessment) -> str:
+    parts = [f"{k} = {format_value(v)}" for k, v in a.measured.items()]
+    unit = f" ({a.claim.unit})" if a.claim.unit else ""
+    return "; ".join(parts) + unit
+
+
+def _rel(path, base: Path) -> str:
+    try:
+        return Path(os.path.relpath(Path(path), base)).as_posix()
+    except ValueError:
+        return Path(path).as_posix()
+
+
+def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
+                  header: Mapping[str, str], scenarios: Mapping[str, Mapping[str, object]],
+                  figures: Mapping[str, Sequence[Path]] | None = None,
+                  diverged: Mapping[str, str] | None = None,
+                  failed: Mapping[str, str] | None = None,
+                  out_dir: Path | None = None, metric_order: Sequence[str] | None = None,
+                  sections: Sequence[str] = ()) -> str:
+    """The markdown report.
+
+    Parameters
+    ----------
+    metrics : dict
+        ``{scenario: {axis: {metric: float}}}``.
+    assessments : sequence of Assessment
+        The judged claims.
+    header : dict
+        Label -> value lines of the header (parameter source, durations, rates ...).
+    scenarios : dict
+        Scenario id -> ``{'description': str, 'plant': str, 'figures': str}`` (display only).
+    figures : dict, optional
+        Scenario id -> PNG paths (linked relative to ``out_dir``).
+    diverged : dict, optional
+        Scenario id -> divergence message.
+    failed : dict, optional
+        Scenario id -> why it could not be run (design or set-up failure).
+    out_dir : Path, optional
+        Directory the report is written to (for relative links).
+    metric_order : sequence of str, optional
+        Row order of the metric tables (default: insertion order).
+    sections : sequence of str, optional
+        Further markdown sections, inserted after the claims (e.g. :func:`rig_section`).
+
+    Returns
+    -------
+    str
+        The markdown text, ending with a newline.
+
+    Notes
+    -----
+    Values are shown as measured (:func:`format_value`): angles in degrees, torques in N m,
+    times in s; one column per axis, in the order of the metrics (pitch, roll, yaw).
+    """
+    base = Path(out_dir) if out_dir is not None else Path(".")
+    figures = figures or {}
+    diverged = diverged or {}
+    failed = failed or {}
+    lines = ["# Adaptive control of the Quanser 3 DOF Hover: reproduction report", ""]
+    lines += ["Claims of Sections V and VI of Daoud, Haddad and Khalife, measured on our "
+              "simulations (`hover-sim paper`).", ""]
+    for k, v in header.items():
+        lines.append(f"- **{k}**: {v}")
+    lines.append("")
+    counts = {}
+    for a in assessments:
+        counts[a.verdict] = counts.get(a.verdict, 0) + 1
+    summary = ", ".join(f"{counts[v]} {v}" for v in (*VERDICTS, NOT_MEASURABLE) if v in counts)
+    lines += [f"**Verdicts**: {summary} (of {len(assessments)} claims).", ""]
+
+    # claims table
+    lines += ["## Claims", "",
+              "Thresholds are fractions of the reference step A (10 deg); they are "
+              "interpretations, fixed in `sim/output/report/verdicts.py`. Reasons cite the "
+              "ids of `hover-design errata` (E: a discrepancy in the paper, I: an interpretation "
+              "choice); `hover-design errata --format markdown` explains each.", "",
+              "| id | scenario | figure | paper | measured | criterion | verdict | reason |",
+              "|---|---|---|---|---|---|---|---|"]
+    for a in assessments:
+        c = a.claim
+        lines.append(f"| {c.id} | {_md(c.scenario)} | {_md(c.figure)} | {_md(c.paper)} | "
+                     f"{_md(_measured_text(a))} | {_md(c.criterion)} | **{a.verdict}** | "
+                     f"{_md(a.reason)} |")
+    lines.append("")
+
+    for section in sections:
+        lines += [section.rstrip("\n"), ""]
+
+    # observations
+    lines += ["## Observations not stated in the paper", "",
+              "| id | scenario | observation | measured |", "|---|---|---|---|"]
+    for o in OBSERVATIONS:
+        vals = o.measure(metrics)
+        txt = "; ".join(f"{k} = {format_value(v)}" for k, v in vals.items())
+        txt += f" ({o.unit})" if o.unit else ""
+        lines.append(f"| {o.id} | {o.scenario} | {_md(o.text)} | {_md(txt)} |")
+    lines.append("")
+
+    # scenarios
+    lines += ["## Scenarios", ""]
+    for name, info in scenarios.items():
+        lines += [f"### {name}", ""]
+        if info.get("description"):
+            lines += [str(info["description"]), ""]
+        meta = [f"plant: {info['plant']}" if info.get("plant") else "",
+                f"paper figures: {info['figures']}" if info.get("figures") else "",
+                f"simulation: {info['sim_seconds']:.2f} s" if info.get("sim_seconds") else ""]
+        meta = [m for m in meta if m]
+        if meta:
+            lines += ["- " + "; ".join(meta), ""]
+        if name in diverged:
+            lines += [f"**Diverged**: {diverged[name]} (no metrics, no figures).", ""]
+            continue
+        if name in failed:
+            lines += [f"**Failed**: {failed[name]} (not run: no metrics, no figures).", ""]
+            continue
+        sm = metrics.get(name)
+        if sm:
+            axes = list(sm)
+            keys = list(metric_order) if metric_order else list(next(iter(sm.values())))
+            lines += ["| metric | " + " | ".join(axes) + " |",
+                      "|---|" + "---|" * len(axes)]
+            for k in keys:
+                vals = [sm[a].get(k, math.nan) for a in axes]
+                if all(v is None or (isinstance(v, float) and math.isnan(v)) for v in vals):
+                    continue
+                lines.append(f"| {k} | " + " | ".join(format_value(v) for v in vals) + " |")
+            lines.append("")
+        figs = figures.get(name, ())
+        if figs:
+            lines += ["Figures: " + ", ".join(f"[{Path(p).name}]({_rel(p, base)})"
+                                               for p in figs), ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def rig_section(params, outcomes) -> str:
+    """The "On the rig" section of a ``hover-sim paper --plant rig`` report (markdown).
+
+    Per scenario: whether it stayed stable (or where it diverged), RMS tracking error and
+    overshoot per axis, the share of samples with a motor of the axis at an amplifier limit and
+    the largest voltage; then the motors' torque authority per axis against each disturbance
+    step: the share of the step the motors can reject at all.
+
+    Parameters
+    ----------
+    params : design.parameters.ParameterSet
+    outcomes : sequence of sim.studies.paper.ScenarioOutcome
+    """
+    from sim.plants.rig import max_axis_torques
+
+    rig = params.rig
+    tmax = max_axis_torques(rig)
+    lines = ["## On the rig", "",
+             f"Every controller unchanged on the voltage-driven rig (`[rig]`: K_f = "
+             f"{rig.kf_n_per_v:g} N/V, K_t = {rig.kt_nm_per_v:g} N m/V, l = {rig.arm_m:g} m, "
+             f"amplifier [{rig.v_min:g}, {rig.v_max:g}] V, bias {rig.v_bias:g} V, delay "
+             f"{rig.delay_s * 1e3:g} ms, motor lag {rig.motor_lag_s * 1e3:g} ms, stiffness "
+             f"{list(rig.stiffness_nm_per_rad)} N m/rad, damping {list(rig.damping_nms_per_rad)}"
+             f" N m s/rad, {rig.counts_per_rev} counts/rev, rate filter "
+             f"{rig.rate_filter_hz:g} Hz). Torque authority of the motors alone: pitch and "
+             f"roll {tmax[0]:.3g} N m, yaw {tmax[2]:.3g} N m.", "",
+             "| scenario | controller | stable | RMS error (deg) p/r/y | overshoot (%) p/r/y | "
+             "oscillation at the end (deg pk-pk) p/r/y | saturated (% of samples) p/r/y | "
+             "max voltage (V) |",
+             "|---|---|---|---|---|---|---|---|"]
+
+    def trio(m, key, scale=1.0):
+        return " / ".join(format_value(m[a].get(key, float("nan")) * scale) for a in AXES)
+
+    for o in outcomes:
+        rec = params.scenario(o.name)
+        if o.failed or o.diverged:
+            why = o.failed or o.diverged
+            lines.append(f"| {o.name} | {rec.controller} | **no**: {_md(why)} | - | - | - | - | - |")
+            continue
+        m = o.metrics or {}
+        if not m or "saturated_fraction" not in next(iter(m.values())):
+            continue
+        vmax = max(m[a].get("max_voltage", float("nan")) for a in AXES)
+        lines.append(f"| {o.name} | {rec.controller} | yes | {trio(m, 'rms_error_deg')} | "
+                     f"{trio(m, 'overshoot_pct')} | {trio(m, 'oscillation_pkpk_deg')} | "
+                     f"{trio(m, 'saturated_fraction', 100.0)} | "
+                     f"{format_value(vmax)} |")
+    lines.append("")
+    for name, rec in params.scenarios:
+        if rec.disturbance is None or name not in {o.name for o in outcomes}:
+            continue
+        dist = rec.disturbance
+        j = AXES.index(dist.axis)
+        share = min(1.0, tmax[j] / abs(dist.torque_nm)) if dist.torque_nm else 1.0
+        k = rig.stiffness_nm_per_rad[j]
+        rest = abs(dist.torque_nm) - tmax[j]
+        tail = (f" The remaining {rest:.3g} N m can only be balanced by the body's restoring "
+                f"moment: a steady deflection of at least {math.degrees(rest / k):.3g} deg "
+                f"(k = {k:g} N m/rad)." if rest > 0 and k > 0 else
+                " The rest is not balanced at all (no restoring moment on this axis)."
+                if rest > 0 else "")
+        lines.append(f"- **{name}**: the {dist.torque_nm:g} N m {dist.axis} disturbance step at "
+                     f"t = {dist.time_s:g} s against at most {tmax[j]:.3g} N m of motor torque "
+                     f"on that axis: the motors can reject at most {100 * share:.0f} % of the "
+                     f"step." + tail)
+    return "\n".join(lines) + "\n"
