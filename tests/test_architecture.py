@@ -116,7 +116,7 @@ def test_every_list_comes_from_the_registry():
         for attr in ("SECTION", "Params", "design", "true_values", "control_period"):
             assert hasattr(mod, attr), f"design.designs.{name} lacks {attr}"
         importlib.import_module(f"generated.{name}")
-    from sim.studies.paper import FIGURES
+    from sim.output.scenario_figures import FIGURES
     assert set(FIGURES) == set(PARAMS.scenario_names)
 
 
