@@ -18,6 +18,9 @@ import numpy as np
 import pytest
 
 from design.parameters import ConfigError, load_parameters, parameters_from_dict
+from sim.commands import montecarlo as mc_command
+from sim.output import montecarlo_files
+from sim.studies import draws
 from sim.studies import montecarlo as mc
 from sim.commands.hover_sim import main
 from sim.engine import DivergenceError
@@ -60,7 +63,7 @@ def test_draws_follow_the_documented_order(distribution):
     want = _oracle_draws(7, 12, params.plant.inertia, m.inertia_rel_spread,
                          rec.disturbance.torque_nm, m.disturbance_scale, m.disturbance_time_s,
                          m.noise_std_deg, m.initial_estimate_rel_spread, distribution)
-    d = mc.draw_runs(params, "mrac_dr", 12, seed=7)
+    d = draws.draw_runs(params, "mrac_dr", 12, seed=7)
     assert d.estimate_key == "mrac_fsf.initial_inertia"
     for i, w in enumerate(want):
         np.testing.assert_allclose(d.inertia[i], w["inertia"], rtol=1e-12)
@@ -70,35 +73,35 @@ def test_draws_follow_the_documented_order(distribution):
         assert int(d.noise_seed[i]) == w["seed"]
         np.testing.assert_allclose(d.estimate_factor[i], w["estimate"], rtol=1e-9)
     # run i's draws do not depend on N; another seed draws other values
-    short = mc.draw_runs(params, "mrac_dr", 5, seed=7)
+    short = draws.draw_runs(params, "mrac_dr", 5, seed=7)
     np.testing.assert_array_equal(short.inertia, d.inertia[:5])
     np.testing.assert_array_equal(short.noise_seed, d.noise_seed[:5])
-    other = mc.draw_runs(params, "mrac_dr", 12, seed=8)
+    other = draws.draw_runs(params, "mrac_dr", 12, seed=8)
     assert not np.any(other.inertia == d.inertia)
-    again = mc.draw_runs(params, "mrac_dr", 12, seed=7)
+    again = draws.draw_runs(params, "mrac_dr", 12, seed=7)
     assert again.to_dict() == d.to_dict()
 
 
 def test_what_is_drawn_depends_on_the_scenario():
-    fsf = mc.draw_runs(PARAMS, "mrac_fsf", 3, seed=0)
+    fsf = draws.draw_runs(PARAMS, "mrac_fsf", 3, seed=0)
     assert fsf.disturbance_torque_nm is None and fsf.disturbance_time_s is None
     assert fsf.estimate_key == "mrac_fsf.initial_inertia"
-    prop = mc.draw_runs(PARAMS, "proportional", 3, seed=0)
+    prop = draws.draw_runs(PARAMS, "proportional", 3, seed=0)
     assert prop.estimate_key is None and prop.estimate_factor is None
     # the proportional scenario's mismatched plant is the nominal one the spread is around
     lo = np.array(PARAMS.scenario("proportional").plant_inertia) * 0.7
     hi = np.array(PARAMS.scenario("proportional").plant_inertia) * 1.3
     assert np.all((prop.inertia >= lo) & (prop.inertia <= hi))
-    str_ = mc.draw_runs(PARAMS, "istr_linear", 2, seed=0)
-    run = mc.run_parameters(PARAMS, "istr_linear", str_, 1)
+    str_ = draws.draw_runs(PARAMS, "istr_linear", 2, seed=0)
+    run = draws.run_parameters(PARAMS, "istr_linear", str_, 1)
     theta = np.array(dict(run.scenario("istr_linear").design)["theta0"])
     base = np.array(PARAMS.istr.theta0)
     f = str_.estimate_factor[1]
     np.testing.assert_allclose(theta[:, :2], base[:, :2], rtol=0)
     np.testing.assert_allclose(theta[:, 2:], base[:, 2:] / f[:, None], rtol=1e-15)
     # a run's set is what the loader makes of the same values
-    dr = mc.draw_runs(PARAMS, "mrac_dr", 2, seed=4)
-    run = mc.run_parameters(PARAMS, "mrac_dr", dr, 1)
+    dr = draws.draw_runs(PARAMS, "mrac_dr", 2, seed=4)
+    run = draws.run_parameters(PARAMS, "mrac_dr", dr, 1)
     assert parameters_from_dict(run.to_dict(), source=run.source, overlay=False) == run
     rec = run.scenario("mrac_dr")
     assert rec.plant_inertia == tuple(dr.inertia[1]) and rec.noise_std_deg == dr.noise_std_deg[1]
@@ -223,7 +226,7 @@ def test_requirements_missed_are_counted_per_run():
 
 
 def _json(summary):
-    return json.loads(mc.summary_json(mc.comparable_summary(summary)))
+    return json.loads(montecarlo_files.summary_json(mc.comparable_summary(summary)))
 
 
 def test_summary_is_the_same_whatever_the_workers_and_executor():
@@ -278,7 +281,7 @@ def test_progress_bar_is_plain_text():
     import io
 
     buf = io.StringIO()
-    bar = mc._Progress("mrac_fsf", stream=buf)
+    bar = mc_command._Progress("mrac_fsf", stream=buf)
     bar(3, 8)
     bar(8, 8)
     text = buf.getvalue()

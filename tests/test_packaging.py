@@ -73,7 +73,7 @@ def test_test_extra_covers_what_only_the_tests_import():
     test = _requirement_names(extras["test"])
     assert {"pytest", "hypothesis"} <= test and not (test & runtime)
     imported = _imports(sorted((ROOT / "tests").glob("*.py")))
-    local = {p.stem for p in (ROOT / "tests").glob("*.py")}   # conftest, test oracles
+    local = {"tests"} | {p.stem for p in (ROOT / "tests").glob("*.py")}  # conftest, oracles
     assert imported - local <= runtime | test, sorted(imported - local - runtime - test)
     assert _requirement_names(extras["opt"]) == {"cvxpy"}
 

@@ -231,7 +231,7 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_montecarlo(args) -> int:
-    from sim.studies.montecarlo import command
+    from sim.commands.montecarlo import command
 
     return command(args)
 

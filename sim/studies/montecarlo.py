@@ -1,30 +1,10 @@
 """Monte Carlo runs of one scenario: draws fixed before dispatch, batched runs, percentiles.
 
-:func:`run_montecarlo` runs ``N`` simulations of one scenario whose uncertain quantities are
-drawn from the distributions of the ``[montecarlo]`` section (:class:`MonteCarloParams`):
-
-* the **true inertias** of the simulated plant, a relative spread per axis around the
-  scenario's (``plant_inertia``, else ``[plant].inertia``; kg m^2);
-* the **disturbance** torque (a factor on the scenario's step, N m) and its time (s), when the
-  scenario has a disturbance;
-* the **measurement noise**: its standard deviation (deg, on every measured angle and rate, as
-  ``noise_std_deg``) and the seed of its realisation (``simulation.seed`` of the run);
-* the **initial estimates** of the adaptive controllers, a relative spread per axis around
-  the design's (:func:`initial_estimate`, each law module's ``INITIAL_ESTIMATE``: the MRAC
-  initial inertia guess ``I0`` that sets ``theta(0)`` by Eq. 36, the STR's ``b0, b1`` of
-  ``theta(0)`` for Eq. 60-62; none for the proportional and LQR controllers).
-
-Draw order (:func:`draw_runs`)
-------------------------------
-One ``numpy.random.default_rng(seed)``; for each run ``i = 0 .. N-1`` in turn it gives
-``u = rng.random(9)`` then ``noise_seed = rng.integers(0, 2**63)``.  The nine uniforms are,
-in order: the inertia factors (pitch, roll, yaw), the disturbance scale, the disturbance time,
-the noise standard deviation, the initial-estimate factors (pitch, roll, yaw).  All nine are
-drawn whether or not the quantity applies, so run ``i``'s draws depend on ``seed`` and ``i``
-only (never on ``N``, the scenario or the worker count).  A relative spread ``s`` turns ``u``
-into a factor ``f = 1 + s (2u - 1)`` (``distribution = "uniform"``: ``f`` uniform in
-``[1 - s, 1 + s]``) or ``f = exp(s Phi^-1(u))`` (``"lognormal"``: ``ln f ~ N(0, s^2)``, ``u``
-clipped to ``[2^-53, 1 - 2^-53]``); a range ``[lo, hi]`` gives ``lo + (hi - lo) u``.
+:func:`run_montecarlo` runs ``N`` simulations of one scenario whose uncertain quantities (true
+inertias, disturbance, measurement noise, the adaptive laws' initial estimates) are drawn from
+the distributions of the ``[montecarlo]`` section before dispatch (:mod:`sim.studies.draws`:
+what is drawn and in which order); :mod:`sim.output.montecarlo_files` writes the summary and
+``hover-sim montecarlo`` is :mod:`sim.commands.montecarlo`.
 
 Dispatch
 --------
@@ -58,51 +38,31 @@ This module loads NumPy and the simulator; Dask and matplotlib only when asked f
 from __future__ import annotations
 
 import concurrent.futures as _cf
-import json
 import math
-import os
-import sys
 import time
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np
 
-from design.parameters import ConfigError, DisturbanceStep, ParameterSet, load_parameters
+from design.parameters import ConfigError, ParameterSet, load_parameters
 from sim._checks import ArgumentError, ArgumentTypeError
 from sim._checks import integer as _integer
+from sim.studies.draws import Draws, _check_seed, draw_runs, run_parameters
 
 __all__ = [
     "PERCENTILES",
-    "initial_estimate",
     "EXECUTORS",
     "CONNECT_TIMEOUT_S",
     "SUMMARY_SCHEMA",
-    "Draws",
     "MonteCarloResult",
-    "draw_runs",
-    "run_parameters",
     "run_montecarlo",
     "percentiles",
     "comparable_summary",
-    "FIGURE_METRICS",
-    "summary_json",
-    "summary_text",
-    "write_results",
-    "command",
 ]
 
 #: Percentiles of every metric in the summary.
 PERCENTILES = (5, 25, 50, 75, 95)
-
-def initial_estimate(controller: str):
-    """The :class:`~sim.controllers._base.InitialEstimate` of ``controller`` that the draws
-    perturb (its law module's ``INITIAL_ESTIMATE``; None: it has no initial estimate)."""
-    from design.registry import law_module
-
-    return getattr(law_module(controller), "INITIAL_ESTIMATE", None)
-
 
 #: Named executors of :func:`run_montecarlo`.
 EXECUTORS = ("process", "dask")
@@ -119,182 +79,6 @@ _TINY = 2.0 ** -53
 
 #: Metrics judged by the requirements (``[montecarlo]``).
 _RMS_KEY, _SETTLED_KEY = "rms_error_deg", "settled"
-
-
-# --------------------------------------------------------------------------------------------
-# draws
-# --------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class Draws:
-    """The drawn values of runs ``first .. first + n_runs - 1`` (see :func:`draw_runs`).
-
-    Attributes
-    ----------
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    first : int
-        Index of the first run held.
-    inertia : ndarray (n, 3)
-        True plant inertias (kg m^2), pitch, roll, yaw.
-    disturbance_torque_nm, disturbance_time_s : ndarray (n,) or None
-        The disturbance step of each run (None: the scenario has no disturbance).
-    noise_std_deg : ndarray (n,)
-        Measurement-noise standard deviation (deg; 0 = no noise).
-    noise_seed : ndarray (n,) of int
-        Seed of each run's noise realisation (its ``simulation.seed``).
-    estimate_factor : ndarray (n, 3) or None
-        Factor on the initial estimate per axis (None: the controller has none).
-    estimate_key : str or None
-        ``'section.key'`` of the perturbed initial estimate (:func:`initial_estimate`).
-    """
-
-    seed: int
-    first: int
-    inertia: np.ndarray
-    disturbance_torque_nm: np.ndarray | None
-    disturbance_time_s: np.ndarray | None
-    noise_std_deg: np.ndarray
-    noise_seed: np.ndarray
-    estimate_factor: np.ndarray | None
-    estimate_key: str | None
-
-    @property
-    def n_runs(self) -> int:
-        """Number of runs held."""
-        return int(self.noise_std_deg.shape[0])
-
-    def block(self, start: int, stop: int) -> "Draws":
-        """Runs ``start .. stop - 1`` (indices relative to this object)."""
-        def cut(a):
-            return None if a is None else a[start:stop].copy()
-        return Draws(self.seed, self.first + start, cut(self.inertia),
-                     cut(self.disturbance_torque_nm), cut(self.disturbance_time_s),
-                     cut(self.noise_std_deg), cut(self.noise_seed), cut(self.estimate_factor),
-                     self.estimate_key)
-
-    def to_dict(self) -> dict:
-        """JSON-ready lists (one entry per run)."""
-        def lst(a):
-            return None if a is None else a.tolist()
-        return {"inertia_kgm2": lst(self.inertia),
-                "disturbance_torque_nm": lst(self.disturbance_torque_nm),
-                "disturbance_time_s": lst(self.disturbance_time_s),
-                "noise_std_deg": lst(self.noise_std_deg),
-                "noise_seed": [int(s) for s in self.noise_seed],
-                "initial_estimate_key": self.estimate_key,
-                "initial_estimate_factor": lst(self.estimate_factor)}
-
-
-def _factor(u: np.ndarray, spread, distribution: str) -> np.ndarray:
-    s = np.asarray(spread, dtype=float)
-    if distribution == "uniform":
-        return 1.0 + s * (2.0 * u - 1.0)
-    from statistics import NormalDist
-
-    inv = NormalDist().inv_cdf
-    z = np.vectorize(inv, otypes=[float])(np.clip(u, _TINY, 1.0 - _TINY))
-    return np.exp(s * z)
-
-
-def _check_seed(seed) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ArgumentTypeError(f"seed: expected an integer, got {type(seed).__name__}")
-    if not 0 <= seed <= 2 ** 63 - 1:
-        raise ArgumentError(f"seed: must be in [0, 2**63 - 1], got {seed}")
-    return int(seed)
-
-
-def draw_runs(params: ParameterSet, scenario: str, n_runs: int, *, seed: int) -> Draws:
-    """Draw the uncertain quantities of ``n_runs`` runs of ``scenario`` (order: module docstring).
-
-    Parameters
-    ----------
-    params : design.parameters.ParameterSet
-        Its ``[montecarlo]`` section gives the distributions; the scenario record the nominal
-        inertias and disturbance; the controller the initial estimate.
-    scenario : str
-        A scenario id of ``params``.
-    n_runs : int
-        Number of runs (>= 1).
-    seed : int
-        Seed of ``numpy.random.default_rng`` (0 .. 2**63 - 1).
-
-    Returns
-    -------
-    Draws
-
-    Raises
-    ------
-    sim._checks.ArgumentError, ArgumentTypeError
-        Bad ``n_runs`` or ``seed``.
-    ValueError
-        Unknown scenario.
-    """
-    n = _integer("n_runs", n_runs)
-    seed = _check_seed(seed)
-    mc = params.montecarlo
-    rec = params.scenario(scenario)
-    rng = np.random.default_rng(seed)
-    U = np.empty((n, _N_UNIFORM))
-    seeds = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        U[i] = rng.random(_N_UNIFORM)
-        seeds[i] = rng.integers(0, 2 ** 63)
-    nominal = np.asarray(rec.plant_inertia or params.plant.inertia, dtype=float)
-    inertia = nominal * _factor(U[:, 0:3], mc.inertia_rel_spread, mc.distribution)
-
-    def span(u, lo_hi):
-        lo, hi = lo_hi
-        return lo + (hi - lo) * u
-
-    if rec.disturbance is not None:
-        torque = rec.disturbance.torque_nm * span(U[:, 3], mc.disturbance_scale)
-        t_d = span(U[:, 4], mc.disturbance_time_s)
-    else:
-        torque = t_d = None
-    noise = span(U[:, 5], mc.noise_std_deg)
-    target = initial_estimate(rec.controller)
-    if target is not None:
-        factor = _factor(U[:, 6:9], (mc.initial_estimate_rel_spread,) * 3, mc.distribution)
-        key = target.key
-    else:
-        factor = key = None
-    return Draws(seed, 0, inertia, torque, t_d, noise, seeds, factor, key)
-
-
-def run_parameters(params: ParameterSet, scenario: str, draws: Draws, j: int) -> ParameterSet:
-    """The parameter set of run ``j`` of ``draws`` (index relative to ``draws``).
-
-    It holds the one scenario ``scenario`` (a changed shared section, e.g. ``[mrac_fsf]``'s
-    initial inertia for ``mrac_dr``, must not be judged against the other scenarios); its
-    record gets ``plant_inertia``, ``noise_std_deg`` and the disturbance step
-    of the draw, ``simulation.seed`` the noise seed, and the controller section (or the
-    record's own design overrides) the perturbed initial estimate.  Values are set, not
-    re-validated here (:func:`run_montecarlo` checks every run's set with the loader before
-    dispatch).
-    """
-    rec = params.scenario(scenario)
-    changes = {"plant_inertia": tuple(float(v) for v in draws.inertia[j]),
-               "noise_std_deg": float(draws.noise_std_deg[j])}
-    if rec.disturbance is not None and draws.disturbance_torque_nm is not None:
-        changes["disturbance"] = DisturbanceStep(rec.disturbance.axis,
-                                                 float(draws.disturbance_torque_nm[j]),
-                                                 float(draws.disturbance_time_s[j]))
-    out = replace(params, simulation=replace(params.simulation, seed=int(draws.noise_seed[j])))
-    if draws.estimate_key is not None:
-        section, key = draws.estimate_key.split(".")
-        own = section == rec.controller
-        overrides = rec.design_overrides()
-        base = overrides[key] if own and key in overrides else \
-            getattr(params.controller(section), key)
-        value = initial_estimate(rec.controller).perturbed(base, draws.estimate_factor[j])
-        if own:
-            changes["design"] = tuple((k, v) for k, v in rec.design if k != key) + \
-                ((key, value),)
-        else:
-            out = out.with_controller(section, **{key: value})
-    return replace(out, scenarios=((scenario, replace(rec, **changes)),))
 
 
 # --------------------------------------------------------------------------------------------
@@ -719,169 +503,3 @@ def _section_dict(mc) -> dict:
 
     return {f.name: (list(v) if isinstance(v := getattr(mc, f.name), tuple) else v)
             for f in fields(mc)}
-
-
-# --------------------------------------------------------------------------------------------
-# files
-# --------------------------------------------------------------------------------------------
-
-#: Metrics drawn in the box plots and printed in the text summary (those present).
-FIGURE_METRICS = ("rms_error_deg", "max_abs_error_deg", "overshoot_pct", "settling_time_s",
-                  "max_abs_input_nm", "inertia_rel_error_final",
-                  "peak_error_after_disturbance_deg", "recovery_time_s")
-
-
-def summary_json(summary: Mapping) -> str:
-    """The ``summary.json`` text (non-finite floats as the strings of
-    :data:`sim.output.results.NON_FINITE`)."""
-    from sim.output.results import encode_metrics
-
-    return json.dumps(encode_metrics(dict(summary)), indent=2, allow_nan=False) + "\n"
-
-
-def write_results(result: MonteCarloResult, out, *, figures: bool = True) -> tuple[Path, ...]:
-    """Write ``summary.json`` (and ``boxplots.png``) into ``out``; returns the paths."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "summary.json"
-    tmp = out / ".summary.json.tmp"
-    tmp.write_text(summary_json(result.summary))
-    os.replace(tmp, path)
-    paths = [path]
-    if figures:
-        fig = _boxplots(result)
-        if fig is not None:
-            from sim.output.figures import save_figure
-
-            paths.append(save_figure(fig, out / "boxplots.png"))
-    return tuple(paths)
-
-
-def _boxplots(result: MonteCarloResult):
-    done = [m for m in result.metrics if m is not None]
-    if not done:
-        return None
-    axes = ("pitch", "roll", "yaw")
-    keys = [k for k in FIGURE_METRICS if any(k in m[a] for m in done for a in axes)]
-    data = {k: [np.array([m[a].get(k, math.nan) for m in done]) for a in axes] for k in keys}
-    keys = [k for k in keys if any(np.isfinite(v).any() for v in data[k])]
-    if not keys:
-        return None
-    from matplotlib.figure import Figure  # lazy
-
-    cols = 2
-    rows = -(-len(keys) // cols)
-    fig = Figure(figsize=(9.0, 1.0 + 2.6 * rows), layout="constrained")
-    grid = fig.subplots(rows, cols, squeeze=False)
-    for ax, k in zip(grid.ravel(), keys):
-        vals = [v[np.isfinite(v)] for v in data[k]]
-        ax.boxplot(vals, whis=(5, 95))
-        ax.set_xticks([1, 2, 3], [f"{a}\n(n={v.size})" for a, v in zip(axes, vals)])
-        ax.set_title(k, fontsize=10)
-        ax.grid(True, alpha=0.3)
-    for ax in grid.ravel()[len(keys):]:
-        ax.set_visible(False)
-    s = result.summary
-    fig.suptitle(f"Monte Carlo: {s['scenario']}, {s['n_runs']} runs (seed {s['seed']}), "
-                 f"{s['completed']} completed; whiskers 5-95 %, finite values only")
-    return fig
-
-
-# --------------------------------------------------------------------------------------------
-# hover-sim montecarlo
-# --------------------------------------------------------------------------------------------
-
-class _Progress:
-    """A plain-text progress bar on stderr (only on a terminal)."""
-
-    def __init__(self, label: str, stream=None):
-        self.label, self.stream, self.t0 = label, stream or sys.stderr, time.perf_counter()
-
-    def __call__(self, done: int, total: int) -> None:
-        width = 30
-        fill = int(width * done / total)
-        el = time.perf_counter() - self.t0
-        rate = done / el if el > 0 else 0.0
-        eta = f"ETA {(total - done) / rate:.0f} s" if rate > 0 and done < total else \
-            f"{el:.1f} s"
-        self.stream.write(f"\r{self.label}: [{'#' * fill}{'.' * (width - fill)}] "
-                          f"{done}/{total} runs  {rate:.1f} runs/s  {eta}   ")
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
-def _cli_int(flag: str, text, *, minimum: int, maximum: int | None = None) -> int:
-    try:
-        v = int(str(text).strip())
-    except ValueError:
-        raise ConfigError([f"{flag}: expected an integer >= {minimum}, got {text!r}"]) from None
-    if v < minimum or (maximum is not None and v > maximum):
-        top = f" and <= {maximum}" if maximum is not None else ""
-        raise ConfigError([f"{flag}: must be >= {minimum}{top}, got {v}"])
-    return v
-
-
-def command(args) -> int:
-    """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`); exit code."""
-    from sim.studies.paper import check_out_dir
-
-    params = load_parameters(args.config, overrides=args.overrides)
-    if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
-    n = _cli_int("--n", args.n, minimum=1, maximum=10_000_000)
-    workers = _cli_int("--workers", args.workers, minimum=1, maximum=1024)
-    seed = None if args.seed is None else _cli_int("--seed", args.seed, minimum=0,
-                                                   maximum=2 ** 63 - 1)
-    if args.executor not in EXECUTORS:
-        raise ConfigError([f"--executor: must be one of {', '.join(EXECUTORS)}, got "
-                           f"{args.executor!r}"])
-    if args.scheduler is not None and args.executor != "dask":
-        raise ConfigError(["--scheduler: needs --executor dask"])
-    if args.executor == "dask":
-        _dask()
-    out = check_out_dir(Path(args.out) if args.out else
-                        Path("out") / "montecarlo" / args.scenario)
-    bar = _Progress(args.scenario) if not args.quiet and sys.stderr.isatty() else None
-    result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
-                            executor=args.executor, scheduler=args.scheduler, plant=args.plant,
-                            duration=args.duration, engine=args.engine, progress=bar,
-                            connect_timeout_s=CONNECT_TIMEOUT_S)
-    paths = write_results(result, out, figures=not args.no_figures)
-    if args.format == "json":
-        sys.stdout.write(summary_json(result.summary))
-    else:
-        sys.stdout.write(summary_text(result.summary))
-        print("wrote " + ", ".join(str(p) for p in paths))
-    return 0
-
-
-def _num(v) -> str:
-    return "nan" if math.isnan(v) else ("inf" if math.isinf(v) else f"{v:.4g}")
-
-
-def summary_text(summary: Mapping) -> str:
-    """A few lines for the terminal: failures, the main metrics' percentiles, throughput."""
-    s, f, th = summary, summary["failures"], summary["throughput"]
-    lines = [f"{s['scenario']}: {s['n_runs']} runs (seed {s['seed']}, {s['plant']} plant, "
-             f"{s['duration_s']:g} s, {s['engine']} engine): {s['completed']} completed, "
-             f"{f['diverged_count']} diverged, {f['requirement_missed_count']} missed a "
-             f"requirement (rms error <= {f['requirements']['max_rms_error_deg']:g} deg"
-             f"{', settled' if f['requirements']['require_settled'] else ''})"]
-    for d in f["diverged"][:5]:
-        lines.append(f"  run {d['run']}: {d['message']}")
-    if f["diverged_count"] > 5:
-        lines.append(f"  ... {f['diverged_count'] - 5} more in summary.json")
-    qs = [f"p{q:g}" for q in s["percentiles"]]
-    lines.append(f"{'metric':<34}{'axis':<7}" + "".join(f"{q:>11}" for q in qs))
-    for k in FIGURE_METRICS:
-        for a in ("pitch", "roll", "yaw"):
-            st = s["metrics"][a].get(k)
-            if st is None or st["n"] == 0:
-                continue
-            lines.append(f"{k:<34}{a:<7}" + "".join(f"{_num(st[q]):>11}" for q in qs))
-    lines.append(f"throughput: {s['n_runs']} runs in {th['wall_time_s']:.1f} s "
-                 f"({th['runs_per_s']:.2f} runs/s), {th['where']}, {th['tasks']} tasks of "
-                 f"<= {th['runs_per_task']} runs")
-    return "\n".join(lines) + "\n"
