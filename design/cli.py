@@ -44,7 +44,8 @@ Commands
     Adaptation gains (Gamma, gamma1/gamma2, gamma_d, the RLS forgetting factor) tuned through
     the simulated closed loop by CasADi's NLP solver with exact gradients
     (:mod:`sim.studies.tune`): cost and metrics before and after on training and held-out
-    runs, and a parameter-file snippet.  (Served by the command layer: :mod:`sim.commands.hover_design`.)
+    runs, and a parameter-file snippet.  (Served by the command layer:
+    :mod:`sim.commands.hover_design`.)
 
 Exit codes: 0 success, 1 check failed or internal error (one line naming the exception type;
 ``HOVER_DEBUG=1`` re-raises it for a traceback), 2 bad usage or bad configuration (one line

@@ -62,8 +62,8 @@ def test_continuous_reference_model_is_the_textbook_one():
 
 
 def test_controllers_sample_at_the_papers_rates_and_name_logs_by_axis():
-    for ctrl in (controller("proportional", PARAMS), controller("mrac_fsf", PARAMS), controller("mrac_of", PARAMS),
-                 controller("mrac_dr", PARAMS)):
+    for ctrl in (controller(name, PARAMS) for name in ("proportional", "mrac_fsf", "mrac_of",
+                                                        "mrac_dr")):
         assert ctrl.dt == pytest.approx(1 / 2000)
         assert all(n.split(".", 1)[0] in AXES for n in ctrl.log_names)
         assert {f"{a}.y_m" for a in AXES} <= set(ctrl.log_names)

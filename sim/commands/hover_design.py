@@ -47,7 +47,8 @@ def _cmd_generate(args) -> int:
 
 
 def _cmd_tune(args) -> int:
-    """``tune``: the adaptation gains through the simulated loop (:func:`sim.studies.tune.tune`)."""
+    """``tune``: the adaptation gains through the simulated loop
+    (:func:`sim.studies.tune.tune`)."""
     import math
     from pathlib import Path
 

@@ -6,8 +6,8 @@ Commands
 [--full-rate] [--csv]``
     Simulate one scenario; print its metrics as JSON on stdout
     (``{"schema_version": 2, "scenarios": {SCENARIO: {axis: {metric: value}}}, ...}``;
-    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.output.results`) and write the
-    paper's figures, ``trajectory.npz`` and ``metrics.json`` in DIR (default
+    ``"inf"`` = not settled, ``"nan"`` = not measurable, see :mod:`sim.output.results`) and
+    write the paper's figures, ``trajectory.npz`` and ``metrics.json`` in DIR (default
     ``out/runs/<SCENARIO>``, so that a run never overwrites the figures of a ``paper`` run in
     ``out/<SCENARIO>``).
 ``paper [--config F] [--out DIR] [--no-figures] [--quiet] [--full-rate] [--csv]``
@@ -19,13 +19,13 @@ Commands
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
     N runs with inertias, disturbance, noise and initial estimates drawn from
-    ``[montecarlo]`` (:mod:`sim.studies.montecarlo`); percentiles of every metric per axis, failures
-    and throughput on stdout and in ``summary.json`` (default ``out/montecarlo/<SCENARIO>``),
+    ``[montecarlo]`` (:mod:`sim.studies.montecarlo`); percentiles of every metric per axis,
+    failures and throughput on stdout and in ``summary.json`` (default ``out/montecarlo/<SCENARIO>``),
     box plots in ``boxplots.png``; a progress bar on stderr when it is a terminal.
 
 Trajectories: ``trajectory.npz`` is compressed and decimated to
-:data:`sim.output.trajectory_files.NPZ_RATE_HZ` rows per second (``--full-rate``: every plant step);
-``--csv`` also writes ``trajectory.csv``.  ``--out`` is checked before anything is simulated
+:data:`sim.output.trajectory_files.NPZ_RATE_HZ` rows per second (``--full-rate``: every plant
+step); ``--csv`` also writes ``trajectory.csv``.  ``--out`` is checked before anything is simulated
 (a file, not writable, cannot be created: one line, exit 2); each scenario's files are moved
 into place only when complete, and a diverged scenario leaves none (see :mod:`sim.studies.paper`).
 
@@ -271,9 +271,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hover-sim`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
     Bad usage or configuration, the simulator's argument errors and an unwritable ``--out``
-    exit 2 with one line each; a divergence (normally caught per scenario in :mod:`sim.studies.paper`)
-    exits 3; any other exception is an internal error (one line, exit 1; ``HOVER_DEBUG=1``
-    for the traceback).
+    exit 2 with one line each; a divergence (normally caught per scenario in
+    :mod:`sim.studies.paper`) exits 3; any other exception is an internal error (one line,
+    exit 1; ``HOVER_DEBUG=1`` for the traceback).
     """
     from design._cli import run_cli
 

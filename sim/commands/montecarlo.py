@@ -1,4 +1,5 @@
-"""``hover-sim montecarlo SCENARIO``: the command of :func:`sim.studies.montecarlo.run_montecarlo`."""
+"""``hover-sim montecarlo SCENARIO``: the command of
+:func:`sim.studies.montecarlo.run_montecarlo`."""
 
 from __future__ import annotations
 
@@ -45,7 +46,8 @@ def _cli_int(flag: str, text, *, minimum: int, maximum: int | None = None) -> in
 
 
 def command(args) -> int:
-    """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`); exit code."""
+    """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`);
+    returns the exit code."""
     from sim.studies.paper import check_out_dir
 
     params = load_parameters(args.config, overrides=args.overrides)

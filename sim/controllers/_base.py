@@ -82,7 +82,7 @@ class Tunable:
 
 @dataclass(frozen=True)
 class InitialEstimate:
-    """An adaptive law's initial estimate, as Monte Carlo perturbs it (:mod:`sim.studies.montecarlo`).
+    """An adaptive law's initial estimate, as Monte Carlo perturbs it (:mod:`sim.studies.draws`).
 
     Attributes
     ----------

@@ -21,7 +21,8 @@ from generated import istr as _gistr
 from generated import robust_adaptation as _gra
 from sim.controllers._base import AxisStep, InitialEstimate, Tunable
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "STATE_NAMES", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "STATE_NAMES",
+           "axis_law", "initial_state"]
 
 OPTIONS: dict = {}
 MEASUREMENTS = ("angle",)

@@ -18,7 +18,8 @@ from sim.controllers import mrac_fsf as _fsf
 from sim.controllers._base import (AxisLaw, AxisStep, InitialEstimate, Tunable,
                                    sampled_step)
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "FORMS", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "FORMS",
+           "axis_law", "initial_state"]
 
 OPTIONS = {"adapt": True}
 MEASUREMENTS = ("angle", "rate")

@@ -24,8 +24,8 @@ from generated import robust_adaptation as _gra
 from sim.controllers._base import (AxisLaw, AxisStep, InitialEstimate, Tunable,
                                    sampled_step)
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "PSI_MODES", "ROBUST_LAWS", "axis_law",
-           "initial_state", "pieces", "robust_rates", "projector"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "PSI_MODES",
+           "ROBUST_LAWS", "axis_law", "initial_state", "pieces", "robust_rates", "projector"]
 
 #: ``adapt=False`` freezes theta (``theta' = 0``).
 OPTIONS = {"adapt": True}

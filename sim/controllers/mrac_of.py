@@ -21,7 +21,8 @@ from sim.controllers._base import (AxisLaw, AxisStep, InitialEstimate, Tunable,
                                    sampled_step)
 from sim.controllers.mrac_fsf import ROBUST_LAWS, projector, robust_rates
 
-__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "STATE_NAMES", "axis_law", "initial_state"]
+__all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "TUNABLE", "INITIAL_ESTIMATE", "STATE_NAMES",
+           "axis_law", "initial_state"]
 
 OPTIONS: dict = {}
 MEASUREMENTS = ("angle",)

@@ -1,4 +1,5 @@
-"""The files and text of a Monte Carlo study: ``summary.json``, ``boxplots.png``, the terminal summary."""
+"""The files and text of a Monte Carlo study: ``summary.json``, ``boxplots.png`` and the
+terminal summary."""
 
 from __future__ import annotations
 

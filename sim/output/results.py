@@ -109,8 +109,8 @@ class SimResult:
         an actuator takes other commands).  Default None: the same array as ``u`` (no
         actuator), which the attribute then holds.
     voltages : ndarray (N, 4), optional
-        Rig plant (:mod:`sim.plants.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L`` (V);
-        ``u`` then holds the torques the motors produce, ``M V`` per axis.  None otherwise.
+        Rig plant (:mod:`sim.plants.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L``
+        (V); ``u`` then holds the torques the motors produce, ``M V`` per axis.  None otherwise.
     voltage_limits : (float, float), optional
         The amplifier range ``(v_min, v_max)`` (V) with ``voltages``.
 

@@ -113,8 +113,8 @@ def _fname(num, kind: str, axes) -> str:
 
 
 def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Path:
-    """PNG of free-form panels (:func:`sim.output.figures.plot_lines`): ``panels`` is a list of lists
-    of ``(label, t, array, style_dict)``."""
+    """PNG of free-form panels (:func:`sim.output.figures.plot_lines`): ``panels`` is a list of
+    lists of ``(label, t, array, style_dict)``."""
     from sim.output import figures as F
 
     return F.plot_lines(path, t, panels=panels, title=title, ylabels=ylabels, logy=logy)

@@ -1,7 +1,9 @@
-"""The seeded draws of a Monte Carlo study: every run's uncertain quantities, fixed before dispatch.
+"""The seeded draws of a Monte Carlo study: every run's uncertain quantities, fixed before
+dispatch.
 
-:func:`sim.studies.montecarlo.run_montecarlo` runs ``N`` simulations of one scenario whose uncertain quantities are
-drawn from the distributions of the ``[montecarlo]`` section (:class:`MonteCarloParams`):
+:func:`sim.studies.montecarlo.run_montecarlo` runs ``N`` simulations of one scenario whose
+uncertain quantities are drawn from the distributions of the ``[montecarlo]`` section
+(:class:`design.parameters.MonteCarloParams`):
 
 * the **true inertias** of the simulated plant, a relative spread per axis around the
   scenario's (``plant_inertia``, else ``[plant].inertia``; kg m^2);

@@ -44,11 +44,12 @@ import numpy as np
 from design.designs import Design
 from design.schema import AXES
 
-__all__ = ["tunable", "tunable_variants", "COSTS", "Variable", "TuneRun", "TuneResult", "tune", "cost_function",
-           "trajectory_cost", "render_tune", "plot_tune"]
+__all__ = ["tunable", "tunable_variants", "COSTS", "Variable", "TuneRun", "TuneResult", "tune",
+           "cost_function", "trajectory_cost", "render_tune", "plot_tune"]
 
 #: Cost names.
 COSTS = ("ise", "itae")
+
 
 def tunable(variant: str) -> dict:
     """``{design field: Tunable}`` of controller ``variant`` (its law module's ``TUNABLE``;
