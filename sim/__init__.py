@@ -10,9 +10,9 @@
 ``export``       the controllers as C99 code
 ``commands``     the ``hover-sim`` and ``hover-design`` command lines
 
-Imports point down this list's layers: commands -> studies -> output -> engine, plants and
-controllers -> engine; the engine imports nothing from studies, output or commands
-(``tests/test_architecture.py`` checks every import).
+A room imports only the rooms below it: engine < plants, controllers < output < export <
+studies < commands (the engine imports nothing from the other rooms; plants and controllers not
+each other; ``tests/test_architecture.py`` checks every import).
 
 The names below are re-exported and loaded on first attribute access: ``import sim`` itself
 loads neither CasADi nor matplotlib.  The subpackages are reachable as ``sim.<name>``.

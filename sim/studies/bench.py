@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import statistics
@@ -93,7 +92,6 @@ def _median(fn, repeats: int):
 # --------------------------------------------------------------------------------------------
 
 def _setup(duration: float):
-    from sim.controllers import initial_state
     from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
     run = scenario_setup(_SCENARIO, duration=duration)
@@ -101,12 +99,11 @@ def _setup(duration: float):
     n = round(run.duration / loop.plant_dt)
     t = np.arange(n + 1) * loop.plant_dt
     inputs = scenario_inputs(_SCENARIO, run.params, t, n_noise=loop.n_noise)
-    body = [math.radians(v) for v in run.params.simulation.initial_state_deg]
-    x0 = np.asarray(run.setup.x0(body), dtype=float)
-    kwargs = dict(x0=x0, duration=run.duration, reference=inputs["reference"],
-                  disturbance=inputs["disturbance"], noise=inputs["noise"],
-                  limits=inputs["limits"], z0=initial_state(run.design, body),
-                  xs0=run.setup.xs0(x0), p=run.p)
+    states = run.initial_states()
+    kwargs = dict(x0=np.asarray(states["x0"], dtype=float), duration=run.duration,
+                  reference=inputs["reference"], disturbance=inputs["disturbance"],
+                  noise=inputs["noise"], limits=inputs["limits"], z0=states["z0"],
+                  xs0=states["xs0"], p=run.p)
     return run, loop, t, kwargs
 
 
