@@ -15,6 +15,12 @@ Commands
     trajectories in DIR (default ``out``); one progress line per scenario on stderr.
 ``list``
     The scenario ids with their descriptions.
+``robustness CONTROLLER|all [--gain-scale LO:HI:N] [--delay LO:HI:M] [--duration S]
+[--scenario ID] [--threads T] [--out DIR] [--format text|json] [--no-figures] [--quiet]``
+    Stable / tracks (:mod:`sim.output.verdict`) of a controller on the rig over input-gain scale x
+    dead time (:mod:`sim.studies.robustness`); ``robustness.json`` and ``robustness.png`` per
+    controller in DIR (default ``out/robustness/<CONTROLLER>``), ``comparison.png`` for
+    ``all``.
 ``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
@@ -38,6 +44,9 @@ stderr, never a traceback; for ``paper``: some scenario could not be run on thes
 the others are written and the report says which failed); 3 a simulation diverged (one line:
 time, signal, axis).
 ``import sim`` and ``hover-sim --help`` load neither SymPy nor CasADi.
+A run that completes but is not stable (:mod:`sim.output.verdict`: an axis lost or not
+tracking) still exits 0 (or 3 if another scenario diverged) and prints one line on stderr
+(``hover-sim: mrac_dr: not stable: lost pitch at t = 30.02 s (RMS 114 > 3 deg)``).
 """
 
 from __future__ import annotations
@@ -47,7 +56,9 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from design.suggest import unknown_name
 from design._cli import EXIT_USAGE
+from design.suggest import Parser
 from design.registry import PLANT_KINDS as _REGISTRY_PLANTS
 from sim.engine.compiled import ENGINES  # stdlib only: --help stays free of CasADi
 
@@ -80,7 +91,7 @@ def _duration(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hover-sim`` (one sub-parser per command)."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hover-sim",
         description="Simulate the adaptive controllers of the Quanser 3 DOF Hover and reproduce "
                     "Section V of the paper (figures, metrics, claim-by-claim report).",
@@ -165,6 +176,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not draw boxplots.png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    p = sub.add_parser("robustness", help="stable / tracks on the rig over input-gain scale x "
+                                          "dead time, per controller (a heat map)",
+                       description="Run a controller's scenario on the rig over a grid of "
+                                   "input-gain scales x dead times (batched: one loop per dead "
+                                   "time); robustness.json and robustness.png per controller "
+                                   "in --out, comparison.png for 'all'.")
+    p.add_argument("controller", metavar="CONTROLLER",
+                   help="a controller of the registry, or 'all' (the five laws and the LQR)")
+    add_config(p)
+    p.add_argument("--gain-scale", metavar="LO:HI:N",
+                   help="input-gain scales of the motors' K_f, K_t (default 0.3:1.5:5)")
+    p.add_argument("--delay", metavar="LO:HI:M",
+                   help="dead times in s (default 0:0.12:4)")
+    p.add_argument("--duration", type=_duration, metavar="S",
+                   help="simulated time of every cell in s (default 40: two periods)")
+    p.add_argument("--scenario", metavar="ID",
+                   help="the scenario to run (default: the controller's first)")
+    p.add_argument("--threads", type=int, default=2, metavar="T",
+                   help="threads per batch (default 2)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: out/robustness)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="stdout: a text grid per controller (default) or the JSON")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the PNGs")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
     add_config(p)
@@ -178,29 +214,41 @@ def _load(args):
 
 
 def _cmd_run(args) -> int:
-    from sim.studies.paper import check_out_dir, metrics_to_json, run_one
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import RESULT_FILES, metrics_to_json, run_one
 
     from design.parameters import ConfigError
 
     params = _load(args)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
-    outcome, _ = run_one(args.scenario, params, out=out, duration=args.duration,
-                         plant=args.plant, figures=not args.no_figures,
-                         full_rate=args.full_rate, csv=args.csv, write_metrics=True,
-                         engine=args.engine)
+    with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
+        outcome, _ = run_one(args.scenario, params, out=stage, duration=args.duration,
+                             plant=args.plant, figures=not args.no_figures,
+                             full_rate=args.full_rate, csv=args.csv, write_metrics=True,
+                             engine=args.engine)
+        written = sorted(p.name for p in stage.iterdir()) if stage.is_dir() else []
+    # stdout carries the metrics JSON: the files written are named on stderr
+    if written:
+        print("hover-sim: wrote " + ", ".join(str(out / n) for n in written), file=sys.stderr)
     if outcome.diverged:
         print(f"hover-sim: {args.scenario}: {outcome.diverged}", file=sys.stderr)
         return EXIT_DIVERGED
-    text = metrics_to_json({args.scenario: outcome.metrics}, diverged={})
+    from sim.output.verdict import verdicts_json
+
+    text = metrics_to_json({args.scenario: outcome.metrics}, diverged={},
+                           verdicts=verdicts_json([outcome.verdict]))
     sys.stdout.write(text)
+    if not outcome.verdict.stable:
+        print(f"hover-sim: {args.scenario}: not stable: {outcome.verdict.text[4:]}",
+              file=sys.stderr)
     return 0
 
 
 def _cmd_paper(args) -> int:
-    from sim.studies.paper import check_out_dir, run_paper
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import PAPER_FILES, run_paper
 
     params = _load(args)
     out = check_out_dir(args.out or (Path("out") / args.plant if args.plant else "out"))
@@ -208,14 +256,22 @@ def _cmd_paper(args) -> int:
     def progress(line):
         print(line, file=sys.stderr, flush=True)
 
-    result = run_paper(params, out=out, progress=None if args.quiet else progress,
-                       figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
-                       plant=args.plant, engine=args.engine)
+    ran = [n for n, rec in params.scenarios]        # folders an earlier paper run may have left
+    with staged_output(out, what="the paper run", stale=(*PAPER_FILES, *ran)) as stage:
+        result = run_paper(params, out=stage, progress=None if args.quiet else progress,
+                           figures=not args.no_figures, full_rate=args.full_rate, csv=args.csv,
+                           plant=args.plant, engine=args.engine)
+        written = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
     for name, msg in result.diverged.items():
         print(f"hover-sim: {name}: {msg}", file=sys.stderr)
     for name, msg in result.failed.items():
         print(f"hover-sim: {name}: not run: {msg}", file=sys.stderr)
-    print(f"wrote {result.report_path}, {result.metrics_path}, {result.claims_path} "
+    for o in result.outcomes:
+        if o.verdict.bounded and not o.verdict.stable:
+            print(f"hover-sim: {o.name}: not stable: {o.verdict.text[4:]}", file=sys.stderr)
+    folders = sorted({p.parts[0] for p in written if len(p.parts) > 1})
+    print(f"wrote {out / 'report.md'}, {out / 'metrics.json'}, {out / 'claims.json'} and "
+          f"{len(written) - 3} files in {len(folders)} scenario folders under {out} "
           f"({result.timings['total_s']:.1f} s)")
     if result.failed:
         return EXIT_USAGE
@@ -236,8 +292,14 @@ def _cmd_montecarlo(args) -> int:
     return command(args)
 
 
+def _cmd_robustness(args) -> int:
+    from sim.studies.robustness import command
+
+    return command(args)
+
+
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,
-             "montecarlo": _cmd_montecarlo}
+             "montecarlo": _cmd_montecarlo, "robustness": _cmd_robustness}
 
 
 def _divergence(exc):
@@ -285,4 +347,4 @@ def main_entry() -> None:
     """Console-script entry point (``hover-sim``)."""
     from design._cli import console_entry
 
-    console_entry(main)
+    console_entry(main, prog="hover-sim")

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from design.parameters import ConfigError, load_parameters
+from design.suggest import unknown_name
 from sim.output.montecarlo_files import summary_json, summary_text, write_results
 from sim.studies.montecarlo import CONNECT_TIMEOUT_S, EXECUTORS, _dask, run_montecarlo
 
@@ -48,12 +49,12 @@ def _cli_int(flag: str, text, *, minimum: int, maximum: int | None = None) -> in
 def command(args) -> int:
     """``hover-sim montecarlo`` (arguments of :func:`sim.commands.hover_sim.build_parser`);
     returns the exit code."""
-    from sim.studies.paper import check_out_dir
+    from sim.output.staging import check_out_dir, staged_output
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: unknown scenario {args.scenario!r}; known: "
-                           f"{', '.join(params.scenario_names)}"])
+        raise ConfigError([f"SCENARIO: "
+                           f"{unknown_name('scenario', args.scenario, params.scenario_names)}"])
     n = _cli_int("--n", args.n, minimum=1, maximum=10_000_000)
     workers = _cli_int("--workers", args.workers, minimum=1, maximum=1024)
     seed = None if args.seed is None else _cli_int("--seed", args.seed, minimum=0,
@@ -68,11 +69,13 @@ def command(args) -> int:
     out = check_out_dir(Path(args.out) if args.out else
                         Path("out") / "montecarlo" / args.scenario)
     bar = _Progress(args.scenario) if not args.quiet and sys.stderr.isatty() else None
-    result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
-                            executor=args.executor, scheduler=args.scheduler, plant=args.plant,
-                            duration=args.duration, engine=args.engine, progress=bar,
-                            connect_timeout_s=CONNECT_TIMEOUT_S)
-    paths = write_results(result, out, figures=not args.no_figures)
+    with staged_output(out, what=f"montecarlo {args.scenario}",
+                       stale=("summary.json", "boxplots.png")) as stage:
+        result = run_montecarlo(args.scenario, params, n_runs=n, seed=seed, workers=workers,
+                                executor=args.executor, scheduler=args.scheduler,
+                                plant=args.plant, duration=args.duration, engine=args.engine,
+                                progress=bar, connect_timeout_s=CONNECT_TIMEOUT_S)
+        paths = [out / p.name for p in write_results(result, stage, figures=not args.no_figures)]
     if args.format == "json":
         sys.stdout.write(summary_json(result.summary))
     else:

@@ -27,17 +27,18 @@ def figure_catalogue(params=None) -> dict[str, tuple[str, list]]:
     and the ids whose figures repeat a paper figure drawn by an earlier scenario ("As Fig.").
 
     Derived from the data: each scenario's controller module declares its figures
-    (``sim.controllers.<c>.FIGURES``: kind and axes), the scenario record numbers them
+    (:func:`design.registry.figures`: by default ``sim.controllers.<c>.FIGURES``, kind and
+    axes), the scenario record numbers them
     (``figures``: the paper's figure numbers, 0 = not in the paper).  Kinds: tracking, error,
     input, inertia, str_estimates, eps, dhat.
     """
     from design.parameters import load_parameters
-    from design.registry import controller_entry, law_module
+    from design.registry import controller_entry, figures
 
     params = load_parameters() if params is None else params
     out, seen = {}, set()
     for name, rec in params.scenarios:
-        kinds = law_module(rec.controller).FIGURES
+        kinds = figures(rec.controller)
         nums = list(rec.figures) + [0] * (len(kinds) - len(rec.figures))
         specs = [(n or None, kind, axes) for n, (kind, axes) in zip(nums, kinds)]
         title = controller_entry(rec.controller).title
@@ -120,6 +121,11 @@ def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Pat
     return F.plot_lines(path, t, panels=panels, title=title, ylabels=ylabels, logy=logy)
 
 
+#: The estimate each figure kind draws (a scenario whose controller differs from the one its
+#: figure list was written for skips the figures its controller has no estimate for).
+_FIGURE_NEEDS = {"inertia": "inertia_hat", "str_estimates": "a1", "eps": "eps", "dhat": "d_hat"}
+
+
 def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple[Path, ...]:
     """Draw the paper's figures of one scenario into ``out_dir`` (PNG); returns the paths.
 
@@ -166,6 +172,9 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     show_model = not np.array_equal(np.asarray(result.y_m), np.asarray(result.u_c))
     paths = []
     for num, kind, axes in specs:
+        need = _FIGURE_NEEDS.get(kind)
+        if need is not None and need not in est:
+            continue        # the scenario's controller was swapped: it has no such estimate
         cols = [ix[a] for a in axes]
         labels = [_LABEL[a] for a in axes]
         path = out_dir / _fname(num, kind, axes)

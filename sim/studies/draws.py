@@ -207,9 +207,11 @@ def run_parameters(params: ParameterSet, scenario: str, draws: Draws, j: int) ->
     changes = {"plant_inertia": tuple(float(v) for v in draws.inertia[j]),
                "noise_std_deg": float(draws.noise_std_deg[j])}
     if rec.disturbance is not None and draws.disturbance_torque_nm is not None:
-        changes["disturbance"] = DisturbanceStep(rec.disturbance.axis,
-                                                 float(draws.disturbance_torque_nm[j]),
-                                                 float(draws.disturbance_time_s[j]))
+        d, torque = rec.disturbance, float(draws.disturbance_torque_nm[j])
+        scale = torque / d.torque_nm if d.torque_nm else 1.0   # the same factor on the rig's
+        changes["disturbance"] = DisturbanceStep(d.axis, torque,
+                                                 float(draws.disturbance_time_s[j]),
+                                                 d.fraction_of_authority * scale)
     out = replace(params, simulation=replace(params.simulation, seed=int(draws.noise_seed[j])))
     if draws.estimate_key is not None:
         section, key = draws.estimate_key.split(".")

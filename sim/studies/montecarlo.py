@@ -115,7 +115,7 @@ def _run_block(task: _Task) -> list:
     for r in runs:
         if _cached_loop(r) is not loop:  # pragma: no cover - draws change numbers only
             raise RuntimeError("montecarlo: a draw changed the loop's structure")
-        inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise)
+        inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise, plant=r.plant)
         states = r.initial_states()
         x0.append(states["x0"])
         z0.append(states["z0"])
@@ -271,7 +271,11 @@ class _Dispatch:
                 return _Inline()
             # the platform's start method (Linux: fork, so a script without a
             # ``if __name__ == "__main__"`` guard still works)
-            pool = _cf.ProcessPoolExecutor(max_workers=self.workers)
+            from design._cli import ignore_interrupts
+
+            pool = _cf.ProcessPoolExecutor(max_workers=self.workers,
+                                           initializer=ignore_interrupts)
+            self._pool = pool
             self._close.append(lambda: pool.shutdown(wait=True, cancel_futures=True))
             self.where = f"{self.workers} processes"
             return pool
@@ -298,6 +302,10 @@ class _Dispatch:
         return client
 
     def __exit__(self, *exc):
+        if isinstance(exc[1], KeyboardInterrupt) and getattr(self, "_pool", None) is not None:
+            from design._cli import kill_pool
+
+            kill_pool(self._pool)      # do not wait for the running blocks
         while self._close:
             try:
                 self._close.pop()()

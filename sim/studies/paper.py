@@ -40,8 +40,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
+from design._cli import raise_if_interrupted
 from design.parameters import ConfigError
 from design.registry import PLANT_KINDS
+from design.suggest import unknown_name
 from sim.output.evaluate import METRIC_NAMES
 from sim.output.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
                                rig_section)
@@ -107,6 +109,14 @@ class ScenarioOutcome:
     metrics_seconds: float = 0.0
     figure_seconds: float = 0.0
     trajectory_seconds: float = 0.0
+
+    @property
+    def verdict(self):
+        """:class:`sim.output.verdict.ScenarioVerdict`: bounded and tracking (the one "stable")."""
+        from sim.output.verdict import scenario_verdict
+
+        return scenario_verdict(self.name, self.metrics, diverged=self.diverged,
+                                failed=self.failed)
 
 
 @dataclass(frozen=True)
@@ -395,8 +405,11 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         kind = plant or _scenario_info(base or name).get("plant", "")
         return ScenarioOutcome(name=name, plant=str(kind), metrics=None, diverged=div,
                                sim_seconds=ts), None
-    extra = {"metrics.json": metrics_to_json({name: metrics}, diverged={})} \
-        if write_metrics else None
+    from sim.output.verdict import scenario_verdict, verdicts_json
+
+    extra = {"metrics.json": metrics_to_json(
+        {name: metrics}, diverged={},
+        verdicts=verdicts_json([scenario_verdict(name, metrics)]))} if write_metrics else None
     figs, trajs, tf, tt = ((), (), 0.0, 0.0) if out is None else \
         _render(name, result, Path(out), figures, trajectories, full_rate, csv, extra)
     return (ScenarioOutcome(name=name, plant=str(result.plant), metrics=metrics, diverged=None,
@@ -485,8 +498,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     names = main if scenarios is None else list(scenarios)
     for n in names:
         if n not in params.scenario_names:
-            raise ValueError(f"scenarios: unknown scenario {n!r}; known: "
-                             f"{', '.join(params.scenario_names)}")
+            raise ValueError(f"scenarios: {unknown_name('scenario', n, params.scenario_names)}")
     if plant is not None and plant not in PLANT_KINDS:
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
@@ -507,11 +519,15 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
 
         # fork where available (no re-import of the caller's __main__), else spawn
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+        from design._cli import ignore_interrupts
+
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
+                                   initializer=ignore_interrupts)
     t_start = time.perf_counter()
     pending, partial = {}, {}
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
+            raise_if_interrupted()
             try:
                 result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
                                                          base=base, engine=engine)
@@ -545,6 +561,13 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
                             trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
+    except BaseException:     # an interrupt: stop the workers now, not after their queue
+        if pool is not None:
+            from design._cli import kill_pool
+
+            kill_pool(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -566,8 +589,11 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     timings["total_s"] = time.perf_counter() - t_start
 
     metrics_path = out / "metrics.json"
-    _write_text_atomic(metrics_path, metrics_to_json(metrics, diverged=diverged,
-                                                     extra={"failed": failed} if failed else None))
+    from sim.output.verdict import verdicts_json
+
+    _write_text_atomic(metrics_path, metrics_to_json(
+        metrics, diverged=diverged, extra={"failed": failed} if failed else None,
+        verdicts=verdicts_json([o.verdict for o in outcomes])))
     claims_path = out / "claims.json"
     _write_text_atomic(claims_path, json.dumps({"claims": [a.to_dict() for a in assessments]},
                                                indent=2, allow_nan=False) + "\n")
