@@ -285,6 +285,14 @@ class Actuator:
         Names of the ``na`` actuator states.
     command_names : tuple of str, optional
         Names of the ``nc`` commands (default ``'u_cmd[i]'``).
+    report : casadi.Function, optional
+        ``(xa[na], p[np_plant]) -> r[nrep]``: what the actuator reports it applied, read from
+        its state at each sampling instant (before the controller's step), e.g. the rig's
+        per-axis torque implied by the voltages it applied over the last plant step
+        (:func:`sim.plants.rig.rig_actuator`).  Controllers read it like a sensor output, by name
+        (:attr:`report_names`).
+    report_names : tuple of str, optional
+        One unique name per entry of ``r`` (required with ``report``).
     """
 
     name: str
@@ -292,6 +300,8 @@ class Actuator:
     xa0: np.ndarray = ()
     state_names: tuple[str, ...] = ()
     command_names: tuple[str, ...] = ()
+    report: ca.Function | None = None
+    report_names: tuple[str, ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "step", _with_parameters("step", self.step, 3, 2))
@@ -301,6 +311,17 @@ class Actuator:
         nc = self.step.numel_in(0)
         names = self.command_names or tuple(f"u_cmd[{i}]" for i in range(nc))
         object.__setattr__(self, "command_names", _names("command_names", names, nc))
+        if self.report is None:
+            if self.report_names:
+                raise ValueError("report_names: given without a report function")
+            return
+        _check_function("report", self.report, 2, 1)
+        if self.report.numel_in(0) != na or self.report.numel_in(1) != self.step.numel_in(2):
+            raise ValueError(f"report: expects xa of size {self.report.numel_in(0)} and "
+                             f"{self.report.numel_in(1)} parameters; the actuator has {na} "
+                             f"states and {self.step.numel_in(2)} parameters")
+        object.__setattr__(self, "report_names",
+                           _names("report_names", self.report_names, self.report.numel_out(0)))
 
     @property
     def na(self) -> int:

@@ -35,11 +35,16 @@ import numpy as np
 
 from design.schema import AXES
 from generated import rig as _grig
+from generated import saturation as _gsat
 from sim.engine import Actuator, Plant, Sensor
 
 __all__ = [
     "VOLTAGE_NAMES",
     "MOTOR_STATE_NAMES",
+    "APPLIED_NAMES",
+    "DEFICIT_NAMES",
+    "ALLOCATIONS",
+    "desaturate",
     "PARAMETER_NAMES",
     "rig_parameter_values",
     "rig_plant",
@@ -52,6 +57,11 @@ __all__ = [
 
 #: Plant input names: the four amplifier output voltages (V).
 VOLTAGE_NAMES = ("V_F", "V_B", "V_R", "V_L")
+#: What the rig actuator reports it applied: the per-axis torques of the last applied voltages.
+APPLIED_NAMES = ("tau_x.applied", "tau_y.applied", "tau_z.applied")
+#: ... and the part the amplifier's clip took off the allocated command of that step (N m):
+#: ``M (clip(V) - V)``, the saturation deficit alone (no delay in it).
+DEFICIT_NAMES = ("tau_x.deficit", "tau_y.deficit", "tau_z.deficit")
 #: Motor-lag state names (only with ``motor_lag_s > 0``).
 MOTOR_STATE_NAMES = tuple(f"motor.{v}" for v in VOLTAGE_NAMES)
 _STATE_NAMES = ("phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot")
@@ -156,7 +166,28 @@ def delay_steps(delay_s: float, plant_dt: float) -> int:
     return int(round(float(delay_s) / float(plant_dt)))
 
 
-def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
+#: Allocations of the rig actuator: ``'linear'`` (``V = V_bias + M^+ tau``, then the clip:
+#: Quanser's) and ``'desaturate'`` (the same, shifted along the null space of ``M`` into the
+#: voltage box before the clip).
+ALLOCATIONS = ("linear", "desaturate")
+
+
+def desaturate(volts, v_min, v_max):
+    """``volts + s 1`` with the common shift ``s`` that brings them into ``[v_min, v_max]``.
+
+    Every row of the mixing sums to zero (``M 1 = 0``: the bias is in its null space), so a
+    common shift leaves the torques unchanged: ``s = clip(0, v_min - min V, v_max - max V)``
+    when the span ``max V - min V`` fits in the box (the torques are then delivered exactly),
+    else the shift that centres the span (the clip then trims both ends alike).  Multirotor
+    mixers call this desaturation (e.g. PX4's "airmode").  CasADi expressions or floats.
+    """
+    lo = v_min - ca.mmin(volts)
+    hi = v_max - ca.mmax(volts)
+    s = ca.if_else(lo <= hi, ca.fmin(ca.fmax(0.0, lo), hi), 0.5 * (lo + hi))
+    return volts + s
+
+
+def rig_actuator(*, delay: int = 0, v_bias: float = 2.0, allocation: str = "linear") -> Actuator:
     """Allocation, amplifier limits and transport delay (advanced every plant step).
 
     Parameters
@@ -165,32 +196,68 @@ def rig_actuator(*, delay: int = 0, v_bias: float = 2.0) -> Actuator:
         Transport delay in plant steps (>= 0; see :func:`delay_steps`).
     v_bias : float, keyword-only
         Voltage the motors run at before the start (the initial contents of the delay line).
+    allocation : {'linear', 'desaturate'}, keyword-only
+        ``'desaturate'``: the allocated voltages are shifted along the null space of the
+        mixing into the box before the clip (:func:`desaturate`), so every torque within the
+        motors' authority is delivered (``'linear'`` loses half the gain once a motor of a pair
+        reaches 0 V: beyond ``4 l K_f`` = 0.094 N m on pitch with the datasheet numbers).
 
     Returns
     -------
     sim.engine.Actuator
-        ``(tau_cmd[3], xa[4 delay], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y, tau_z``
-        (N m), applied voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``.
+        ``(tau_cmd[3], xa[4 delay + 4], p) -> (V[4], xa_next)``: commands ``tau_x, tau_y,
+        tau_z`` (N m), applied voltages ``V`` (V) clipped to ``[rig.v_min, rig.v_max]``; the
+        state is the delay line of allocated voltages, then the allocated voltages of the last
+        plant step.  It reports ``tau_x.applied, tau_y.applied, tau_z.applied``: the per-axis
+        torque ``M clip(V)`` those last voltages imply (N m), and ``tau_x.deficit, ...``:
+        ``M (clip(V) - V)``, what the clip took off (the saturation deficit, without the
+        delay).  That is the rig's estimate of what it applied, made
+        from the commands alone (allocation, clipping, the nominal delay, the datasheet mixing
+        ``M`` of ``[rig]``), which a real controller computes the same way without measuring a
+        torque; a motor lag (``rig.motor_lag_s``) is not in it.
     """
     if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
         raise ValueError(f"delay: expected an int >= 0 (plant steps), got {delay!r}")
+    if allocation not in ALLOCATIONS:
+        raise ValueError(f"allocation: must be one of {', '.join(map(repr, ALLOCATIONS))}, got "
+                         f"{allocation!r}")
     delay = int(delay)
     tau = ca.SX.sym("tau_cmd", 3)
-    xa = ca.SX.sym("xa", 4 * delay)
+    xa = ca.SX.sym("xa", 4 * delay + 4)
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     q = _P(p)
     volts = ca.vertcat(*_grig.allocate(ca.vertsplit(tau), q.v_bias, q.kf_n_per_v,
                                        q.kt_nm_per_v, q.arm_m))
-    clipped = ca.fmin(ca.fmax(volts, q.v_min), q.v_max)
+    if allocation == "desaturate":
+        volts = desaturate(volts, q.v_min, q.v_max)
+    def clip(v):
+        return ca.fmin(ca.fmax(v, q.v_min), q.v_max)
+
+    # the delay line holds the allocated voltages, the amplifier clips what leaves it (the
+    # same input to the plant as clipping before the line: the clip is memoryless)
     if delay:
-        out, xa_next = xa[:4], ca.vertcat(xa[4:], clipped)
+        allocated, line_next = xa[:4], ca.vertcat(xa[4:4 * delay], volts)
     else:
-        out, xa_next = clipped, xa
+        allocated, line_next = volts, ca.SX(0, 1)
+    out = clip(allocated)
+    xa_next = ca.vertcat(line_next, allocated)
     step = ca.Function("rig_actuator", [tau, xa, p], [out, xa_next], ["u_cmd", "xa", "p"],
                        ["u", "xa_next"])
-    names = tuple(f"delay[{k}].{v}" for k in range(delay) for v in VOLTAGE_NAMES)
-    return Actuator("rig", step, xa0=np.full(4 * delay, float(v_bias)), state_names=names,
-                    command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"))
+    last = xa[4 * delay:]
+
+    def torques(v):
+        return ca.vertcat(*_grig.motor_torques(ca.vertsplit(v), q.kf_n_per_v, q.kt_nm_per_v,
+                                               q.arm_m))
+
+    applied = torques(clip(last))
+    deficit = _gsat.deficit(applied, torques(last))     # u_applied - u_cmd of this step
+    report = ca.Function("rig_applied", [xa, p], [ca.densify(ca.vertcat(applied, deficit))],
+                         ["xa", "p"], ["applied"])
+    names = tuple(f"delay[{k}].{v}" for k in range(delay) for v in VOLTAGE_NAMES) + \
+        tuple(f"allocated.{v}" for v in VOLTAGE_NAMES)
+    return Actuator("rig", step, xa0=np.full(4 * delay + 4, float(v_bias)), state_names=names,
+                    command_names=("tau_x.cmd", "tau_y.cmd", "tau_z.cmd"), report=report,
+                    report_names=APPLIED_NAMES + DEFICIT_NAMES)
 
 
 def rig_sensor(*, control_dt: float, quantize: bool = True, nx: int = 6) -> Sensor:
