@@ -33,7 +33,7 @@ def test_cells_equal_their_single_runs(rmap):
     from design.designs import design_for
     from sim.studies.scenarios import run_scenario
 
-    design = design_for("mrac_fsf", PARAMS)
+    design = design_for("mrac_fsf", PARAMS.for_plant("rig"))   # the rig defaults (on_rig)
     for i, d in enumerate(DELAYS):
         for j, g in enumerate(GAINS):
             rig = dataclasses.replace(PARAMS.rig, kf_n_per_v=PARAMS.rig.kf_n_per_v * g,

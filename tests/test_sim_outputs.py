@@ -175,10 +175,16 @@ def test_unwritable_out_is_refused_before_simulating(tmp_path, capsys, monkeypat
         ro.chmod(0o700)
 
 
-def test_check_out_dir_creates_missing_parents(tmp_path):
+def test_check_out_dir_creates_nothing_and_staging_creates_the_parents(tmp_path):
+    from sim.output.staging import staged_output
+
     target = tmp_path / "a" / "b" / "c"
-    assert P.check_out_dir(target) == target and target.is_dir()
-    assert not list(target.iterdir())                               # no probe left
+    assert P.check_out_dir(target) == target and not (tmp_path / "a").exists()
+    assert not list(tmp_path.iterdir())                             # no probe left
+    with staged_output(target) as stage:
+        (stage / "x.txt").write_text("x")
+    assert sorted(p.name for p in target.iterdir()) == ["x.txt"]
+    assert sorted(p.name for p in target.parent.iterdir()) == ["c"]  # no staging left
 
 
 def test_run_defaults_to_out_runs_and_keeps_the_paper_figures(tmp_path, monkeypatch, capsys):

@@ -24,8 +24,9 @@ the target and moved into place only when all of them are written, replacing the
 earlier run (figures, trajectories, ``metrics.json``; other files are left alone); a diverged
 scenario's earlier files are removed (an empty folder is removed too).  ``metrics.json``,
 ``claims.json`` and ``report.md`` are written atomically, and those of an earlier run are
-removed when a paper run starts.  :func:`check_out_dir` checks an output folder before any
-simulation starts.
+removed when a paper run starts.  :func:`sim.output.staging.check_out_dir` checks an output
+folder before any simulation starts (creating nothing), and the commands stage the whole folder
+(:func:`sim.output.staging.staged_output`).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from design._cli import raise_if_interrupted
+from sim.output.staging import check_out_dir  # noqa: F401  (re-exported: one rule)
 from design.parameters import ConfigError
 from design.registry import PLANT_KINDS
 from design.suggest import unknown_name
@@ -227,51 +229,6 @@ RESULT_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "fig[0-9][0-
                 "supp_*.png")
 #: The files of a paper run at the top of its folder.
 PAPER_FILES = ("metrics.json", "claims.json", "report.md")
-
-
-def check_out_dir(path) -> Path:
-    """Check (and create) an output folder before anything is simulated.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The folder (created with its parents when missing).
-
-    Returns
-    -------
-    Path
-        ``path``.
-
-    Raises
-    ------
-    design.parameters.ConfigError
-        One line naming the path: it is a file, it is not writable, or it cannot be created.
-    """
-    from design.parameters import ConfigError
-
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ConfigError([f"--out: {out}: exists and is not a directory"])
-    if not out.exists():
-        anc = out.absolute().parent
-        while not anc.exists() and anc != anc.parent:
-            anc = anc.parent
-        if not anc.is_dir():
-            raise ConfigError([f"--out: {out}: cannot be created ({anc} is not a directory)"])
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError([f"--out: {out}: cannot be created "
-                               f"({exc.strerror or exc})"]) from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ConfigError([f"--out: {out}: directory is not writable"])
-    try:  # os.access is not the whole truth (root, read-only mounts, ACLs)
-        probe = Path(tempfile.mkdtemp(prefix=".hover-write-check-", dir=out))
-        probe.rmdir()
-    except OSError as exc:
-        raise ConfigError([f"--out: {out}: directory is not writable "
-                           f"({exc.strerror or exc})"]) from None
-    return out
 
 
 def _result_files(folder: Path):

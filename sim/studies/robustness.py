@@ -368,7 +368,7 @@ def command(args) -> int:
 
     from design.parameters import ConfigError, load_parameters
     from design.registry import CONTROLLER_NAMES
-    from sim.studies.paper import check_out_dir
+    from sim.output.staging import check_out_dir, staged_output
 
     params = load_parameters(args.config, overrides=args.overrides)
     if args.controller != "all" and args.controller not in CONTROLLER_NAMES:
@@ -389,20 +389,24 @@ def command(args) -> int:
     names = CONTROLLER_NAMES if args.controller == "all" else (args.controller,)
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "robustness")
     maps, written = [], []
-    for c in names:
-        def progress(i, n, c=c):
-            if not args.quiet:
-                print(f"robustness {c}: {i}/{n} dead times", file=sys.stderr, flush=True)
-        m = robustness_map(c, params, gain_scales=gains, delays_s=delays,
-                           duration=args.duration or DEFAULT_DURATION_S,
-                           scenario=args.scenario, engine=args.engine,
-                           threads=args.threads, progress=progress)
-        maps.append(m)
-        written += write_map(m, out / c, figure=not args.no_figures)
-        if args.format == "text":
-            print(map_text(m))
-    if len(maps) > 1 and not args.no_figures:
-        written.append(comparison_figure(maps, out / "comparison.png"))
+    with staged_output(out, what="the robustness map",
+                       stale=(*names, "comparison.png")) as stage:
+        for c in names:
+            def progress(i, n, c=c):
+                if not args.quiet:
+                    print(f"robustness {c}: {i}/{n} dead times", file=sys.stderr, flush=True)
+            m = robustness_map(c, params, gain_scales=gains, delays_s=delays,
+                               duration=args.duration or DEFAULT_DURATION_S,
+                               scenario=args.scenario, engine=args.engine,
+                               threads=args.threads, progress=progress)
+            maps.append(m)
+            written += [out / Path(p).relative_to(stage)
+                        for p in write_map(m, stage / c, figure=not args.no_figures)]
+            if args.format == "text":
+                print(map_text(m))
+        if len(maps) > 1 and not args.no_figures:
+            comparison_figure(maps, stage / "comparison.png")
+            written.append(out / "comparison.png")
     if args.format == "json":
         print(json.dumps({m.controller: m.to_dict() for m in maps}, indent=2, allow_nan=False))
     for p in written:
