@@ -11,7 +11,10 @@ with
 * ``MEASUREMENTS``: per-axis measurement kinds it reads (``'angle'``, ``'rate'``);
   optionally ``reads_applied(d)``: whether the design also reads ``'applied'`` (the input the
   actuator reports it applied, for the saturation protections);
-* ``FIGURES``: its figure catalogue ``((kind, axes), ...)``.
+* ``FIGURES``: its figure catalogue ``((kind, axes), ...)``;
+* optionally ``TUNABLE``: ``{design field: Tunable}``, the adaptation gains ``hover-design
+  tune`` may tune, and ``INITIAL_ESTIMATE``: the :class:`InitialEstimate` that Monte Carlo
+  perturbs (an adaptive law's initial guess); a module without them has neither.
 
 :func:`build_controller` turns a :class:`design.designs.Design` into one engine
 :class:`~sim.engine.Controller` for the three decoupled axes (pitch, roll, yaw; paper phi/I_x,
@@ -35,10 +38,15 @@ from sim.engine import Controller, rk4_step
 __all__ = [
     "AxisStep",
     "AxisLaw",
+    "Tunable",
+    "InitialEstimate",
     "MEASUREMENT_NAMES",
     "sampled_step",
     "measurement_kinds",
     "build_controller",
+    "initial_state",
+    "check_options",
+    "control_period",
     "vcat",
     "split",
 ]
@@ -56,6 +64,59 @@ MEASUREMENT_NAMES = {
     "yaw": {"angle": "psi", "rate": "psi_dot", "applied": "tau_z.applied",
             "deficit": "tau_z.deficit"},
 }
+
+
+@dataclass(frozen=True)
+class Tunable:
+    """A design field ``hover-design tune`` may tune (:mod:`sim.studies.tune`).
+
+    Attributes
+    ----------
+    key : str
+        Where the parameter file keeps it, ``'section.key'`` (e.g. ``'mrac_fsf.gamma'``).
+    tie : bool
+        One tuned value for all the field's entries (``Gamma = gamma I_3``, Eq. 43); the file
+        holds that value per axis.
+    shared : bool
+        One value for all axes (the file's key is a scalar, e.g. ``istr.forgetting``).
+    bounds : (float, float) or None
+        None: a positive gain, tuned in log scale between the factors ``--bounds`` on its
+        start; else absolute bounds, tuned linearly (the RLS forgetting factor: 0.5 to 1).
+    """
+
+    key: str
+    tie: bool = False
+    shared: bool = False
+    bounds: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class InitialEstimate:
+    """An adaptive law's initial estimate, as Monte Carlo perturbs it (:mod:`sim.studies.draws`).
+
+    Attributes
+    ----------
+    key : str
+        Where the parameter file keeps it, ``'section.key'`` (``'mrac_fsf.initial_inertia'``).
+    powers : int or tuple of int
+        How it scales with a factor ``f`` on the axis inertia: each entry times ``f**power``
+        (1: an inertia guess; per entry of a row, e.g. the STR's ``theta0 = [a1, a2, b0, b1]``
+        has ``(0, 0, -1, -1)``: ``b0, b1`` scale as ``h^2 / I``, Eq. 60-62).
+    """
+
+    key: str
+    powers: int | tuple[int, ...] = 1
+
+    def perturbed(self, base, factor) -> tuple:
+        """``base`` (one value or row per axis) with the axes' factors applied."""
+        def scale(v, power, f):
+            return float(v) if power == 0 else float(v * f ** power) if power > 0 else \
+                float(v / f ** -power)
+
+        if isinstance(self.powers, int):
+            return tuple(scale(b, self.powers, f) for b, f in zip(base, factor))
+        return tuple(tuple(scale(v, pw, f) for v, pw in zip(row, self.powers, strict=True))
+                     for row, f in zip(base, factor))
 
 
 def vcat(items) -> ca.SX:
@@ -140,12 +201,22 @@ def _axis_step(module, d, options) -> AxisStep:
 
 
 def check_options(module, options: dict) -> dict:
-    """``options`` merged over ``module.OPTIONS``; unknown names raise TypeError."""
+    """``options`` merged over ``module.OPTIONS``.
+
+    Raises
+    ------
+    TypeError
+        An unknown option name, or a value not of its default's type (``adapt='yes'``).
+    """
     allowed = dict(getattr(module, "OPTIONS", {}))
     bad = sorted(set(options) - set(allowed))
     if bad:
         raise TypeError(f"options: {module.__name__.rsplit('.', 1)[-1]!r} takes "
                         f"{tuple(allowed) or 'no options'}, got {bad}")
+    for key, value in options.items():
+        kind = type(allowed[key])
+        if not isinstance(value, kind):
+            raise TypeError(f"{key}: expected {kind.__name__}, got {type(value).__name__}")
     allowed.update(options)
     return allowed
 
@@ -184,7 +255,9 @@ def build_controller(design, *, name: str | None = None, **options) -> Controlle
     -------
     sim.engine.Controller
         ``step(z, meas, ref, p)``; ``meas`` picked by name from the sensor
-        (:data:`MEASUREMENT_NAMES`), ``ref = u_c`` (rad), ``u`` the torques (N m).
+        (:data:`MEASUREMENT_NAMES`), ``ref = u_c`` (rad), ``u`` the torques (N m); ``z0`` the
+        design's initial state with the plant at rest (:func:`initial_state` at ``x0 = 0``; a
+        run from another state passes its own).
     """
     module = law_module(design.controller)
     options = check_options(module, options)
@@ -215,7 +288,8 @@ def build_controller(design, *, name: str | None = None, **options) -> Controlle
     step = ca.Function(f"{cname}_step", [z, meas, ref, psym],
                        [ca.densify(vcat(z_next)), ca.densify(vcat(u)), ca.densify(vcat(logs))],
                        ["z", "meas", "ref", "p"], ["z_next", "u", "log"])
-    return Controller(name=cname, step=step, z0=np.zeros(sum(nzs)), dt=control_period(design),
+    return Controller(name=cname, step=step, z0=initial_state(design, np.zeros(2 * len(AXES))),
+                      dt=control_period(design),
                       state_names=tuple(f"{a}.{n}" for a, s in zip(AXES, steps, strict=True)
                                         for n in s.state_names),
                       log_names=tuple(log_names), reference_names=tuple(f"{a}.u_c" for a in AXES),

@@ -109,8 +109,8 @@ class SimResult:
         an actuator takes other commands).  Default None: the same array as ``u`` (no
         actuator), which the attribute then holds.
     voltages : ndarray (N, 4), optional
-        Rig plant (:mod:`sim.plants.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L`` (V);
-        ``u`` then holds the torques the motors produce, ``M V`` per axis.  None otherwise.
+        Rig plant (:mod:`sim.plants.rig`): the amplifier output voltages ``V_F, V_B, V_R, V_L``
+        (V); ``u`` then holds the torques the motors produce, ``M V`` per axis.  None otherwise.
     voltage_limits : (float, float), optional
         The amplifier range ``(v_min, v_max)`` (V) with ``voltages``.
 
@@ -230,7 +230,7 @@ def result_from_trajectory(traj, *, scenario: str, plant: str,
         Plant kind (``'nonlinear'`` or ``'linear'``).
     true_values : dict of str -> sequence of 3 floats
         True value per axis of the estimated quantities (e.g.
-        ``sim.controllers.ControllerSpec.true_values``); only the names that are logged on all
+        ``sim.studies.scenarios.ScenarioRun.true_values``); only the names that are logged on all
         three axes are kept.
     steps_per_period : int
         Plant steps per control period (``ClosedLoop.steps_per_period``): the sampling mask.
