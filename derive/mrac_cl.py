@@ -33,7 +33,9 @@ Eq. 30-43, reused, not copied):
 * the fixed-lag smoother: the least-squares quadratic through ``2L + 1`` samples ``h`` apart,
   differentiated at the centre (Savitzky-Golay), has the weights ``w_k = 3 k / (h L (L + 1)
   (2L + 1))``, ``k = -L..L`` (derived from the normal equations with symbolic ``L``); its
-  estimate refers to the centre sample, ``L h`` in the past.
+  estimate refers to the centre sample, ``L h`` in the past.  The recorded torque ``u_j`` is the
+  same smoother applied to the input (``W_s``, on its integral over each sample interval), so
+  ``I a_j = u_j`` holds exactly on the double integrator even across a step of the input.
 
 Sign conventions as in :mod:`derive.mrac`: ``e = x - xm``, ``theta~ = theta - theta0``.
 """
@@ -73,6 +75,14 @@ class SmootherDerivative:
         ``w_k``: the derivative at the centre is ``sum_k w_k y_k``.
     moments : tuple of Expr
         ``(S0, S2, S4)``: ``sum k^0, k^2, k^4`` over the window (odd moments vanish).
+    s : Symbol
+        Index of an input increment, ``-L+1..L``.
+    input_weight : Expr
+        ``W_s = sum_{k=s}^{L} w_k``: the same smoother applied to the input.  With the
+        increments ``dU_s = int_{t_(s-1)}^{t_s} u dt`` of the applied torque, the double
+        integrator ``I x2' = u`` gives ``I sum_k w_k x2_k = sum_s W_s dU_s`` exactly (summation
+        by parts, ``sum_k w_k = 0``): ``u_f = sum_s W_s dU_s`` is the torque consistent with the
+        smoothed acceleration, for any input (steps included).
     """
 
     L: sp.Symbol
@@ -80,6 +90,20 @@ class SmootherDerivative:
     k: sp.Symbol
     weight: sp.Expr
     moments: tuple
+    s: sp.Symbol
+    input_weight: sp.Expr
+
+    def double_integrator_residual(self, half_window: int) -> sp.Expr:
+        """``I sum_k w_k x2_k - sum_s W_s dU_s`` for ``x2_k = x2_(-L) + sum_(s<=k) dU_s / I``: 0."""
+        n = check_nonnegative_int("half_window", half_window, error=DeriveError)
+        inertia, x0 = sp.symbols("I x2_0", positive=True)
+        dU = {j: sp.Symbol(f"dU_{j + n}") for j in range(-n + 1, n + 1)}
+        x2 = {k: x0 + sum((dU[j] for j in range(-n + 1, k + 1)), sp.S.Zero) / inertia
+              for k in range(-n, n + 1)}
+        sub = {self.L: n}
+        lhs = inertia * sum(self.weight.subs(sub | {self.k: k}) * x2[k] for k in x2)
+        rhs = sum(self.input_weight.subs(sub | {self.s: j}) * dU[j] for j in dU)
+        return sp.simplify(sp.expand(lhs - rhs))
 
     def weights(self, half_window: int, spacing=1) -> list:
         """The exact weights ``[w_-L, ..., w_L]`` for a concrete half-window."""
@@ -119,7 +143,10 @@ def smoother_derivative() -> SmootherDerivative:
     if any(sp.diff(c1, R[i]) != 0 for i in (0, 2)):
         raise DeriveError("smoother: the slope must not depend on R0, R2")  # pragma: no cover
     weight = sp.factor(sp.diff(c1, R[1]) * k / h)
-    return SmootherDerivative(L=L, h=h, k=k, weight=weight, moments=(S[0], S[2], S[4]))
+    s = sp.Symbol("s", integer=True)
+    input_weight = sp.factor(sp.summation(weight, (k, s, L)))
+    return SmootherDerivative(L=L, h=h, k=k, weight=weight, moments=(S[0], S[2], S[4]), s=s,
+                              input_weight=input_weight)
 
 
 @dataclass(frozen=True)

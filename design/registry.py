@@ -51,7 +51,7 @@ class ControllerEntry:
     in_paper: bool = True
 
 
-#: The five controllers of the paper, in its order, then Quanser's LQR baseline.
+#: The five controllers of the paper, in its order, then concurrent learning and Quanser's LQR.
 CONTROLLERS: tuple[ControllerEntry, ...] = (
     ControllerEntry("proportional", "Proportional state feedback", "Sec. IV-A, V-A; Eq. 11-19"),
     ControllerEntry("istr", "Indirect self-tuning regulator", "Sec. IV-B, V-B; Eq. 20-29, 60-62"),
@@ -61,6 +61,9 @@ CONTROLLERS: tuple[ControllerEntry, ...] = (
                     "Sec. IV-D, V-D; Eq. 44-57; Table III"),
     ControllerEntry("mrac_dr", "MRAC with disturbance rejection",
                     "Sec. IV-E, V-E; Eq. 58-59; Table IV"),
+    ControllerEntry("mrac_cl", "MRAC with concurrent learning (history stack)",
+                    "beyond the paper: Eq. 43 plus recorded data (Chowdhary & Johnson 2011)",
+                    in_paper=False),
     ControllerEntry("lqr", "LQR on the voltage model (Quanser's baseline)",
                     "beyond the paper: Quanser's shipped controller on the rig model",
                     in_paper=False),

@@ -2,11 +2,11 @@
 # Command: hover-design generate (design/codegen.py).
 # Inputs: generator version 2, SymPy 1.14.0, module spec __init__, derive sources
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
-#   derive/linearize.py, derive/mrac.py, derive/mrac_output.py, derive/placement.py,
-#   derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py, derive/sampling.py,
-#   derive/specs.py, derive/symbols.py.
-# inputs-sha256: 324f1902f49c7a01dbce58fc847ad5b50835da06e029d89f7f1691a3ff75c8f8
-# body-sha256: 75ad76f62ea483582623b7b797c67f464debc9e018b64cf6dac2c001ac4f04ed
+#   derive/linearize.py, derive/mrac.py, derive/mrac_cl.py, derive/mrac_output.py,
+#   derive/placement.py, derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py,
+#   derive/sampling.py, derive/specs.py, derive/symbols.py.
+# inputs-sha256: b9b600beab922187e8f8640350c30cb5a9af7487d89aab2cf201de68302b0c13
+# body-sha256: f9da1cd43f82aa6f15a6235c038fd36bdb08f2634971d0dca346e74886b0eab7
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 
 Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.
@@ -37,6 +37,9 @@ mrac_of
 mrac_dr
     Disturbance estimation and rejection for the full-state MRAC, and the input low-pass filter
     (Section IV-E, V-E, Eq. 58-59).
+mrac_cl
+    Concurrent-learning full-state MRAC of one axis: recorded points, model error, smoother,
+    Lyapunov rates (beyond the paper; Chowdhary & Johnson 2011).
 lqr
     Quanser's baseline controller: LQR on the voltage-driven rig model, in torque form (beyond
     the paper).
@@ -55,6 +58,7 @@ __all__ = [
     "mrac_fsf",
     "mrac_of",
     "mrac_dr",
+    "mrac_cl",
     "lqr",
     "robust_adaptation",
 ]

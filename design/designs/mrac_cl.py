@@ -1,0 +1,135 @@
+"""Concurrent-learning full-state MRAC (beyond the paper): parameter section and numeric design.
+
+Built on Table II's full-state MRAC (:mod:`design.designs.mrac_fsf`: the same reference model,
+``P``, ``Gamma``, ``theta(0)`` and Psi choice) with the concurrent-learning term of
+:mod:`derive.mrac_cl`: ``theta' = -Gamma (Psi^T P e + kc sum_j phi_j eps_j)`` over a history
+stack of ``stack_size`` recorded points (Chowdhary & Johnson 2011).
+
+A point is recorded every ``record_period_s``; its acceleration is the Savitzky-Golay derivative
+(weights :func:`generated.mrac_cl.smoother_weight`) of the measured rate over ``2 half_window
++ 1`` recorded samples, so the point refers to the window's centre, ``half_window *
+record_period_s`` in the past; its torque is the same smoother applied to the applied torque's
+integral over each sample interval (so that ``I a = u`` holds across the reference's steps).  While the stack is filling, a point enters when it differs from
+the last one entered by at least ``novelty`` relative to its size (``|phi - phi_last| >=
+novelty |phi|``) and ``|phi| >= phi_floor``; once full, a point replaces the stored point whose
+replacement most increases the minimum singular value of the stack (none when no replacement
+does).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from design.designs import mrac_fsf as _fsf
+from design.designs._base import AxisDesign, Design, informational, number, structural
+from design.schema import AXES, TRIPLE_GAIN, integer, positive, real
+from generated import mrac_cl as _gcl
+
+__all__ = ["SECTION", "DEFAULTS", "Params", "MRACConcurrentDesign", "design", "true_values",
+           "cross_check", "control_period"]
+
+#: Parameter section ``[mrac_cl]`` (the full-state part is ``[mrac_fsf]``).
+SECTION = {
+    "stack_size": integer(ge=3, le=64),
+    "half_window": integer(ge=1, le=50),
+    "record_period_s": positive(1e-5, 10.0),
+    "kc": TRIPLE_GAIN,
+    "novelty": real(ge=0, le=10),
+    "phi_floor": real(ge=0, le=1e6),
+}
+
+#: The shipped values of ``[mrac_cl]`` (also in ``design/params/paper.toml``).
+DEFAULTS = {"stack_size": 15, "half_window": 5, "record_period_s": 0.01,
+            "kc": (4000.0, 4000.0, 4000.0), "novelty": 0.2, "phi_floor": 1e-4}
+
+
+@dataclass(frozen=True)
+class Params:
+    """``[mrac_cl]``."""
+
+    stack_size: int
+    half_window: int
+    record_period_s: float
+    kc: tuple[float, float, float]
+    novelty: float
+    phi_floor: float
+
+
+@dataclass(frozen=True)
+class MRACConcurrentDesign(AxisDesign):
+    """Concurrent-learning MRAC design of one axis.
+
+    Attributes
+    ----------
+    base : MRACFullStateDesign
+        Table II's full-state MRAC it is built on.
+    stack_size : int
+        Points in the history stack.
+    half_window : int
+        ``L``: the smoother spans ``2L + 1`` recorded samples.
+    record_every : int
+        Control periods between recorded samples.
+    kc : float
+        Concurrent-learning weight.
+    novelty, phi_floor : float
+        Admission thresholds while the stack fills.
+    weights : tuple of floats
+        Smoother weights ``w_-L..w_L`` (1/s) of the measured rate, oldest sample first.
+    input_weights : tuple of floats
+        ``W_-L+1..W_L`` (1/s) of the input's increments ``dU_s`` (the torque consistent with
+        the smoothed acceleration, :func:`generated.mrac_cl.smoother_input_weight`).
+    record_period_s : float
+        ``record_every * dt`` (informational).
+    dt : float
+        Control period (s).
+    """
+
+    base: _fsf.MRACFullStateDesign = number()
+    stack_size: int = structural()
+    half_window: int = structural()
+    record_every: int = structural()
+    kc: float = number()
+    novelty: float = number()
+    phi_floor: float = number()
+    weights: tuple = number()
+    input_weights: tuple = number()
+    record_period_s: float = informational()
+    dt: float = structural()
+
+
+def design(params) -> Design:
+    """The concurrent-learning design on every axis (on Table II's full-state design)."""
+    c = params.mrac_cl
+    dt = 1.0 / params.simulation.rate_hz
+    every = max(1, round(c.record_period_s / dt))
+    h = every * dt
+    L = int(c.half_window)
+    weights = tuple(float(_gcl.smoother_weight(k, L, h)) for k in range(-L, L + 1))
+    input_weights = tuple(float(_gcl.smoother_input_weight(s, L, h)) for s in range(-L + 1, L + 1))
+    axes = tuple(
+        MRACConcurrentDesign(axis=axis, base=_fsf.axis_design(params, i),
+                             stack_size=int(c.stack_size), half_window=L, record_every=every,
+                             kc=float(c.kc[i]), novelty=float(c.novelty),
+                             phi_floor=float(c.phi_floor), weights=weights,
+                             input_weights=input_weights, record_period_s=h,
+                             dt=dt)
+        for i, axis in enumerate(AXES))
+    return Design("mrac_cl", axes, params.source)
+
+
+def cross_check(section, params, where: str, problems: list) -> None:
+    """Cross-checks of ``[mrac_cl]``: the recording period is at least the control period."""
+    dt = 1.0 / params.simulation.rate_hz
+    if section.record_period_s < dt * (1 - 1e-9):
+        problems.append(f"{where}.record_period_s: must be >= the control period {dt:g} s, got "
+                        f"{section.record_period_s:g}")
+
+
+def true_values(design: Design, inertia) -> dict:
+    """As the full-state MRAC: ideal ``theta`` (Eq. 36) and the inertias."""
+    return _fsf.true_values(design, inertia)
+
+
+def control_period(section, simulation) -> float:
+    """Control period (s): ``1 / simulation.rate_hz`` (Table II: 2 kHz)."""
+    return 1.0 / simulation.rate_hz
