@@ -13,7 +13,8 @@ integral over each sample interval (so that ``I a = u`` holds across the referen
 the last one entered by at least ``novelty`` relative to its size (``|phi - phi_last| >=
 novelty |phi|``) and ``|phi| >= phi_floor``; once full, a point replaces the stored point whose
 replacement most increases the minimum singular value of the stack (none when no replacement
-does).
+does).  A window in which the commanded torque exceeded ``torque_limit`` is not recorded (an
+actuator in saturation does not apply it; the rig's allocation clips beyond its bias).
 """
 
 from __future__ import annotations
@@ -36,11 +37,13 @@ SECTION = {
     "kc": TRIPLE_GAIN,
     "novelty": real(ge=0, le=10),
     "phi_floor": real(ge=0, le=1e6),
+    "torque_limit": TRIPLE_GAIN,
 }
 
 #: The shipped values of ``[mrac_cl]`` (also in ``design/params/paper.toml``).
 DEFAULTS = {"stack_size": 15, "half_window": 5, "record_period_s": 0.01,
-            "kc": (4000.0, 4000.0, 4000.0), "novelty": 0.2, "phi_floor": 1e-4}
+            "kc": (4000.0, 4000.0, 4000.0), "novelty": 0.2, "phi_floor": 1e-4,
+            "torque_limit": (1e3, 1e3, 1e3)}
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,7 @@ class Params:
     kc: tuple[float, float, float]
     novelty: float
     phi_floor: float
+    torque_limit: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,8 @@ class MRACConcurrentDesign(AxisDesign):
         Concurrent-learning weight.
     novelty, phi_floor : float
         Admission thresholds while the stack fills.
+    torque_limit : float
+        A window in which the commanded ``|u|`` exceeded it (N m) is not recorded.
     weights : tuple of floats
         Smoother weights ``w_-L..w_L`` (1/s) of the measured rate, oldest sample first.
     input_weights : tuple of floats
@@ -91,6 +97,7 @@ class MRACConcurrentDesign(AxisDesign):
     kc: float = number()
     novelty: float = number()
     phi_floor: float = number()
+    torque_limit: float = number()
     weights: tuple = number()
     input_weights: tuple = number()
     record_period_s: float = informational()
@@ -110,7 +117,8 @@ def design(params) -> Design:
         MRACConcurrentDesign(axis=axis, base=_fsf.axis_design(params, i),
                              stack_size=int(c.stack_size), half_window=L, record_every=every,
                              kc=float(c.kc[i]), novelty=float(c.novelty),
-                             phi_floor=float(c.phi_floor), weights=weights,
+                             phi_floor=float(c.phi_floor),
+                             torque_limit=float(c.torque_limit[i]), weights=weights,
                              input_weights=input_weights, record_period_s=h,
                              dt=dt)
         for i, axis in enumerate(AXES))

@@ -6,8 +6,10 @@ recorded points' term: ``theta' = -Gamma Psi^T P e + sum_j concurrent_rhs(theta,
 RK4 step per period with the measurement and the stack held.
 
 Recording, pure CasADi arithmetic inside the step (``if_else`` on a period counter, no Python per
-step): every ``record_every`` periods the sample ``(x1, x2, u_c, dU)`` enters a window of ``2L + 1``
-samples (``dU`` the applied torque's integral since the previous sample); the window's centre
+step): every ``record_every`` periods the sample ``(x1, x2, u_c, dU, sat)`` enters a window of ``2L +
+1`` samples (``dU`` the applied torque's integral since the previous sample, ``sat`` 1 when the
+commanded ``|u|`` exceeded ``torque_limit`` meanwhile: a window with one is not recorded, since
+an actuator that saturates does not apply the recorded torque); the window's centre
 sample with the Savitzky-Golay acceleration ``a = sum_k w_k x2_k``
 (:func:`generated.mrac_cl.smoother_weight`, a fixed-lag smoother: the true derivative is never
 used) and the consistently smoothed torque ``u_f = sum_s W_s dU_s``
@@ -21,7 +23,8 @@ Johnson 2011).  The 3x3 minimum eigenvalue is the closed form of the symmetric e
 (trigonometric solution of the characteristic cubic).
 
 State per axis: ``theta1..3, xm1, xm2, count``, the window ``win<s>.{x1,x2,uc,u}`` (oldest first),
-the stack ``phi<j>.{1,2,3}, y<j>``, ``filled``, ``last.{1,2,3}`` and ``u_integral``.  Logs those of
+the stack ``phi<j>.{1,2,3}, y<j>``, ``filled``, ``last.{1,2,3}``, ``u_integral`` and
+``over_limit``.  Logs those of
 :mod:`sim.controllers.mrac_fsf` plus ``sigma_min`` (minimum singular value of the stack),
 ``filled`` and the regressor ``regressor1..3`` (``omega = [u_c, -x1, -x2]``).
 """
@@ -45,7 +48,8 @@ MEASUREMENTS = ("angle", "rate")
 FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
            ("input", ("pitch", "yaw")), ("inertia", ("pitch", "roll", "yaw")))
 
-_WIN = ("x1", "x2", "uc", "du")
+_WIN = ("x1", "x2", "uc", "du", "sat")
+_NW = len(_WIN)
 
 
 def eig_min_sym3(a11, a12, a13, a22, a23, a33):
@@ -75,7 +79,7 @@ def state_names(d) -> tuple:
     stack = tuple(n for j in range(d.stack_size)
                   for n in (f"phi{j}.1", f"phi{j}.2", f"phi{j}.3", f"y{j}"))
     return (("theta1", "theta2", "theta3", "xm1", "xm2", "count") + win + stack
-            + ("filled", "last.1", "last.2", "last.3", "u_integral"))
+            + ("filled", "last.1", "last.2", "last.3", "u_integral", "over_limit"))
 
 
 def _information(phis):
@@ -97,15 +101,16 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
     def split_state(z):
         theta, xm, count = z[0:3], z[3:5], z[5]
         off = 6
-        win = [z[off + 4 * s: off + 4 * s + 4] for s in range(nw)]
-        off += 4 * nw
+        win = [z[off + _NW * s: off + _NW * (s + 1)] for s in range(nw)]
+        off += _NW * nw
         phis = [z[off + 4 * j: off + 4 * j + 3] for j in range(N)]
         ys = [z[off + 4 * j + 3] for j in range(N)]
         off += 4 * N
-        return theta, xm, count, win, phis, ys, z[off], z[off + 1: off + 4], z[off + 4]
+        return (theta, xm, count, win, phis, ys, z[off], z[off + 1: off + 4], z[off + 4],
+                z[off + 5])
 
     def step(z, m, uc):
-        theta, xm, count, win, phis, ys, filled, last, acc = split_state(z)
+        theta, xm, count, win, phis, ys, filled, last, acc, sat_acc = split_state(z)
         use_stack = adapt and learn
 
         def rhs(zz, mm, ucc, uu):
@@ -130,20 +135,23 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         # ---- recording clock and window (a sample every record_every periods)
         rec = count >= d.record_every - 1
         count_next = ca.if_else(rec, 0.0, count + 1.0)
-        sample = [m["angle"], m["rate"], uc, acc]  # acc: int u dt since the last sample
-        acc_next = ca.if_else(rec, 0.0, acc) + u * b.dt
+        sample = [m["angle"], m["rate"], uc, acc, sat_acc]  # since the last sample:
+        acc_next = ca.if_else(rec, 0.0, acc) + u * b.dt     # int u dt, and |u| > limit seen
+        over = ca.if_else(u * u > d.torque_limit * d.torque_limit, 1.0, 0.0)
+        sat_next = ca.fmax(ca.if_else(rec, 0.0, sat_acc), over)
         shifted = [v for s in win[1:] for v in s] + sample
         win_next = [ca.if_else(rec, new, old)
                     for new, old in zip(shifted, [v for s in win for v in s], strict=True)]
         # ---- candidate point from the new window: centre sample, smoothed acceleration
-        wsamp = [win_next[4 * s: 4 * s + 4] for s in range(nw)]
+        wsamp = [win_next[_NW * s: _NW * (s + 1)] for s in range(nw)]
         accel = sum(w * s[1] for w, s in zip(d.weights, wsamp, strict=True))
-        cx1, cx2, cuc, _ = wsamp[L]
+        cx1, cx2, cuc = wsamp[L][0:3]
+        clean = sum(s[4] for s in wsamp[1:]) < 0.5  # the torque stayed within the limit
         cu = sum(w * s[3] for w, s in zip(d.input_weights, wsamp[1:], strict=True))
         *phi_new, y_new = _gcl.recorded_point([cx1, cx2], cuc, cu, accel, b.bm0, b.am1, b.am2)
         norm_sq = sum(v * v for v in phi_new)
         diff_sq = sum((v - w) * (v - w) for v, w in zip(phi_new, last, strict=True))
-        big = norm_sq >= d.phi_floor * d.phi_floor
+        big = ca.logic_and(norm_sq >= d.phi_floor * d.phi_floor, clean)
         novel = diff_sq >= d.novelty * d.novelty * norm_sq
         # ---- singular-value-maximizing replacement (stack full)
         omega = _information(phis)
@@ -173,7 +181,7 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         logs.update({"sigma_min": ca.sqrt(ca.fmax(current, 0.0)), "filled": filled,
                      "regressor1": uc, "regressor2": -m["angle"], "regressor3": -m["rate"]})
         z_next = (list(zc_next) + [count_next] + win_next + stack_next + [filled_next]
-                  + last_next + [acc_next])
+                  + last_next + [acc_next, sat_next])
         return z_next, u, logs
 
     return AxisStep(state_names(d), step)
@@ -182,5 +190,5 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
 def initial_state(d, angle: float, rate: float) -> tuple:
     """``theta0``, the reference model at the plant's state, a window at rest, an empty stack."""
     nw = 2 * int(d.half_window) + 1
-    return (tuple(d.base.theta0) + (angle, rate, 0.0) + (angle, rate, 0.0, 0.0) * nw
-            + (0.0,) * (4 * int(d.stack_size)) + (0.0, 0.0, 0.0, 0.0, 0.0))
+    return (tuple(d.base.theta0) + (angle, rate, 0.0) + (angle, rate, 0.0, 0.0, 0.0) * nw
+            + (0.0,) * (4 * int(d.stack_size)) + (0.0,) * 6)
