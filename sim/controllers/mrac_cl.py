@@ -66,7 +66,7 @@ def eig_min_sym3(a11, a12, a13, a22, a23, a33):
     b11, b22, b33 = a11 - q, a22 - q, a33 - q
     p2 = b11 * b11 + b22 * b22 + b33 * b33 + 2 * p1
     p = sqrt(fmax(p2, 0.0) / 6)
-    ps = fmax(p, 1e-300)
+    ps = fmax(p, 1e-100)  # ps**3 must not underflow (p = 0: a multiple of I, r = 0)
     det = (b11 * (b22 * b33 - a23 * a23) - a12 * (a12 * b33 - a23 * a13)
            + a13 * (a12 * a23 - b22 * a13))
     r = fmin(fmax(det / (2 * ps * ps * ps), -1.0), 1.0)
