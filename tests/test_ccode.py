@@ -45,7 +45,8 @@ TOL = 1e-12
 #: The entry of p retuned per variant (a gain): its name in the simulator and its header macro.
 RETUNE = {"proportional": ("pitch.K[0]", "PITCH_K_0"), "istr": ("pitch.forgetting", "PITCH_FORGETTING"),
           "mrac_fsf": ("pitch.Gamma[0]", "PITCH_GAMMA_0"), "mrac_of": ("pitch.gamma2", "PITCH_GAMMA2"),
-          "mrac_dr": ("pitch.gamma_d[0]", "PITCH_GAMMA_D_0"), "lqr": ("roll.K[1]", "ROLL_K_1")}
+          "mrac_dr": ("pitch.gamma_d[0]", "PITCH_GAMMA_D_0"),
+          "mrac_cl": ("pitch.kc", "PITCH_KC"), "lqr": ("roll.K[1]", "ROLL_K_1")}
 
 _HARNESS = """#include "hover_{v}.h"
 void harness_{v}_p_default(double *out) {{
@@ -249,7 +250,12 @@ def test_sizes_names_and_defaults_are_the_controllers(built, variant):
     assert lib.index("P", macro) == ctrl.parameter_names.index(name)
 
 
-@pytest.mark.parametrize("variant", CONTROLLER_NAMES)
+#: Controllers whose replay (10 s stepped one period at a time from Python) takes over ~5 s.
+_SLOW_REPLAY = {"mrac_cl"}
+
+
+@pytest.mark.parametrize("variant", [pytest.param(v, marks=pytest.mark.slow) if v in _SLOW_REPLAY
+                                     else v for v in CONTROLLER_NAMES])
 def test_c_step_reproduces_the_closed_loop_run(built, variant):
     lib = built[1][variant]
     r = closed_loop(variant)

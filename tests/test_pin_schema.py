@@ -105,6 +105,13 @@ PINNED_RANGES: dict[str, Range | str] = {
     "mrac_dr.cutoff_hz": _positive(1e-3, 5e4),
     "mrac_dr.d0[*]": Range(ge=-1e3, le=1e3),
     "mrac_dr.gamma_d[*][*]": GAIN,
+    "mrac_cl.stack_size": Range(ge=3, le=64, integer=True),
+    "mrac_cl.half_window": Range(ge=1, le=50, integer=True),
+    "mrac_cl.record_period_s": _positive(1e-3, 10.0),
+    "mrac_cl.kc[*]": GAIN,
+    "mrac_cl.novelty": Range(ge=0, le=10),
+    "mrac_cl.phi_floor": Range(ge=0, le=1e6),
+    "mrac_cl.torque_limit[*]": GAIN,
     # robust adaptation (derive/robust_adaptation.py), the same keys in each MRAC section
     **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_of", "mrac_dr") for key, rng in (
         ("sigma[*]", Range(ge=0, le=1e6)), ("nu[*]", Range(ge=0, le=1e6)),
@@ -146,6 +153,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "scenario.*.noise_std_deg": Range(ge=0, le=90),
     "scenario.*.duration_s": Range(gt=0, le=1e5),
     "scenario.*.figures[*]": Range(ge=0, le=999, integer=True),
+    "scenario.*.design.torque_limit[*]": GAIN,
 }
 
 

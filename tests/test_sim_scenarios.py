@@ -19,7 +19,8 @@ AMP = math.radians(PARAMS.reference.amplitude_deg)
 
 def test_registry_lists_the_six_section_v_scenarios():
     assert tuple(SCENARIOS) == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
-                                "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear",
+                                "mrac_cl", "mrac_cl_rig", "mrac_of", "mrac_dr", "mrac_of_authors",
+                                "proportional_linear",
                                 "proportional_robust", "lqr", "drift", "drift_sigma",
                                 "drift_projection", "drift_emod", "drift_deadzone",
                                 "mrac_dr_sigma")
@@ -35,9 +36,9 @@ def test_registry_lists_the_six_section_v_scenarios():
     assert figures["mrac_of_authors"] == figures["mrac_of"]
     plants = {k: s.plant for k, s in SCENARIOS.items()}
     assert plants["istr_linear"] == plants["proportional_linear"] == "linear"
-    assert plants["lqr"] == "rig"
+    assert plants["lqr"] == plants["mrac_cl_rig"] == "rig"
     assert all(v == "nonlinear" for k, v in plants.items()
-               if k not in ("istr_linear", "proportional_linear", "lqr"))
+               if k not in ("istr_linear", "proportional_linear", "lqr", "mrac_cl_rig"))
     assert all(s.description for s in SCENARIOS.values())
 
 

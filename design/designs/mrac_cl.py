@@ -33,7 +33,7 @@ __all__ = ["SECTION", "DEFAULTS", "Params", "MRACConcurrentDesign", "design", "t
 SECTION = {
     "stack_size": integer(ge=3, le=64),
     "half_window": integer(ge=1, le=50),
-    "record_period_s": positive(1e-5, 10.0),
+    "record_period_s": positive(1e-3, 10.0),   # and >= the control period
     "kc": TRIPLE_GAIN,
     "novelty": real(ge=0, le=10),
     "phi_floor": real(ge=0, le=1e6),
@@ -41,7 +41,7 @@ SECTION = {
 }
 
 #: The shipped values of ``[mrac_cl]`` (also in ``design/params/paper.toml``).
-DEFAULTS = {"stack_size": 15, "half_window": 5, "record_period_s": 0.01,
+DEFAULTS = {"stack_size": 10, "half_window": 4, "record_period_s": 0.01,
             "kc": (4000.0, 4000.0, 4000.0), "novelty": 0.2, "phi_floor": 1e-4,
             "torque_limit": (1e3, 1e3, 1e3)}
 
