@@ -17,24 +17,27 @@ Eq. 30-43, reused, not copied):
 
 * ``Psi = b omega^T`` with ``b = [0, 1/I]^T`` and ``omega = [u_c, -x1, -x2]^T`` (Eq. 39 factored;
   the factorization is verified);
-* the *model error of a recorded point* ``j``: its plant equation ``I a_j = u_j`` (``a_j`` the
-  angular acceleration at the recorded time, estimated from measured rates by a fixed-lag
-  smoother; ``u_j`` the applied torque) and the ideal parameters ``theta0 = I c`` with
-  ``c = [bm0, am2, am1]`` (Eq. 36) give the regression ``theta0^T phi_j = y_j``,
-  ``phi_j = a_j omega_j``, ``y_j = u_j (c^T omega_j)``: linear in ``theta0`` and free of the
-  unknown ``I``.  So ``eps_j = theta^T phi_j - y_j`` is computable, and equals
-  ``a_j theta~^T omega_j = theta~^T phi_j`` on the plant (verified: residual 0);
+* the *model error of a recorded point* ``j``: the axis with a restoring stiffness ``k`` and
+  damping ``c`` (zero in Eq. 31; the rig has both), ``I x2' = u - k x1 - c x2``, has the ideal
+  parameters ``theta* = [I bm0, I am2 - k, I am1 - c]`` (Eq. 36 solved for this plant); solved
+  back for ``(I, k, c)`` and put into the plant equation at the recorded point,
+  ``u_j = I a_j + k x1_j + c x2_j`` (``a_j`` the angular acceleration at the recorded time,
+  estimated from measured rates by a fixed-lag smoother; ``u_j`` the applied torque) is the
+  regression ``theta*^T phi_j = u_j`` with ``phi_j = [(a_j + am2 x1_j + am1 x2_j) / bm0, -x1_j,
+  -x2_j]``: linear in ``theta*`` and free of the unknowns.  So ``eps_j = theta^T phi_j - u_j``
+  is computable, and equals ``theta~^T phi_j`` on the plant (verified, for Eq. 31 and for the
+  plant with ``k, c``);
 * the Lyapunov argument: with ``V`` of Eq. 40, ``V' = -1/2 e^T Q e - kc theta~^T Omega theta~``
   (chain rule along Eq. 38, verified), hence, for ``Gamma = gamma I``,
   ``V' <= -min(q_min / p_max, 2 kc gamma omega_min) V``: ``(e, theta~)`` decays exponentially
   at half that rate once ``omega_min = lambda_min(Omega) > 0`` (the bound's identity is verified);
 * the rank condition: ``det Omega = sum over 3-subsets of the 3x3 minors of [phi_1 ... phi_N]
   squared`` (Cauchy-Binet, verified), so ``Omega > 0`` iff the stack has rank 3;
-* the fixed-lag smoother: the least-squares quadratic through ``2L + 1`` samples ``h`` apart,
-  differentiated at the centre (Savitzky-Golay), has the weights ``w_k = 3 k / (h L (L + 1)
-  (2L + 1))``, ``k = -L..L`` (derived from the normal equations with symbolic ``L``); its
-  estimate refers to the centre sample, ``L h`` in the past.  The recorded torque ``u_j`` is the
-  same smoother applied to the input (``W_s``, on its integral over each sample interval), so
+* the fixed-lag smoother: the least-squares quadratic through ``2L + 1`` measured angles ``h``
+  apart (Savitzky-Golay) gives the point's angle, rate and acceleration at the window's centre,
+  ``L h`` in the past (weights derived from the normal equations with symbolic ``L``, e.g. the
+  slope's ``w_k = 3 k / (h L (L + 1) (2L + 1))``).  The recorded torque ``u_j`` is the same
+  smoother applied to the input (through its integrals over each sample interval), so
   ``I a_j = u_j`` holds exactly on the double integrator even across a step of the input.
 
 Sign conventions as in :mod:`derive.mrac`: ``e = x - xm``, ``theta~ = theta - theta0``.
@@ -49,7 +52,7 @@ from functools import cached_property
 import sympy as sp
 
 from derive._checks import DeriveError, check_nonnegative_int
-from derive.mrac import MRACFullState, mrac_full_state
+from derive.mrac import MRACFullState, _unique_linear_solution, mrac_full_state
 
 __all__ = [
     "ConcurrentLearningMRAC",
@@ -61,7 +64,13 @@ __all__ = [
 
 @dataclass(frozen=True)
 class SmootherDerivative:
-    """Savitzky-Golay derivative at the centre of a ``2L + 1`` window (degree-2 fit).
+    """Savitzky-Golay smoother at the centre of a ``2L + 1`` window (degree-2 fit of the angle).
+
+    The recorded point's angle, rate and acceleration are the value, slope and curvature at the
+    window's centre of the least-squares quadratic through ``2L + 1`` measured angles ``h``
+    apart: ``x1 = sum_k v_k y_k``, ``x2 = sum_k w_k y_k``, ``a = sum_k q_k y_k``.  Fitting the
+    angle (not differentiating a measured rate twice) keeps encoder quantization from being
+    amplified.
 
     Attributes
     ----------
@@ -71,56 +80,66 @@ class SmootherDerivative:
         Sample spacing (s).
     k : Symbol
         Sample offset from the centre, ``-L..L``.
-    weight : Expr
-        ``w_k``: the derivative at the centre is ``sum_k w_k y_k``.
+    value_weight, weight, curvature_weight : Expr
+        ``v_k`` (1), ``w_k`` (1/s) and ``q_k`` (1/s^2).
     moments : tuple of Expr
         ``(S0, S2, S4)``: ``sum k^0, k^2, k^4`` over the window (odd moments vanish).
     s : Symbol
-        Index of an input increment, ``-L+1..L``.
-    input_weight : Expr
-        ``W_s = sum_{k=s}^{L} w_k``: the same smoother applied to the input.  With the
-        increments ``dU_s = int_{t_(s-1)}^{t_s} u dt`` of the applied torque, the double
-        integrator ``I x2' = u`` gives ``I sum_k w_k x2_k = sum_s W_s dU_s`` exactly (summation
-        by parts, ``sum_k w_k = 0``): ``u_f = sum_s W_s dU_s`` is the torque consistent with the
-        smoothed acceleration, for any input (steps included).
+        Index of a sample interval ``(t_(s-1), t_s]``, ``-L+1..L``.
+    torque_weights : tuple of Expr
+        ``(A_s, B_s) = (h sum_{k>=s} q_k (k - s), sum_{k>=s} q_k)``: with the torque's
+        integrals over each interval, ``dU_s = int u dt`` and ``dM_s = int (t_s - t) u dt``,
+        the double integrator ``I x1'' = u`` gives ``I sum_k q_k x1_k = sum_s (A_s dU_s + B_s
+        dM_s)`` exactly (the curvature weights annihilate ``1`` and ``k``): ``u_f`` is the
+        torque consistent with the smoothed acceleration, for any input (steps included).
     """
 
     L: sp.Symbol
     h: sp.Symbol
     k: sp.Symbol
+    value_weight: sp.Expr
     weight: sp.Expr
+    curvature_weight: sp.Expr
     moments: tuple
     s: sp.Symbol
-    input_weight: sp.Expr
+    torque_weights: tuple
 
     def double_integrator_residual(self, half_window: int) -> sp.Expr:
-        """``I sum_k w_k x2_k - sum_s W_s dU_s`` for ``x2_k = x2_(-L) + sum_(s<=k) dU_s / I``: 0."""
+        """``I sum_k q_k x1_k - sum_s (A_s dU_s + B_s dM_s)`` on ``I x1'' = u``, any ``u``: 0.
+
+        ``x1_k = x1_(-L) + x2_(-L) h (k + L) + sum_(s<=k) ((t_k - t_s) dU_s + dM_s) / I``.
+        """
         n = check_nonnegative_int("half_window", half_window, error=DeriveError)
-        inertia, x0 = sp.symbols("I x2_0", positive=True)
+        inertia, x0, v0, hh = sp.symbols("I x1_0 x2_0 h_", positive=True)
         dU = {j: sp.Symbol(f"dU_{j + n}") for j in range(-n + 1, n + 1)}
-        x2 = {k: x0 + sum((dU[j] for j in range(-n + 1, k + 1)), sp.S.Zero) / inertia
+        dM = {j: sp.Symbol(f"dM_{j + n}") for j in range(-n + 1, n + 1)}
+        x1 = {k: x0 + v0 * hh * (k + n) + sum(((k - j) * hh * dU[j] + dM[j]
+                                               for j in range(-n + 1, k + 1)), sp.S.Zero) / inertia
               for k in range(-n, n + 1)}
-        sub = {self.L: n}
-        lhs = inertia * sum(self.weight.subs(sub | {self.k: k}) * x2[k] for k in x2)
-        rhs = sum(self.input_weight.subs(sub | {self.s: j}) * dU[j] for j in dU)
+        sub = {self.L: n, self.h: hh}
+        lhs = inertia * sum(self.curvature_weight.subs(sub | {self.k: k}) * x1[k] for k in x1)
+        A, B = self.torque_weights
+        rhs = sum(A.subs(sub | {self.s: j}) * dU[j] + B.subs(sub | {self.s: j}) * dM[j]
+                  for j in dU)
         return sp.simplify(sp.expand(lhs - rhs))
 
-    def weights(self, half_window: int, spacing=1) -> list:
-        """The exact weights ``[w_-L, ..., w_L]`` for a concrete half-window."""
+    def weights(self, half_window: int, spacing=1, *, which: str = "weight") -> list:
+        """The exact weights ``[., ...]`` (``k = -L..L``) of ``which`` for a concrete window."""
         n = check_nonnegative_int("half_window", half_window, error=DeriveError)
         if n < 1:
             raise DeriveError(f"half_window: must be >= 1, got {half_window}")
-        return [self.weight.subs({self.L: n, self.h: spacing, self.k: j})
-                for j in range(-n, n + 1)]
+        expr = getattr(self, which)
+        return [expr.subs({self.L: n, self.h: spacing, self.k: j}) for j in range(-n, n + 1)]
 
 
 def smoother_derivative() -> SmootherDerivative:
-    """Derive the fixed-lag smoother's derivative weights for a symbolic half-window ``L``.
+    """Derive the fixed-lag smoother's weights for a symbolic half-window ``L``.
 
     The quadratic ``y ~ c0 + c1 k + c2 k^2`` fitted by least squares to ``y_k``, ``k = -L..L``,
-    has normal equations ``M c = r`` with the window moments ``S_i = sum k^i``; ``S1 = S3 = 0``
-    on the symmetric window, so ``c1 = R1 / S2`` with ``R1 = sum k y_k``, and ``dy/dt`` at the
-    centre is ``c1 / h``.
+    has normal equations ``M c = r`` with the window moments ``S_i = sum k^i`` and ``r = [R0,
+    R1, R2]``, ``R_i = sum k^i y_k``; ``S1 = S3 = 0`` on the symmetric window.  The value at the
+    centre is ``c0``, the slope ``c1 / h``, the curvature ``2 c2 / h^2``; each is linear in the
+    ``R_i``, so the weight of ``y_k`` follows by the chain rule ``d/dR_i * k^i``.
 
     Returns
     -------
@@ -138,15 +157,19 @@ def smoother_derivative() -> SmootherDerivative:
     sol = sp.solve(list(M * sp.Matrix(c) - sp.Matrix(R)), c, dict=True)
     if len(sol) != 1:
         raise DeriveError("smoother: the normal equations must have a unique solution")  # pragma: no cover
-    c1 = sp.factor(sol[0][c[1]])
-    # c1 is linear in R1 only: the weight of y_k is d c1 / d R1 times d R1 / d y_k = k.
-    if any(sp.diff(c1, R[i]) != 0 for i in (0, 2)):
-        raise DeriveError("smoother: the slope must not depend on R0, R2")  # pragma: no cover
-    weight = sp.factor(sp.diff(c1, R[1]) * k / h)
+
+    def weight_of(expr):
+        return sp.factor(sum(sp.diff(expr, R[i]) * k**i for i in range(3)))
+
+    value = weight_of(sol[0][c[0]])
+    slope = weight_of(sol[0][c[1]] / h)
+    curvature = weight_of(2 * sol[0][c[2]] / h**2)
     s = sp.Symbol("s", integer=True)
-    input_weight = sp.factor(sp.summation(weight, (k, s, L)))
-    return SmootherDerivative(L=L, h=h, k=k, weight=weight, moments=(S[0], S[2], S[4]), s=s,
-                              input_weight=input_weight)
+    A = sp.factor(h * sp.summation(curvature * (k - s), (k, s, L)))
+    B = sp.factor(sp.summation(curvature, (k, s, L)))
+    return SmootherDerivative(L=L, h=h, k=k, value_weight=value, weight=slope,
+                              curvature_weight=curvature, moments=(S[0], S[2], S[4]), s=s,
+                              torque_weights=(A, B))
 
 
 @dataclass(frozen=True)
@@ -161,17 +184,18 @@ class ConcurrentLearningMRAC:
         2x1 input direction ``[0, 1/I]`` (Eq. 31).
     omega : sympy.Matrix
         3x1 regressor ``[u_c, -x1, -x2]``: ``Psi = b omega^T``.
-    c : sympy.Matrix
-        3x1 ``theta0 / I = [bm0, am2, am1]`` (Eq. 36).
+    general : dict
+        The plant with stiffness and damping: symbols ``I, k, c`` and ``theta_ideal``
+        (``theta*`` of that plant).
     kc : Symbol
         Concurrent-learning weight (> 0).
     points : tuple of dict
-        Per recorded point ``j``: symbols ``x1, x2, uc, u, a`` (angle, rate, command, applied
-        torque, estimated acceleration at its recorded time).
+        Per recorded point ``j``: symbols ``x1, x2, u, a`` (angle, rate, applied torque,
+        estimated acceleration at its recorded time).
     phi : tuple of sympy.Matrix
-        ``phi_j = a_j omega_j`` (3x1).
+        ``phi_j = [(a_j + am2 x1_j + am1 x2_j) / bm0, -x1_j, -x2_j]`` (3x1).
     y : tuple of Expr
-        ``y_j = u_j c^T omega_j``.
+        ``y_j = u_j``.
     eps : tuple of Expr
         ``eps_j = theta^T phi_j - y_j``: the model error of point ``j``.
     Omega : sympy.Matrix
@@ -183,7 +207,7 @@ class ConcurrentLearningMRAC:
     base: MRACFullState
     b: sp.Matrix
     omega: sp.Matrix
-    c: sp.Matrix
+    general: dict
     kc: sp.Symbol
     points: tuple
     phi: tuple
@@ -208,6 +232,15 @@ class ConcurrentLearningMRAC:
         """``eps_j - theta~^T phi_j`` on the plant (``u_j = I a_j``): zeros."""
         tt = self.base.theta - self.base.theta_ideal
         return tuple(sp.expand((e - (tt.T * f)[0, 0]).xreplace(self.plant_substitution))
+                     for e, f in zip(self.eps, self.phi, strict=True))
+
+    @cached_property
+    def general_model_error_residual(self) -> tuple:
+        """As :attr:`model_error_residual` on the plant with stiffness and damping: zeros."""
+        g = self.general
+        tt = self.base.theta - g["theta_ideal"]
+        sub = {p["u"]: g["I"] * p["a"] + g["k"] * p["x1"] + g["c"] * p["x2"] for p in self.points}
+        return tuple(sp.expand((e - (tt.T * f)[0, 0]).xreplace(sub))
                      for e, f in zip(self.eps, self.phi, strict=True))
 
     @cached_property
@@ -289,25 +322,42 @@ def concurrent_learning_mrac(*, n_points: int = 3, **mrac_options) -> Concurrent
         raise DeriveError(f"n_points: must be >= 1, got {n_points}")
     m = mrac_full_state(**mrac_options)
     x1, x2 = m.x
-    # Psi = b omega^T: b is Psi's non-zero row pattern's input column (the plant's B, Eq. 31),
-    # omega = I * (Psi's second row) so that b omega^T reproduces Psi (checked lazily).
+    # Psi = b omega^T with b the plant's input column (Eq. 31): omega = Psi's second row / b2.
     b = m.B
     omega = (m.Psi[1, :] / b[1]).T.applyfunc(sp.cancel)
-    c = (m.theta_ideal / m.inertia).applyfunc(sp.cancel)
+    # The axis with stiffness k and damping c: ideal parameters by Eq. 36's matching.
+    Ig = sp.Symbol("I_g", positive=True)
+    kg, cg = sp.symbols("k_g c_g", real=True)
+    Ag = sp.Matrix([[0, 1], [-kg / Ig, -cg / Ig]])
+    closed = (Ag * m.x + sp.Matrix([0, 1 / Ig]) * m.u).applyfunc(sp.expand)
+    match = [sp.expand(v) for v in list(closed.jacobian(m.x) - m.Am)
+             + list(closed.jacobian(sp.Matrix([m.uc])) - m.Bm)]
+    sol = _unique_linear_solution([eq for eq in match if eq != 0], list(m.theta))
+    if sol is None:
+        raise DeriveError("plant: no unique ideal parameters for the axis with stiffness")  # pragma: no cover
+    theta_g = m.theta.xreplace(sol)
+    # ... solved back for (I, k, c): the plant equation at a point becomes linear in theta.
+    back = _unique_linear_solution([sp.expand(t - v) for t, v in zip(m.theta, theta_g)],
+                                   [Ig, kg, cg])
+    if back is None:
+        raise DeriveError("plant: theta* does not determine (I, k, c)")  # pragma: no cover
     kc = sp.Symbol("k_c", positive=True)
     points, phi, y, eps = [], [], [], []
     for j in range(1, n + 1):
-        p = {name: sp.Symbol(f"{name}_{j}", real=True) for name in ("x1", "x2", "uc", "u", "a")}
-        om_j = omega.xreplace({x1: p["x1"], x2: p["x2"], m.uc: p["uc"]})
-        phi_j = p["a"] * om_j
-        y_j = p["u"] * (c.T * om_j)[0, 0]
+        p = {name: sp.Symbol(f"{name}_{j}", real=True) for name in ("x1", "x2", "u", "a")}
+        torque = sp.expand((Ig * p["a"] + kg * p["x1"] + cg * p["x2"]).xreplace(back))
+        phi_j = sp.Matrix([torque]).jacobian(m.theta).T.applyfunc(sp.factor)
+        if sp.expand(torque - (m.theta.T * phi_j)[0, 0]) != 0:
+            raise DeriveError("regression: the torque must be linear in theta")  # pragma: no cover
         points.append(p)
         phi.append(phi_j)
-        y.append(sp.expand(y_j))
-        eps.append(sp.expand((m.theta.T * phi_j)[0, 0] - y_j))
+        y.append(p["u"])
+        eps.append(sp.expand((m.theta.T * phi_j)[0, 0] - p["u"]))
     Omega = sum((f * f.T for f in phi), sp.zeros(3, 3))
     cl = sum((f * e for f, e in zip(phi, eps, strict=True)), sp.zeros(3, 1))
     theta_dot = m.theta_dot - kc * m.Gamma * cl
-    return ConcurrentLearningMRAC(base=m, b=b, omega=omega, c=c, kc=kc, points=tuple(points),
+    return ConcurrentLearningMRAC(base=m, b=b, omega=omega,
+                                  general={"I": Ig, "k": kg, "c": cg, "theta_ideal": theta_g},
+                                  kc=kc, points=tuple(points),
                                   phi=tuple(phi), y=tuple(y), eps=tuple(eps), Omega=Omega,
                                   theta_dot=theta_dot)

@@ -1397,7 +1397,6 @@ def _mrac_cl_spec() -> ModuleSpec:
     sm = smoother_derivative()
     rates = cl.rates
     point_args = (("x", (pt["x1"], pt["x2"]), "Recorded angle and rate."),
-                  ("uc", pt["uc"], "Recorded command."),
                   ("u", pt["u"], "Torque at the recorded time (N m; the smoothed u_f)."),
                   ("a", pt["a"], "Estimated angular acceleration at the recorded time."),
                   ("bm0", m.bm0, "Reference-model gain."),
@@ -1405,31 +1404,32 @@ def _mrac_cl_spec() -> ModuleSpec:
                   ("am2", m.am2, ""))
     funcs = (
         FunctionSpec(
-            "smoother_weight", (("k", sm.k, "Offset from the window centre, -L..L."),
-                                ("half_window", sm.L, "L (samples)."),
-                                ("h", sm.h, "Sample spacing (s).")),
-            sm.weight,
-            doc="Savitzky-Golay weight w_k: the derivative at the centre of 2L+1 samples is "
-                "sum_k w_k y_k.",
-            returns="w_k (1/s).",
+            "smoother_weights", (("k", sm.k, "Offset from the window centre, -L..L."),
+                                 ("half_window", sm.L, "L (samples)."),
+                                 ("h", sm.h, "Sample spacing (s).")),
+            [sm.value_weight, sm.weight, sm.curvature_weight],
+            doc="Savitzky-Golay weights (v_k, w_k, q_k) of the angle sample k: the value, slope "
+                "and curvature at the centre of 2L+1 samples are sum_k (v_k, w_k, q_k) y_k.",
+            returns="(v_k, w_k (1/s), q_k (1/s^2)).",
             derived_from=("derive.mrac_cl.smoother_derivative",),
             domain={"half_window": (1.0, 10.0), "h": (1e-3, 0.1)},
         ),
         FunctionSpec(
-            "smoother_input_weight", (("s", sm.s, "Index of the input increment, -L+1..L."),
-                                      ("half_window", sm.L, "L (samples)."),
-                                      ("h", sm.h, "Sample spacing (s).")),
-            sm.input_weight,
-            doc="Weight W_s = sum_{k>=s} w_k of the input increment dU_s: u_f = sum_s W_s dU_s "
-                "is the torque consistent with the smoothed acceleration.",
-            returns="W_s (1/s).",
+            "smoother_torque_weights", (("s", sm.s, "Index of the sample interval, -L+1..L."),
+                                        ("half_window", sm.L, "L (samples)."),
+                                        ("h", sm.h, "Sample spacing (s).")),
+            list(sm.torque_weights),
+            doc="Weights (A_s, B_s) of the torque integrals dU_s, dM_s of interval s: u_f = "
+                "sum_s (A_s dU_s + B_s dM_s) is the torque consistent with the smoothed "
+                "acceleration.",
+            returns="(A_s (1/s), B_s (1/s^2)).",
             derived_from=("derive.mrac_cl.smoother_derivative",),
             domain={"half_window": (1.0, 10.0), "h": (1e-3, 0.1)},
         ),
         FunctionSpec(
             "recorded_point", point_args, list(cl.phi[0]) + [cl.y[0]],
-            doc="Regressor phi_j = a_j omega_j and target y_j = u_j c^T omega_j of a recorded "
-                "point (theta0^T phi_j = y_j on the plant).",
+            doc="Regressor phi_j = [(a_j + am2 x1_j + am1 x2_j) / bm0, -x1_j, -x2_j] and target "
+                "y_j = u_j of a recorded point (theta*^T phi_j = y_j on the plant).",
             returns="(phi1, phi2, phi3, y).",
             derived_from=("derive.mrac_cl.concurrent_learning_mrac",),
         ),

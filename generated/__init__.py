@@ -5,7 +5,7 @@
 #   derive/linearize.py, derive/mrac.py, derive/mrac_cl.py, derive/mrac_output.py,
 #   derive/placement.py, derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py,
 #   derive/sampling.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: b9b600beab922187e8f8640350c30cb5a9af7487d89aab2cf201de68302b0c13
+# inputs-sha256: f5097bef256c209c054d8e75659fdb72396bf0f4dd13231f6b320e7a1ec6371c
 # body-sha256: f9da1cd43f82aa6f15a6235c038fd36bdb08f2634971d0dca346e74886b0eab7
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 

@@ -5,15 +5,15 @@
 #   derive.mrac_cl.concurrent_learning_mrac
 # Inputs: generator version 2, SymPy 1.14.0, module spec mrac_cl, derive sources
 #   derive/_checks.py, derive/mrac.py, derive/mrac_cl.py, derive/symbols.py.
-# inputs-sha256: 2c91318af433c1aafd2934434c4068b04e85198a1dc78defc5bcfed23ea92a26
-# body-sha256: 801836646f06a5b51923a4ca3a0710d9d0d63e471cb0fb4b3bfc065c9c5fe1eb
+# inputs-sha256: d659bee4bbf3c107bad80238822a7a142902b64606f8c8f7af9e8ce4a8ed1232
+# body-sha256: 40ea274556cf0b43e4125c62d2cfdac5f1b74fa1fdd990ed9bd99b3e2e953ffd
 """Concurrent-learning full-state MRAC of one axis: recorded points, model error, smoother,
 Lyapunov rates (beyond the paper; Chowdhary & Johnson 2011).
 """
 
 __all__ = [
-    "smoother_weight",
-    "smoother_input_weight",
+    "smoother_weights",
+    "smoother_torque_weights",
     "recorded_point",
     "model_error",
     "concurrent_rhs",
@@ -22,8 +22,8 @@ __all__ = [
 ]
 
 
-def smoother_weight(k, half_window, h):
-    """Savitzky-Golay weight w_k: the derivative at the centre of 2L+1 samples is sum_k w_k y_k.
+def smoother_weights(k, half_window, h):
+    """Savitzky-Golay weights (v_k, w_k, q_k) of the angle sample k: the value, slope and curvature at the centre of 2L+1 samples are sum_k (v_k, w_k, q_k) y_k.
 
     Parameters
     ----------
@@ -36,24 +36,35 @@ def smoother_weight(k, half_window, h):
 
     Returns
     -------
-    scalar
-        w_k (1/s).
+    tuple of 3 scalars
+        (v_k, w_k (1/s), q_k (1/s^2)).
 
     Notes
     -----
     Derived with ``derive.mrac_cl.smoother_derivative``. Arithmetic only (``+ - * / **``):
     evaluates on floats, NumPy arrays (elementwise) and CasADi SX scalars.
     """
-    return 3*k/(h*half_window*(half_window + 1)*(2*half_window + 1))
+    x0 = half_window**2
+    x1 = k**2
+    x2 = 2*half_window
+    x3 = 1/(x2 + 1)
+    x4 = 3*x3
+    x5 = 1/((x2 - 1)*(x2 + 3))
+    x6 = 1/(half_window*(half_window + 1))
+    return (
+        -x4*x5*(-3*half_window - 3*x0 + 5*x1 + 1),
+        k*x4*x6/h,
+        30*x3*x5*x6*(-half_window - x0 + 3*x1)/h**2,
+    )
 
 
-def smoother_input_weight(s, half_window, h):
-    """Weight W_s = sum_{k>=s} w_k of the input increment dU_s: u_f = sum_s W_s dU_s is the torque consistent with the smoothed acceleration.
+def smoother_torque_weights(s, half_window, h):
+    """Weights (A_s, B_s) of the torque integrals dU_s, dM_s of interval s: u_f = sum_s (A_s dU_s + B_s dM_s) is the torque consistent with the smoothed acceleration.
 
     Parameters
     ----------
     s : scalar
-        Index of the input increment, -L+1..L.
+        Index of the sample interval, -L+1..L.
     half_window : scalar
         L (samples).
     h : scalar
@@ -61,27 +72,31 @@ def smoother_input_weight(s, half_window, h):
 
     Returns
     -------
-    scalar
-        W_s (1/s).
+    tuple of 2 scalars
+        (A_s (1/s), B_s (1/s^2)).
 
     Notes
     -----
     Derived with ``derive.mrac_cl.smoother_derivative``. Arithmetic only (``+ - * / **``):
     evaluates on floats, NumPy arrays (elementwise) and CasADi SX scalars.
     """
-    x0 = half_window + 1
-    return -3/2*(half_window + s)*(s - x0)/(h*half_window*x0*(2*half_window + 1))
+    x0 = -s
+    x1 = half_window + 1
+    x2 = 2*half_window
+    x3 = (half_window + s)*(-x0 - x1)/(half_window*x1*(x2 - 1)*(x2 + 1)*(x2 + 3))
+    return (
+        (15/2)*x3*(-half_window - x0)*(s + x1)/h,
+        -15*x3*(2*s - 1)/h**2,
+    )
 
 
-def recorded_point(x, uc, u, a, bm0, am1, am2):
-    """Regressor phi_j = a_j omega_j and target y_j = u_j c^T omega_j of a recorded point (theta0^T phi_j = y_j on the plant).
+def recorded_point(x, u, a, bm0, am1, am2):
+    """Regressor phi_j = [(a_j + am2 x1_j + am1 x2_j) / bm0, -x1_j, -x2_j] and target y_j = u_j of a recorded point (theta*^T phi_j = y_j on the plant).
 
     Parameters
     ----------
     x : sequence of 2 scalars
         Recorded angle and rate. Elements: x1_1, x2_1.
-    uc : scalar
-        Recorded command.
     u : scalar
         Torque at the recorded time (N m; the smoothed u_f).
     a : scalar
@@ -104,10 +119,10 @@ def recorded_point(x, uc, u, a, bm0, am1, am2):
     """
     x1_1, x2_1 = x
     return (
-        a*uc,
-        -a*x1_1,
-        -a*x2_1,
-        -am1*u*x2_1 - am2*u*x1_1 + bm0*u*uc,
+        (a + am1*x2_1 + am2*x1_1)/bm0,
+        -x1_1,
+        -x2_1,
+        u,
     )
 
 

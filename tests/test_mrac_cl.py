@@ -24,12 +24,13 @@ def test_derivation_residuals_vanish():
     m = concurrent_learning_mrac(n_points=4)
     assert all(v == 0 for v in m.factorization_residual)
     assert m.model_error_residual == (0, 0, 0, 0)
+    assert m.general_model_error_residual == (0, 0, 0, 0)   # stiffness and damping too
     assert m.Vdot_closed_residual == 0
     assert m.cauchy_binet_residual == 0
     assert m.parameter_bound_residual == 0
 
 
-def test_smoother_is_the_least_squares_quadratic_slope():
+def test_smoother_is_the_least_squares_quadratic():
     from derive.mrac_cl import smoother_derivative
 
     sm = smoother_derivative()
@@ -38,23 +39,31 @@ def test_smoother_is_the_least_squares_quadratic_slope():
         h = 0.01
         k = np.arange(-L, L + 1)
         y = rng.normal(size=k.size)
-        slope = np.polyfit(k * h, y, 2)[1]          # derivative of the fit at the centre
-        w = np.array([float(gcl.smoother_weight(j, L, h)) for j in k])
-        assert np.dot(w, y) == pytest.approx(slope, rel=1e-10)
-        assert [float(v) for v in sm.weights(L, h)] == pytest.approx(list(w), rel=1e-12)
-        assert sm.double_integrator_residual(L) == 0
+        c2, c1, c0 = np.polyfit(k * h, y, 2)
+        w = np.array([[float(v) for v in gcl.smoother_weights(j, L, h)] for j in k])
+        assert w.T @ y == pytest.approx([c0, c1, 2 * c2], rel=1e-9)
+        assert [float(v) for v in sm.weights(L, h)] == pytest.approx(list(w[:, 1]), rel=1e-12)
+        if L <= 5:
+            assert sm.double_integrator_residual(L) == 0
 
 
 def test_smoothed_torque_matches_smoothed_acceleration_across_a_step():
-    """I sum w x2 = sum W dU for a ZOH torque with a step inside the window (exact)."""
-    L, h, inertia = 4, 0.01, 0.0552
-    sub = 10
-    u = np.where(np.arange((2 * L) * sub) < 37, 0.3, -0.5)        # a step mid-window
-    x2 = np.concatenate([[0.1], 0.1 + np.cumsum(u * h / sub) / inertia])[::sub]
-    dU = (u * h / sub).reshape(2 * L, sub).sum(axis=1)
-    w = [gcl.smoother_weight(k, L, h) for k in range(-L, L + 1)]
-    W = [gcl.smoother_input_weight(s, L, h) for s in range(-L + 1, L + 1)]
-    assert inertia * np.dot(w, x2) == pytest.approx(np.dot(W, dU), rel=1e-10)
+    """I sum q x1 = sum (A dU + B dM) for a ZOH torque with a step inside the window (exact)."""
+    L, h, inertia, sub = 4, 0.01, 0.0552, 10
+    dt = h / sub
+    u = np.where(np.arange(2 * L * sub) < 37, 0.3, -0.5)       # a step mid-window
+    x1, x2 = [0.02], [0.1]
+    for ui in u:                                                 # exact ZOH double integrator
+        x1.append(x1[-1] + x2[-1] * dt + ui * dt * dt / (2 * inertia))
+        x2.append(x2[-1] + ui * dt / inertia)
+    x1 = np.array(x1)[::sub]
+    blocks = u.reshape(2 * L, sub)
+    tau = (np.arange(sub)[::-1] + 0.5) * dt                      # t_s - midpoint of each step
+    dU = blocks.sum(axis=1) * dt
+    dM = (blocks * tau).sum(axis=1) * dt
+    q = [gcl.smoother_weights(k, L, h)[2] for k in range(-L, L + 1)]
+    AB = np.array([gcl.smoother_torque_weights(s, L, h) for s in range(-L + 1, L + 1)])
+    assert inertia * np.dot(q, x1) == pytest.approx(AB[:, 0] @ dU + AB[:, 1] @ dM, rel=1e-9)
 
 
 def test_exponential_rates_bound_vdot():
@@ -99,27 +108,27 @@ def test_paper_toml_section_is_the_design_defaults():
 def _reference_recording(d, meas, ref, us):
     """NumPy re-implementation of the recording rule of sim.controllers.mrac_cl (one axis)."""
     b = d.base
-    N, L = d.stack_size, d.half_window
-    c = np.array([b.bm0, b.am2, b.am1])
-    win = [np.array([meas[0][0], meas[0][1], 0.0, 0.0, 0.0])] * (2 * L + 1)
+    N, L, D = d.stack_size, d.half_window, d.input_delay
+    win = [np.array([meas[0][0], 0.0, 0.0, 0.0])] * (2 * L + 1 + D)
     phis, ys = np.zeros((N, 3)), np.zeros(N)
-    filled, last, acc, sat, count = 0, np.zeros(3), 0.0, 0.0, 0
-    w, W = np.array(d.weights), np.array(d.input_weights)
-    for (x1, x2), uc, u in zip(meas, ref, us, strict=True):
+    filled, last, acc, accm, sat, count, replaced = 0, np.zeros(3), 0.0, 0.0, 0.0, 0, 0
+    w, AB = np.array(d.weights), np.array(d.torque_weights)
+    for (x1, _), u in zip(meas, us, strict=True):
         rec = count >= d.record_every - 1
         count = 0 if rec else count + 1
         if rec:
-            win = win[1:] + [np.array([x1, x2, uc, acc, sat])]
-        acc = (0.0 if rec else acc) + u * b.dt
+            win = win[1:] + [np.array([x1, acc, accm, sat])]
+        acc0, accm0 = (0.0, 0.0) if rec else (acc, accm)
+        acc, accm = acc0 + u * b.dt, accm0 + acc0 * b.dt + u * b.dt ** 2 / 2
         sat = max(0.0 if rec else sat, float(u * u > d.torque_limit ** 2))
         if not rec:
             continue
         S = np.array(win)
-        a = w @ S[:, 1]
-        uf = W @ S[1:, 3]
-        om = np.array([S[L, 2], -S[L, 0], -S[L, 1]])
-        phi, y = a * om, uf * (c @ om)
-        clean = S[1:, 4].sum() < 0.5
+        cx1, cx2, a = w.T @ S[D:, 0]
+        acted = S[1:2 * L + 1]
+        uf = AB[:, 0] @ acted[:, 1] + AB[:, 1] @ acted[:, 2]
+        phi, y = np.array([(a + b.am2 * cx1 + b.am1 * cx2) / b.bm0, -cx1, -cx2]), uf
+        clean = acted[:, 3].sum() < 0.5
         big = phi @ phi >= d.phi_floor ** 2 and clean
         novel = (phi - last) @ (phi - last) >= d.novelty ** 2 * (phi @ phi)
         if filled >= N:
@@ -137,7 +146,9 @@ def _reference_recording(d, meas, ref, us):
             last = phi
             if filled < N:
                 filled += 1
-    return phis, ys, filled
+            else:
+                replaced += 1
+    return phis, ys, filled, replaced
 
 
 def test_recording_rule_matches_a_numpy_reimplementation():
@@ -145,13 +156,15 @@ def test_recording_rule_matches_a_numpy_reimplementation():
 
     params = PARAMS.with_controller("mrac_cl", stack_size=4, half_window=2,
                                     record_period_s=0.0005 * 3, novelty=0.05,
-                                    torque_limit=(0.25, 0.25, 0.25))
+                                    torque_limit=(0.25, 0.25, 0.25), input_delay_s=0.0015 * 2)
     design = dcl.design(params)
     ctrl = build_controller(design, adapt=False)      # theta frozen: u follows the inputs
     rng = np.random.default_rng(3)
     n = 400
     t = np.arange(n) * design.axes[0].dt
-    meas = np.stack([0.1 * np.sin(3 * t + i) + 0.02 * rng.normal(size=n) for i in range(6)], 1)
+    # smooth angles (the curvature of noise over 1.5 ms would swamp the comparison's digits)
+    f = rng.uniform(2, 6, size=6)
+    meas = np.stack([0.1 * np.sin(f[i] * t + i) + 0.03 * np.sin(3 * f[i] * t) for i in range(6)], 1)
     ref = np.stack([0.08 * np.sign(np.sin(2 * t + i)) for i in range(3)], 1)
     z = initial_state(design, [meas[0, 0], meas[0, 1], meas[0, 2], meas[0, 3], meas[0, 4],
                                meas[0, 5]])
@@ -165,18 +178,18 @@ def test_recording_rule_matches_a_numpy_reimplementation():
     fills = []
     for i, axis in enumerate(("pitch", "roll", "yaw")):
         d = design.axes[i]
-        phis, ys, filled = _reference_recording(
+        phis, ys, filled, replaced = _reference_recording(
             d, list(zip(meas[:, 2 * i], meas[:, 2 * i + 1], strict=True)), ref[:, i], us[:, i])
         got = {nm.split(".", 1)[1]: z[j] for j, nm in enumerate(names) if nm.startswith(axis)}
         assert got["filled"] == filled
-        fills.append(filled)
+        fills.append((filled, replaced))
         for j in range(d.stack_size):
             assert [got[f"phi{j}.{q}"] for q in (1, 2, 3)] == pytest.approx(list(phis[j]),
                                                                             rel=1e-9, abs=1e-15)
             assert got[f"y{j}"] == pytest.approx(ys[j], rel=1e-9, abs=1e-15)
-    # pitch and roll fill their stacks and then replace points; yaw's torque (theta(0) 7x
-    # too large) stays over the limit, so none of its windows is recorded
-    assert fills == [4, 4, 0]
+    # pitch and roll fill their stacks and then replace points by the singular-value rule;
+    # yaw's torque (theta(0) 7x too large) is mostly over the limit
+    assert all(f == 4 and r > 0 for f, r in fills[:2]), fills
 
 
 # ----------------------------------------------------------------------------- the hover

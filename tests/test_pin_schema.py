@@ -112,6 +112,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "mrac_cl.novelty": Range(ge=0, le=10),
     "mrac_cl.phi_floor": Range(ge=0, le=1e6),
     "mrac_cl.torque_limit[*]": GAIN,
+    "mrac_cl.input_delay_s": Range(ge=0, le=10.0),
     # robust adaptation (derive/robust_adaptation.py), the same keys in each MRAC section
     **{f"{sec}.{key}": rng for sec in ("mrac_fsf", "mrac_of", "mrac_dr") for key, rng in (
         ("sigma[*]", Range(ge=0, le=1e6)), ("nu[*]", Range(ge=0, le=1e6)),
@@ -154,6 +155,9 @@ PINNED_RANGES: dict[str, Range | str] = {
     "scenario.*.duration_s": Range(gt=0, le=1e5),
     "scenario.*.figures[*]": Range(ge=0, le=999, integer=True),
     "scenario.*.design.torque_limit[*]": GAIN,
+    "scenario.*.design.input_delay_s": Range(ge=0, le=10.0),
+    "scenario.*.design.half_window": Range(ge=1, le=50, integer=True),
+    "scenario.*.design.record_period_s": _positive(1e-3, 10.0),
 }
 
 

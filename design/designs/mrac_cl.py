@@ -5,16 +5,18 @@ Built on Table II's full-state MRAC (:mod:`design.designs.mrac_fsf`: the same re
 :mod:`derive.mrac_cl`: ``theta' = -Gamma (Psi^T P e + kc sum_j phi_j eps_j)`` over a history
 stack of ``stack_size`` recorded points (Chowdhary & Johnson 2011).
 
-A point is recorded every ``record_period_s``; its acceleration is the Savitzky-Golay derivative
-(weights :func:`generated.mrac_cl.smoother_weight`) of the measured rate over ``2 half_window
-+ 1`` recorded samples, so the point refers to the window's centre, ``half_window *
+A point is recorded every ``record_period_s``: its angle, rate and acceleration are the
+Savitzky-Golay fit (a quadratic, :func:`generated.mrac_cl.smoother_weights`) of the measured
+angle over ``2 half_window + 1`` recorded samples at the window's centre, ``half_window *
 record_period_s`` in the past; its torque is the same smoother applied to the applied torque's
-integral over each sample interval (so that ``I a = u`` holds across the reference's steps).  While the stack is filling, a point enters when it differs from
+integrals over each sample interval (so that ``I a = u`` holds across the reference's steps).  While the stack is filling, a point enters when it differs from
 the last one entered by at least ``novelty`` relative to its size (``|phi - phi_last| >=
 novelty |phi|``) and ``|phi| >= phi_floor``; once full, a point replaces the stored point whose
 replacement most increases the minimum singular value of the stack (none when no replacement
 does).  A window in which the commanded torque exceeded ``torque_limit`` is not recorded (an
 actuator in saturation does not apply it; the rig's allocation clips beyond its bias).
+``input_delay_s`` is a known actuator delay: the recorded torque is the one that acted over the
+rates' window.
 """
 
 from __future__ import annotations
@@ -38,12 +40,13 @@ SECTION = {
     "novelty": real(ge=0, le=10),
     "phi_floor": real(ge=0, le=1e6),
     "torque_limit": TRIPLE_GAIN,
+    "input_delay_s": real(ge=0, le=10.0),
 }
 
 #: The shipped values of ``[mrac_cl]`` (also in ``design/params/paper.toml``).
-DEFAULTS = {"stack_size": 10, "half_window": 4, "record_period_s": 0.01,
-            "kc": (4000.0, 4000.0, 4000.0), "novelty": 0.2, "phi_floor": 1e-4,
-            "torque_limit": (1e3, 1e3, 1e3)}
+DEFAULTS = {"stack_size": 10, "half_window": 8, "record_period_s": 0.02,
+            "kc": (200.0, 200.0, 200.0), "novelty": 0.2, "phi_floor": 1e-4,
+            "torque_limit": (1e3, 1e3, 1e3), "input_delay_s": 0.0}
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,7 @@ class Params:
     novelty: float
     phi_floor: float
     torque_limit: tuple[float, float, float]
+    input_delay_s: float
 
 
 @dataclass(frozen=True)
@@ -79,11 +83,14 @@ class MRACConcurrentDesign(AxisDesign):
         Admission thresholds while the stack fills.
     torque_limit : float
         A window in which the commanded ``|u|`` exceeded it (N m) is not recorded.
-    weights : tuple of floats
-        Smoother weights ``w_-L..w_L`` (1/s) of the measured rate, oldest sample first.
-    input_weights : tuple of floats
-        ``W_-L+1..W_L`` (1/s) of the input's increments ``dU_s`` (the torque consistent with
-        the smoothed acceleration, :func:`generated.mrac_cl.smoother_input_weight`).
+    input_delay : int
+        Recorded samples between a torque command and its action (a known actuator delay).
+    weights : tuple of (v_k, w_k, q_k)
+        Smoother weights of the measured angles ``k = -L..L`` (oldest first): value, slope
+        (1/s), curvature (1/s^2) at the centre (:func:`generated.mrac_cl.smoother_weights`).
+    torque_weights : tuple of (A_s, B_s)
+        Weights of the torque's integrals over the intervals ``s = -L+1..L``
+        (:func:`generated.mrac_cl.smoother_torque_weights`).
     record_period_s : float
         ``record_every * dt`` (informational).
     dt : float
@@ -94,12 +101,13 @@ class MRACConcurrentDesign(AxisDesign):
     stack_size: int = structural()
     half_window: int = structural()
     record_every: int = structural()
+    input_delay: int = structural()
     kc: float = number()
     novelty: float = number()
     phi_floor: float = number()
     torque_limit: float = number()
     weights: tuple = number()
-    input_weights: tuple = number()
+    torque_weights: tuple = number()
     record_period_s: float = informational()
     dt: float = structural()
 
@@ -111,15 +119,18 @@ def design(params) -> Design:
     every = max(1, round(c.record_period_s / dt))
     h = every * dt
     L = int(c.half_window)
-    weights = tuple(float(_gcl.smoother_weight(k, L, h)) for k in range(-L, L + 1))
-    input_weights = tuple(float(_gcl.smoother_input_weight(s, L, h)) for s in range(-L + 1, L + 1))
+    weights = tuple(tuple(float(v) for v in _gcl.smoother_weights(k, L, h))
+                    for k in range(-L, L + 1))
+    torque_weights = tuple(tuple(float(v) for v in _gcl.smoother_torque_weights(s, L, h))
+                           for s in range(-L + 1, L + 1))
     axes = tuple(
         MRACConcurrentDesign(axis=axis, base=_fsf.axis_design(params, i),
                              stack_size=int(c.stack_size), half_window=L, record_every=every,
+                             input_delay=round(c.input_delay_s / h),
                              kc=float(c.kc[i]), novelty=float(c.novelty),
                              phi_floor=float(c.phi_floor),
                              torque_limit=float(c.torque_limit[i]), weights=weights,
-                             input_weights=input_weights, record_period_s=h,
+                             torque_weights=torque_weights, record_period_s=h,
                              dt=dt)
         for i, axis in enumerate(AXES))
     return Design("mrac_cl", axes, params.source)

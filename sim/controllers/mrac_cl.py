@@ -6,25 +6,26 @@ recorded points' term: ``theta' = -Gamma Psi^T P e + sum_j concurrent_rhs(theta,
 RK4 step per period with the measurement and the stack held.
 
 Recording, pure CasADi arithmetic inside the step (``if_else`` on a period counter, no Python per
-step): every ``record_every`` periods the sample ``(x1, x2, u_c, dU, sat)`` enters a window of ``2L +
-1`` samples (``dU`` the applied torque's integral since the previous sample, ``sat`` 1 when the
-commanded ``|u|`` exceeded ``torque_limit`` meanwhile: a window with one is not recorded, since
-an actuator that saturates does not apply the recorded torque); the window's centre
-sample with the Savitzky-Golay acceleration ``a = sum_k w_k x2_k``
-(:func:`generated.mrac_cl.smoother_weight`, a fixed-lag smoother: the true derivative is never
-used) and the consistently smoothed torque ``u_f = sum_s W_s dU_s``
-(:func:`generated.mrac_cl.smoother_input_weight`) gives the candidate point ``phi = a omega``,
-``y = u_f c^T omega``
-(:func:`generated.mrac_cl.recorded_point`).  While the stack fills it takes the next slot when
-``|phi| >= phi_floor`` and ``|phi - phi_last| >= novelty |phi|``; once full, the slot whose
-replacement gives the largest minimum eigenvalue of ``Omega = sum_j phi_j phi_j^T`` (the squared
-minimum singular value of the stack) takes it, if that beats the current one (Chowdhary &
-Johnson 2011).  The 3x3 minimum eigenvalue is the closed form of the symmetric eigenproblem
-(trigonometric solution of the characteristic cubic).
+step): every ``record_every`` periods the sample ``(x1, dU, dM, sat)`` enters a window of ``2L +
+1 + D`` samples: the measured angle and, since the previous sample, the applied torque's
+integrals ``dU = int u dt``, ``dM = int (t_s - t) u dt`` and ``sat`` (1 when the commanded
+``|u|`` exceeded ``torque_limit``: a window with one is not recorded, since an actuator that
+saturates does not apply the recorded torque).  The Savitzky-Golay quadratic through the ``2L +
+1`` newest angles (:func:`generated.mrac_cl.smoother_weights`, a fixed-lag smoother: neither the
+true derivative nor the measured rate is used) gives the centre's angle, rate and acceleration
+``a``, and the same smoother applied to the torque integrals that acted over those intervals
+(:func:`generated.mrac_cl.smoother_torque_weights`; ``D = input_delay`` samples older: a known
+actuator delay) the torque ``u_f``; the candidate point is ``phi = [(a + am2 x1 + am1 x2) / bm0,
+-x1, -x2]``, ``y = u_f`` (:func:`generated.mrac_cl.recorded_point`).  While the stack fills it
+takes the next slot when ``|phi| >= phi_floor`` and ``|phi - phi_last| >= novelty |phi|``; once
+full, the slot whose replacement gives the largest minimum eigenvalue of ``Omega = sum_j phi_j
+phi_j^T`` (the squared minimum singular value of the stack) takes it, if that beats the current
+one (Chowdhary & Johnson 2011).  The 3x3 minimum eigenvalue is the closed form of the symmetric
+eigenproblem (trigonometric solution of the characteristic cubic).
 
-State per axis: ``theta1..3, xm1, xm2, count``, the window ``win<s>.{x1,x2,uc,u}`` (oldest first),
-the stack ``phi<j>.{1,2,3}, y<j>``, ``filled``, ``last.{1,2,3}``, ``u_integral`` and
-``over_limit``.  Logs those of
+State per axis: ``theta1..3, xm1, xm2, count``, the window ``win<s>.{x1,du,dm,sat}`` (oldest first),
+the stack ``phi<j>.{1,2,3}, y<j>``, ``filled``, ``last.{1,2,3}``, ``u_integral``,
+``u_moment`` and ``over_limit``.  Logs those of
 :mod:`sim.controllers.mrac_fsf` plus ``sigma_min`` (minimum singular value of the stack),
 ``filled`` and the regressor ``regressor1..3`` (``omega = [u_c, -x1, -x2]``).
 """
@@ -48,7 +49,7 @@ MEASUREMENTS = ("angle", "rate")
 FIGURES = (("tracking", ("pitch", "yaw")), ("error", ("pitch", "yaw")),
            ("input", ("pitch", "yaw")), ("inertia", ("pitch", "roll", "yaw")))
 
-_WIN = ("x1", "x2", "uc", "du", "sat")
+_WIN = ("x1", "du", "dm", "sat")
 _NW = len(_WIN)
 
 
@@ -75,11 +76,12 @@ def eig_min_sym3(a11, a12, a13, a22, a23, a33):
 
 def state_names(d) -> tuple:
     """Controller-state names of one axis (see the module docstring)."""
-    win = tuple(f"win{s}.{k}" for s in range(2 * d.half_window + 1) for k in _WIN)
+    win = tuple(f"win{s}.{k}" for s in range(2 * d.half_window + 1 + d.input_delay)
+                for k in _WIN)
     stack = tuple(n for j in range(d.stack_size)
                   for n in (f"phi{j}.1", f"phi{j}.2", f"phi{j}.3", f"y{j}"))
     return (("theta1", "theta2", "theta3", "xm1", "xm2", "count") + win + stack
-            + ("filled", "last.1", "last.2", "last.3", "u_integral", "over_limit"))
+            + ("filled", "last.1", "last.2", "last.3", "u_integral", "u_moment", "over_limit"))
 
 
 def _information(phis):
@@ -95,8 +97,8 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
     b = d.base
     th_xm_rhs, out, lg, _ = _fsf.pieces(b, adapt=adapt)
     gamma = tuple(b.Gamma)
-    N, L = int(d.stack_size), int(d.half_window)
-    nw = 2 * L + 1
+    N, L, D = int(d.stack_size), int(d.half_window), int(d.input_delay)
+    nw = 2 * L + 1 + D    # the rates' 2L + 1 newest samples; the torque's D samples older
 
     def split_state(z):
         theta, xm, count = z[0:3], z[3:5], z[5]
@@ -107,10 +109,10 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         ys = [z[off + 4 * j + 3] for j in range(N)]
         off += 4 * N
         return (theta, xm, count, win, phis, ys, z[off], z[off + 1: off + 4], z[off + 4],
-                z[off + 5])
+                z[off + 5], z[off + 6])
 
     def step(z, m, uc):
-        theta, xm, count, win, phis, ys, filled, last, acc, sat_acc = split_state(z)
+        theta, xm, count, win, phis, ys, filled, last, acc, accm, sat_acc = split_state(z)
         use_stack = adapt and learn
 
         def rhs(zz, mm, ucc, uu):
@@ -135,8 +137,11 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         # ---- recording clock and window (a sample every record_every periods)
         rec = count >= d.record_every - 1
         count_next = ca.if_else(rec, 0.0, count + 1.0)
-        sample = [m["angle"], m["rate"], uc, acc, sat_acc]  # since the last sample:
-        acc_next = ca.if_else(rec, 0.0, acc) + u * b.dt     # int u dt, and |u| > limit seen
+        # since the last sample: int u dt, int (t_s - t) u dt, and |u| > limit seen
+        sample = [m["angle"], acc, accm, sat_acc]
+        acc0, accm0 = ca.if_else(rec, 0.0, acc), ca.if_else(rec, 0.0, accm)
+        acc_next = acc0 + u * b.dt
+        accm_next = accm0 + acc0 * b.dt + u * b.dt * b.dt / 2
         over = ca.if_else(u * u > d.torque_limit * d.torque_limit, 1.0, 0.0)
         sat_next = ca.fmax(ca.if_else(rec, 0.0, sat_acc), over)
         shifted = [v for s in win[1:] for v in s] + sample
@@ -144,11 +149,15 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
                     for new, old in zip(shifted, [v for s in win for v in s], strict=True)]
         # ---- candidate point from the new window: centre sample, smoothed acceleration
         wsamp = [win_next[_NW * s: _NW * (s + 1)] for s in range(nw)]
-        accel = sum(w * s[1] for w, s in zip(d.weights, wsamp, strict=True))
-        cx1, cx2, cuc = wsamp[L][0:3]
-        clean = sum(s[4] for s in wsamp[1:]) < 0.5  # the torque stayed within the limit
-        cu = sum(w * s[3] for w, s in zip(d.input_weights, wsamp[1:], strict=True))
-        *phi_new, y_new = _gcl.recorded_point([cx1, cx2], cuc, cu, accel, b.bm0, b.am1, b.am2)
+        angles = [s[0] for s in wsamp[D:]]
+        cx1, cx2, accel = (sum(w[i] * y for w, y in zip(d.weights, angles, strict=True))
+                           for i in range(3))
+        # the torque integrals that acted over the angles' intervals: D samples older
+        acted = wsamp[1:2 * L + 1]
+        clean = sum(s[3] for s in acted) < 0.5  # the torque stayed within the limit
+        cu = sum(w[0] * s[1] + w[1] * s[2]
+                 for w, s in zip(d.torque_weights, acted, strict=True))
+        *phi_new, y_new = _gcl.recorded_point([cx1, cx2], cu, accel, b.bm0, b.am1, b.am2)
         norm_sq = sum(v * v for v in phi_new)
         diff_sq = sum((v - w) * (v - w) for v, w in zip(phi_new, last, strict=True))
         big = ca.logic_and(norm_sq >= d.phi_floor * d.phi_floor, clean)
@@ -181,7 +190,7 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         logs.update({"sigma_min": ca.sqrt(ca.fmax(current, 0.0)), "filled": filled,
                      "regressor1": uc, "regressor2": -m["angle"], "regressor3": -m["rate"]})
         z_next = (list(zc_next) + [count_next] + win_next + stack_next + [filled_next]
-                  + last_next + [acc_next, sat_next])
+                  + last_next + [acc_next, accm_next, sat_next])
         return z_next, u, logs
 
     return AxisStep(state_names(d), step)
@@ -189,6 +198,6 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
 
 def initial_state(d, angle: float, rate: float) -> tuple:
     """``theta0``, the reference model at the plant's state, a window at rest, an empty stack."""
-    nw = 2 * int(d.half_window) + 1
-    return (tuple(d.base.theta0) + (angle, rate, 0.0) + (angle, rate, 0.0, 0.0, 0.0) * nw
-            + (0.0,) * (4 * int(d.stack_size)) + (0.0,) * 6)
+    nw = 2 * int(d.half_window) + 1 + int(d.input_delay)
+    return (tuple(d.base.theta0) + (angle, rate, 0.0) + (angle, 0.0, 0.0, 0.0) * nw
+            + (0.0,) * (4 * int(d.stack_size)) + (0.0,) * 7)
