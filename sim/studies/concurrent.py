@@ -88,13 +88,14 @@ def compare_concurrent(params=None, *, duration: float | None = None, plant: str
                                 inertia_true=tuple(cl.true_values["inertia_hat"]), plant=cl.plant)
 
 
-def plot_comparison(cmp: ConcurrentComparison, out_dir, *, dpi: int = 80) -> list[Path]:
+def plot_comparison(cmp: ConcurrentComparison, out_dir, *, dpi: int = 80,
+                    prefix: str = "concurrent") -> list[Path]:
     """One PNG per axis: both estimates and the truth (top), the stack's sigma_min (bottom).
 
     Returns
     -------
     list of Path
-        ``<out_dir>/concurrent_<axis>.png``.
+        ``<out_dir>/<prefix>_<axis>.png``.
     """
     import matplotlib
 
@@ -119,7 +120,7 @@ def plot_comparison(cmp: ConcurrentComparison, out_dir, *, dpi: int = 80) -> lis
         a1.set_ylabel("stack sigma_min")
         a1.set_xlabel("t (s)")
         fig.tight_layout()
-        path = out / f"concurrent_{axis}.png"
+        path = out / f"{prefix}_{axis}.png"
         fig.savefig(path, dpi=dpi)
         plt.close(fig)
         paths.append(path)
@@ -127,15 +128,19 @@ def plot_comparison(cmp: ConcurrentComparison, out_dir, *, dpi: int = 80) -> lis
 
 
 def main(argv=None) -> int:
-    """``python -m sim.studies.concurrent [--out DIR] [--plant P] [--duration S]``."""
+    """``python -m sim.studies.concurrent [--out DIR] [--plant P] [--cl-scenario S] [--prefix X]``."""
     ap = argparse.ArgumentParser(prog="python -m sim.studies.concurrent",
                                  description="mrac_fsf against mrac_cl on the same reference")
     ap.add_argument("--out", default="out/concurrent")
     ap.add_argument("--plant", choices=("nonlinear", "linear", "rig"), default=None)
     ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--cl-scenario", default="mrac_cl",
+                    help="the concurrent-learning scenario (e.g. mrac_cl_rig with --plant rig)")
+    ap.add_argument("--prefix", default="concurrent")
     args = ap.parse_args(argv)
-    cmp = compare_concurrent(duration=args.duration, plant=args.plant)
-    paths = plot_comparison(cmp, args.out)
+    cmp = compare_concurrent(duration=args.duration, plant=args.plant,
+                             scenarios=("mrac_fsf", args.cl_scenario))
+    paths = plot_comparison(cmp, args.out, prefix=args.prefix)
     err = cmp.final_relative_errors()
     for i, axis in enumerate(AXES):
         print(f"{axis}: true {cmp.inertia_true[i]:.4f}  mrac_fsf {cmp.inertia_fsf[-1, i]:.4f} "
