@@ -73,6 +73,7 @@ def axis_law(d) -> AxisStep:
         logs = {"y_m": ym, "e": y - ym, "a1": a1, "a2": a2, "b0": b0, "b1": b1, "eps": eps,
                 "inertia_hat": d.b0_unit / b0, "r1": r1, "s0": s0, "s1": s1, "t0": t0,
                 "t1": t1, "p_trace": _gra.covariance_trace(p_n)}
+        logs.update({f"regressor{k + 1}": v for k, v in enumerate(phi)})  # RLS regressor
         return z_next, u, logs
 
     return AxisStep(STATE_NAMES, step)

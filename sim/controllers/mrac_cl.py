@@ -187,8 +187,8 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         last_next = [ca.if_else(take, new, old) for new, old in zip(phi_new, last, strict=True)]
 
         logs = dict(lg(theta, xm, m))
-        logs.update({"sigma_min": ca.sqrt(ca.fmax(current, 0.0)), "filled": filled,
-                     "regressor1": uc, "regressor2": -m["angle"], "regressor3": -m["rate"]})
+        logs.update({"sigma_min": ca.sqrt(ca.fmax(current, 0.0)), "filled": filled})
+        logs.update(_fsf.regressor_logs(m, uc))
         z_next = (list(zc_next) + [count_next] + win_next + stack_next + [filled_next]
                   + last_next + [acc_next, accm_next, sat_next])
         return z_next, u, logs

@@ -8,7 +8,7 @@ e2]``; 'btpe': ``gamma_d[0] B^T P e`` with ``B = [0, 1/inertia_used]``), advance
 one RK4 step with the measurement held; the base's ``robust`` law (``[mrac_dr]``'s own keys)
 modifies ``theta'`` as in :mod:`sim.controllers.mrac_fsf` (with projection, ``theta1`` is clamped
 after the step).  Logs ``y_m, e, theta1..3, inertia_hat, d_hat, u_mrac
-(Eq. 33), u_d (Eq. 59)``.
+(Eq. 33), u_d (Eq. 59)`` and the regressor ``regressor1..3`` of Eq. 39.
 """
 
 from __future__ import annotations
@@ -60,6 +60,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisStep:
             zc_next = [project(zc_next[0])] + list(zc_next[1:])
         logs = dict(lg(theta, xm, m))
         logs.update({"d_hat": d_hat, "u_mrac": u_mrac, "u_d": u_d})
+        logs.update(_fsf.regressor_logs(m, uc))
         return list(zc_next) + [uf_next], uf_next, logs
 
     return AxisStep(("theta1", "theta2", "theta3", "xm1", "xm2", "d_hat", "u_filtered"), step)

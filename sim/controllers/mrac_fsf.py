@@ -3,7 +3,8 @@
 State per axis ``[theta1, theta2, theta3, xm1, xm2]``: ``theta'`` by the adaptation law of
 Eq. 43 (Psi of Eq. 39 with the inertia chosen by ``psi``), ``xm' = Am xm + Bm u_c`` (Eq. 32),
 ``u = theta1 u_c - theta2 x1 - theta3 x2`` (Eq. 33).  ``theta(0) = d.theta0``, ``xm(0)`` = the
-plant's initial angle and rate.  Logs ``y_m, e, theta1..3, inertia_hat (= theta1 / bm0)``.
+plant's initial angle and rate.  Logs ``y_m, e, theta1..3, inertia_hat (= theta1 / bm0)`` and
+the regressor ``regressor1..3 = [u_c, -x1, -x2]``.
 
 ``d.robust`` modifies Eq. 43 per parameter with the laws of :mod:`generated.robust_adaptation`
 (derived in :mod:`derive.robust_adaptation`; Ioannou & Sun 1996, ch. 8): ``'sigma'`` and
@@ -24,7 +25,7 @@ from generated import robust_adaptation as _gra
 from sim.controllers._base import AxisLaw, AxisStep, sampled_step
 
 __all__ = ["OPTIONS", "MEASUREMENTS", "FIGURES", "PSI_MODES", "ROBUST_LAWS", "axis_law",
-           "initial_state", "pieces", "robust_rates", "projector"]
+           "initial_state", "pieces", "robust_rates", "projector", "regressor_logs"]
 
 #: ``adapt=False`` freezes theta (``theta' = 0``).
 OPTIONS = {"adapt": True}
@@ -138,6 +139,12 @@ def pieces(d, *, adapt: bool = True):
     return theta_xm_rhs, output, logs, inertia_used
 
 
+def regressor_logs(meas, uc) -> dict:
+    """The regressor ``omega = [u_c, -x1, -x2]`` of Eq. 39 (``Psi = b omega^T``) as logs
+    ``regressor1..3`` (its excitation is measured by :mod:`sim.output.excitation`)."""
+    return {"regressor1": uc, "regressor2": -meas["angle"], "regressor3": -meas["rate"]}
+
+
 def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
     """The law of one axis for design ``d`` (an MRACFullStateDesign).
 
@@ -148,7 +155,7 @@ def axis_law(d, *, adapt: bool = True) -> AxisLaw | AxisStep:
     law = AxisLaw(state_names=("theta1", "theta2", "theta3", "xm1", "xm2"),
                   rhs=lambda z, m, uc, u: th_xm_rhs(z[:3], z[3:5], m, uc),
                   output=lambda z, m, uc: out(z[:3], m, uc),
-                  logs=lambda z, m, uc: lg(z[:3], z[3:5], m))
+                  logs=lambda z, m, uc: {**lg(z[:3], z[3:5], m), **regressor_logs(m, uc)})
     project = projector(d) if adapt else None
     if project is None:
         return law

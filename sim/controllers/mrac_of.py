@@ -77,6 +77,10 @@ def axis_law(d) -> AxisLaw | AxisStep:
         out = {"y_m": xm[0], "e": meas["angle"] - xm[0], "b0_hat": b0h}
         out.update({f"theta{k + 1}": th[k] for k in range(5)})
         out.update({"inertia_hat": 1 / b0h, "eta": eta, "eps": eps})
+        # the regressor [eta, phi] of [b0_hat, theta]'s laws (Eq. 56-57), whose excitation
+        # sim.output.excitation measures
+        phi = [eta] + list(_gof.regressor(wu, wy, wuc, gain))
+        out.update({f"regressor{k + 1}": v for k, v in enumerate(phi)})
         return out
 
     law = AxisLaw(state_names=STATE_NAMES, rhs=rhs, output=output, logs=logs)

@@ -125,6 +125,15 @@ oscillation_pkpk_deg
     Rig plant only: peak-to-peak of ``e`` over the last quarter of the last half period,
     ``[T - H/4, T)`` (long after the switch: a limit cycle, e.g. from the delay or the
     quantized rates, shows here; a settled loop gives about 0).
+excitation_window_s, excitation_min_eig, excitation_max_eig, excitation_final_eig,
+excitation_run_min_eig, excitation_run_max_eig, pe_level, pe_fraction, pe_interval_start_s,
+pe_interval_end_s
+    Adaptive laws that log their regressor (``regressor1..n``): the excitation of the regressor
+    over windows of one reference period ``P`` (the whole run's half when shorter), from the
+    windowed information matrix (:func:`sim.output.excitation.excitation_metrics`, at the
+    control instants): its least, largest and last minimum eigenvalue, the whole run's
+    extreme eigenvalues, the PE level ``alpha`` (1 % of the run's largest), the share of
+    windows with PE at ``alpha`` and the longest interval over which it holds.
 """
 
 from __future__ import annotations
@@ -136,6 +145,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from sim.output import metrics as _m
+from sim.output.excitation import EXCITATION_KEYS as _EXCITATION_KEYS
+from sim.output.excitation import excitation_metrics, regressor_names
 
 __all__ = [
     "AXES",
@@ -188,6 +199,7 @@ METRIC_NAMES = (
     "inertia_estimate_at_disturbance", "inertia_estimate_min_after_disturbance",
     "inertia_estimate_drop_pct",
     "saturated_fraction", "max_voltage", "oscillation_pkpk_deg",
+    *_EXCITATION_KEYS,
 )
 
 #: Metric families, family -> its keys (a partition of :data:`METRIC_NAMES`).  The first
@@ -222,6 +234,7 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
                                "inertia_estimate_min_after_disturbance",
                                "inertia_estimate_drop_pct"),
     "actuator": ("saturated_fraction", "max_voltage", "oscillation_pkpk_deg"),
+    "excitation": _EXCITATION_KEYS,
 }
 
 def _axis_motors() -> dict[str, tuple[int, ...]]:
@@ -391,7 +404,9 @@ def metric_families(result) -> tuple[str, ...]:
           with nan values = not measurable);
         * ``'disturbance_estimate'``: ``'disturbance'`` and a ``'d_hat'`` estimate;
         * ``'inertia_at_disturbance'``: ``'disturbance'`` and ``'inertia'``;
-        * ``'actuator'``: motor voltages are recorded (rig plant).
+        * ``'actuator'``: motor voltages are recorded (rig plant);
+        * ``'excitation'``: the adaptive law logs its regressor (``regressor1..n``,
+          :mod:`sim.output.excitation`).
 
     Notes
     -----
@@ -410,7 +425,8 @@ def metric_families(result) -> tuple[str, ...]:
            "disturbance": disturbance,
            "disturbance_estimate": disturbance and "d_hat" in est,
            "inertia_at_disturbance": disturbance and inertia,
-           "actuator": getattr(result, "voltages", None) is not None}
+           "actuator": getattr(result, "voltages", None) is not None,
+           "excitation": bool(regressor_names(est))}
     return tuple(f for f in METRIC_FAMILIES if has[f])
 
 
@@ -653,4 +669,12 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         if math.isfinite(H) and _enough(t, T - H / 4, T - half):
             w = _win(t, T - H / 4, T - half)    # not the last sample (it may sit on a switch)
             m["oscillation_pkpk_deg"] = float(np.ptp(e[w])) * _DEG
+
+    # ---- excitation of the adaptive law's regressor (windows of one reference period)
+    names = regressor_names(est)
+    if names:
+        phi = np.stack([np.asarray(est[k], dtype=float)[:, j] for k in names], axis=1)
+        window = P if math.isfinite(P) and P <= T else T / 2
+        tt, ph = (t[mask], phi[mask]) if sampled else (t, phi)
+        m.update(excitation_metrics(tt, ph, window_s=window))
     return m

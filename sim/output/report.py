@@ -531,11 +531,23 @@ def _rule_error_to_zero(v):
     return PARTLY if sum(flags) >= len(flags) / 2 else NOT_REPRODUCED
 
 
+#: A regressor is called persistently exciting in a run when PE holds at the level of
+#: :mod:`sim.output.excitation` over at least this share of its windows.
+PE_SHARE = 0.5
+
+
 def _rule_pe_dependent(v):
-    conv = [abs(x) <= CONVERGED for x in v.values()]
-    if any(conv) and not all(conv):
+    """Convergence differs between the estimates, and the measured PE of each estimate's
+    regressor tells which converge: reproduced; convergence differs but PE does not explain it
+    (or none converges): partly; all converge: not reproduced."""
+    keys = [k[:-len(".err")] for k in v if k.endswith(".err")]
+    conv = [abs(v[f"{k}.err"]) <= CONVERGED for k in keys]
+    pe = [v[f"{k}.pe"] >= PE_SHARE for k in keys]
+    if all(conv):
+        return NOT_REPRODUCED
+    if any(conv) and all(c == p for c, p in zip(conv, pe, strict=True)):
         return REPRODUCED
-    return PARTLY if not any(conv) else NOT_REPRODUCED
+    return PARTLY
 
 
 def _rule_leq_4s(v):
@@ -925,10 +937,16 @@ CLAIMS: tuple[Claim, ...] = (
           "parameter convergence was not guaranteed and depended on the PE conditions of the "
           "control input u",
           f"among the MRAC inertia estimates (pitch, yaw) some converge (<= {CONVERGED:.0%}) "
-          "and some do not: reproduced; none converges: partly; all converge: not",
-          _scen_axes(_MRAC, _PY, "inertia_rel_error_final"), _rule_pe_dependent,
-          "interpretation: PE is not measured here; the verdict only checks that convergence "
-          "differs between estimates", ""),
+          "and some do not, and the measured PE of each estimate's regressor (PE at 1 % of "
+          f"its run's largest eigenvalue over >= {PE_SHARE:.0%} of one-period windows) tells "
+          "which: reproduced; convergence differs but PE does not tell which, or none "
+          "converges: partly; all converge: not",
+          _measure(*[(f"{s}.{a}.{lab}", s, a, key) for s in _MRAC for a in _PY
+                     for lab, key in (("err", "inertia_rel_error_final"),
+                                      ("pe", "pe_fraction"))]),
+          _rule_pe_dependent,
+          "PE measured on the logged regressor (sim.output.excitation): the windowed "
+          "information matrix's minimum eigenvalue against 1 % of the run's largest", ""),
     Claim("VI.7", "VI", "mrac_dr", "Figs. 24-25",
           "a modified MRAC with disturbance estimation and rejection ... proved to overcome "
           "wind disturbances effectively in a duration <= 4s",
