@@ -1,7 +1,7 @@
 """Pins what the report tells its users (issue 13, items 1-2).
 
 * The 42 verdicts of the paper run (``hover-sim paper`` with ``design/params/paper.toml``) and the
-  totals the README quotes (19 reproduced, 14 partly, 9 not): judged on a live run (simulation
+  totals the README quotes (18 reproduced, 15 partly, 9 not): judged on a live run (simulation
   only, no figures: about 3 s) and re-judged from the metrics of that run stored below, so that a
   failure tells a changed rule (both fail) from a changed simulation (only the live one fails).
 * Every verdict rule of :data:`sim.output.report.CLAIMS` and every threshold constant at its boundary:
@@ -41,10 +41,10 @@ PINNED_VERDICTS = {
     "V-D.1": P, "V-D.2": P, "V-D.3": R, "V-D.4": P, "V-D.5": R, "V-D.6": R, "V-D.6a": P,
     "V-E.1": R, "V-E.2": P, "V-E.3": P, "V-E.4": N, "V-E.5": R, "V-E.6": N, "V-E.7": P,
     "V-E.8": R, "V-E.9": R, "V-E.10": P, "V-E.11": N, "V-E.12": R,
-    "VI.1": R, "VI.2": P, "VI.3": N, "VI.4": N, "VI.5": P, "VI.6": R, "VI.7": P,
+    "VI.1": R, "VI.2": P, "VI.3": N, "VI.4": N, "VI.5": P, "VI.6": P, "VI.7": P,
 }
-#: The README's totals ("Of the 42 claims ..., 19 are reproduced, 14 partly and 9 not").
-PINNED_TOTALS = {R: 19, P: 14, N: 9}
+#: The README's totals ("Of the 42 claims ..., 18 are reproduced, 15 partly and 9 not").
+PINNED_TOTALS = {R: 18, P: 15, N: 9}
 
 
 #: The metrics of the paper run that the claims read (from ``metrics.json`` of ``hover-sim
@@ -218,6 +218,13 @@ PAPER_METRICS = {
     },
 }
 
+#: The PE shares of the paper run's MRAC regressors (``pe_fraction``, sim.output.excitation), read
+#: by VI.6 since it is judged on the measured excitation.
+for _s, (_pitch, _yaw) in {"mrac_fsf": (1.0, 0.0), "mrac_of": (0.0, 0.0),
+                           "mrac_dr": (1.0, 0.9707753653079336)}.items():
+    PAPER_METRICS[_s]["pitch"]["pe_fraction"] = _pitch
+    PAPER_METRICS[_s]["yaw"]["pe_fraction"] = _yaw
+
 
 # --------------------------------------------------------------------------------------------
 # the run the verdicts come from
@@ -267,7 +274,7 @@ def test_paper_run_totals_are_the_readme_totals(paper_run):
     counts = Counter(a.verdict for a in paper_run.assessments)
     assert dict(counts) == PINNED_TOTALS, (
         f"totals of the paper run {dict(counts)} != pinned {PINNED_TOTALS} (the README quotes "
-        "19 / 14 / 9); claims off: "
+        "18 / 15 / 9); claims off: "
         + ", ".join(_verdict_problems({a.claim.id: a.verdict for a in paper_run.assessments})))
     report = paper_run.report_path.read_text()
     line = (f"**Verdicts**: {PINNED_TOTALS[R]} reproduced, {PINNED_TOTALS[P]} partly, "
@@ -662,15 +669,22 @@ def _edges():
                  Edge("VI.5", f"half (A={A:g})",
                       {**{o: (0.0 if j < 4 else A) for j, o in enumerate(others)}, "A": A}, k,
                       0.01 * A, "<=", P, N)])
-    # VI.6 some estimates converge (|x| <= CONVERGED) and some not: R; none: P; all: N
-    keys = [f"{s}.{a}" for s in ("mrac_fsf", "mrac_of", "mrac_dr") for a in ("pitch", "yaw")]
-    for k in keys:
-        others = [o for o in keys if o != k]
+    # VI.6 some estimates converge (|err| <= CONVERGED) and some not, and PE (pe >= PE_SHARE)
+    # tells which: R; convergence differs but PE does not tell which, or none converges: P;
+    # all converge: N
+    ests = [f"{s}.{a}" for s in ("mrac_fsf", "mrac_of", "mrac_dr") for a in ("pitch", "yaw")]
+    for k in ests:
+        others = [o for o in ests if o != k]
+        conv_pe = {**{f"{o}.err": 0.0 for o in others}, **{f"{o}.pe": 1.0 for o in ests}}
         for s, op in ((1.0, "<="), (-1.0, ">=")):
-            add([Edge("VI.6", "CONVERGED (others converge)", {o: 0.0 for o in others}, k,
-                      s * 0.05, op, N, R),
-                 Edge("VI.6", "CONVERGED (none else converges)", {o: 1.0 for o in others}, k,
-                      s * 0.05, op, R, P)])
+            add([Edge("VI.6", "CONVERGED (others converge, all PE)", conv_pe, f"{k}.err",
+                      s * 0.05, op, N, P),
+                 Edge("VI.6", "CONVERGED (none else converges, none PE)",
+                      {**{f"{o}.err": 1.0 for o in others}, **{f"{o}.pe": 0.0 for o in others},
+                       f"{k}.pe": 1.0}, f"{k}.err", s * 0.05, op, R, P)])
+        # k does not converge, the others converge with PE: k's PE share decides
+        add([Edge("VI.6", "PE_SHARE (others converge with PE)", {**conv_pe, f"{k}.err": 1.0},
+                  f"{k}.pe", 0.5, ">=", P, R)])
     # VI.7 recovery <= 4 s: R; <= 8 s: P
     add([Edge("VI.7", "4 s", {}, "pitch", 4.0, "<=", R, P),
          Edge("VI.7", "8 s", {}, "pitch", 8.0, "<=", P, N)])

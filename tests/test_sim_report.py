@@ -350,8 +350,12 @@ def test_specific_rules():
     assert _claim("V-B.4").rule({"pitch": 2e-3}) == rp.NOT_REPRODUCED
     assert _claim("VI.7").rule({"pitch": 3.9}) == rp.REPRODUCED
     assert _claim("V-E.10").rule({"pitch": -0.8}) == rp.REPRODUCED   # magnitude compared
-    assert _claim("VI.6").rule({"a": 0.01, "b": 6.0}) == rp.REPRODUCED
-    assert _claim("VI.6").rule({"a": 0.01, "b": 0.02}) == rp.NOT_REPRODUCED
+    assert _claim("VI.6").rule({"a.err": 0.01, "a.pe": 1.0, "b.err": 6.0, "b.pe": 0.0}) \
+        == rp.REPRODUCED
+    assert _claim("VI.6").rule({"a.err": 0.01, "a.pe": 1.0, "b.err": 6.0, "b.pe": 1.0}) \
+        == rp.PARTLY                                                  # PE does not tell which
+    assert _claim("VI.6").rule({"a.err": 0.01, "a.pe": 0.0, "b.err": 0.02, "b.pe": 0.0}) \
+        == rp.NOT_REPRODUCED
     pm = {f"{a}.{k}": (10.0 if k == "max" else -10.0) for a in ev.AXES for k in ("max", "min")}
     assert _claim("V-A.2").rule({**pm, "A": 10.0}) == rp.REPRODUCED
     assert _claim("V-A.2").rule({**pm, "pitch.max": 3.0, "A": 10.0}) == rp.PARTLY

@@ -106,12 +106,14 @@ def test_scenarios_reexports_the_one_simresult():
 _CORE = ("reference", "step_response", "tracking", "input")
 FAMILIES = {
     "proportional": _CORE,
-    "istr_linear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error"),
-    "istr_nonlinear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error"),
-    "mrac_fsf": _CORE + ("inertia",),
-    "mrac_of": _CORE + ("inertia", "estimation_error"),
+    "istr_linear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error",
+                            "excitation"),
+    "istr_nonlinear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error",
+                               "excitation"),
+    "mrac_fsf": _CORE + ("inertia", "excitation"),
+    "mrac_of": _CORE + ("inertia", "estimation_error", "excitation"),
     "mrac_dr": _CORE + ("inertia", "disturbance", "disturbance_estimate",
-                        "inertia_at_disturbance"),
+                        "inertia_at_disturbance", "excitation"),
 }
 
 
