@@ -85,7 +85,7 @@ def test_run_writes_json_npz_csv_png(tmp_path, capsys):
     m = doc["scenarios"]["mrac_fsf"]
     assert set(m) == {"pitch", "roll", "yaw"}
     # only the families that apply to the full-state MRAC; "nan" = not measurable
-    fsf = ("reference", "step_response", "tracking", "input", "inertia")
+    fsf = ("reference", "step_response", "tracking", "input", "inertia", "excitation")
     assert set(m["pitch"]) == {k for f in fsf for k in METRIC_FAMILIES[f]}
     assert m["pitch"]["switch_time_s"] == "nan"                 # no switch in 2 s
     assert m["pitch"]["inertia_estimate_initial"] == pytest.approx(0.04)
