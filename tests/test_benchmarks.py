@@ -65,3 +65,22 @@ def test_rohrs_counterexample_unstable_and_sigma_bounded():
     # a constant reference (no excitation at the crossover) keeps even the plain law stable
     tr = aw.run(plain, duration=60.0, plant_sys=rohrs.plant(), reference=lambda t: 2.0 + 0 * t)
     assert np.abs(tr.x).max() < 1.0
+
+
+def test_wing_rock_concurrent_learning_recovers_the_weights_without_pe():
+    from sim.benchmarks import wing_rock as wr
+    from sim.output.excitation import excitation_metrics
+
+    def ref(t):   # two pulses, then nothing: the regressor is not persistently exciting
+        return np.where((t >= 5) & (t < 10), 1.0, 0.0) + np.where((t >= 15) & (t < 20), -1.0, 0.0)
+
+    w_true = np.array(wr.W_TRUE)
+    cl = wr.run(wr.WingRockCL(), duration=40.0, reference=ref)
+    plain = wr.run(wr.WingRockCL(learn=False), duration=40.0, reference=ref)
+    assert np.abs(cl.log[-1, :6] - w_true).max() < 0.01 * np.abs(w_true).max()
+    assert np.abs(plain.log[-1, :6] - w_true).max() > 0.1      # Lyapunov law alone: not
+    # no PE: over the last 15 s the regressor Phi(x) is nearly constant (x -> 0)
+    late = cl.t >= 25.0
+    Phi = np.stack(wr.phi(cl.x[late, 0], cl.x[late, 1]), axis=1)
+    m = excitation_metrics(cl.t[late], Phi, window_s=5.0)
+    assert m["excitation_max_eig"] < 1e-6 * m["excitation_run_max_eig"]
