@@ -112,12 +112,14 @@ def _reference_recording(d, meas, ref, us):
     win = [np.array([meas[0][0], 0.0, 0.0, 0.0])] * (2 * L + 1 + D)
     phis, ys = np.zeros((N, 3)), np.zeros(N)
     filled, last, acc, accm, sat, count, replaced = 0, np.zeros(3), 0.0, 0.0, 0.0, 0, 0
+    warm = 0
     w, AB = np.array(d.weights), np.array(d.torque_weights)
     for (x1, _), u in zip(meas, us, strict=True):
         rec = count >= d.record_every - 1
         count = 0 if rec else count + 1
         if rec:
             win = win[1:] + [np.array([x1, acc, accm, sat])]
+            warm = min(warm + 1, len(win))
         acc0, accm0 = (0.0, 0.0) if rec else (acc, accm)
         acc, accm = acc0 + u * b.dt, accm0 + acc0 * b.dt + u * b.dt ** 2 / 2
         sat = max(0.0 if rec else sat, float(u * u > d.torque_limit ** 2))
@@ -129,7 +131,7 @@ def _reference_recording(d, meas, ref, us):
         uf = AB[:, 0] @ acted[:, 1] + AB[:, 1] @ acted[:, 2]
         phi, y = np.array([(a + b.am2 * cx1 + b.am1 * cx2) / b.bm0, -cx1, -cx2]), uf
         clean = acted[:, 3].sum() < 0.5
-        big = phi @ phi >= d.phi_floor ** 2 and clean
+        big = phi @ phi >= d.phi_floor ** 2 and clean and warm >= len(win)
         novel = (phi - last) @ (phi - last) >= d.novelty ** 2 * (phi @ phi)
         if filled >= N:
             Om = phis.T @ phis

@@ -145,8 +145,8 @@ def controller(d: WingRockCL) -> Controller:
     norm2 = sum(v * v for v in ph_new)
     diff2 = sum((a - b) ** 2 for a, b in zip(ph_new, last))
     # only windows of real samples (the start's window is filled with the initial angle)
-    novel = ca.logic_and(diff2 >= d.novelty ** 2 * norm2, warm >= nw - 0.5)
     warm_next = ca.if_else(rec, ca.fmin(warm + 1.0, float(nw)), warm)
+    novel = ca.logic_and(diff2 >= d.novelty ** 2 * norm2, warm_next >= nw - 0.5)
 
     def omega(pts):
         M = ca.SX.zeros(n, n)
@@ -163,7 +163,7 @@ def controller(d: WingRockCL) -> Controller:
         best, best_val = ca.if_else(better, float(j), best), ca.if_else(better, cand, best_val)
     full = filled >= N - 0.5
     slot = ca.if_else(full, best, ca.if_else(novel, filled, -1.0))
-    take = ca.logic_and(ca.logic_and(rec, slot >= 0), warm >= nw - 0.5)
+    take = ca.logic_and(ca.logic_and(rec, slot >= 0), warm_next >= nw - 0.5)
     stack_next = []
     for j, (ph, dl) in enumerate(zip(phis, dels)):
         here = ca.logic_and(take, slot == float(j))

@@ -25,7 +25,8 @@ eigenproblem (trigonometric solution of the characteristic cubic).
 
 State per axis: ``theta1..3, xm1, xm2, count``, the window ``win<s>.{x1,du,dm,sat}`` (oldest first),
 the stack ``phi<j>.{1,2,3}, y<j>``, ``filled``, ``last.{1,2,3}``, ``u_integral``,
-``u_moment`` and ``over_limit``.  Logs those of
+``u_moment``, ``over_limit`` and ``warm`` (records so far, up to the window's length: points are
+taken only once the window holds real samples).  Logs those of
 :mod:`sim.controllers.mrac_fsf` plus ``sigma_min`` (minimum singular value of the stack),
 ``filled`` and the regressor ``regressor1..3`` (``omega = [u_c, -x1, -x2]``).
 """
@@ -81,7 +82,8 @@ def state_names(d) -> tuple:
     stack = tuple(n for j in range(d.stack_size)
                   for n in (f"phi{j}.1", f"phi{j}.2", f"phi{j}.3", f"y{j}"))
     return (("theta1", "theta2", "theta3", "xm1", "xm2", "count") + win + stack
-            + ("filled", "last.1", "last.2", "last.3", "u_integral", "u_moment", "over_limit"))
+            + ("filled", "last.1", "last.2", "last.3", "u_integral", "u_moment", "over_limit",
+               "warm"))
 
 
 def _information(phis):
@@ -109,10 +111,10 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         ys = [z[off + 4 * j + 3] for j in range(N)]
         off += 4 * N
         return (theta, xm, count, win, phis, ys, z[off], z[off + 1: off + 4], z[off + 4],
-                z[off + 5], z[off + 6])
+                z[off + 5], z[off + 6], z[off + 7])
 
     def step(z, m, uc):
-        theta, xm, count, win, phis, ys, filled, last, acc, accm, sat_acc = split_state(z)
+        theta, xm, count, win, phis, ys, filled, last, acc, accm, sat_acc, warm = split_state(z)
         use_stack = adapt and learn
 
         def rhs(zz, mm, ucc, uu):
@@ -160,7 +162,10 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         *phi_new, y_new = _gcl.recorded_point([cx1, cx2], cu, accel, b.bm0, b.am1, b.am2)
         norm_sq = sum(v * v for v in phi_new)
         diff_sq = sum((v - w) * (v - w) for v, w in zip(phi_new, last, strict=True))
-        big = ca.logic_and(norm_sq >= d.phi_floor * d.phi_floor, clean)
+        # only windows of real samples: the first nw records fill the initial window
+        warm_next = ca.if_else(rec, ca.fmin(warm + 1.0, float(nw)), warm)
+        real = warm_next >= nw - 0.5
+        big = ca.logic_and(ca.logic_and(norm_sq >= d.phi_floor * d.phi_floor, clean), real)
         novel = diff_sq >= d.novelty * d.novelty * norm_sq
         # ---- singular-value-maximizing replacement (stack full)
         omega = _information(phis)
@@ -190,7 +195,7 @@ def axis_law(d, *, adapt: bool = True, learn: bool = True) -> AxisStep:
         logs.update({"sigma_min": ca.sqrt(ca.fmax(current, 0.0)), "filled": filled})
         logs.update(_fsf.regressor_logs(m, uc))
         z_next = (list(zc_next) + [count_next] + win_next + stack_next + [filled_next]
-                  + last_next + [acc_next, accm_next, sat_next])
+                  + last_next + [acc_next, accm_next, sat_next, warm_next])
         return z_next, u, logs
 
     return AxisStep(state_names(d), step)
@@ -200,4 +205,4 @@ def initial_state(d, angle: float, rate: float) -> tuple:
     """``theta0``, the reference model at the plant's state, a window at rest, an empty stack."""
     nw = 2 * int(d.half_window) + 1 + int(d.input_delay)
     return (tuple(d.base.theta0) + (angle, rate, 0.0) + (angle, 0.0, 0.0, 0.0) * nw
-            + (0.0,) * (4 * int(d.stack_size)) + (0.0,) * 7)
+            + (0.0,) * (4 * int(d.stack_size)) + (0.0,) * 8)
