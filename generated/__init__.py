@@ -4,9 +4,9 @@
 #   derive/_checks.py, derive/diophantine.py, derive/disturbance.py, derive/estimation.py,
 #   derive/linearize.py, derive/mrac.py, derive/mrac_cl.py, derive/mrac_output.py,
 #   derive/placement.py, derive/rig.py, derive/rigid_body.py, derive/robust_adaptation.py,
-#   derive/sampling.py, derive/specs.py, derive/symbols.py.
-# inputs-sha256: f5097bef256c209c054d8e75659fdb72396bf0f4dd13231f6b320e7a1ec6371c
-# body-sha256: f9da1cd43f82aa6f15a6235c038fd36bdb08f2634971d0dca346e74886b0eab7
+#   derive/sampling.py, derive/saturation.py, derive/specs.py, derive/symbols.py.
+# inputs-sha256: c1df14550936865dc2915e66b42cd02780e939ab18cff824c19a5281ffc1b5bb
+# body-sha256: dd21bc28898705c18f20832a94d0b914f6825d5fe5490de5ec6f45eb5e7dc763
 """Control and model laws emitted from the symbolic derivations of hover-adaptive.
 
 Written only by ``hover-design generate`` (design/codegen.py); never edit by hand.
@@ -47,6 +47,9 @@ robust_adaptation
     Robust adaptive laws (beyond the paper; Ioannou & Sun 1996, ch. 8): sigma- and
     e-modification, dead zone and parameter projection of the gradient laws, and the trace bound
     and covariance resetting of the RLS.
+saturation
+    Saturation-aware adaptive laws (beyond the paper): the pseudo-control hedged reference
+    model, the RLS's information-gated forgetting and the RST's anti-windup form.
 """
 
 __all__ = [
@@ -61,4 +64,5 @@ __all__ = [
     "mrac_cl",
     "lqr",
     "robust_adaptation",
+    "saturation",
 ]

@@ -64,6 +64,8 @@ __all__ = [
     "check_out_dir",
 ]
 
+from design._cli import raise_if_interrupted
+from design.suggest import unknown_name
 from design.parameters import ConfigError  # noqa: E402
 from design.registry import PLANT_KINDS  # noqa: E402
 from design.schema import AXES  # noqa: E402  (the one definition of the axes)
@@ -77,17 +79,18 @@ def figure_catalogue(params=None) -> dict[str, tuple[str, list]]:
     and the ids whose figures repeat a paper figure drawn by an earlier scenario ("As Fig.").
 
     Derived from the data: each scenario's controller module declares its figures
-    (``sim.controllers.<c>.FIGURES``: kind and axes), the scenario record numbers them
+    (:func:`design.registry.figures`: by default ``sim.controllers.<c>.FIGURES``, kind and
+    axes), the scenario record numbers them
     (``figures``: the paper's figure numbers, 0 = not in the paper).  Kinds: tracking, error,
     input, inertia, str_estimates, eps, dhat.
     """
     from design.parameters import load_parameters
-    from design.registry import controller_entry, law_module
+    from design.registry import controller_entry, figures
 
     params = load_parameters() if params is None else params
     out, seen = {}, set()
     for name, rec in params.scenarios:
-        kinds = law_module(rec.controller).FIGURES
+        kinds = figures(rec.controller)
         nums = list(rec.figures) + [0] * (len(kinds) - len(rec.figures))
         specs = [(n or None, kind, axes) for n, (kind, axes) in zip(nums, kinds)]
         title = controller_entry(rec.controller).title
@@ -156,6 +159,14 @@ class ScenarioOutcome:
     metrics_seconds: float = 0.0
     figure_seconds: float = 0.0
     trajectory_seconds: float = 0.0
+
+    @property
+    def verdict(self):
+        """:class:`sim.output.verdict.ScenarioVerdict`: bounded and tracking (the one "stable")."""
+        from sim.output.verdict import scenario_verdict
+
+        return scenario_verdict(self.name, self.metrics, diverged=self.diverged,
+                                failed=self.failed)
 
 
 @dataclass(frozen=True)
@@ -296,6 +307,11 @@ def _plot_lines(path: Path, t, panels, *, title: str, ylabels, logy=None) -> Pat
 # figures
 # --------------------------------------------------------------------------------------------
 
+#: The estimate each figure kind draws (a scenario whose controller differs from the one its
+#: figure list was written for skips the figures its controller has no estimate for).
+_FIGURE_NEEDS = {"inertia": "inertia_hat", "str_estimates": "a1", "eps": "eps", "dhat": "d_hat"}
+
+
 def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple[Path, ...]:
     """Draw the paper's figures of one scenario into ``out_dir`` (PNG); returns the paths.
 
@@ -344,6 +360,9 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     show_model = not np.array_equal(np.asarray(result.y_m), np.asarray(result.u_c))
     paths = []
     for num, kind, axes in specs:
+        need = _FIGURE_NEEDS.get(kind)
+        if need is not None and need not in est:
+            continue        # the scenario's controller was swapped: it has no such estimate
         cols = [ix[a] for a in axes]
         labels = [_LABEL[a] for a in axes]
         path = out_dir / _fname(num, kind, axes)
@@ -642,8 +661,11 @@ def run_one(name: str, params, *, out: Path | None, duration: float | None = Non
         kind = plant or _scenario_info(base or name).get("plant", "")
         return ScenarioOutcome(name=name, plant=str(kind), metrics=None, diverged=div,
                                sim_seconds=ts), None
-    extra = {"metrics.json": metrics_to_json({name: metrics}, diverged={})} \
-        if write_metrics else None
+    from sim.output.verdict import scenario_verdict, verdicts_json
+
+    extra = {"metrics.json": metrics_to_json(
+        {name: metrics}, diverged={},
+        verdicts=verdicts_json([scenario_verdict(name, metrics)]))} if write_metrics else None
     figs, trajs, tf, tt = ((), (), 0.0, 0.0) if out is None else \
         _render(name, result, Path(out), figures, trajectories, full_rate, csv, extra)
     return (ScenarioOutcome(name=name, plant=str(result.plant), metrics=metrics, diverged=None,
@@ -732,8 +754,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     names = main if scenarios is None else list(scenarios)
     for n in names:
         if n not in params.scenario_names:
-            raise ValueError(f"scenarios: unknown scenario {n!r}; known: "
-                             f"{', '.join(params.scenario_names)}")
+            raise ValueError(f"scenarios: {unknown_name('scenario', n, params.scenario_names)}")
     if plant is not None and plant not in PLANT_KINDS:
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
@@ -754,11 +775,15 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
 
         # fork where available (no re-import of the caller's __main__), else spawn
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+        from design._cli import ignore_interrupts
+
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
+                                   initializer=ignore_interrupts)
     t_start = time.perf_counter()
     pending, partial = {}, {}
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
+            raise_if_interrupted()
             try:
                 result, metrics, div, ts, tm = _simulate(name, p, duration=None, plant=plant,
                                                          base=base, engine=engine)
@@ -792,6 +817,13 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
                             trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
+    except BaseException:     # an interrupt: stop the workers now, not after their queue
+        if pool is not None:
+            from design._cli import kill_pool
+
+            kill_pool(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -813,8 +845,11 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     timings["total_s"] = time.perf_counter() - t_start
 
     metrics_path = out / "metrics.json"
-    _write_text_atomic(metrics_path, metrics_to_json(metrics, diverged=diverged,
-                                                     extra={"failed": failed} if failed else None))
+    from sim.output.verdict import verdicts_json
+
+    _write_text_atomic(metrics_path, metrics_to_json(
+        metrics, diverged=diverged, extra={"failed": failed} if failed else None,
+        verdicts=verdicts_json([o.verdict for o in outcomes])))
     claims_path = out / "claims.json"
     _write_text_atomic(claims_path, json.dumps({"claims": [a.to_dict() for a in assessments]},
                                                indent=2, allow_nan=False) + "\n")
