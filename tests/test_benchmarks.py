@@ -1,4 +1,4 @@
-"""The field's benchmark problems (sim.benchmarks): each plant one file, run by the engine
+"""The field's benchmark problems (sim.studies.benchmarks): each plant one file, run by the engine
 through sim.export.pycontrol.  The literature numbers are computed from the stated plants."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import pytest
 
 pytest.importorskip("control")
 
-from sim.benchmarks import astrom_wittenmark as aw  # noqa: E402
-from sim.benchmarks import rohrs  # noqa: E402
-from sim.benchmarks.siso_mrac import SisoMRAC  # noqa: E402
+from sim.studies.benchmarks import astrom_wittenmark as aw  # noqa: E402
+from sim.studies.benchmarks import rohrs  # noqa: E402
+from sim.studies.benchmarks.siso_mrac import SisoMRAC  # noqa: E402
 from sim.engine import DivergenceError  # noqa: E402
 
 
@@ -68,7 +68,7 @@ def test_rohrs_counterexample_unstable_and_sigma_bounded():
 
 
 def test_wing_rock_concurrent_learning_recovers_the_weights_without_pe():
-    from sim.benchmarks import wing_rock as wr
+    from sim.studies.benchmarks import wing_rock as wr
     from sim.output.excitation import excitation_metrics
 
     def ref(t):   # two pulses, then nothing: the regressor is not persistently exciting

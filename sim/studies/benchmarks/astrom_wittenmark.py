@@ -29,9 +29,9 @@ def command(t, period: float = 20.0, amplitude: float = 1.0):
 
 
 def run(design, *, duration: float, plant_sys=None, reference=None):
-    """Simulate the loop of ``design`` (a :class:`sim.benchmarks.siso_mrac.SisoMRAC`) on the
+    """Simulate the loop of ``design`` (a :class:`sim.studies.benchmarks.siso_mrac.SisoMRAC`) on the
     plant; returns the engine :class:`~sim.engine.Trajectory`."""
-    from sim.benchmarks.siso_mrac import siso_mrac_controller
+    from sim.studies.benchmarks.siso_mrac import siso_mrac_controller
     from sim.engine import build_closed_loop, simulate
     from sim.export.pycontrol import plant_from_control
 

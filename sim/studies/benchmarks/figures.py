@@ -1,4 +1,4 @@
-"""``python -m sim.benchmarks.figures [--out DIR]``: one PNG per benchmark problem."""
+"""``python -m sim.studies.benchmarks.figures [--out DIR]``: one PNG per benchmark problem."""
 
 from __future__ import annotations
 
@@ -19,13 +19,13 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from sim.benchmarks import astrom_wittenmark as aw
-    from sim.benchmarks import rohrs
-    from sim.benchmarks import wing_rock as wr
-    from sim.benchmarks.siso_mrac import SisoMRAC
+    from sim.studies.benchmarks import astrom_wittenmark as aw
+    from sim.studies.benchmarks import rohrs
+    from sim.studies.benchmarks import wing_rock as wr
+    from sim.studies.benchmarks.siso_mrac import SisoMRAC
     from sim.engine import DivergenceError
 
-    ap = argparse.ArgumentParser(prog="python -m sim.benchmarks.figures")
+    ap = argparse.ArgumentParser(prog="python -m sim.studies.benchmarks.figures")
     ap.add_argument("--out", default="out/benchmarks")
     out = Path(ap.parse_args(argv).out)
     out.mkdir(parents=True, exist_ok=True)
