@@ -168,7 +168,7 @@ class ControllerEntry:
         return self.generated_name.rsplit(".", 1)[-1]
 
 
-#: The five controllers of the paper, in its order, then Quanser's LQR baseline.
+#: The five controllers of the paper, in its order, then concurrent learning and Quanser's LQR.
 BUILTIN_CONTROLLERS: tuple[ControllerEntry, ...] = (
     ControllerEntry("proportional", "Proportional state feedback", "Sec. IV-A, V-A; Eq. 11-19",
                     derive="derive.placement"),
@@ -180,6 +180,9 @@ BUILTIN_CONTROLLERS: tuple[ControllerEntry, ...] = (
                     "Sec. IV-D, V-D; Eq. 44-57; Table III", derive="derive.mrac_output"),
     ControllerEntry("mrac_dr", "MRAC with disturbance rejection",
                     "Sec. IV-E, V-E; Eq. 58-59; Table IV", derive="derive.disturbance"),
+    ControllerEntry("mrac_cl", "MRAC with concurrent learning (history stack)",
+                    "beyond the paper: Eq. 43 plus recorded data (Chowdhary & Johnson 2011)",
+                    in_paper=False, derive="derive.mrac_cl"),
     ControllerEntry("lqr", "LQR on the voltage model (Quanser's baseline)",
                     "beyond the paper: Quanser's shipped controller on the rig model",
                     in_paper=False, derive="derive.rig"),

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sim.output.report.rules import (_measure, _per_axis, _rule_12deg, _rule_accurate_d,
+from sim.output.report.rules import (PE_SHARE, _measure, _per_axis, _rule_12deg,
+                                     _rule_accurate_d,
                                      _rule_converged, _rule_drop_and_back, _rule_eps_negligible,
                                      _rule_eps_tiny, _rule_error_pm_step, _rule_error_to_zero,
                                      _rule_first_half_fluct, _rule_frozen,
@@ -474,10 +475,16 @@ CLAIMS: tuple[Claim, ...] = (
           "parameter convergence was not guaranteed and depended on the PE conditions of the "
           "control input u",
           f"among the MRAC inertia estimates (pitch, yaw) some converge (<= {CONVERGED:.0%}) "
-          "and some do not: reproduced; none converges: partly; all converge: not",
-          _scen_axes(_MRAC, _PY, "inertia_rel_error_final"), _rule_pe_dependent,
-          "interpretation: PE is not measured here; the verdict only checks that convergence "
-          "differs between estimates", ""),
+          "and some do not, and the measured PE of each estimate's regressor (PE at 1 % of "
+          f"its run's largest eigenvalue over >= {PE_SHARE:.0%} of one-period windows) tells "
+          "which: reproduced; convergence differs but PE does not tell which, or none "
+          "converges: partly; all converge: not",
+          _measure(*[(f"{s}.{a}.{lab}", s, a, key) for s in _MRAC for a in _PY
+                     for lab, key in (("err", "inertia_rel_error_final"),
+                                      ("pe", "pe_fraction"))]),
+          _rule_pe_dependent,
+          "PE measured on the logged regressor (sim.output.excitation): the windowed "
+          "information matrix's minimum eigenvalue against 1 % of the run's largest", ""),
     Claim("VI.7", "VI", "mrac_dr", "Figs. 24-25",
           "a modified MRAC with disturbance estimation and rejection ... proved to overcome "
           "wind disturbances effectively in a duration <= 4s",
