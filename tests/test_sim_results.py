@@ -106,12 +106,14 @@ def test_scenarios_reexports_the_one_simresult():
 _CORE = ("reference", "step_response", "tracking", "input")
 FAMILIES = {
     "proportional": _CORE,
-    "istr_linear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error"),
-    "istr_nonlinear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error"),
-    "mrac_fsf": _CORE + ("inertia",),
-    "mrac_of": _CORE + ("inertia", "estimation_error"),
+    "istr_linear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error",
+                            "excitation"),
+    "istr_nonlinear": _CORE + ("intersample", "inertia", "str_parameters", "estimation_error",
+                               "excitation"),
+    "mrac_fsf": _CORE + ("inertia", "excitation"),
+    "mrac_of": _CORE + ("inertia", "estimation_error", "excitation"),
     "mrac_dr": _CORE + ("inertia", "disturbance", "disturbance_estimate",
-                        "inertia_at_disturbance"),
+                        "inertia_at_disturbance", "excitation"),
 }
 
 
@@ -432,7 +434,7 @@ def test_sample_mask_of_a_decimated_record_is_the_full_records_at_the_kept_rows(
 
     params = load_parameters()
     run = scenario_setup("istr_linear", params, duration=3.0)
-    loop, spec = scenario_loop("istr_linear", params)
+    loop, _ = scenario_loop("istr_linear", params)
     t = np.arange(3001) * loop.plant_dt
     inp = scenario_inputs("istr_linear", params, t)
     x0 = [0.0] * 6

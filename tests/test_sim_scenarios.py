@@ -18,11 +18,19 @@ AMP = math.radians(PARAMS.reference.amplitude_deg)
 
 
 def test_registry_lists_the_six_section_v_scenarios():
-    assert tuple(SCENARIOS) == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
-                                "mrac_of", "mrac_dr", "mrac_of_authors", "proportional_linear",
-                                "proportional_robust", "lqr", "drift", "drift_sigma",
-                                "drift_projection", "drift_emod", "drift_deadzone",
-                                "mrac_dr_sigma")
+    import tomllib
+
+    from design import registry
+    from design.parameters import paper_parameters_path
+
+    # the shipped file's [scenario.*] tables in file order (read here with tomllib), then the
+    # default scenario of each registered controller the file runs none of
+    shipped = tomllib.loads(paper_parameters_path().read_text(encoding="utf-8"))["scenario"]
+    run = {rec["controller"] for rec in shipped.values()}
+    defaults = tuple(n for n in registry.CONTROLLER_NAMES
+                     if n not in run and registry.default_scenario(n) is not None)
+    assert tuple(SCENARIOS) == tuple(shipped) + defaults
+    assert {s.controller for s in SCENARIOS.values()} == set(registry.CONTROLLER_NAMES)
     section_v = tuple(k for k, s in SCENARIOS.items() if not s.supplementary)
     assert section_v == ("proportional", "istr_linear", "istr_nonlinear", "mrac_fsf",
                          "mrac_of", "mrac_dr")
@@ -35,9 +43,9 @@ def test_registry_lists_the_six_section_v_scenarios():
     assert figures["mrac_of_authors"] == figures["mrac_of"]
     plants = {k: s.plant for k, s in SCENARIOS.items()}
     assert plants["istr_linear"] == plants["proportional_linear"] == "linear"
-    assert plants["lqr"] == "rig"
+    assert plants["lqr"] == plants["mrac_cl_rig"] == "rig"
     assert all(v == "nonlinear" for k, v in plants.items()
-               if k not in ("istr_linear", "proportional_linear", "lqr"))
+               if k not in ("istr_linear", "proportional_linear", "lqr", "mrac_cl_rig"))
     assert all(s.description for s in SCENARIOS.values())
 
 
@@ -143,8 +151,8 @@ def test_default_duration_plant_override_and_errors():
 
 
 def test_closed_loops_are_cached_per_scenario_and_parameters():
-    a, spec = scenario_loop("mrac_fsf", PARAMS)
-    assert spec.controller is a.controller
+    a, run = scenario_loop("mrac_fsf", PARAMS)
+    assert run.design.controller == "mrac_fsf" and a.n_p == run.p.size
     assert scenario_loop("mrac_fsf", PARAMS)[0] is a
     assert scenario_loop("mrac_fsf", PARAMS, plant="linear")[0] is not a
     # cached by structure: other numbers (p at simulate time) share the loop

@@ -50,6 +50,11 @@ output_reversals, model_reversals
     (hysteresis count: 0 = monotone, 1 = one overshoot, more = oscillation).
 rms_error_deg, rms_window_start_s
     RMS of ``e = y - y_m`` over the tracking window (at the sampling instants for the STR).
+tracks, lost_at_s
+    The tracking verdict of :mod:`sim.output.verdict` (one definition of "stable"): 1.0 when
+    ``rms_error_deg <= sim.output.verdict.TRACKING_BOUND_DEG`` (3 deg), else 0.0; the time from which
+    ``|e|`` stays above that bound to the end of the tracking record, when that is at least a
+    half period ``H`` (nan: not lost).
 rms_error_first_period_deg, rms_error_first_half_deg
     RMS of ``e`` over ``[0, P]`` and ``[0, H]`` (clipped to the run).
 max_abs_error_deg, max_error_deg, min_error_deg, error_range_deg
@@ -125,6 +130,15 @@ oscillation_pkpk_deg
     Rig plant only: peak-to-peak of ``e`` over the last quarter of the last half period,
     ``[T - H/4, T)`` (long after the switch: a limit cycle, e.g. from the delay or the
     quantized rates, shows here; a settled loop gives about 0).
+excitation_window_s, excitation_min_eig, excitation_max_eig, excitation_final_eig,
+excitation_run_min_eig, excitation_run_max_eig, pe_level, pe_fraction, pe_interval_start_s,
+pe_interval_end_s
+    Adaptive laws that log their regressor (``regressor1..n``): the excitation of the regressor
+    over windows of one reference period ``P`` (the whole run's half when shorter), from the
+    windowed information matrix (:func:`sim.output.excitation.excitation_metrics`, at the
+    control instants): its least, largest and last minimum eigenvalue, the whole run's
+    extreme eigenvalues, the PE level ``alpha`` (1 % of the run's largest), the share of
+    windows with PE at ``alpha`` and the longest interval over which it holds.
 """
 
 from __future__ import annotations
@@ -136,6 +150,9 @@ from typing import Any, Mapping
 import numpy as np
 
 from sim.output import metrics as _m
+from sim.output.excitation import EXCITATION_KEYS as _EXCITATION_KEYS
+from sim.output.excitation import excitation_metrics, regressor_names
+from sim.output import verdict as _verdict
 
 __all__ = [
     "AXES",
@@ -169,7 +186,7 @@ _TOL = 1e-9
 METRIC_NAMES = (
     "reference_step_deg", "switch_time_s", "step_deg", "overshoot_pct", "settling_time_s", "settled",
     "model_overshoot_pct", "model_settling_time_s", "output_reversals", "model_reversals",
-    "rms_error_deg", "rms_window_start_s", "rms_error_first_period_deg",
+    "rms_error_deg", "rms_window_start_s", "tracks", "lost_at_s", "rms_error_first_period_deg",
     "rms_error_first_half_deg", "max_abs_error_deg", "max_error_deg", "min_error_deg",
     "error_range_deg", "final_abs_error_deg", "error_peak_first_deg", "error_peak_last_deg", "error_peak_ratio",
     "error_peaks_decreasing", "max_abs_input_nm", "input_sign_changes_per_s",
@@ -188,6 +205,7 @@ METRIC_NAMES = (
     "inertia_estimate_at_disturbance", "inertia_estimate_min_after_disturbance",
     "inertia_estimate_drop_pct",
     "saturated_fraction", "max_voltage", "oscillation_pkpk_deg",
+    *_EXCITATION_KEYS,
 )
 
 #: Metric families, family -> its keys (a partition of :data:`METRIC_NAMES`).  The first
@@ -198,7 +216,8 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
     "step_response": ("switch_time_s", "step_deg", "overshoot_pct", "settling_time_s",
                       "settled", "model_overshoot_pct", "model_settling_time_s",
                       "output_reversals", "model_reversals", "input_reversals"),
-    "tracking": ("rms_error_deg", "rms_window_start_s", "rms_error_first_period_deg",
+    "tracking": ("rms_error_deg", "rms_window_start_s", "tracks", "lost_at_s",
+                 "rms_error_first_period_deg",
                  "rms_error_first_half_deg", "max_abs_error_deg", "max_error_deg",
                  "min_error_deg", "error_range_deg", "final_abs_error_deg",
                  "error_peak_first_deg", "error_peak_last_deg", "error_peak_ratio",
@@ -222,6 +241,7 @@ METRIC_FAMILIES: Mapping[str, tuple[str, ...]] = {
                                "inertia_estimate_min_after_disturbance",
                                "inertia_estimate_drop_pct"),
     "actuator": ("saturated_fraction", "max_voltage", "oscillation_pkpk_deg"),
+    "excitation": _EXCITATION_KEYS,
 }
 
 def _axis_motors() -> dict[str, tuple[int, ...]]:
@@ -391,7 +411,9 @@ def metric_families(result) -> tuple[str, ...]:
           with nan values = not measurable);
         * ``'disturbance_estimate'``: ``'disturbance'`` and a ``'d_hat'`` estimate;
         * ``'inertia_at_disturbance'``: ``'disturbance'`` and ``'inertia'``;
-        * ``'actuator'``: motor voltages are recorded (rig plant).
+        * ``'actuator'``: motor voltages are recorded (rig plant);
+        * ``'excitation'``: the adaptive law logs its regressor (``regressor1..n``,
+          :mod:`sim.output.excitation`).
 
     Notes
     -----
@@ -410,7 +432,8 @@ def metric_families(result) -> tuple[str, ...]:
            "disturbance": disturbance,
            "disturbance_estimate": disturbance and "d_hat" in est,
            "inertia_at_disturbance": disturbance and inertia,
-           "actuator": getattr(result, "voltages", None) is not None}
+           "actuator": getattr(result, "voltages", None) is not None,
+           "excitation": bool(regressor_names(est))}
     return tuple(f for f in METRIC_FAMILIES if has[f])
 
 
@@ -535,6 +558,10 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     w0 = max(float(t[0]), T - P) if math.isfinite(P) and T >= P - 1e-9 else float(t[0])
     m["rms_window_start_s"] = w0
     m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T_eff) * _DEG
+    m["tracks"] = _verdict.tracks(m["rms_error_deg"])
+    keep = te <= T_eff + _TOL
+    m["lost_at_s"] = _verdict.lost_at(te[keep], ee[keep] * _DEG, _verdict.TRACKING_BOUND_DEG,
+                                      min_duration=H if math.isfinite(H) else 0.0)
     if math.isfinite(P):
         m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0],
                                                 t1=min(P - half, T_eff)) * _DEG
@@ -653,4 +680,12 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         if math.isfinite(H) and _enough(t, T - H / 4, T - half):
             w = _win(t, T - H / 4, T - half)    # not the last sample (it may sit on a switch)
             m["oscillation_pkpk_deg"] = float(np.ptp(e[w])) * _DEG
+
+    # ---- excitation of the adaptive law's regressor (windows of one reference period)
+    names = regressor_names(est)
+    if names:
+        phi = np.stack([np.asarray(est[k], dtype=float)[:, j] for k in names], axis=1)
+        window = P if math.isfinite(P) and P <= T else T / 2
+        tt, ph = (t[mask], phi[mask]) if sampled else (t, phi)
+        m.update(excitation_metrics(tt, ph, window_s=window))
     return m
