@@ -57,7 +57,8 @@ RELATED: dict[str, tuple[str, ...]] = {
                              "tests/test_pin_schema.py"),
     "design/schema.py": ("tests/test_oracles_parameters.py", "tests/test_parameters.py",
                          "tests/test_pin_schema.py"),
-    "design/identify.py": ("tests/test_oracles_identify.py", "tests/test_identify.py"),
+    "design/identify/intervals.py": ("tests/test_oracles_identify.py", "tests/test_identify.py"),
+    "design/identify/results.py": ("tests/test_oracles_identify.py", "tests/test_identify.py"),
 }
 
 

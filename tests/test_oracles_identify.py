@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from design import identify as ID
+from design.identify.intervals import hac
 from design.identify import identify
 
 RNG = np.random.default_rng(20)
@@ -56,7 +56,7 @@ def test_newey_west_covariance_matches_a_plain_double_loop(phi):
     # regressors with different autocorrelations, so the lag products are not symmetric
     X = np.column_stack([np.ones(n), np.sin(np.arange(n) * 0.05), _ar1(n, 0.8), _ar1(n, -0.3)])
     r = _ar1(n, phi, scale=0.1)
-    cov, n_eff = ID._hac(X, r)
+    cov, n_eff = hac(X, r)
     ref, n_eff_ref, L = _newey_west_by_hand(X, r)
     assert cov == pytest.approx(ref, rel=1e-9, abs=1e-14)
     assert cov == pytest.approx(cov.T, rel=1e-12, abs=1e-16)
@@ -73,7 +73,7 @@ def test_newey_west_with_white_residuals_is_near_the_ols_covariance():
     n = 2000
     X = np.column_stack([np.ones(n), RNG.normal(size=n)])
     r = RNG.normal(scale=0.5, size=n)
-    cov, n_eff = ID._hac(X, r)
+    cov, n_eff = hac(X, r)
     ols = 0.25 * np.linalg.inv(X.T @ X)
     assert np.diag(cov) == pytest.approx(np.diag(ols), rel=0.25)
     assert n_eff > 0.7 * n

@@ -75,7 +75,7 @@ def test_actuator_allocates_clips_and_delays_like_a_numpy_model(delay):
     bias, vmin, vmax = 3.0, 0.5, 12.0
     p = _p(**{"rig.v_bias": bias, "rig.v_min": vmin, "rig.v_max": vmax})
     act = rig_actuator(delay=delay, v_bias=bias)
-    assert act.na == 4 * delay and np.all(np.array(act.xa0) == bias)
+    assert act.na == 4 * delay + 4 and np.all(np.array(act.xa0) == bias)
     taus = np.random.default_rng(12).normal(scale=[0.08, 0.08, 0.005], size=(12, 3))
     taus[3] = [5.0, -5.0, 0.3]         # saturates both ends
     got = _run_actuator(act, taus, p)
@@ -89,15 +89,16 @@ def test_actuator_allocates_clips_and_delays_like_a_numpy_model(delay):
     assert (want[free] - bias) @ _mixing(kf, kt, arm).T == pytest.approx(taus[free], abs=1e-12)
     assert np.any(want == vmin) and np.any(want == vmax)
     assert act.command_names == ("tau_x.cmd", "tau_y.cmd", "tau_z.cmd")
-    assert act.state_names == tuple(f"delay[{k}].{v}" for k in range(delay)
-                                    for v in ("V_F", "V_B", "V_R", "V_L"))
+    volts = ("V_F", "V_B", "V_R", "V_L")
+    assert act.state_names == tuple(f"delay[{k}].{v}" for k in range(delay) for v in volts) \
+        + tuple(f"allocated.{v}" for v in volts)
 
 
 def test_actuator_rejects_bad_delays():
     for bad in (-1, 1.5, True, "2"):
         with pytest.raises(ValueError, match="delay: expected an int >= 0"):
             rig_actuator(delay=bad)
-    assert rig_actuator(delay=np.int64(2)).na == 8
+    assert rig_actuator(delay=np.int64(2)).na == 12
 
 
 def test_clip_bounds_on_both_sides():
@@ -223,8 +224,8 @@ def test_parameter_vector_order_and_torque_helpers():
 def test_block_interfaces_names_and_defaults():
     """The names a result, a log or a C export shows: blocks, ports, states, axes."""
     act = rig_actuator()
-    assert act.na == 0 and act.name == "rig"
-    assert rig_actuator(delay=1).xa0.tolist() == [2.0] * 4
+    assert act.na == 4 and act.name == "rig"
+    assert rig_actuator(delay=1).xa0.tolist() == [2.0] * 8
     assert act.step.name() == "rig_actuator"
     assert act.step.name_in() == ["u_cmd", "xa", "p"] and act.step.name_out() == ["u", "xa_next"]
     sensor = rig_sensor(control_dt=1e-3)

@@ -321,13 +321,16 @@ def test_spec_for_axis_reads_the_section_and_the_defaults():
     assert rb.spec_for_axis(p3, "yaw").step_rad == pytest.approx(math.radians(8.0))
 
 
-def test_rig_torque_bounds_are_the_torques_of_one_side_at_v_max():
-    rig = PARAMS.rig
-    b, top = rig.v_bias, rig.v_max
+@pytest.mark.parametrize("bias", [2.0, 20.0])
+def test_rig_torque_bounds_are_the_torques_around_the_bias_without_a_clip(bias):
+    """Each axis' pair of motors driven +-h about the bias, h the room to the nearer limit."""
+    rig = load_parameters(overrides=[f"rig.v_bias={bias}"]).rig
+    b = rig.v_bias
+    h = min(rig.v_max - b, b - rig.v_min)
     kf, kt, arm = rig.kf_n_per_v, rig.kt_nm_per_v, rig.arm_m
-    pitch = grig.motor_torques([top, b, b, b], kf, kt, arm)[0]
-    roll = grig.motor_torques([b, b, top, b], kf, kt, arm)[1]
-    yaw = grig.motor_torques([b, b, top, top], kf, kt, arm)[2]
+    pitch = grig.motor_torques([b + h, b - h, b, b], kf, kt, arm)[0]
+    roll = grig.motor_torques([b, b, b + h, b - h], kf, kt, arm)[1]
+    yaw = grig.motor_torques([b - h, b - h, b + h, b + h], kf, kt, arm)[2]
     got = rb.rig_torque_bounds(rig)
     assert got == pytest.approx((pitch, roll, yaw), rel=1e-12)
     assert all(v > 0 for v in got)
