@@ -299,6 +299,7 @@ def test_spec_for_axis_reads_the_section_and_the_defaults():
     r = PARAMS.robust
     for i, axis in enumerate(("pitch", "roll", "yaw")):
         sp = rb.spec_for_axis(PARAMS, axis)
+        assert sp.axis == axis
         assert (sp.inertia_min, sp.inertia_max) == (r.inertia_min[i], r.inertia_max[i])
         assert sp.po_pct == r.po_pct and sp.ts_s == r.ts_s
         assert sp.max_wn == (r.max_wn or None)
@@ -308,6 +309,8 @@ def test_spec_for_axis_reads_the_section_and_the_defaults():
         assert sp.torque_key == f"robust.max_torque_nm[{i}]"
     sp = rb.spec_for_axis(PARAMS, "roll", max_torque_nm=3.5, torque_source="[rig]")
     assert sp.max_torque_nm == 3.5 and sp.torque_key == "the [rig] roll input bound"
+    assert rb.spec_for_axis(PARAMS, "yaw", max_torque_nm=1.0).torque_key == \
+        "the given yaw input bound"
     assert rb.spec_for_axis(PARAMS, "roll", max_torque_nm=0.0).max_torque_nm is None
     with pytest.raises(ValueError, match="axis: must be one of pitch, roll, yaw"):
         rb.spec_for_axis(PARAMS, "heave")
