@@ -204,3 +204,34 @@ def test_plant_step_must_divide_the_control_period():
                      "reference.period_s=10.0")
     assert "must divide the istr control period 0.0015 s into a whole number of steps, got 0.001" \
         in probs[0]
+
+
+def test_optional_scalar_or_vector_and_sign_on_both_sides():
+    base = sc.real(ge=0.5, le=2.0)
+    opt = sc.optional(base)
+    assert opt.optional is True and opt.kind == "real" and opt.bounds == base.bounds
+    assert _problems(opt, 0.5)[0] == 0.5 and _problems(opt, _down(0.5))[0] is None
+    assert sc.is_optional(opt) and not sc.is_optional(base)
+    assert sc.is_optional({"a": opt, "b": sc.optional(sc.boolean)})
+    assert not sc.is_optional({"a": opt, "b": sc.boolean})
+    vec_opt = sc.optional(sc.vector(3, base))
+    assert vec_opt.length == 3 and vec_opt.item is not None and vec_opt.kind == "vector"
+    assert sc.optional(sc.choice("a", "b")).options == ("a", "b")
+    assert sc.optional(sc.spd2).entry is sc.spd2.entry
+    sv = sc.scalar_or_vector(3, base)
+    assert sv.per_axis == 3 and sv.kind == "real" and sv.bounds == base.bounds
+    assert sc.optional(sv).per_axis == 3
+    assert _problems(sv, 2.0)[0] == 2.0 and _problems(sv, 1)[0] == 1.0
+    assert _problems(sv, _up(2.0))[1] == [f"k: must be <= 2, got {_up(2.0)!r}"]
+    assert _problems(sv, [0.5, 1.0, 2.0])[0] == (0.5, 1.0, 2.0)
+    assert _problems(sv, [0.5, 1.0])[1] == ["k: expected 3 values, got 2"]
+    assert _problems(sv, [0.5, 1.0, 3.0])[1] == ["k[2]: must be <= 2, got 3"]
+    for bad in (True, "1", None):
+        assert _problems(sv, bad)[1] == [f"k: expected a number or a list of 3 numbers [pitch, "
+                                         f"roll, yaw], got {type(bad).__name__} {bad!r}"]
+    for v, ok in ((1, 1), (-1, -1), (1.0, 1), (-1.0, -1)):
+        got = _problems(sc.sign, v)[0]
+        assert got == ok and isinstance(got, int)
+    for bad in (0, 2, -2, 0.5, True, "1"):
+        assert _problems(sc.sign, bad)[1] == [f"k: must be 1 or -1, got {bad!r}"]
+    assert sc.sign.kind == "sign" and sc.sign.options == (1, -1)
