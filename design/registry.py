@@ -1,4 +1,4 @@
-"""The one registry of controllers and plant kinds; every other list is derived from it.
+"""The one registry of controllers and plants; every other list is derived from it.
 
 A :class:`ControllerEntry` names a controller and locates its parts.  Each part is a dotted
 path (``"pkg.module"`` or ``"pkg.module:attribute"``) or the object itself; by default they
@@ -18,7 +18,16 @@ follow the naming convention of the package, for a controller named ``c``:
 CLI choices, parameter-schema sections, gain-table variants, scenarios, figure catalogue,
 codegen specs and the package indexes are read from here, so a controller is added by one
 :func:`register` call (one entry in :data:`BUILTIN_CONTROLLERS` for the package's own, or
-:func:`registered` in a test).  This module imports nothing heavy (no SymPy, NumPy or CasADi).
+:func:`registered` in a test).
+
+A :class:`PlantEntry` names a plant and the module that builds it (dotted path).  The hover's
+plants (``hover=True``: the three axes of Eq. 7-9, run by the controllers above) are the
+``--plant`` choices (:data:`PLANT_KINDS`); the others are small user-defined plants (the
+field's benchmark problems, :mod:`sim.studies.benchmarks`), each one file whose module gives
+``plant(**parameters)`` (a python-control system), ``DEFAULTS`` (its parameters) and
+``SCENARIOS`` (its scenario records, run by ``hover-sim run``; :mod:`sim.studies.plant_scenarios`).
+A plant is added by :func:`register_plant` (:func:`registered` in a test).
+This module imports nothing heavy (no SymPy, NumPy or CasADi).
 """
 
 from __future__ import annotations
@@ -37,6 +46,17 @@ __all__ = [
     "CONTROLLER_NAMES",
     "PAPER_CONTROLLER_NAMES",
     "PLANT_KINDS",
+    "PlantEntry",
+    "BUILTIN_PLANTS",
+    "plants",
+    "plant_names",
+    "hover_plant_names",
+    "plant_entry",
+    "register_plant",
+    "unregister_plant",
+    "plant_module",
+    "plant_defaults",
+    "plant_scenarios",
     "controllers",
     "controller_names",
     "paper_controller_names",
@@ -257,9 +277,164 @@ CONTROLLER_NAMES = _Live(controller_names, "Registered controller names, in regi
 PAPER_CONTROLLER_NAMES = _Live(paper_controller_names,
                                "The paper's controller names, in registry order.")
 
-#: Plant kinds the simulator builds (:mod:`sim.plants`): Eq. 6, its linearization Eq. 10 and
-#: the voltage-driven rig (:mod:`sim.rig`: amplifier limits, delay, encoders).
-PLANT_KINDS: tuple[str, ...] = ("nonlinear", "linear", "rig")
+@dataclass(frozen=True)
+class PlantEntry:
+    """One plant, and the module that builds it.
+
+    Attributes
+    ----------
+    name : str
+        Identifier: a scenario's ``plant``, a ``--plant`` choice (hover plants).
+    title : str
+        Human-readable title.
+    module : str or object
+        The module that builds it, as a dotted path (``"pkg.module"``) or the module itself.
+        A user plant's module gives ``plant(**parameters)`` (a continuous python-control
+        ``StateSpace`` or ``NonlinearIOSystem``, run through
+        :func:`sim.export.pycontrol.plant_from_control`), optionally ``DEFAULTS`` (its
+        parameters) and ``SCENARIOS`` (``{id: record}``, see
+        :mod:`sim.studies.plant_scenarios`).  The hover plants' modules are
+        :mod:`sim.plants.body` and :mod:`sim.plants.rig` (built by
+        :func:`sim.plants.plant_setup`).
+    defaults : dict or str or None
+        Default parameters (a dict or a dotted path to one); None: the module's ``DEFAULTS``
+        (none: ``{}``).
+    hover : bool
+        A plant of the hover's three axes (state Eq. 7, torques Eq. 8, wind Eq. 9): the
+        registry's controllers run on it and it is a ``--plant`` choice.
+    source : str
+        Where the plant comes from (paper equation, literature reference).
+    """
+
+    name: str
+    title: str
+    module: Any
+    defaults: Any = None
+    hover: bool = False
+    source: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise RegistryError(f"name: expected a Python identifier, got {self.name!r}")
+
+
+#: The hover's plants (Eq. 6, its linearization Eq. 10, the voltage-driven rig), then the
+#: field's benchmark problems, each a small user-defined plant in one file.
+BUILTIN_PLANTS: tuple[PlantEntry, ...] = (
+    PlantEntry("nonlinear", "Nonlinear hover dynamics", "sim.plants.body", hover=True,
+               source="Eq. 6 (gyroscopic coupling)"),
+    PlantEntry("linear", "Hover linearization", "sim.plants.body", hover=True,
+               source="Eq. 10 (three double integrators)"),
+    PlantEntry("rig", "Voltage-driven rig model", "sim.plants.rig", hover=True,
+               source="beyond the paper: motors, amplifier limits, delay, encoders"),
+    PlantEntry("astrom_wittenmark", "First-order plant b/(s + a)",
+               "sim.studies.benchmarks.astrom_wittenmark",
+               source="Astrom & Wittenmark, Adaptive Control, Examples 5.2 and 5.7"),
+    PlantEntry("rohrs", "Rohrs' plant with unmodelled dynamics", "sim.studies.benchmarks.rohrs",
+               source="Rohrs, Valavani, Athans & Stein 1985"),
+    PlantEntry("wing_rock", "Wing-rock roll dynamics", "sim.studies.benchmarks.wing_rock",
+               source="Monahemi & Krstic 1996; Chowdhary & Johnson 2011"),
+)
+
+_plants: list[PlantEntry] = list(BUILTIN_PLANTS)
+
+
+def plants() -> tuple[PlantEntry, ...]:
+    """The registered plant entries, in registry order."""
+    return tuple(_plants)
+
+
+def plant_names() -> tuple[str, ...]:
+    """Every registered plant name, in registry order."""
+    return tuple(p.name for p in _plants)
+
+
+def hover_plant_names() -> tuple[str, ...]:
+    """The hover's plant names (``hover=True``), in registry order: the ``--plant`` choices."""
+    return tuple(p.name for p in _plants if p.hover)
+
+
+#: Plant kinds the hover's scenarios run on (:mod:`sim.plants`): Eq. 6, its linearization
+#: Eq. 10 and the voltage-driven rig (:mod:`sim.plants.rig`); a live view of
+#: :func:`hover_plant_names`.
+PLANT_KINDS = _Live(hover_plant_names, "The hover's plant kinds, in registry order.")
+
+
+def plant_entry(name: str) -> PlantEntry:
+    """The registry entry of plant ``name``.
+
+    Raises
+    ------
+    RegistryError
+        ``name`` is not a registered plant.
+    """
+    for p in _plants:
+        if p.name == name:
+            return p
+    raise RegistryError(f"plant: must be one of {', '.join(map(repr, plant_names()))}, "
+                        f"got {name!r}")
+
+
+def register_plant(entry: PlantEntry) -> PlantEntry:
+    """Add a plant to the registry (after the registered ones); returns ``entry``.
+
+    Raises
+    ------
+    TypeError
+        ``entry`` is not a PlantEntry.
+    RegistryError
+        Its name is taken.
+    """
+    if not isinstance(entry, PlantEntry):
+        raise TypeError(f"entry: expected a PlantEntry, got {type(entry).__name__}")
+    if entry.name in plant_names():
+        raise RegistryError(f"{entry.name}: plant name already taken in the registry")
+    _plants.append(entry)
+    _generation[0] += 1
+    return entry
+
+
+def unregister_plant(name: str) -> PlantEntry:
+    """Remove plant ``name`` and return its entry (:class:`RegistryError` if unknown)."""
+    entry = plant_entry(name)
+    _plants.remove(entry)
+    _generation[0] += 1
+    return entry
+
+
+def plant_module(name: str):
+    """The module that builds plant ``name``."""
+    return resolve(plant_entry(name).module)
+
+
+def plant_defaults(name: str) -> dict:
+    """Default parameters of plant ``name``: the entry's ``defaults``, else its module's
+    ``DEFAULTS``, else ``{}``."""
+    entry = plant_entry(name)
+    if entry.defaults is not None:
+        return dict(resolve(entry.defaults))
+    return dict(getattr(plant_module(name), "DEFAULTS", None) or {})
+
+
+def plant_scenarios() -> dict[str, tuple[str, dict]]:
+    """The scenarios of the user-defined plants: ``{id: (plant name, record)}``, in registry
+    order (each module's ``SCENARIOS``; the hover's plants have theirs in the parameter file).
+
+    Raises
+    ------
+    RegistryError
+        Two plants give the same scenario id.
+    """
+    out: dict[str, tuple[str, dict]] = {}
+    for p in _plants:
+        if p.hover:
+            continue
+        for sid, record in (getattr(plant_module(p.name), "SCENARIOS", None) or {}).items():
+            if sid in out:
+                raise RegistryError(f"scenario {sid!r}: given by plants {out[sid][0]!r} and "
+                                    f"{p.name!r}")
+            out[sid] = (p.name, dict(record))
+    return out
 
 # Names a controller cannot take: the common sections of a parameter file.
 _RESERVED = frozenset({"plant", "reference", "simulation", "rig", "robust", "montecarlo",
@@ -313,20 +488,24 @@ def unregister(name: str) -> ControllerEntry:
 
 
 @contextlib.contextmanager
-def registered(entry: ControllerEntry):
-    """Context manager: ``entry`` is registered inside the block and removed on exit.
+def registered(entry: ControllerEntry | PlantEntry):
+    """Context manager: ``entry`` (a controller or a plant) is registered inside the block and
+    removed on exit.
 
     Example
     -------
     >>> with registered(ControllerEntry("pd", "PD", design="tests.pd:design")):  # doctest: +SKIP
     ...     design_for("pd", params)
+    >>> with registered(PlantEntry("tank", "Tank", "tests.tank")):  # doctest: +SKIP
+    ...     main(["run", "tank_step"])
     """
-    register(entry)
+    store = _plants if isinstance(entry, PlantEntry) else _entries
+    (register_plant if isinstance(entry, PlantEntry) else register)(entry)
     try:
         yield entry
     finally:
-        if entry in _entries:
-            _entries.remove(entry)
+        if entry in store:
+            store.remove(entry)
             _generation[0] += 1
 
 

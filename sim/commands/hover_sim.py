@@ -123,7 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "--out (default out/runs/<SCENARIO>).")
     p.add_argument("scenario", metavar="SCENARIO",
                    help="a scenario id of the parameter set: " + ", ".join(SCENARIO_IDS)
-                        + " (or one of your --config file's [scenario.<id>] tables)")
+                        + " (or one of your --config file's [scenario.<id>] tables, or a "
+                          "registered plant's scenario: 'hover-sim list')")
     add_config(p)
     p.add_argument("--duration", type=_duration, metavar="S",
                    help="simulated time in s (default: simulation.duration_s of the config)")
@@ -221,7 +222,12 @@ def _cmd_run(args) -> int:
 
     params = _load(args)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
+        from design.registry import plant_scenarios
+
+        if args.scenario in plant_scenarios():
+            return _run_plant_scenario(args)
+        known = (*params.scenario_names, *plant_scenarios())
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, known)}"])
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
     with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
         outcome, _ = run_one(args.scenario, params, out=stage, duration=args.duration,
@@ -243,6 +249,29 @@ def _cmd_run(args) -> int:
     if not outcome.verdict.stable:
         print(f"hover-sim: {args.scenario}: not stable: {outcome.verdict.text[4:]}",
               file=sys.stderr)
+    return 0
+
+
+def _run_plant_scenario(args) -> int:
+    """``hover-sim run`` of a user-defined plant's scenario (:mod:`sim.studies.plant_scenarios`):
+    metrics JSON on stdout, ``metrics.json``, ``trajectory.npz`` and a figure in ``--out``."""
+    from design.parameters import ConfigError
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import RESULT_FILES
+    from sim.studies.plant_scenarios import metrics_json, run_plant_scenario, write_plant_run
+
+    if args.plant is not None:
+        raise ConfigError([f"--plant: scenario {args.scenario} runs on its own plant (a "
+                           "user-defined plant's scenario); leave --plant out"])
+    out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
+    with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
+        run = run_plant_scenario(args.scenario, duration=args.duration, engine=args.engine)
+        written = write_plant_run(run, stage, figures=not args.no_figures)
+    print("hover-sim: wrote " + ", ".join(str(out / p.name) for p in written), file=sys.stderr)
+    if run.diverged:
+        print(f"hover-sim: {args.scenario}: {run.diverged}", file=sys.stderr)
+        return EXIT_DIVERGED
+    sys.stdout.write(metrics_json(run))
     return 0
 
 
@@ -283,6 +312,14 @@ def _cmd_list(args) -> int:
     for name, rec in params.scenarios:
         tag = " (supplementary)" if rec.supplementary else ""
         print(f"{name:<20} {rec.controller:<13} {rec.plant:<9} {rec.description}{tag}")
+    from design.registry import plant_scenarios
+    from sim.studies.plant_scenarios import plant_scenario
+
+    for name in plant_scenarios():     # the user-defined plants' scenarios (their files)
+        if name in params.scenario_names:
+            continue
+        rec = plant_scenario(name)
+        print(f"{name:<20} {rec.law_name:<13} {rec.plant:<9} {rec.description} (benchmark)")
     return 0
 
 

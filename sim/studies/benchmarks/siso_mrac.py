@@ -25,7 +25,7 @@ import numpy as np
 from generated import robust_adaptation as _gra
 from sim.engine import Controller
 
-__all__ = ["RULES", "SisoMRAC", "siso_mrac_controller"]
+__all__ = ["RULES", "SisoMRAC", "siso_mrac_controller", "scenario_law"]
 
 RULES = ("lyapunov", "mit")
 
@@ -86,3 +86,13 @@ def siso_mrac_controller(d: SisoMRAC, *, output: str = "y") -> Controller:
                       state_names=("theta1", "theta2", "ym", "f_uc", "f_y"),
                       log_names=("theta1", "theta2", "y_m", "e"), reference_names=("u_c",),
                       measurement_names=(output,))
+
+
+def scenario_law(*, outputs, x0=None, am, bm, gamma, theta0=(0.0, 0.0), rule="lyapunov",
+                 sigma=0.0, dt=0.01) -> Controller:
+    """The law of a plant scenario (:mod:`sim.studies.plant_scenarios`): the record's
+    ``law_options`` are :class:`SisoMRAC`'s fields; it measures the plant's first output."""
+    d = SisoMRAC(am=float(am), bm=float(bm), gamma=float(gamma),
+                 theta0=tuple(float(v) for v in theta0), rule=rule, sigma=float(sigma),
+                 dt=float(dt))
+    return siso_mrac_controller(d, output=outputs[0])

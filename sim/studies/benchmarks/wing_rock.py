@@ -21,6 +21,10 @@ the consistent ``delta_j`` (:func:`generated.mrac_cl.smoother_weights`,
 replaces the point whose replacement most increases ``det Omega`` (D-optimal, the same
 information-maximizing idea; Chowdhary & Johnson use the minimum singular value).  Points are
 recorded only once the window holds real samples (the first ``2L + 1`` records fill it).
+
+A plant of the registry (``wing_rock``) with two scenarios: ``wing_rock_cl`` (concurrent
+learning) and ``wing_rock_plain`` (the Lyapunov law alone), both on two reference pulses and
+then none (:func:`pulses`).
 """
 
 from __future__ import annotations
@@ -34,11 +38,16 @@ from generated import mrac_cl as _gcl
 from generated import mrac_fsf as _gfsf
 from sim.engine import Controller
 
-__all__ = ["W_TRUE", "phi", "plant", "WingRockCL", "controller", "run"]
+__all__ = ["W_TRUE", "DEFAULTS", "SCENARIOS", "phi", "plant", "pulses", "WingRockCL",
+           "controller", "scenario_law", "run"]
 
 #: The plant's weights in the literature's wing-rock model (Chowdhary & Johnson 2011): the
 #: plant a user states, unknown to the controller.
 W_TRUE = (0.8, 0.2314, 0.6918, -0.6245, 0.0095, 0.0214)
+
+
+#: The plant's parameters.
+DEFAULTS = {"weights": list(W_TRUE)}
 
 
 def phi(x1, x2):
@@ -189,6 +198,45 @@ def controller(d: WingRockCL) -> Controller:
                       reference_names=("r",), measurement_names=("x1", "x2"))
 
 
+def pulses(t):
+    """Two reference pulses (+1 over 5-10 s, -1 over 15-20 s), then nothing: no PE."""
+    t = np.asarray(t, float)
+    return np.where((t >= 5) & (t < 10), 1.0, 0.0) + np.where((t >= 15) & (t < 20), -1.0, 0.0)
+
+
+def _initial_state(design: WingRockCL, ctrl: Controller, x0) -> np.ndarray:
+    z0 = ctrl.z0.copy()
+    nw = 2 * design.half_window + 1
+    z0[9:9 + 3 * nw:3] = x0[0]                  # the window starts at the initial angle
+    return z0
+
+
+def scenario_law(*, outputs=("x1", "x2"), x0=(0.0, 0.0), **options) -> Controller:
+    """The law of a plant scenario (:mod:`sim.studies.plant_scenarios`): ``options`` are
+    :class:`WingRockCL`'s fields; the window starts at the initial angle ``x0[0]``."""
+    import dataclasses
+
+    if tuple(outputs) != ("x1", "x2"):
+        raise ValueError(f"outputs: the wing-rock law measures ('x1', 'x2'), got {outputs!r}")
+    d = WingRockCL(**options)
+    ctrl = controller(d)
+    return dataclasses.replace(ctrl, z0=_initial_state(d, ctrl, x0))
+
+
+def _scenario(learn: bool) -> dict:
+    what = "concurrent learning" if learn else "the Lyapunov law alone"
+    return {"description": f"Wing rock, {what}: two reference pulses, then none (no PE)",
+            "law": "sim.studies.benchmarks.wing_rock:scenario_law",
+            "law_options": {"learn": learn}, "reference": "pulses", "x0": [1.2, 1.0],
+            "duration_s": 40.0, "limits": {"x": 1e3, "u": 1e4, "log": 1e12},
+            "purpose": "the six weights recovered without PE" if learn else
+            "without the recorded data the weights are not recovered"}
+
+
+#: ``hover-sim run wing_rock_cl``, ``hover-sim run wing_rock_plain``.
+SCENARIOS = {"wing_rock_cl": _scenario(True), "wing_rock_plain": _scenario(False)}
+
+
 def run(design: WingRockCL, *, duration: float, reference, x0=(1.2, 1.0), weights=W_TRUE):
     """Simulate the wing-rock loop; returns the engine :class:`~sim.engine.Trajectory`."""
     from sim.engine import build_closed_loop, simulate
@@ -199,9 +247,7 @@ def run(design: WingRockCL, *, duration: float, reference, x0=(1.2, 1.0), weight
     loop = build_closed_loop(pl, ctrl, plant_dt=design.dt, sensor=sensor)
     n = round(duration / design.dt)
     t = np.arange(n + 1) * design.dt
-    z0 = ctrl.z0.copy()
-    nw = 2 * design.half_window + 1
-    z0[9:9 + 3 * nw:3] = x0[0]                  # the window starts at the initial angle
+    z0 = _initial_state(design, ctrl, x0)
     return simulate(loop, x0=np.asarray(x0, float), duration=duration,
                     reference=np.asarray(reference(t), float)[:, None], z0=z0, engine="sx",
                     limits={"x": 1e3, "u": 1e4, "log": 1e12})
