@@ -246,6 +246,11 @@ class ScenarioParams:
         600 s drift runs, which ``hover-sim run <id>`` runs on their own).
     purpose : str
         What it checks (shown in the report).
+    beside : str
+        A scenario id: ``hover-sim paper`` runs this (supplementary) scenario whenever it runs
+        that one on the scenarios' own plants, and the report sets the two side by side (e.g.
+        ``mrac_cl`` beside ``mrac_fsf``: "Concurrent learning (beyond the paper)"); ``""``:
+        none.
     """
 
     controller: str
@@ -262,6 +267,7 @@ class ScenarioParams:
     supplementary: bool = False
     paper_run: bool = True
     purpose: str = ""
+    beside: str = ""
 
     def design_overrides(self) -> dict:
         """``design`` as a dict ``{key: value}``."""
@@ -510,6 +516,7 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "supplementary": (boolean, False),
     "paper_run": (boolean, False),
     "purpose": (text(), False),
+    "beside": (text(), False),
 }
 
 _COMMON_CLASSES = {"plant": PlantParams, "reference": ReferenceParams,
@@ -879,6 +886,10 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
         if s.duration_s is not None and s.duration_s < period:
             problems.append(f"scenario.{name}.duration_s: must be >= one {s.controller} "
                             f"control period {fmt(period)} s, got {fmt(s.duration_s)}")
+        if s.beside and (s.beside == name or s.beside not in p.scenario_names):
+            problems.append(f"scenario.{name}.beside: must be another scenario's id (one of "
+                            f"{', '.join(k for k in p.scenario_names if k != name)}), got "
+                            f"{s.beside!r}")
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):

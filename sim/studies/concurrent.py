@@ -5,7 +5,9 @@
 recorded points' term of :mod:`derive.mrac_cl`) and collects both inertia estimates, the truth
 and the history stack's minimum singular value; :func:`plot_comparison` draws one figure per
 axis.  ``python -m sim.studies.concurrent --out DIR`` writes the figures and prints the final
-estimates.
+estimates.  :func:`comparison_from_results` builds the comparison from two runs already made
+and :func:`report_section` writes the ``hover-sim paper`` report's section "Concurrent learning
+(beyond the paper)" (the ``mrac_cl`` scenario runs there ``beside`` ``mrac_fsf``).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ import numpy as np
 
 from design.schema import AXES
 
-__all__ = ["ConcurrentComparison", "compare_concurrent", "plot_comparison", "main"]
+__all__ = ["ConcurrentComparison", "compare_concurrent", "comparison_from_results",
+           "plot_comparison", "report_section", "main"]
 
 
 @dataclass(frozen=True)
@@ -80,8 +83,21 @@ def compare_concurrent(params=None, *, duration: float | None = None, plant: str
 
     fsf = run_scenario(scenarios[0], params, duration=duration, plant=plant, engine=engine)
     cl = run_scenario(scenarios[1], params, duration=duration, plant=plant, engine=engine)
+    return comparison_from_results(fsf, cl, names=scenarios)
+
+
+def comparison_from_results(fsf, cl, *, names: tuple[str, str] = ("mrac_fsf", "mrac_cl")
+                            ) -> ConcurrentComparison:
+    """The comparison of two :class:`sim.output.results.SimResult` (the paper's law, then
+    concurrent learning; ``cl`` must log ``sigma_min``).
+
+    Raises
+    ------
+    ValueError
+        The runs do not share the reference and duration.
+    """
     if fsf.t.shape != cl.t.shape or not np.allclose(fsf.u_c, cl.u_c):
-        raise ValueError(f"scenarios: {scenarios} must share the reference and duration")
+        raise ValueError(f"scenarios: {names} must share the reference and duration")
     return ConcurrentComparison(t=cl.t, inertia_fsf=fsf.estimates["inertia_hat"],
                                 inertia_cl=cl.estimates["inertia_hat"],
                                 sigma_min=cl.estimates["sigma_min"],
@@ -125,6 +141,39 @@ def plot_comparison(cmp: ConcurrentComparison, out_dir, *, dpi: int = 80,
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def report_section(cmp: ConcurrentComparison, *, names: tuple[str, str] = ("mrac_fsf", "mrac_cl"),
+                   figures=(), base: Path | None = None) -> str:
+    """The report's markdown section "Concurrent learning (beyond the paper)": per axis the
+    true inertia, both laws' final estimates and relative errors, and the history stack's
+    final minimum singular value; then the figures (linked relative to ``base``)."""
+    import os
+
+    err = cmp.final_relative_errors()
+    lines = ["## Concurrent learning (beyond the paper)", "",
+             f"The `{names[1]}` scenario (Eq. 43 plus the recorded points' term, "
+             f"`derive/mrac_cl.py`) run beside `{names[0]}` with the same reference, duration, "
+             f"plant ({cmp.plant}) and Table II design. Final inertia estimates "
+             f"(t = {cmp.t[-1]:g} s) against the simulated plant's:", "",
+             f"| axis | true (kg m^2) | `{names[0]}` | error | `{names[1]}` | error | "
+             "stack sigma_min |", "|---|---|---|---|---|---|---|"]
+    for i, axis in enumerate(AXES):
+        lines.append(f"| {axis} | {cmp.inertia_true[i]:.4g} | {cmp.inertia_fsf[-1, i]:.4g} | "
+                     f"{100 * err[names[0]][i]:.3g} % | {cmp.inertia_cl[-1, i]:.4g} | "
+                     f"{100 * err[names[1]][i]:.3g} % | {cmp.sigma_min[-1, i]:.3g} |")
+    lines.append("")
+    worst = max(err[names[1]])
+    lines += [f"Every axis of `{names[1]}` ends within {100 * worst:.3g} % of the truth; "
+              f"`{names[0]}`'s worst axis is {100 * max(err[names[0]]):.3g} % off (its "
+              "estimates converge only where the square wave excites them). sigma_min > 0 is "
+              "the rank condition on the recorded stack that replaces persistent excitation.",
+              ""]
+    for path in figures:
+        rel = Path(os.path.relpath(Path(path), base)).as_posix() if base is not None \
+            else Path(path).as_posix()
+        lines.append(f"![{Path(path).stem}]({rel})")
+    return "\n".join(lines).rstrip("\n") + "\n"
 
 
 def main(argv=None) -> int:

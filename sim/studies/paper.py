@@ -393,6 +393,26 @@ def _divergence_text(exc) -> str:
             f"{exc.value:.6g}{bound}")
 
 
+def _beside_sections(besides: Mapping[str, str], kept: Mapping[str, object], out: Path,
+                     figures: bool) -> tuple[str, ...]:
+    """The report sections of the scenarios run ``beside`` another (both runs finished): for
+    a concurrent-learning run (it logs the stack's ``sigma_min``) beside an inertia-estimating
+    law, :func:`sim.studies.concurrent.report_section` with its figures
+    (``<id>/supp_concurrent_<axis>.png``, drawn after the scenario's own files)."""
+    from sim.studies.concurrent import comparison_from_results, plot_comparison, report_section
+
+    sections = []
+    for name, other in besides.items():
+        a, b = kept.get(other), kept.get(name)
+        if a is None or b is None or "sigma_min" not in b.estimates or \
+                "inertia_hat" not in a.estimates:
+            continue
+        cmp = comparison_from_results(a, b, names=(other, name))
+        paths = plot_comparison(cmp, out / name, prefix="supp_concurrent") if figures else []
+        sections.append(report_section(cmp, names=(other, name), figures=paths, base=out))
+    return tuple(sections)
+
+
 def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,
               figures: bool = True, trajectories: bool = True, supplementary: bool = True,
               scenarios: Sequence[str] | None = None, workers: int | None = None,
@@ -460,12 +480,17 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
     jobs = [(n, None, params, plant, figures and params.scenario(n).plot) for n in names]
+    besides = {}     # supplementary id -> the scenario it runs beside (report comparison)
     if supplementary:
         chosen = {params.scenario(n).controller for n in names}
         for n, rec in params.scenarios:
+            beside = plant is None and rec.beside in names
             if rec.supplementary and rec.paper_run and n not in names and (
-                    rec.controller in chosen or (plant is not None and rec.plant == plant)):
+                    rec.controller in chosen or beside
+                    or (plant is not None and rec.plant == plant)):
                 jobs.append((n, None, params, plant, figures and rec.plot))
+                if beside:
+                    besides[n] = rec.beside
     if workers is None:
         workers = min(2, os.cpu_count() or 1)
     render = figures or trajectories
@@ -481,7 +506,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
                                    initializer=ignore_interrupts)
     t_start = time.perf_counter()
-    pending, partial = {}, {}
+    pending, partial, kept = {}, {}, {}
+    keep = set(besides) | set(besides.values())
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
             raise_if_interrupted()
@@ -497,6 +523,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 plant or _scenario_info(base or name).get("plant", ""))
             partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
                                  failed=fail, sim_seconds=ts, metrics_seconds=tm)
+            if result is not None and name in keep:
+                kept[name] = result
             if result is None:
                 _clear_results(out / name)     # no stale files of an earlier run
             elif pool is not None:
@@ -595,6 +623,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     extra_sections = ()
     if plant == "rig":
         extra_sections = (rig_section(params, outcomes),)
+    extra_sections += _beside_sections(besides, kept, out, figures)
     report = render_report(metrics=metrics, assessments=assessments, header=header,
                            scenarios=infos, figures={o.name: o.figures for o in outcomes},
                            diverged=diverged, failed=failed, out_dir=out,
