@@ -195,7 +195,7 @@ def _check_paper_outputs(out: Path, *, source: str):
     from design.registry import PAPER_CONTROLLER_NAMES
 
     expected = {n for n, s in SCENARIOS.items()
-                if s.controller in PAPER_CONTROLLER_NAMES and s.paper_run}
+                if (s.controller in PAPER_CONTROLLER_NAMES or s.beside) and s.paper_run}
     assert set(doc["scenarios"]) | set(doc["diverged"]) == expected
     for name, axes in doc["scenarios"].items():
         assert set(axes) == {"pitch", "roll", "yaw"}
@@ -205,7 +205,8 @@ def _check_paper_outputs(out: Path, *, source: str):
                        for v in vals.values())
     for name in doc["scenarios"]:
         sup = SUPPLEMENTARY_SCENARIOS.get(name)
-        assert bool(list((out / name).glob("fig*.png"))) == (sup is None or sup.figures), name
+        drawn = [*(out / name).glob("fig*.png"), *(out / name).glob("supp_*.png")]
+        assert bool(drawn) == (sup is None or sup.figures), name
         assert (out / name / "trajectory.npz").exists()
         assert not (out / name / "trajectory.csv").exists()      # CSV only with --csv
     report = (out / "report.md").read_text()
@@ -230,13 +231,17 @@ def test_paper_short_run(tmp_path, capsys):
     progress = [ln for ln in captured.err.splitlines() if ln.startswith("[")]
     # SCENARIOS holds every scenario of paper.toml, the supplementary ones included; the paper
     # run is every scenario of the paper's controllers (Quanser's lqr runs with --plant rig)
-    # but the long studies marked paper_run = false (the 600 s drift runs)
+    # but the long studies marked paper_run = false (the 600 s drift runs), and the scenarios
+    # run beside one of them (mrac_cl beside mrac_fsf); Section V's first, then the others
     from design.registry import PAPER_CONTROLLER_NAMES
 
     assert set(SUPPLEMENTARY_SCENARIOS) <= set(SCENARIOS)
     ran = [n for n, s in SCENARIOS.items()
-           if s.controller in PAPER_CONTROLLER_NAMES and s.paper_run]
+           if (s.controller in PAPER_CONTROLLER_NAMES or s.beside) and s.paper_run]
+    ran = ([n for n in ran if not SCENARIOS[n].supplementary]
+           + [n for n in ran if SCENARIOS[n].supplementary])
     assert "lqr" in SCENARIOS and "lqr" not in ran and "drift" not in ran
+    assert "mrac_cl" in ran and "mrac_cl_rig" not in ran
     assert [ln.split()[1] for ln in progress] == ran
     assert all("elapsed" in ln for ln in progress)
     assert "report.md" in captured.out

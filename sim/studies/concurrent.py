@@ -181,7 +181,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sim.studies.concurrent",
                                  description="mrac_fsf against mrac_cl on the same reference")
     ap.add_argument("--out", default="out/concurrent")
-    ap.add_argument("--plant", choices=("nonlinear", "linear", "rig"), default=None)
+    from design.registry import PLANT_KINDS
+
+    ap.add_argument("--plant", choices=tuple(PLANT_KINDS), default=None)
     ap.add_argument("--duration", type=float, default=None)
     ap.add_argument("--cl-scenario", default="mrac_cl",
                     help="the concurrent-learning scenario (e.g. mrac_cl_rig with --plant rig)")

@@ -7,7 +7,9 @@
 ``figures``              ``python -m sim.studies.benchmarks.figures --out DIR``: one figure per problem
 
 A plant is one file: a continuous python-control system, run by the engine through
-:func:`sim.export.pycontrol.plant_from_control`.
+:func:`sim.export.pycontrol.plant_from_control`, registered in the plant registry
+(:data:`design.registry.BUILTIN_PLANTS`) with its ``DEFAULTS`` and ``SCENARIOS``, which
+``hover-sim run <id>`` runs (:mod:`sim.studies.plant_scenarios`).
 """
 
 __all__ = ["siso_mrac", "astrom_wittenmark", "rohrs", "wing_rock", "figures"]
