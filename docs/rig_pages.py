@@ -130,10 +130,9 @@ can reject (a fraction above 1 is refused with the arithmetic, exit 2). From the
   pitch motor at a limit in {sat(ma, "mrac_fsf")} of the samples against the LQR's
   {sat(ma, "lqr")} on the default rig ({sat(mb, "mrac_fsf")} against {sat(mb, "lqr")} on the
   real unit).
-- The STR with its rig defaults (`istr_linear`: RMS / LQR's {ratio(ma, "istr_linear")} and
-  {ratio(mb, "istr_linear")}) and the disturbance-rejection MRAC (`mrac_dr`:
-  {ratio(ma, "mrac_dr")} and {ratio(mb, "mrac_dr")}) beat it {beats("istr_linear")} and
-  {beats("mrac_dr")}.
+- The STR with its rig defaults beats it {beats("istr_linear")} (`istr_linear`: RMS / LQR's
+  {ratio(ma, "istr_linear")} and {ratio(mb, "istr_linear")}), the disturbance-rejection MRAC
+  {beats("mrac_dr")} (`mrac_dr`: {ratio(ma, "mrac_dr")} and {ratio(mb, "mrac_dr")}).
 - The proportional controller has no rig defaults and no adaptation; with the Section V-A
   mismatched inertias its RMS error on the default rig is
   {" / ".join(f"{ma['proportional'][ax]['rms_error_deg']:.2f}" for ax in AXES)} deg.
