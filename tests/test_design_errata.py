@@ -154,7 +154,8 @@ def test_ids_cited_in_the_project_exist():
     root = Path(__file__).resolve().parent.parent
     known = set(ERRATUM_IDS) | set(INTERPRETATION_IDS) | {
         i[:-1] for i in ERRATUM_IDS if i[-1].isalpha()}  # "E2" cites E2a-E2c
-    files = [root / "README.md", *sorted((root / "sim" / "output" / "report").glob("*.py")),
+    files = [root / "README.md", *sorted((root / "docs").glob("*.md")),
+             *sorted((root / "sim" / "output" / "report").glob("*.py")),
              root / "sim" / "engine" / "signals.py",
              *sorted((root / "derive").glob("*.py")), *sorted((root / "design").glob("*.py")),
              *sorted((root / "generated").glob("*.py"))]
@@ -167,10 +168,10 @@ def test_ids_cited_in_the_project_exist():
             if m.group(1) not in known:
                 unknown.setdefault(m.group(1), path.name)
     assert not unknown, unknown
-    # The README lists every discrepancy and every interpretation choice.
-    readme = (root / "README.md").read_text(encoding="utf-8")
+    # The reproduction page lists every discrepancy and every interpretation choice.
+    page = (root / "docs" / "reproduction.md").read_text(encoding="utf-8")
     for id_ in {i.rstrip("abc") for i in ERRATUM_IDS if i.startswith("E")} | set(INTERPRETATION_IDS):
-        assert re.search(rf"^\| {id_}\b", readme, flags=re.M), id_
+        assert re.search(rf"^\| {id_}\b", page, flags=re.M), id_
 
 
 def test_e1_overshoot_sign(errata):

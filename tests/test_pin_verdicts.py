@@ -287,6 +287,22 @@ def test_readme_quotes_the_pinned_totals():
                                                  PINNED_TOTALS[N]), m.group(0)
 
 
+def test_readme_table_lists_the_pinned_verdicts():
+    """The README's table of claim ids by verdict (one row per section) is the pinned table."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    shown = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 4 or not re.match(r"^(V-[A-E]|VI)\b", cells[0]):
+            continue
+        for verdict, cell in zip((R, P, N), cells[1:4]):
+            for id_ in re.findall(r"\b(?:V-[A-E]|VI)\.\d+a?\b", cell):
+                assert id_ not in shown, f"README: {id_} listed twice"
+                shown[id_] = verdict
+    assert shown == PINNED_VERDICTS, {k: (shown.get(k), v) for k, v in PINNED_VERDICTS.items()
+                                      if shown.get(k) != v}
+
+
 def test_stored_paper_metrics_rejudged_give_the_pinned_verdicts():
     """Independent of the simulation: only the measures and rules of sim.output.report are used."""
     assessments = rp.assess_all(PAPER_METRICS)

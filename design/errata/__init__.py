@@ -10,7 +10,8 @@ Every :class:`Interpretation` names a point the paper leaves open (what it says,
 open), the reading this project uses by default (read from the parameter set) and the keys that
 select the alternatives.
 
-Ids are stable (the report of ``hover-sim paper``, the README and the docstrings cite them):
+Ids are stable (the report of ``hover-sim paper``, docs/reproduction.md and the docstrings cite
+them):
 
 ``E1`` ... ``E12``
     Discrepancies in the paper. A letter suffix (``E2a``, ``E2b``, ...) marks the separate

@@ -22,7 +22,7 @@ def _render_markdown(errata, interpretations) -> str:
     lines = ["# Errata and interpretation choices", "",
              "Written by `hover-design errata --format markdown`: every number below is "
              "computed live from `derive` and the parameter set (it changes with "
-             "`--config`). The ids are stable; the report of `hover-sim paper`, the README "
+             "`--config`). The ids are stable; the report of `hover-sim paper`, docs/reproduction.md "
              "and the docstrings cite them.", "",
              "- **E** -- a discrepancy in the paper (a letter suffix marks one of several "
              "checks of the same discrepancy: E2 means E2a, E2b and E2c);",
