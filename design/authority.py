@@ -103,14 +103,25 @@ def _columns(rig):
     return alloc, mix
 
 
-def torque_authority(rig) -> tuple[AxisAuthority, AxisAuthority, AxisAuthority]:
+def torque_authority(rig, *, model=None) -> tuple[AxisAuthority, AxisAuthority, AxisAuthority]:
     """:class:`AxisAuthority` of pitch, roll and yaw for ``rig`` (``[rig]``).
 
     Parameters
     ----------
     rig : design.parameters.RigParams
         Needs ``kf_n_per_v, kt_nm_per_v, arm_m, v_min, v_max, v_bias``.
+    model : design.rig_model.RigModel, keyword-only, optional
+        The unit's effective numbers (an identified ``input_gain``): its torque per axis volt
+        replaces the datasheet's (every torque scales by ``model.gain_scale``, the allocation
+        inverting the same gains).  Default: the datasheet's.
     """
+    if model is not None and any(g != 1.0 for g in model.gain_scale):
+        out = []
+        for a, g in zip(torque_authority(rig), model.gain_scale):
+            out.append(AxisAuthority(a.axis, a.authority_nm * g, a.box_limit_nm * g,
+                                     a.head_up_v, a.head_down_v, a.volts_per_nm / g,
+                                     f"{a.gain_text} x {g:.4g} (the unit's gain)"))
+        return tuple(out)
     up, down = rig.v_max - rig.v_bias, rig.v_bias - rig.v_min
     alloc, mix = _columns(rig)
     out = []
@@ -127,11 +138,12 @@ def torque_authority(rig) -> tuple[AxisAuthority, AxisAuthority, AxisAuthority]:
     return tuple(out)
 
 
-def axis_authority(rig, axis: str) -> AxisAuthority:
-    """:class:`AxisAuthority` of one axis (``'pitch'``, ``'roll'`` or ``'yaw'``)."""
+def axis_authority(rig, axis: str, *, model=None) -> AxisAuthority:
+    """:class:`AxisAuthority` of one axis (``'pitch'``, ``'roll'`` or ``'yaw'``; ``model`` as
+    in :func:`torque_authority`)."""
     if axis not in AXES:
         raise ValueError(f"axis: must be one of {', '.join(AXES)}, got {axis!r}")
-    return torque_authority(rig)[AXES.index(axis)]
+    return torque_authority(rig, model=model)[AXES.index(axis)]
 
 
 @dataclass(frozen=True)
@@ -168,7 +180,8 @@ class RigDisturbance:
                 f"{a.box_limit_nm:.3g} N m); the paper's plants get {self.paper_torque_nm:g} N m")
 
 
-def rig_disturbance(rig, disturbance, *, key: str = "disturbance") -> RigDisturbance | None:
+def rig_disturbance(rig, disturbance, *, key: str = "disturbance",
+                    model=None) -> RigDisturbance | None:
     """The rig's version of a disturbance step (:class:`design.parameters.DisturbanceStep`).
 
     Parameters
@@ -177,6 +190,8 @@ def rig_disturbance(rig, disturbance, *, key: str = "disturbance") -> RigDisturb
     disturbance : design.parameters.DisturbanceStep or None
     key : str, keyword-only
         Key path for the message (e.g. ``scenario.mrac_dr.disturbance``).
+    model : design.rig_model.RigModel, keyword-only, optional
+        The unit's effective numbers (see :func:`torque_authority`).
 
     Returns
     -------
@@ -192,7 +207,7 @@ def rig_disturbance(rig, disturbance, *, key: str = "disturbance") -> RigDisturb
     if disturbance is None:
         return None
     frac = float(getattr(disturbance, "fraction_of_authority", DEFAULT_FRACTION_OF_AUTHORITY))
-    a = axis_authority(rig, disturbance.axis)
+    a = axis_authority(rig, disturbance.axis, model=model)
     sign = -1.0 if disturbance.torque_nm < 0 else 1.0
     torque = sign * frac * a.authority_nm
     if not math.isfinite(frac) or frac > 1.0:

@@ -96,7 +96,8 @@ class ScenarioRun:
         if self._setup is None:
             self._setup = plant_setup(self.plant, inertia=self.inertia, rig=self.params.rig,
                                       plant_dt=self.plant_dt,
-                                      control_dt=control_period(self.design))
+                                      control_dt=control_period(self.design),
+                                      reference_inertia=self.params.plant.inertia)
         return self._setup
 
     @property
@@ -273,7 +274,10 @@ def scenario_disturbance(name: str, params: ParameterSet, *, plant: str | None =
     from design.parameters import ConfigError
 
     try:
-        got = rig_disturbance(params.rig, dist, key=f"scenario.{name}.disturbance")
+        from design.rig_model import rig_model
+
+        got = rig_disturbance(params.rig, dist, key=f"scenario.{name}.disturbance",
+                              model=rig_model(params))
     except AuthorityError as exc:
         raise ConfigError([str(exc)], source=params.source) from None
     return (got.axis, got.torque_nm, got.time_s)
