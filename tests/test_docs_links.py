@@ -22,8 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 #: Link targets other branches are writing (the coordinator empties this when they are merged).
-PENDING = {"docs/identify.md", "docs/rig-identification.md", "docs/concurrent-learning.md",
-           "docs/testing.md", "docs/docs-convention.md"}
+PENDING = {"docs/testing.md", "docs/docs-convention.md"}
 
 _LINK = re.compile(r"\]\(([^)\s]+)\)")
 _PYM = re.compile(r"python3?\s+-m\s+([A-Za-z_][\w.]*)")
@@ -136,3 +135,12 @@ def test_commands_page_names_every_option_of_every_subcommand():
                 if opts and not any(re.search(rf"{re.escape(o)}(?![\w-])", shown) for o in opts):
                     missing.append(f"{program} {name} {opts[0]}")
     assert not missing, f"docs/commands.md does not show: {missing}"
+
+
+def test_readme_is_a_front_door_linking_every_page():
+    text = _text(ROOT / "README.md")
+    assert len(text.splitlines()) <= 250, "README.md: keep it a front door (<= 250 lines)"
+    linked = {(ROOT / t.split("#")[0]).resolve() for t in _LINK.findall(text)
+              if not re.match(r"^[a-z]+:", t)}
+    unlinked = [_id(p) for p in DOCS[1:] if p.resolve() not in linked]
+    assert not unlinked, f"README.md links no page for: {unlinked}"
