@@ -106,7 +106,9 @@ class RigAxisModel:
 class RigModel:
     """The effective per-axis numbers of a ``[rig]`` section; each field a tuple (pitch, roll,
     yaw).  Field meanings as in :class:`RigAxisModel`; ``given`` names the per-axis keys the
-    file set explicitly (the others were derived from the datasheet keys)."""
+    file set explicitly (the others were derived from the datasheet keys); ``gain_scale`` is
+    ``torque_gain`` over the datasheet's ``(l K_f, l K_f, K_t)`` (exactly 1 without
+    ``input_gain``)."""
 
     input_gain: tuple[float, float, float]
     stiffness_per_inertia: tuple[float, float, float]
@@ -121,6 +123,7 @@ class RigModel:
     damping_nms_per_rad: tuple[float, float, float]
     bias_torque_nm: tuple[float, float, float]
     given: frozenset = frozenset()
+    gain_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def axis(self, name: str) -> RigAxisModel:
         """The numbers of axis ``name`` (``'pitch'``, ``'roll'`` or ``'yaw'``).
@@ -213,4 +216,5 @@ def rig_model(params, *, inertia=None) -> RigModel:
                     accel_bias=bias, delay_s=_triple(rig.delay_s),
                     motor_lag_s=_triple(rig.motor_lag_s), angle_sign=sign, inertia=J,
                     torque_gain=torque_gain, stiffness_nm_per_rad=k_nm,
-                    damping_nms_per_rad=c_nm, bias_torque_nm=bias_nm, given=given)
+                    damping_nms_per_rad=c_nm, bias_torque_nm=bias_nm, given=given,
+                    gain_scale=tuple(g / g0 for g, g0 in zip(torque_gain, datasheet_gain)))

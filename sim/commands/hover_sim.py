@@ -21,6 +21,12 @@ Commands
     dead time (:mod:`sim.studies.robustness`); ``robustness.json`` and ``robustness.png`` per
     controller in DIR (default ``out/robustness/<CONTROLLER>``), ``comparison.png`` for
     ``all``.
+``validate LOG [--config F] [--axis AX ...|all] [--columns ROLE=NAME,...] [--angle-units deg|rad]
+[--horizon S] [--format text|json] [--plot FILE.png]``
+    Replay a unit's logged voltages through the rig of the parameter file and score the
+    predicted angles per axis (R^2, NRMSE fit %, RMS error; with ``--horizon`` the
+    S-second-ahead prediction re-started at every sample): :mod:`sim.studies.validate`
+    (:mod:`sim.studies.unit_logs` reads the log, :mod:`sim.output.validation` prints and plots).
 ``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
@@ -202,6 +208,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNGs")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
+    p = sub.add_parser("validate", help="replay a unit's logged voltages through the rig model "
+                                        "of --config and score the predicted angles",
+                       description="Replay a unit's log (CSV: time, encoder angles, the four "
+                                   "motor voltages) through the rig of the parameter file (the "
+                                   "plant of --plant rig: clip, delay, lag, quantization) from "
+                                   "the logged initial state; per axis R^2, the NRMSE fit % "
+                                   "(MATLAB compare) and the RMS error, and with --horizon the "
+                                   "S-second-ahead prediction re-started at every sample.")
+    p.add_argument("log", metavar="LOG", help="the log (CSV with a header row; .gz too)")
+    add_config(p)
+    p.add_argument("--axis", action="append", metavar="AX",
+                   help="pitch, roll, yaw or all (repeatable; default: every axis the log has)")
+    p.add_argument("--columns", metavar="ROLE=NAME,...",
+                   help="the log's column names, roles time, pitch, roll, yaw, front, back, "
+                        "right, left (default: [rig.channels] of --config, else time, pitch, "
+                        "roll, yaw, V_F, V_B, V_R, V_L)")
+    p.add_argument("--angle-units", choices=("deg", "rad"),
+                   help="unit of the angle columns (default: [rig.channels] angle_units, "
+                        "else rad)")
+    p.add_argument("--horizon", type=_duration, metavar="S",
+                   help="also score the S-second-ahead prediction re-started from the logged "
+                        "state at every sample (how an integrating axis such as yaw is judged)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="stdout: text (default) or JSON {\"axes\": {axis: {\"r2\", "
+                        "\"fit_pct\", \"rms_deg\", ...}}}")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="draw measured against replayed angle and the residual per axis")
+
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
     add_config(p)
@@ -329,6 +363,42 @@ def _cmd_montecarlo(args) -> int:
     return command(args)
 
 
+def _cmd_validate(args) -> int:
+    """Read the log in the unit's names and signs, replay it, print the scores, plot."""
+    from design.parameters import ConfigError
+    from design.rig_model import rig_model
+    from design.schema import AXES
+    from sim.output.validation import plot_validation, render_validation
+    from sim.studies.unit_logs import parse_columns, read_log
+    from sim.studies.validate import default_axes, validate
+
+    params = _load(args)
+    asked = list(AXES) if "all" in (args.axis or []) else list(dict.fromkeys(args.axis or []))
+    for a in asked:
+        if a not in AXES:
+            raise ConfigError([f"--axis: expected one of {', '.join(AXES)} or all, got {a!r}"])
+    columns = parse_columns(args.columns)
+    if args.plot and Path(args.plot).is_dir():
+        raise ConfigError([f"--plot: {args.plot} is a directory; expected a .png file name"])
+    log = read_log(args.log, axes=tuple(asked), columns=columns, channels=params.rig.channels,
+                   angle_units=args.angle_units, angle_sign=rig_model(params).angle_sign)
+    axes = tuple(asked) or default_axes(log)
+    if not axes:
+        raise ConfigError([f"{log.source}: no excited axis with an angle column (pitch, roll, "
+                           f"yaw); name the columns with --columns or [rig.channels]"])
+    result = validate(log, params, axes=axes, horizon_s=args.horizon)
+    sys.stdout.write(render_validation(result, fmt=args.format))
+    if args.plot:
+        try:
+            written = plot_validation(result, Path(args.plot))
+        except OSError as exc:
+            raise ConfigError([f"--plot: cannot write {args.plot} ({exc.strerror or exc})"]) \
+                from None
+        print(f"wrote {written}", file=sys.stderr if args.format == "json" else sys.stdout)
+    return 0
+
+
+
 def _cmd_robustness(args) -> int:
     from sim.studies.robustness import command
 
@@ -336,7 +406,8 @@ def _cmd_robustness(args) -> int:
 
 
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,
-             "montecarlo": _cmd_montecarlo, "robustness": _cmd_robustness}
+             "montecarlo": _cmd_montecarlo, "robustness": _cmd_robustness,
+             "validate": _cmd_validate}
 
 
 def _divergence(exc):

@@ -234,16 +234,34 @@ def rig_section(params, outcomes) -> str:
     """
     from design.authority import AuthorityError, rig_disturbance, torque_authority
 
+    from design.rig_model import rig_model
+
     rig = params.rig
-    auth = torque_authority(rig)
+    model = rig_model(params)
+    auth = torque_authority(rig, model=model)
+
+    def ms(values):
+        vals = [f"{v * 1e3:g}" for v in values]
+        return f"{vals[0]} ms" if len(set(vals)) == 1 else f"{' / '.join(vals)} ms (p/r/y)"
+
+    if model.given:
+        unit = (f"; identified per axis (p/r/y): input gain "
+                f"{' / '.join(f'{b:.4g}' for b in model.input_gain)} rad/s^2/V, k/J "
+                f"{' / '.join(f'{v:.4g}' for v in model.stiffness_per_inertia)} 1/s^2, c/J "
+                f"{' / '.join(f'{v:.4g}' for v in model.damping_per_inertia)} 1/s, angle sign "
+                f"{' / '.join(f'{v:+d}' for v in model.angle_sign)}")
+        k_nm, c_nm = model.stiffness_nm_per_rad, model.damping_nms_per_rad
+    else:
+        unit, k_nm, c_nm = "", rig.stiffness_nm_per_rad, rig.damping_nms_per_rad
     lines = ["## On the rig", "",
              f"Every controller unchanged on the voltage-driven rig (`[rig]`: K_f = "
              f"{rig.kf_n_per_v:g} N/V, K_t = {rig.kt_nm_per_v:g} N m/V, l = {rig.arm_m:g} m, "
              f"amplifier [{rig.v_min:g}, {rig.v_max:g}] V, bias {rig.v_bias:g} V, delay "
-             f"{rig.delay_s * 1e3:g} ms, motor lag {rig.motor_lag_s * 1e3:g} ms, stiffness "
-             f"{list(rig.stiffness_nm_per_rad)} N m/rad, damping {list(rig.damping_nms_per_rad)}"
+             f"{ms(model.delay_s)}, motor lag {ms(model.motor_lag_s)}, stiffness "
+             f"{[float(f'{v:.6g}') for v in k_nm] if model.given else list(k_nm)} N m/rad, "
+             f"damping {[float(f'{v:.6g}') for v in c_nm] if model.given else list(c_nm)}"
              f" N m s/rad, {rig.counts_per_rev} counts/rev, rate filter "
-             f"{rig.rate_filter_hz:g} Hz).", "",
+             f"{rig.rate_filter_hz:g} Hz{unit}).", "",
              "Torque authority per axis (the torque the allocation around the bias gives with "
              "no motor at an amplifier limit, the other axes at zero; `design/authority.py`): "
              + "; ".join(f"{a.axis} {a.arithmetic}" for a in auth)
@@ -303,7 +321,8 @@ def rig_section(params, outcomes) -> str:
         if rec.disturbance is None or name not in {o.name for o in outcomes}:
             continue
         try:
-            got = rig_disturbance(rig, rec.disturbance, key=f"scenario.{name}.disturbance")
+            got = rig_disturbance(rig, rec.disturbance, key=f"scenario.{name}.disturbance",
+                                  model=model)
         except AuthorityError as exc:
             lines.append(f"- **{name}**: not run: {_md(str(exc))}.")
             continue
