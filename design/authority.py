@@ -25,6 +25,12 @@ typed in):
   (the other axes' loops re-balancing the clipped side): a ceiling no allocation around the
   bias gives without saturating.
 
+Both are the authority of the model the controller side knows (``[rig]``'s gains, an identified
+``input_gain``): ``[rig] unit_gain_scale``, the simulated unit's gain over that model, is
+unknown to the allocation and the designs and deliberately not used here, so a disturbance
+step sized as a fraction of the authority is the step the lab would choose from its model (the
+unit's true authority is ``unit_gain_scale`` times it).
+
 Units: N m, V.
 """
 
@@ -113,7 +119,9 @@ def torque_authority(rig, *, model=None) -> tuple[AxisAuthority, AxisAuthority, 
     model : design.rig_model.RigModel, keyword-only, optional
         The unit's effective numbers (an identified ``input_gain``): its torque per axis volt
         replaces the datasheet's (every torque scales by ``model.gain_scale``, the allocation
-        inverting the same gains).  Default: the datasheet's.
+        inverting the same gains).  Default: the datasheet's.  ``[rig] unit_gain_scale`` (the
+        simulated unit's unknown mismatch) is never used: this is the authority of the model
+        the controller knows.
     """
     if model is not None and any(g != 1.0 for g in model.gain_scale):
         out = []

@@ -112,6 +112,13 @@ class RigParams:
     (1/s^2), ``damping_per_inertia`` (1/s), ``accel_bias`` (rad/s^2), ``angle_sign`` (+1/-1
     per encoder).  ``delay_s`` and ``motor_lag_s`` are one number for all axes or a tuple
     ``(pitch, roll, yaw)``.  ``channels``: the unit's log column names (:class:`RigChannels`).
+
+    ``unit_gain_scale`` (optional, ``(s_p, s_r, s_y)``, default ``(1, 1, 1)`` when absent): the
+    simulated unit's input gain over the file's model, a mismatch nobody identified.  The
+    plant's motor torque on each axis is multiplied by it; the allocation, the applied-torque
+    estimate, the designs, the torque authority and the C export do not know it (they use the
+    model above), so it is the one key that makes the simulated unit differ from the model
+    the controllers were built with (:func:`sim.plants.rig.rig_plant`).
     """
 
     kf_n_per_v: float
@@ -132,6 +139,7 @@ class RigParams:
     damping_per_inertia: tuple[float, float, float] | None = None
     accel_bias: tuple[float, float, float] | None = None
     angle_sign: tuple[int, int, int] | None = None
+    unit_gain_scale: tuple[float, float, float] | None = None
     channels: RigChannels = RigChannels()
 
 
@@ -444,6 +452,8 @@ _COMMON: dict[str, dict[str, Any]] = {
         "damping_per_inertia": optional(vector(3, real(ge=0, le=1e4))),
         "accel_bias": optional(vector(3, real(ge=-1e4, le=1e4))),
         "angle_sign": optional(vector(3, sign)),
+        # the simulated unit's input gain over the model above, unknown to the controller side
+        "unit_gain_scale": optional(vector(3, real(gt=0.01, le=100.0))),
         "channels": {
             **{name: optional(text(max_length=200)) for name in
                ("time", "pitch", "roll", "yaw", "front", "back", "right", "left")},

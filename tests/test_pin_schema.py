@@ -149,6 +149,7 @@ PINNED_RANGES: dict[str, Range | str] = {
     "rig.stiffness_per_inertia[*]": Range(ge=0, le=1e5),
     "rig.damping_per_inertia[*]": Range(ge=0, le=1e4),
     "rig.accel_bias[*]": Range(ge=-1e4, le=1e4),
+    "rig.unit_gain_scale[*]": Range(gt=0.01, le=100.0),
     "rig.channels.v_operating": Range(ge=-100, le=100),
     "lqr.q[*]": Range(ge=0, le=1e9),
     "lqr.r": _positive(1e-9, 1e9),

@@ -36,6 +36,14 @@ sign, ``angle_sign * angle``, and the controller side converts back (as the C ex
 measurement note says), so a flipped sign changes the quantization's rounding and nothing
 else.  With every per-axis key absent the rig is bit for bit the datasheet rig.
 
+**A mismatch the controllers do not know** (issue 20): ``[rig] unit_gain_scale = [u_p, u_r,
+u_y]`` (default 1) multiplies the plant's motor torque on each axis, ``s_i u_i (M V)_i``, and
+nothing else: the allocation and the applied-torque estimate of :func:`rig_actuator`, the
+designs, the torque authority (:mod:`design.authority`) and the C export keep the file's model
+(``s_i``).  Every other key describes the unit *and* what the controller side assumes of it;
+this one makes the simulated unit differ from that model (its three run-time parameters are the
+last of :data:`PARAMETER_NAMES`).
+
 Every controller runs on it unchanged: it outputs torques (N m), the actuator turns them into
 voltages.  Every number of ``[rig]`` and the inertias is a run-time parameter of the loop (one
 built loop serves every value); structural are only whether there is a motor lag (and which
@@ -64,6 +72,7 @@ __all__ = [
     "desaturate",
     "PARAMETER_NAMES",
     "rig_parameter_values",
+    "unit_gain_scale",
     "rig_plant",
     "rig_actuator",
     "rig_voltage_actuator",
@@ -98,6 +107,8 @@ PARAMETER_NAMES = (
     "rig.gain_scale[0]", "rig.gain_scale[1]", "rig.gain_scale[2]",
     "rig.bias_torque_nm[0]", "rig.bias_torque_nm[1]", "rig.bias_torque_nm[2]",
     "rig.angle_sign[0]", "rig.angle_sign[1]", "rig.angle_sign[2]",
+    # last, so that the indices above (and sim.export.ccode's list) never move
+    "rig.unit_gain_scale[0]", "rig.unit_gain_scale[1]", "rig.unit_gain_scale[2]",
 )
 _IDX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 
@@ -137,7 +148,21 @@ def rig_parameter_values(rig, inertia, *, reference_inertia=None) -> np.ndarray:
                      rig.v_min, rig.v_max, rig.v_bias, *m.stiffness_nm_per_rad,
                      *m.damping_nms_per_rad, *m.motor_lag_s, float(rig.counts_per_rev),
                      rig.rate_filter_hz, *_gain_scale(rig, m), *m.bias_torque_nm,
-                     *map(float, m.angle_sign)], dtype=float)
+                     *map(float, m.angle_sign), *unit_gain_scale(rig)], dtype=float)
+
+
+def unit_gain_scale(rig) -> tuple[float, float, float]:
+    """``[rig] unit_gain_scale`` (pitch, roll, yaw): the simulated unit's input gain over the
+    file's model, ``(1.0, 1.0, 1.0)`` when the key is absent.
+
+    Only :func:`rig_plant` uses it (its torque is multiplied by it); the allocation and the
+    applied-torque estimate of :func:`rig_actuator`, the designs, :mod:`design.authority` and
+    the C export know the file's model alone, so it is a mismatch the controllers must cope
+    with (issue 20's "input gain 0.4 x the datasheet's" when the file keeps the datasheet's
+    numbers).
+    """
+    scale = getattr(rig, "unit_gain_scale", None)
+    return (1.0, 1.0, 1.0) if scale is None else tuple(float(v) for v in scale)
 
 
 def axis_projectors() -> tuple[np.ndarray, ...]:
@@ -208,7 +233,9 @@ def rig_plant(rig, inertia, *, motor_lag: bool | None = None, reference_inertia=
     -------
     sim.engine.Plant
         State Eq. 7 order (+ motor states), inputs :data:`VOLTAGE_NAMES` (V), disturbances the
-        wind torques (N m), parameters :data:`PARAMETER_NAMES`.
+        wind torques (N m), parameters :data:`PARAMETER_NAMES`.  The motor torque on axis ``i``
+        is ``s_i u_i (M V)_i``: ``s_i`` the model's gain scale (the allocation inverts it),
+        ``u_i`` = ``rig.unit_gain_scale[i]`` (:func:`unit_gain_scale`; the allocation does not).
     """
     model = rig_model_of(rig, inertia, reference_inertia=reference_inertia)
     if motor_lag is None:
@@ -237,11 +264,13 @@ def rig_plant(rig, inertia, *, motor_lag: bool | None = None, reference_inertia=
     else:
         volts = v
     volts = ca.vertsplit(volts)
-    # the identified gains and the trim enter as an extra torque: (s_i - 1) (M V)_i + J a_i,
-    # exactly 0 with the datasheet gains and no bias
+    # the identified gains, the unit's unknown gain mismatch u_i and the trim enter as an extra
+    # torque: (s_i u_i - 1) (M V)_i + J a_i, exactly 0 with the datasheet gains, u = 1, no bias
     tau_motor = _grig.motor_torques(volts, q.kf_n_per_v, q.kt_nm_per_v, q.arm_m)
     scale, bias = q.rig("gain_scale"), q.rig("bias_torque_nm")
-    dist = [di + ((s - 1) * t + b) for di, s, t, b in zip(ca.vertsplit(d), scale, tau_motor, bias)]
+    unit = q.rig("unit_gain_scale")
+    dist = [di + ((s * u - 1) * t + b)
+            for di, s, u, t, b in zip(ca.vertsplit(d), scale, unit, tau_motor, bias)]
     xdot = ca.vertcat(*_grig.rig_rhs(body, volts, dist, inertia_sym, q.kf_n_per_v,
                                      q.kt_nm_per_v, q.arm_m, k, c))
     if motor_dot is not None:

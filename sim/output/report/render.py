@@ -217,6 +217,17 @@ def _verdict_cell(v) -> str:
     return text
 
 
+def _mismatch_lines(rig) -> list[str]:
+    """The paragraph on ``[rig] unit_gain_scale`` (none when the key is absent)."""
+    scale = getattr(rig, "unit_gain_scale", None)
+    if scale is None:
+        return []
+    return [f"The simulated unit's input gain is {' / '.join(f'{v:g}' for v in scale)} x the "
+            f"model's (p/r/y; `[rig] unit_gain_scale`): a mismatch the controllers do not know. "
+            f"The allocation, the applied-torque estimate, the designs and the torque authority "
+            f"below use the model above; only the simulated motors differ.", ""]
+
+
 def rig_section(params, outcomes) -> str:
     """The "On the rig" section of a ``hover-sim paper --plant rig`` report (markdown).
 
@@ -262,6 +273,7 @@ def rig_section(params, outcomes) -> str:
              f"damping {[float(f'{v:.6g}') for v in c_nm] if model.given else list(c_nm)}"
              f" N m s/rad, {rig.counts_per_rev} counts/rev, rate filter "
              f"{rig.rate_filter_hz:g} Hz{unit}).", "",
+             *_mismatch_lines(rig),
              "Torque authority per axis (the torque the allocation around the bias gives with "
              "no motor at an amplifier limit, the other axes at zero; `design/authority.py`): "
              + "; ".join(f"{a.axis} {a.arithmetic}" for a in auth)
