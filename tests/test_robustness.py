@@ -1,9 +1,10 @@
 """The robustness map (sim.studies.robustness, hover-sim robustness) on a 2 x 2 grid.
 
 Oracles: every batched cell against its own single run (sim.studies.scenarios.run_scenario on
-the cell's parameter set, the nominal design), and one cell decided by arithmetic: at an input
-gain of 1 % the motors can give the pitch axis at most 0.0056 N m, while holding the body at
-the reference's 5 deg against the rig's spring takes k 5 deg = 0.019 N m: the axis cannot track.
+the cell's parameter set, ``[rig] unit_gain_scale`` = the cell's scale, the nominal design), and
+one cell decided by arithmetic: at a unit input gain of 2 % of the model's the motors can give
+the pitch axis at most 0.02 x 0.562 = 0.011 N m, while holding the body at the reference's 5 deg
+against the rig's spring takes k 5 deg = 0.019 N m: the axis cannot track.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from design.authority import torque_authority
 from design.parameters import load_parameters
 
 PARAMS = load_parameters()
-GAINS, DELAYS = (0.01, 1.0), (0.0, 0.06)
+GAINS, DELAYS = (0.02, 1.0), (0.0, 0.06)
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +37,7 @@ def test_cells_equal_their_single_runs(rmap):
     design = design_for("mrac_fsf", PARAMS.for_plant("rig"))   # the rig defaults (on_rig)
     for i, d in enumerate(DELAYS):
         for j, g in enumerate(GAINS):
-            rig = dataclasses.replace(PARAMS.rig, kf_n_per_v=PARAMS.rig.kf_n_per_v * g,
-                                      kt_nm_per_v=PARAMS.rig.kt_nm_per_v * g, delay_s=d)
+            rig = dataclasses.replace(PARAMS.rig, unit_gain_scale=(g, g, g), delay_s=d)
             cell = rmap.cells[i][j]
             try:
                 m = run_scenario("mrac_fsf", dataclasses.replace(PARAMS, rig=rig), plant="rig",
@@ -53,11 +53,11 @@ def test_cells_equal_their_single_runs(rmap):
 
 def test_the_predictable_cells(rmap):
     rig = PARAMS.rig
-    box = torque_authority(dataclasses.replace(rig, kf_n_per_v=rig.kf_n_per_v * GAINS[0]))[0]
+    box = GAINS[0] * torque_authority(rig)[0].box_limit_nm  # the unit's: 2 % of the model's
     hold = rig.stiffness_nm_per_rad[0] * math.radians(PARAMS.reference.amplitude_deg)
-    assert box.box_limit_nm < hold / 3                      # 0.0056 N m against 0.019 N m
+    assert box < 0.6 * hold                                 # 0.011 N m against 0.019 N m
     cls = rmap.classes()
-    assert list(cls[:, 0]) != [2, 2]                        # the 1 % column is never stable
+    assert list(cls[:, 0]) != [2, 2]                        # the 2 % column is never stable
     assert not rmap.cells[0][0]["stable"]
     assert rmap.cells[0][1]["stable"]                       # the nominal rig without delay
 
@@ -76,4 +76,6 @@ def test_command_writes_json_and_heat_map(tmp_path, capsys):
     assert (out / "lqr" / "robustness.png").read_bytes()[:4] == b"\x89PNG"
     assert main(["robustness", "lqr", "--gain-scale", "1:2", "--out", str(out)]) == 2
     assert "--gain-scale: expected LO:HI:N" in capsys.readouterr().err
+    assert main(["robustness", "lqr", "--gain-scale", "0.01,1", "--out", str(out)]) == 2
+    assert "--gain-scale: expected scales in (0.01, 100]" in capsys.readouterr().err
     assert main(["robustness", "nope", "--out", str(out)]) == 2

@@ -192,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a controller of the registry, or 'all' (the five laws and the LQR)")
     add_config(p)
     p.add_argument("--gain-scale", metavar="LO:HI:N",
-                   help="input-gain scales of the motors' K_f, K_t (default 0.3:1.5:5)")
+                   help="the unit's input-gain scales ([rig] unit_gain_scale, unknown to the "
+                        "controller side; default 0.3:1.5:5)")
     p.add_argument("--delay", metavar="LO:HI:M",
                    help="dead times in s (default 0:0.12:4)")
     p.add_argument("--duration", type=_duration, metavar="S",

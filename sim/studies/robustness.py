@@ -1,23 +1,26 @@
 """A robustness map: where a controller stays stable on the rig over input gain x dead time.
 
 :func:`robustness_map` runs one controller's scenario on the rig (``--plant rig``) over a grid
-of **input-gain scales** ``s`` (the simulated motors' ``K_f`` and ``K_t`` are ``s`` times
-``[rig]``'s, as a worn unit's are: issue 20's real unit has ``s = 0.4``) and **dead times**
-(``rig.delay_s``), and judges every cell with the one rule of :mod:`sim.output.verdict` (bounded and
-tracking: last-period RMS <= 3 deg on every axis).  The controller's design is the one of the
-nominal parameter set, in every cell: the controller does not know the cell's numbers.
+of **input-gain scales** ``s`` (``[rig] unit_gain_scale = [s, s, s]``: the simulated motors give
+``s`` times the torque per volt of the file's model, a mismatch nobody identified; issue 20's real
+unit has ``s = 0.4``) and **dead times** (``rig.delay_s``), and judges every cell with the one
+rule of :mod:`sim.output.verdict` (bounded and tracking: last-period RMS <= 3 deg on every axis).
+The controller's design is the one of the nominal parameter set, in every cell: the controller
+does not know the cell's numbers.  Each cell's ``s`` and dead time replace the nominal file's
+(they are the unit's absolute mismatch, not a factor on the file's ``unit_gain_scale``).
 
-How it runs: the gain is a run-time parameter of the rig loop (``rig.kf_n_per_v``,
-``rig.kt_nm_per_v``), so one built loop serves a whole row of gain scales, simulated side by
-side by :func:`sim.engine.batch.simulate_batch`; the dead time is the length of the actuator's delay
-line (structural), so there is one loop per delay value (cached and compiled once per
-structure by :mod:`sim.studies.scenarios`).
+What the gain scale does: only the plant's torque is multiplied by ``s``
+(:func:`sim.plants.rig.rig_plant`); the allocation, the applied-torque estimate the laws see,
+the designs and the torque authority the disturbance step is sized by keep the file's model
+(:mod:`design.authority`).  So the controller sees a torque gain ``s`` it has to learn or
+tolerate, the unit's true authority is ``s`` times the model's, and a disturbance step sized
+from the model is ``1 / s`` times as large a share of what the unit can give.
 
-What the gain scale does on this rig model: the actuator allocates with the same ``K_f, K_t``
-as the motors (:func:`sim.plants.rig.rig_actuator`), so a lower gain asks for proportionally more
-volts per N m: it shrinks the torque authority (:mod:`design.authority`) and the linear range
-by ``s``, and the disturbance step (a fraction of the authority) with it; it is not a torque
-gain the controller has to learn.
+How it runs: the gain is a run-time parameter of the rig loop (``rig.unit_gain_scale[i]``,
+the last entries of :data:`sim.plants.rig.PARAMETER_NAMES`), so one built loop serves a whole
+row of gain scales, simulated side by side by :func:`sim.engine.batch.simulate_batch`; the dead
+time is the length of the actuator's delay line (structural), so there is one loop per delay
+value (cached and compiled once per structure by :mod:`sim.studies.scenarios`).
 
 Outputs (:func:`write_map`): ``robustness.json`` (grid, per cell: stable, bounded, per-axis
 tracks / last-period RMS / lost at / saturated share, the verdict text) and
@@ -172,10 +175,11 @@ def robustness_map(controller: str, params=None, *, gain_scales: Sequence[float]
     controller : str
         A registered controller (:data:`design.registry.CONTROLLER_NAMES`).
     params : design.parameters.ParameterSet, optional
-        The nominal set (default the paper's): its ``[rig]`` is scale 1, its design is used
-        in every cell.
+        The nominal set (default the paper's): its ``[rig]`` is the model the controller knows,
+        its design is used in every cell.
     gain_scales, delays_s : sequence of float, keyword-only
-        Input-gain scales (> 0) and dead times (s, >= 0).
+        The unit's input-gain scales (``[rig] unit_gain_scale``, each in (0.01, 100]) and dead
+        times (s, in [0, 1]); both replace the nominal file's.
     duration : float, keyword-only
         Simulated time per cell (s).
     scenario : str, keyword-only
@@ -203,8 +207,9 @@ def robustness_map(controller: str, params=None, *, gain_scales: Sequence[float]
                          f"{controller!r}")
     gains = tuple(float(g) for g in gain_scales)
     delays = tuple(float(d) for d in delays_s)
-    if not gains or min(gains) <= 0:
-        raise ValueError(f"gain_scales: expected values > 0, got {gains!r}")
+    if not gains or min(gains) <= 0.01 or max(gains) > 100:
+        raise ValueError(f"gain_scales: expected values in (0.01, 100] (the unit's gain over "
+                         f"the model), got {gains!r}")
     if not delays or min(delays) < 0:
         raise ValueError(f"delays_s: expected values >= 0 (s), got {delays!r}")
     nominal = scenario_setup(name, params, plant="rig", duration=duration)
@@ -213,8 +218,7 @@ def robustness_map(controller: str, params=None, *, gain_scales: Sequence[float]
     for i, d in enumerate(delays):
         runs = []
         for g in gains:
-            rig = dataclasses.replace(rig0, kf_n_per_v=rig0.kf_n_per_v * g,
-                                      kt_nm_per_v=rig0.kt_nm_per_v * g, delay_s=d)
+            rig = dataclasses.replace(rig0, unit_gain_scale=(g, g, g), delay_s=d)
             runs.append(scenario_setup(name, dataclasses.replace(params, rig=rig), plant="rig",
                                        design=nominal.design, duration=duration))
         loop = _cached_loop(runs[0])
@@ -256,7 +260,7 @@ def _draw(ax, rmap: RobustnessMap, *, labels: bool = True):
               aspect="auto")
     ax.set_xticks(range(len(rmap.gain_scales)), [f"{g:.2g}" for g in rmap.gain_scales])
     ax.set_yticks(range(len(rmap.delays_s)), [f"{d * 1e3:.0f}" for d in rmap.delays_s])
-    ax.set_xlabel("input-gain scale (x [rig] K_f, K_t)")
+    ax.set_xlabel("unit's input-gain scale (unknown to the controller)")
     ax.set_ylabel("dead time (ms)")
     if labels:
         worst = rmap.worst_rms()
@@ -380,8 +384,9 @@ def command(args) -> int:
         delays = parse_grid(args.delay, name="--delay") if args.delay else DEFAULT_DELAYS_S
     except ValueError as exc:
         raise ConfigError([str(exc)]) from None
-    if min(gains) <= 0:
-        raise ConfigError([f"--gain-scale: expected scales > 0, got {min(gains):g}"])
+    if min(gains) <= 0.01 or max(gains) > 100:
+        raise ConfigError([f"--gain-scale: expected scales in (0.01, 100] (the unit's gain over "
+                           f"the model), got {min(gains):g} .. {max(gains):g}"])
     if min(delays) < 0 or max(delays) > 1.0:
         raise ConfigError([f"--delay: expected dead times in [0, 1] s, got {delays}"])
     if args.scenario and args.controller == "all":
