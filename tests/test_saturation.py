@@ -193,8 +193,10 @@ def test_on_rig_defaults_apply_only_on_the_rig_and_the_real_unit_loads():
     assert params.for_plant("nonlinear") is params
     real = load_parameters(paper_parameters_path().parent / "real_unit.toml")
     paper = params.rig
-    assert real.rig.kf_n_per_v == pytest.approx(0.4 * paper.kf_n_per_v)
-    assert real.rig.kt_nm_per_v == pytest.approx(0.4 * paper.kt_nm_per_v)
+    # the model the controllers know is the datasheet's; the unit's 0.4 x gain is plant-only
+    assert (real.rig.kf_n_per_v, real.rig.kt_nm_per_v) == (paper.kf_n_per_v, paper.kt_nm_per_v)
+    assert real.rig.input_gain is None and paper.unit_gain_scale is None
+    assert real.rig.unit_gain_scale == (0.4, 0.4, 0.4)
     assert real.rig.damping_nms_per_rad[0] == pytest.approx(paper.damping_nms_per_rad[0] / 3)
     assert real.rig.delay_s == 0.07
     assert real.on_rig == params.on_rig
@@ -223,14 +225,14 @@ def test_each_adaptive_law_bounded_over_120_s_at_saturation_on_the_rig(controlle
 
     from dataclasses import replace
 
-    from sim.plants.rig import max_axis_torques
+    from sim.plants.rig import max_axis_torques, unit_gain_scale
 
-    # the real unit (0.4 x the motors' gain, 70 ms): every law saturates the amplifier
+    # the real unit (0.4 x the motors' gain, unknown to the laws, 70 ms): every law saturates
     params = load_parameters(paper_parameters_path().parent / "real_unit.toml")
     name, rec = params.scenario_of(controller)
-    if rec.disturbance is not None:   # a step the motors can reject: half the authority
+    if rec.disturbance is not None:   # a step the unit's motors can reject: half their limit
         i = ("pitch", "roll", "yaw").index(rec.disturbance.axis)
-        half = 0.5 * max_axis_torques(params.rig)[i]
+        half = 0.5 * max_axis_torques(params.rig)[i] * unit_gain_scale(params.rig)[i]
         params = params.with_scenario(name, disturbance=replace(rec.disturbance,
                                                                 torque_nm=half))
     res = run_scenario(name, params, plant="rig", duration=120.0)
@@ -303,3 +305,30 @@ def test_full_state_mrac_at_least_matches_the_lqr_on_both_rigs(config):
     for axis in ("pitch", "roll", "yaw"):
         assert mrac[axis]["rms_error_deg"] <= lqr[axis]["rms_error_deg"]
         assert mrac[axis]["rms_error_deg"] <= 3.0
+
+
+def _paper_rig_scenarios(params, controllers):
+    """The scenarios ``hover-sim paper --plant rig`` runs for ``controllers`` (the main ones and
+    the supplementary ones with ``paper_run``)."""
+    return [n for n, rec in params.scenarios if rec.controller in controllers
+            and (not rec.supplementary or rec.paper_run)]
+
+
+REAL_UNIT = paper_parameters_path().parent / "real_unit.toml"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", _paper_rig_scenarios(load_parameters(), _adaptive()))
+def test_every_adaptive_law_tracks_on_the_mismatched_real_unit(scenario):
+    """Issue 20's done criterion on the real unit (a 0.4 x input gain the allocation and the
+    designs do not know, pitch damping a third, 70 ms): bounded, every axis' last-period RMS
+    <= 3 deg (the verdict's bound), no axis lost."""
+    from sim.output.verdict import TRACKING_BOUND_DEG, scenario_verdict
+    from sim.studies.scenarios import run_scenario
+
+    params = load_parameters(REAL_UNIT)
+    m = run_scenario(scenario, params, plant="rig").metrics()
+    for axis in ("pitch", "roll", "yaw"):
+        assert m[axis]["rms_error_deg"] <= TRACKING_BOUND_DEG, (scenario, axis)
+        assert not math.isfinite(m[axis].get("lost_at_s", math.nan)), (scenario, axis)
+    assert scenario_verdict(scenario, m).stable
