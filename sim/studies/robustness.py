@@ -260,7 +260,7 @@ def _draw(ax, rmap: RobustnessMap, *, labels: bool = True):
               aspect="auto")
     ax.set_xticks(range(len(rmap.gain_scales)), [f"{g:.2g}" for g in rmap.gain_scales])
     ax.set_yticks(range(len(rmap.delays_s)), [f"{d * 1e3:.0f}" for d in rmap.delays_s])
-    ax.set_xlabel("unit's input-gain scale (unknown to the controller)")
+    ax.set_xlabel("unit's input-gain scale (unknown)")
     ax.set_ylabel("dead time (ms)")
     if labels:
         worst = rmap.worst_rms()
@@ -337,8 +337,8 @@ def comparison_figure(maps: Sequence[RobustnessMap], path) -> Path:
     for ax in axes.ravel()[n:]:
         ax.axis("off")
     d = maps[0].duration_s if maps else 0
-    fig.suptitle(f"Stable on the rig over input-gain scale x dead time ({d:g} s per cell; "
-                 f"cell = worst-axis last-period RMS, deg)", fontsize=10)
+    fig.suptitle(f"Stable on the rig over the unit's input-gain scale x dead time ({d:g} s per "
+                 f"cell; cell = worst-axis last-period RMS, deg)", fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.95))
     _legend(fig)
     path = Path(path)
