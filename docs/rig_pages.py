@@ -35,6 +35,8 @@ def _report_parts(folder: Path) -> dict:
     return {
         "rig": next(ln for ln in rig.splitlines() if ln.startswith("Every controller")),
         "authority": next(ln for ln in rig.splitlines() if ln.startswith("Torque authority")),
+        "mismatch": next((ln for ln in rig.splitlines()
+                          if ln.startswith("The simulated unit's input gain")), ""),
         "lqr_table": "\n".join(ln for ln in lqr.splitlines() if ln.startswith("|")),
         "bullets": "\n".join(ln for ln in lqr.splitlines() if ln.startswith("- **")),
         "stability": "\n".join(ln for ln in stab.splitlines() if ln.startswith("|")),
@@ -61,6 +63,21 @@ def saturation_table(default: Path, real: Path) -> str:
     return "\n".join(rows)
 
 
+def _unit_gain_scale(mismatch: str) -> float:
+    """The pitch ``unit_gain_scale`` the report's mismatch sentence states (1 without one)."""
+    if not mismatch:
+        return 1.0
+    return float(mismatch.split("input gain is ")[1].split(" ")[0])
+
+
+def unit_auth(authority: str, scale: float) -> str:
+    """``scale`` x the authorities of the report's authority line (pitch / roll / yaw, N m)."""
+    vals = [float(part.rsplit(" = ", 1)[1].split(" N m")[0])
+            for part in authority.split(": ", 1)[1].split(". With")[0].split("; ")]
+    return (f"{scale:g} x these ({' / '.join(f'{scale * v:.3g}' for v in vals)} N m around the "
+            f"bias)")
+
+
 def page(default: Path, real: Path) -> str:
     """The text of docs/rig-controllers.md."""
     a, b = _report_parts(default), _report_parts(real)
@@ -77,6 +94,8 @@ def page(default: Path, real: Path) -> str:
 
     def sat(m, sc):
         return f"{100 * m[sc]['pitch']['saturated_fraction']:.0f} %"
+
+    mb_scale = _unit_gain_scale(b["mismatch"])
 
     return f"""# Every controller on the rig against Quanser's LQR
 
@@ -109,13 +128,24 @@ can reject (a fraction above 1 is refused with the arithmetic, exit 2). From the
 
 {a["bullets"]}
 
-## The real-unit rig (`design/params/real_unit.toml`: 0.4 x K_f and K_t, pitch damping a third, 70 ms)
+## The real-unit rig (`design/params/real_unit.toml`: a 0.4 x input gain the controllers do not know, pitch damping a third, 70 ms)
 
     $ .venv/bin/python -m sim paper --plant rig --config design/params/real_unit.toml --out out/rig_real --no-figures --quiet
 
+The file keeps the datasheet's K_f, K_t and arm: the allocation, the applied-torque estimate
+the saturation-aware laws read, every design (the LQR's too), the torque authority and the C
+export use them. The unit's 0.4 x gain is `[rig] unit_gain_scale` and reaches the simulated
+motors alone, so a 1 N m command gives 0.4 N m and no controller is told; the lower pitch
+damping and the dead time are plant-only keys anyway. From the report:
+
 {b["rig"]}
 
-{b["authority"]}
+{b["mismatch"]}
+
+{b["authority"]} The unit itself gives {unit_auth(b["authority"], mb_scale)}, so the disturbance
+step below, sized from the model, is {0.5 / mb_scale:.3g} x what the unit's allocation gives
+around the bias: `mrac_dr` holds it with a pitch motor at a limit in {sat(mb, "mrac_dr")} of the
+samples.
 
 {b["lqr_table"]}
 
@@ -136,6 +166,10 @@ can reject (a fraction above 1 is refused with the arithmetic, exit 2). From the
 - The proportional controller has no rig defaults and no adaptation; with the Section V-A
   mismatched inertias its RMS error on the default rig is
   {" / ".join(f"{ma['proportional'][ax]['rms_error_deg']:.2f}" for ax in AXES)} deg.
+- On the real unit, whose 0.4 x gain no law is told, every adaptive law tracks within 3 deg
+  on every axis; only the fixed proportional controllers (no adaptation: nothing in them makes
+  up the gain) miss the bound, e.g. `proportional`
+  {" / ".join(f"{mb['proportional'][ax]['rms_error_deg']:.2f}" for ax in AXES)} deg.
 - How much mismatch each law tolerates: [robustness-map.md](robustness-map.md).
 """
 
