@@ -68,6 +68,8 @@ __all__ = [
     "resolve_engine",
     "chunk_source",
     "compiled_chunk",
+    "CompiledRun",
+    "compiled_run",
 ]
 
 #: Values of the ``engine`` keyword: ``'sx'`` (CasADi's virtual machine), ``'compiled'`` (this
@@ -75,7 +77,7 @@ __all__ = [
 ENGINES = ("sx", "compiled", "auto")
 
 #: Version of the C driver template; part of the cache key.
-DRIVER_VERSION = 2
+DRIVER_VERSION = 3
 
 #: Compiler flags: optimised, position-independent shared library, no fused multiply-add (so
 #: that results match the SX engine's to rounding on every target).
@@ -320,6 +322,79 @@ HOVER_EXPORT int @NAME@(const casadi_real** arg, casadi_real** res, casadi_int* 
   if (status) { status[0] = (casadi_real) bad_i; status[1] = (casadi_real) bad_j; }
   return 0;
 }
+
+/* ---- whole-run entry (ctypes; sim.engine.compiled.CompiledRun) ----------------------------
+   @NAME@_run: rows 0..n_rows-1 of one run in one call.  The period inputs of plant step i are
+   [R[i]; D[i]; V[i]] (C-order (n_rows, width) arrays; NULL = zeros; steps beyond the horizon
+   repeat row n_rows-1), the output row i is checked against |y| <= lim and recorded
+   signal-major: signal j of kept row r at Y[j*ldy + r] (rows kept: every-th and the last).
+   Stops after the first offending row: status = [row, column, value] (row -1: none).
+   Returns 0, 1 (the period function failed) or 2 (no memory). */
+#include <stdlib.h>
+HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const casadi_real* D,
+                           const casadi_real* V, long long nr, long long nd,
+                           const casadi_real* p, const casadi_real* lim, long long n_rows,
+                           long long every, casadi_real* Y, long long ldy, casadi_real* s_end,
+                           casadi_real* status) {
+  casadi_int a = 0, r = 0, niw = 0, nw = 0;
+  long long nv = HV_NW - nr - nd, last = n_rows - 1, n_per, k, i, j, row, rec, bad_i = -1;
+  long long bad_j = -1;
+  casadi_real bad_v = 0, *sa, *sb, *tmp, *wb, *yb, *w, *yk, *wc;
+  const casadi_real **farg;
+  casadi_real **fres;
+  casadi_int *iw;
+  void *mem;
+  int rc = 0;
+  @F@_work(&a, &r, &niw, &nw);
+  if (a < 3) a = 3;
+  if (r < 2) r = 2;
+  mem = malloc(a * sizeof(void*) + r * sizeof(void*) + (niw + 1) * sizeof(casadi_int)
+               + (nw + 2 * HV_NS + HV_NW * HV_M + HV_NOUT * HV_M) * sizeof(casadi_real));
+  if (!mem) return 2;
+  w = (casadi_real*) mem;
+  sa = w + nw; sb = sa + HV_NS; wb = sb + HV_NS; yb = wb + HV_NW * HV_M;
+  farg = (const casadi_real**) (yb + HV_NOUT * HV_M);
+  fres = (casadi_real**) (farg + a);
+  iw = (casadi_int*) (fres + r);
+  if (s0) memcpy(sa, s0, HV_NS * sizeof(casadi_real));
+  else memset(sa, 0, HV_NS * sizeof(casadi_real));
+  n_per = n_rows > 0 ? last / HV_M + 1 : 0;
+  for (k = 0; k < n_per && bad_i < 0; ++k) {
+    for (i = 0; i < HV_M; ++i) {
+      row = k * HV_M + i;
+      if (row > last) row = last;
+      wc = wb + i * HV_NW;
+      if (R) memcpy(wc, R + row * nr, nr * sizeof(casadi_real));
+      else memset(wc, 0, nr * sizeof(casadi_real));
+      if (D) memcpy(wc + nr, D + row * nd, nd * sizeof(casadi_real));
+      else memset(wc + nr, 0, nd * sizeof(casadi_real));
+      if (V) memcpy(wc + nr + nd, V + row * nv, nv * sizeof(casadi_real));
+      else memset(wc + nr + nd, 0, nv * sizeof(casadi_real));
+    }
+    farg[0] = sa; farg[1] = wb; farg[2] = p;
+    fres[0] = sb; fres[1] = yb;
+    if (@F@(farg, fres, iw, w, 0)) { rc = 1; break; }
+    for (i = 0; i < HV_M; ++i) {
+      row = k * HV_M + i;
+      if (row > last) break;
+      yk = yb + i * HV_NOUT;
+      for (j = 0; j < HV_NOUT; ++j)
+        if (!(fabs(yk[j]) <= lim[j])) { bad_i = row; bad_j = j; bad_v = yk[j]; break; }
+      if (every == 1) rec = row;
+      else if (row % every == 0) rec = row / every;
+      else if (row == last) rec = last / every + 1;
+      else rec = -1;
+      if (rec >= 0 && Y) for (j = 0; j < HV_NOUT; ++j) Y[j * ldy + rec] = yk[j];
+      if (bad_i >= 0) break;
+    }
+    tmp = sa; sa = sb; sb = tmp;
+  }
+  if (s_end) memcpy(s_end, sa, HV_NS * sizeof(casadi_real));
+  if (status) { status[0] = (casadi_real) bad_i; status[1] = (casadi_real) bad_j;
+                status[2] = bad_v; }
+  free(mem);
+  return rc;
+}
 """
 
 
@@ -483,6 +558,80 @@ def compiled_chunk(loop, n_periods: int, *, directory: str | os.PathLike | None 
                      seconds=time.perf_counter() - t0, compile_seconds=compile_s,
                      n_periods=int(n_periods), steps=steps, compiler=cc, flags=flags)
     return fn, info
+
+
+class CompiledRun:
+    """The whole-run entry ``<name>_run`` of a compiled chunk library, called through ctypes.
+
+    One call simulates one run over every plant step (no Python between chunks, no period
+    input block assembled in Python: the driver reads the reference, disturbance and noise
+    rows in place) and writes the record *signal-major*: signal ``j`` of kept row ``r`` at
+    ``Y[j, r]`` of a C-order ``(n_out, n_rec)`` array, so every signal is one contiguous
+    vector (the trajectory's ``x``, ``u``, ``log`` are transposed views of it).  The same
+    period function in the same order as the chunk function: the same floats.
+
+    Call ``run(s0, R, D, V, p, lim, n_rows, every, Y) -> status`` with C-contiguous float64
+    arrays (``D``, ``V`` may be None: zeros); ``status = (row, column, value)`` of the first
+    output outside ``|y| <= lim`` (``row = -1``: none; the run stops after that row).
+    """
+
+    def __init__(self, path: Path, name: str, loop):
+        import ctypes
+
+        self.path, self.name = Path(path), name
+        self._lib = ctypes.CDLL(str(path))
+        fn = getattr(self._lib, f"{name}_run")
+        dp, ll = ctypes.c_void_p, ctypes.c_longlong
+        fn.argtypes = [dp, dp, dp, dp, ll, ll, dp, dp, ll, ll, dp, ll, dp, dp]
+        fn.restype = ctypes.c_int
+        self._fn = fn
+        F = loop.period_function
+        self.n_state, self.n_w, self.n_out = F.numel_in(0), F.size1_in(1), F.size1_out(1)
+        self.nr, self.nd = loop.controller.nr, loop.plant.nd
+        self.n_p = F.numel_in(2)
+        self._status = __import__("numpy").full(3, -1.0)
+        self.s_end = __import__("numpy").zeros(self.n_state)
+
+    def __call__(self, s0, R, D, V, p, lim, n_rows: int, every: int, Y):
+        import numpy as np
+
+        def ptr(a, shape, name):
+            if a is None:
+                return None
+            if not (a.dtype == np.float64 and a.flags.c_contiguous and a.shape == shape):
+                raise ValueError(f"{name}: expected a C-contiguous float64 array of shape "
+                                 f"{shape}, got {a.dtype} {a.shape}")
+            return a.ctypes.data
+
+        n_rec = Y.shape[1]
+        if not Y.flags.writeable:
+            raise ValueError("Y: must be writeable")
+        args = (ptr(s0, (self.n_state,), "s0"), ptr(R, (n_rows, self.nr), "R"),
+                ptr(D, (n_rows, self.nd), "D"),
+                ptr(V, (n_rows, self.n_w - self.nr - self.nd), "V"), self.nr, self.nd,
+                ptr(p, (self.n_p,), "p"), ptr(lim, (self.n_out,), "lim"), int(n_rows),
+                int(every), ptr(Y, (self.n_out, n_rec), "Y"), n_rec, self.s_end.ctypes.data,
+                self._status.ctypes.data)
+        if self.nr and R is None:
+            raise ValueError("R: required")
+        rc = self._fn(*args)
+        if rc != 0:
+            raise RuntimeError(f"{self.name}_run failed (code {rc}: "
+                               f"{'no memory' if rc == 2 else 'the period function failed'})")
+        st = self._status
+        return int(st[0]), int(st[1]), float(st[2])
+
+
+def compiled_run(loop, n_periods: int, **kwargs) -> CompiledRun:
+    """The :class:`CompiledRun` of ``loop``'s compiled library (:func:`compiled_chunk`, same
+    arguments); cached on the loop (``loop._chunks``) with the chunk function."""
+    key = ("run", int(n_periods))
+    got = loop._chunks.get(key)
+    if got is None:
+        fn, info = compiled_chunk(loop, n_periods, **kwargs)
+        loop._chunks.setdefault(("compiled", int(n_periods)), fn)
+        got = loop._chunks[key] = CompiledRun(info.path, info.name, loop)
+    return got
 
 
 def _main(argv=None) -> int:  # pragma: no cover - tiny helper: python -m sim.engine.compiled

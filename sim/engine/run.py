@@ -524,6 +524,12 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
     every = _integer("record_every", record_every)
     fn_c = _compiled_or_sx(loop, engine, _choose_engine(loop, engine, N, K), K)
 
+    if fn_c is not None:
+        run_c = _compiled_run_of(loop, K)
+        if run_c is not None:
+            return _simulate_compiled(loop, run_c, t=t, s=s, pvec=pvec, R=R, D=D, V=V,
+                                      disturbance=disturbance, noise=noise, lim=lim,
+                                      lim_cmp=lim_cmp, groups=groups, every=every)
     P = N // M + 1                      # periods needed to reach sample N (row N included)
     if fn_c is not None:                # one compiled chunk length: pad the last chunk
         P = -(-P // K) * K
@@ -574,6 +580,49 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         Y = Y[:N + 1]
     else:
         t, R, D = t[keep], R[keep], D[keep]
+    return _trajectory(loop, Y, t, R, D, pvec)
+
+
+def _compiled_run_of(loop: ClosedLoop, K: int):
+    """The loop's :class:`sim.engine.compiled.CompiledRun` (its chunk library is built), or
+    None when that library has no whole-run entry."""
+    from sim.engine.compiled import compiled_run
+
+    try:
+        return compiled_run(loop, K)
+    except (AttributeError, OSError):  # pragma: no cover - a library without the entry
+        return None
+
+
+def _simulate_compiled(loop, run_c, *, t, s, pvec, R, D, V, disturbance, noise, lim, lim_cmp,
+                       groups, every) -> "Trajectory":
+    """One run through the whole-run entry of the compiled library: the record is written
+    signal-major in one call (:class:`sim.engine.compiled.CompiledRun`)."""
+    n_rows = t.size
+    keep = _record_rows(n_rows, every)
+    n_rec = n_rows if keep is None else keep.size
+    Yt = np.empty((loop.n_out, n_rec))
+    f64 = np.float64
+    Rc = np.ascontiguousarray(R, dtype=f64)
+    Dc = np.ascontiguousarray(D, dtype=f64) if disturbance is not None else None
+    Vc = np.ascontiguousarray(V, dtype=f64) if noise is not None else None
+    row, j, value = run_c(np.ascontiguousarray(s, dtype=f64), Rc, Dc, Vc,
+                          np.ascontiguousarray(pvec, dtype=f64),
+                          np.ascontiguousarray(lim_cmp, dtype=f64), n_rows, every, Yt)
+    if row >= 0:
+        raise DivergenceError(time=t[row], signal=loop.output_names[j],
+                              axis=_axis_of_row(loop, j), value=value, limit=lim[j],
+                              group=groups[j])
+    if keep is not None:
+        t, R, D = t[keep], R[keep], D[keep]
+    return _trajectory(loop, Yt.T, t, R, D, pvec)
+
+
+def _trajectory(loop, Y, t, R, D, pvec) -> "Trajectory":
+    """The :class:`Trajectory` of a record ``Y`` (rows = samples; C-order from the chunked
+    engines, a transposed signal-major block from the whole-run one: every array a view)."""
+    p, c = loop.plant, loop.controller
+    dt = loop.plant_dt
     Y.setflags(write=False)             # x, u, log are read-only column views of one block
     nx, nu, nl = p.nx, p.nu, c.nl
     return Trajectory(

@@ -342,7 +342,8 @@ def _reversals_fast(v, hysteresis: float) -> int:
         return 0
     s = np.sign(dv[nz])
     turn = nz[1:][s[1:] != s[:-1]]        # indices where the slope sign changes
-    keep = np.unique(np.concatenate(([0], turn, [v.size - 1])))
+    # 0 < turn <= v.size - 2: already sorted and distinct
+    keep = np.concatenate(([0], turn, [v.size - 1]))
     return _reversals(v[keep], hysteresis)
 
 
@@ -485,15 +486,122 @@ def scenario_metrics(result, *, half_period_s: float | None = None,
     return out
 
 
+class _Series:
+    """One error (or any) signal on its time grid with what every window of it needs, computed
+    once: ``|v|`` and the trapezoid terms of ``v^2`` (the windowed RMS is then a sum over a
+    slice; the same floats, summed in the same order, as :func:`sim.output.metrics.rms` on
+    the window)."""
+
+    __slots__ = ("t", "v", "abs", "ok", "_trap")
+
+    def __init__(self, t, v, t_ok: bool):
+        self.t = t
+        self.v = v
+        self.abs = np.abs(v)
+        # what sim.output.metrics validates on every call: t strictly increasing and
+        # finite, v finite (else its ValueError, i.e. nan here)
+        self.ok = t_ok and bool(np.all(np.isfinite(v)))
+        self._trap = None
+
+    def window(self, t0, t1):
+        """``(i0, i1)`` of the samples in ``[t0, t1]`` (inclusive, 1e-9 s), or None when it
+        holds fewer than 2 (or ``t1 <= t0``): :func:`sim.output.metrics`' rule."""
+        if not (self.ok and t1 > t0):
+            return None
+        i0 = int(np.searchsorted(self.t, t0 - _TOL, side="left"))
+        i1 = int(np.searchsorted(self.t, t1 + _TOL, side="right"))
+        return (i0, i1) if i1 - i0 >= 2 else None
+
+    def rms(self, t0, t1) -> float:
+        """:func:`sim.output.metrics.rms` on ``[t0, t1]`` (nan when not measurable)."""
+        w = self.window(t0, t1)
+        if w is None:
+            return _NAN
+        if self._trap is None:
+            sq = self.v * self.v
+            self._trap = 0.5 * (sq[1:] + sq[:-1]) * np.diff(self.t)
+        i0, i1 = w
+        integral = float(np.sum(self._trap[i0:i1 - 1]))
+        return math.sqrt(integral / float(self.t[i1 - 1] - self.t[i0]))
+
+    def peak(self, t0, t1) -> float:
+        """:func:`sim.output.metrics.peak_abs` on ``[t0, t1]`` (nan when not measurable)."""
+        w = self.window(t0, t1)
+        return _NAN if w is None else float(np.max(self.abs[w[0]:w[1]]))
+
+    def recovery(self, t0, t1, threshold) -> float:
+        """:func:`sim.output.metrics.recovery_time` on ``[t0, t1]`` (nan: not measurable or
+        never recovered)."""
+        w = self.window(t0, t1)
+        if w is None:
+            return _NAN
+        i0, i1 = w
+        entry = _m._entry_time(self.t[i0:i1], self.v[i0:i1], threshold)
+        return max(0.0, entry - t0) if math.isfinite(entry) else math.nan
+
+
+def _step_metrics(t, y, ts, y0, y1, t1, t_ok):
+    """:func:`sim.output.metrics.step_response_metrics` with band :data:`SETTLING_BAND`
+    (``y1 != y0``; ``t_ok``: ``t`` already checked finite and strictly increasing)."""
+    if not t_ok:
+        raise ValueError("t: must be finite and strictly increasing")
+    if not np.all(np.isfinite(y)):
+        raise ValueError("y: must be finite")
+    delta = y1 - y0
+    i0 = int(np.searchsorted(t, ts - _TOL, side="left"))
+    i1 = int(np.searchsorted(t, t1 + _TOL, side="right"))
+    if not t1 > ts or i1 - i0 < 2:
+        raise ValueError(f"t_step, t_end: window [{ts!r}, {t1!r}] holds {i1 - i0} sample(s), "
+                         "need at least 2")
+    tw, yw = t[i0:i1], y[i0:i1]
+    excursion = np.max(math.copysign(1.0, delta) * (yw - y1))
+    overshoot = 100.0 * max(0.0, float(excursion)) / abs(delta)
+    entry = _m._entry_time(tw, yw - y1, SETTLING_BAND * abs(delta))
+    settling = entry - ts if math.isfinite(entry) else math.nan
+    return overshoot, max(0.0, settling) if math.isfinite(settling) else math.nan
+
+
+def _interp_near(t, v, t0) -> float:
+    """``numpy.interp(t0, t, v)`` computed on the few samples around ``t0`` (the same
+    bracketing pair, the same formula: the same float, without converting all of ``v``)."""
+    k = int(np.searchsorted(t, t0))
+    lo, hi = max(0, k - 2), min(t.size, k + 2)
+    return float(np.interp(t0, t[lo:hi], v[lo:hi]))
+
+
+def _lost_at(t, e_deg, bound, min_duration):
+    """:func:`sim.output.verdict.lost_at`, answering nan at once when the last sample is
+    inside the bound (the common case)."""
+    if e_deg.size and not abs(float(e_deg[-1])) > bound:
+        return math.nan
+    return _verdict.lost_at(t, e_deg, bound, min_duration=min_duration)
+
+
+def _t_ok(t) -> bool:
+    """``t`` finite and strictly increasing (:func:`sim.output.metrics`' check)."""
+    return t.size >= 2 and bool(np.all(np.isfinite(t))) and bool(np.all(np.diff(t) > 0))
+
+
+def _column(a, j):
+    """Column ``j`` of a per-axis array as a contiguous float vector (one pass)."""
+    return np.ascontiguousarray(np.asarray(a, dtype=float)[:, j])
+
+
 def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[str, float]:
+    """One axis' metrics.  Every number equals that of the per-window calls of
+    :mod:`sim.output.metrics` on the same samples (the windows are index slices of arrays
+    computed once per axis: ``|e|``, the trapezoid terms of ``e^2``; ``tests/metrics_oracle.py``
+    holds the per-window implementation, checked to the bit)."""
     m = {k: _NAN for k in METRIC_NAMES}
-    y = np.asarray(r.y, dtype=float)[:, j]
-    ym = np.asarray(r.y_m, dtype=float)[:, j]
-    uc = np.asarray(r.u_c, dtype=float)[:, j]
-    u = np.asarray(r.u, dtype=float)[:, j]
-    e = np.asarray(r.e, dtype=float)[:, j]
+    y = _column(r.y, j)
+    ym = _column(r.y_m, j)
+    uc = _column(r.u_c, j)
+    u = _column(r.u, j)
+    e = _column(r.e, j)
+    t_ok = _t_ok(t)
     # error signal on which tracking is judged: samples only for the STR
     te, ee = (t[mask], e[mask]) if sampled else (t, e)
+    es = _Series(te, ee, t_ok)
 
     m["reference_step_deg"] = float(np.max(uc) - np.min(uc)) * _DEG
     edges = reference_edges(t, uc)
@@ -511,12 +619,10 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         y0, y1 = float(uc[i_s - 1]), float(uc[i_s])
         m["switch_time_s"] = ts
         m["step_deg"] = jump * _DEG
-        po, st = _m.step_response_metrics(t, y, t_step=ts, y_initial=y0, y_final=y1,
-                                          t_end=t1, band=SETTLING_BAND)
+        po, st = _step_metrics(t, y, ts, y0, y1, t1, t_ok)
         m["overshoot_pct"], m["settling_time_s"] = po, _nan_to_inf(st, True)
         m["settled"] = 0.0 if math.isnan(st) else 1.0
-        pom, stm = _m.step_response_metrics(t, ym, t_step=ts, y_initial=y0, y_final=y1,
-                                            t_end=t1, band=SETTLING_BAND)
+        pom, stm = _step_metrics(t, ym, ts, y0, y1, t1, t_ok)
         m["model_overshoot_pct"], m["model_settling_time_s"] = pom, _nan_to_inf(stm, True)
         w = _win(t, ts, t1)
         hyst = SETTLING_BAND * abs(jump)
@@ -528,10 +634,14 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         if sampled:
             ws = _win(t, ts + H / 2.0, t1)
             idx = np.nonzero(mask)[0]
-            pos = np.clip(np.searchsorted(idx, np.arange(t.size), side="right") - 1, 0, None)
-            last = idx[pos]
-            ripple = np.abs(y - y[last])
-            m["intersample_ripple_deg"] = float(np.max(ripple[ws])) * _DEG
+            pos = np.clip(np.searchsorted(idx, np.arange(ws.start, ws.stop), side="right") - 1,
+                          0, None)
+            ripple = np.abs(y[ws] - y[idx[pos]])
+            if ripple.size:
+                m["intersample_ripple_deg"] = float(np.max(ripple)) * _DEG
+            else:                                  # the per-sample rule: max of nothing
+                raise ValueError("zero-size array to reduction operation maximum which has "
+                                 "no identity")
 
     # ---- tracking error
     # an edge in the last second (the paper: at t = T = 60 s) starts a phase the run does not
@@ -541,31 +651,29 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     T_eff = min(late_edges) - half if late_edges else T
     w0 = max(float(t[0]), T - P) if math.isfinite(P) and T >= P - 1e-9 else float(t[0])
     m["rms_window_start_s"] = w0
-    m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T_eff) * _DEG
+    m["rms_error_deg"] = es.rms(w0, T_eff) * _DEG
     m["tracks"] = _verdict.tracks(m["rms_error_deg"])
-    keep = te <= T_eff + _TOL
-    m["lost_at_s"] = _verdict.lost_at(te[keep], ee[keep] * _DEG, _verdict.TRACKING_BOUND_DEG,
-                                      min_duration=H if math.isfinite(H) else 0.0)
+    n_seen = int(np.searchsorted(te, T_eff + _TOL, side="right"))   # te <= T_eff + tol
+    m["lost_at_s"] = _lost_at(te[:n_seen], ee[:n_seen] * _DEG, _verdict.TRACKING_BOUND_DEG,
+                              H if math.isfinite(H) else 0.0)
     if math.isfinite(P):
-        m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0],
-                                                t1=min(P - half, T_eff)) * _DEG
-        m["rms_error_first_half_deg"] = _safe(_m.rms, te, ee, t0=t[0],
-                                              t1=min(Hm, T_eff)) * _DEG
-    seen = ee[te <= T_eff + _TOL]
-    m["max_abs_error_deg"] = float(np.max(np.abs(seen))) * _DEG
+        m["rms_error_first_period_deg"] = es.rms(t[0], min(P - half, T_eff)) * _DEG
+        m["rms_error_first_half_deg"] = es.rms(t[0], min(Hm, T_eff)) * _DEG
+    seen = ee[:n_seen]
+    m["max_abs_error_deg"] = float(np.max(es.abs[:n_seen])) * _DEG
     m["max_error_deg"] = float(np.max(seen)) * _DEG
     m["min_error_deg"] = float(np.min(seen)) * _DEG
     m["error_range_deg"] = m["max_error_deg"] - m["min_error_deg"]
     wt = _win(te, T - tail, T_eff)
     if wt.stop > wt.start:
-        m["final_abs_error_deg"] = float(np.max(np.abs(ee[wt]))) * _DEG
+        m["final_abs_error_deg"] = float(np.max(es.abs[wt])) * _DEG
     if math.isfinite(H):
         peaks = []
         for ts_i, _, _ in edges:
             if T - ts_i >= H - 1e-6:
                 ww = _win(te, ts_i, ts_i + Hm)
                 if ww.stop > ww.start:
-                    peaks.append(float(np.max(np.abs(ee[ww]))) * _DEG)
+                    peaks.append(float(np.max(es.abs[ww])) * _DEG)
         if len(peaks) >= 2:
             m["error_peak_first_deg"], m["error_peak_last_deg"] = peaks[0], peaks[-1]
             m["error_peak_ratio"] = peaks[-1] / peaks[0] if peaks[0] > 0 else _NAN
@@ -581,7 +689,7 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     true: Mapping[str, Any] = getattr(r, "true_values", {}) or {}
     ih = est.get("inertia_hat")
     if ih is not None:
-        ih = np.asarray(ih, dtype=float)[:, j]
+        ih = _column(ih, j)
         i_true = float(true["inertia_hat"][j]) if "inertia_hat" in true else _NAN
         m["inertia_true"] = i_true
         m["inertia_estimate_initial"] = float(ih[0])
@@ -589,26 +697,26 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         m["inertia_rel_error_final"] = (ih[-1] - i_true) / i_true
         m["inertia_estimate_change"] = (ih[-1] - ih[0]) / ih[0] if ih[0] != 0 else _NAN
         if math.isfinite(P) and T - P >= t[0] - 1e-9:
-            m["inertia_estimate_drift_last_period"] = (ih[-1] - _interp_at(t, ih, T - P)) / i_true
+            m["inertia_estimate_drift_last_period"] = (ih[-1] - _interp_near(t, ih, T - P)) / i_true
         t_mid = 0.5 * (float(t[0]) + T)
-        m["inertia_estimate_mid"] = _interp_at(t, ih, t_mid)
+        m["inertia_estimate_mid"] = _interp_near(t, ih, t_mid)
         m["inertia_estimate_min"], m["inertia_estimate_max"] = float(ih.min()), float(ih.max())
         names = sorted((k for k in est if _THETA_KEY.fullmatch(k)), key=lambda k: int(k[5:]))
         names = names or [k for k in _STR_PARAMS if k in est]
         if names:
-            norm = np.sqrt(sum(np.asarray(est[k], dtype=float)[:, j] ** 2 for k in names))
+            norm = np.sqrt(sum(_column(est[k], j) ** 2 for k in names))
             m["theta_norm_initial"], m["theta_norm_final"] = float(norm[0]), float(norm[-1])
-            m["theta_norm_mid"] = _interp_at(t, norm, t_mid)
+            m["theta_norm_mid"] = _interp_near(t, norm, t_mid)
             m["theta_norm_max"] = float(norm.max())
     if all(k in est for k in _STR_PARAMS):
-        th = np.stack([np.asarray(est[k], dtype=float)[:, j] for k in _STR_PARAMS], axis=1)
+        th = np.stack([np.asarray(est[k], dtype=float)[[0, -1], j] for k in _STR_PARAMS], axis=1)
         m["parameter_change_max"] = float(np.max(np.abs(th[-1] - th[0])))
         if all(k in true for k in _STR_PARAMS):
             tv = np.array([float(true[k][j]) for k in _STR_PARAMS])
             m["parameter_rel_error_final"] = float(np.max(np.abs(th[-1] - tv) / np.abs(tv)))
     eps_key = next((k for k in _EPS_KEYS if k in est), None)
     if eps_key is not None:
-        eps = np.asarray(est[eps_key], dtype=float)[:, j]
+        eps = _column(est[eps_key], j)
         te_, eps_s = (t[mask], eps[mask]) if sampled else (t, eps)
         m["estimation_error_max"] = float(np.max(np.abs(eps_s)))
         wl = _win(te_, w0, T)
@@ -620,22 +728,19 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         m["disturbance_time_s"] = t_d
         t1 = min(t_d + Hm, T)
         if _enough(t, t_d, t1):
-            m["peak_error_after_disturbance_deg"] = _safe(_m.peak_abs, te, ee, t0=t_d, t1=t1) * _DEG
-            rec = _safe(_m.recovery_time, te, ee, t0=t_d, t1=t1,
-                        threshold=RECOVERY_BAND_DEG / _DEG)
+            m["peak_error_after_disturbance_deg"] = es.peak(t_d, t1) * _DEG
+            rec = es.recovery(t_d, t1, RECOVERY_BAND_DEG / _DEG)
             m["recovery_time_s"] = _nan_to_inf(rec, True)
         if _enough(t, t_d - P, t_d - P + Hm):
-            m["peak_error_same_phase_before_deg"] = _safe(
-                _m.peak_abs, te, ee, t0=t_d - P, t1=t_d - P + Hm) * _DEG
+            m["peak_error_same_phase_before_deg"] = es.peak(t_d - P, t_d - P + Hm) * _DEG
         if _enough(t, t_d - H, t_d - half):
-            m["rms_error_before_disturbance_deg"] = _safe(_m.rms, te, ee, t0=t_d - H,
-                                                          t1=t_d - half) * _DEG
-        d = np.asarray(r.d, dtype=float)[:, j]
+            m["rms_error_before_disturbance_deg"] = es.rms(t_d - H, t_d - half) * _DEG
+        d = _column(r.d, j)
         m["disturbance_true_before"] = _value_before(t, d, t_d)
         m["disturbance_true_final"] = float(d[-1])
         dh = est.get("d_hat")
         if dh is not None:
-            dh = np.asarray(dh, dtype=float)[:, j]
+            dh = _column(dh, j)
             m["disturbance_estimate_before"] = _value_before(t, dh, t_d)
             m["disturbance_estimate_final"] = float(dh[-1])
             m["disturbance_estimate_error_final"] = float(dh[-1] - d[-1])
@@ -645,7 +750,7 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
             seg = u[wj]
             m["input_after_disturbance_nm"] = float(seg[np.argmax(np.abs(seg))])
         if ih is not None:
-            i_d = _interp_at(t, ih, t_d)
+            i_d = _interp_near(t, ih, t_d)
             m["inertia_estimate_at_disturbance"] = i_d
             wd = _win(t, t_d, t1)
             if wd.stop > wd.start:

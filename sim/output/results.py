@@ -265,14 +265,14 @@ def result_from_trajectory(traj, *, scenario: str, plant: str,
     for j, n in enumerate(traj.log_names):
         axis, _, sig = n.partition(".")
         if axis in AXES:
-            per_axis.setdefault(sig, [None, None, None])[AXES.index(axis)] = log[:, j]
-    stacked = {k: np.column_stack(v) for k, v in per_axis.items()
+            per_axis.setdefault(sig, [None, None, None])[AXES.index(axis)] = j
+    stacked = {k: _axis_columns(log, v) for k, v in per_axis.items()
                if all(c is not None for c in v)}
     if "y_m" not in stacked:
         raise ValueError("traj: no reference-model output log '<axis>.y_m' on every axis "
                          f"(logs: {', '.join(traj.log_names) or 'none'})")
     x = np.asarray(traj.x)
-    y = x[:, _ANGLE_COLUMNS]
+    y = _axis_columns(x, _ANGLE_COLUMNS)
     y_m = stacked.pop("y_m")
     stacked.pop("e", None)  # e is recomputed at the plant rate below
     true = {k: tuple(float(c) for c in v) for k, v in true_values.items() if k in stacked}
@@ -287,6 +287,17 @@ def result_from_trajectory(traj, *, scenario: str, plant: str,
         u=traj.u, d=traj.disturbance, e=y - y_m, estimates=stacked, true_values=true,
         sample_mask=mask, dt_plant=float(traj.plant_dt), dt_control=float(traj.control_dt),
         params_source=str(params_source), u_cmd=None if u_cmd is None else np.asarray(u_cmd))
+
+
+def _axis_columns(a: np.ndarray, cols) -> np.ndarray:
+    """``a[:, cols]`` for the three per-axis columns ``cols``: a strided view of ``a`` (no
+    copy) when they are equally spaced (every engine log is: the axes' logs interleave with
+    one stride), else a copy."""
+    c0, c1, c2 = (int(c) for c in cols)
+    step = c1 - c0
+    if step > 0 and c2 - c1 == step:
+        return a[:, c0:c2 + 1:step]
+    return a[:, [c0, c1, c2]]
 
 
 def _command_labels(n: int) -> list[str]:
