@@ -10,10 +10,13 @@ Dispatch
 --------
 The runs are split into tasks of ``runs_per_task`` contiguous run indices.  A task carries the
 parameter set and its runs' draws (plain picklable data, never CasADi objects); the worker
-builds the scenario's loop once (or takes it from its per-process cache,
-:func:`sim.studies.scenarios.scenario_loop`'s) and simulates the task's runs side by side with
-:func:`sim.engine.batch.simulate_batch` (one thread per task), then computes each run's
-:meth:`sim.output.results.SimResult.metrics`.  Executors: ``'process'``
+builds the scenario's loop once per process (its per-process cache,
+:func:`sim.studies.scenarios.scenario_loop`'s, with the compiled library loaded once) and
+simulates the task's runs one after another, each in one call of the compiled whole-run
+entry (:class:`sim.engine.compiled.CompiledRun`), computing each run's
+:meth:`sim.output.results.SimResult.metrics` at once and dropping its record: a worker holds
+one trajectory at a time.  It returns the task's metrics as one array (run x axis x metric)
+with the diverged runs' statuses, not per-run objects (cheap to pickle).  Executors: ``'process'``
 (:class:`concurrent.futures.ProcessPoolExecutor` with ``workers`` processes; one worker runs
 inline), ``'dask'`` (a :class:`dask.distributed.Client` on ``scheduler``, or on a
 ``LocalCluster`` of ``workers`` processes), or any object with ``submit(fn, *args)``
@@ -98,47 +101,104 @@ class _Task:
     options: tuple
 
 
-def _run_block(task: _Task) -> list:
-    """Simulate a task's runs in one batch; ``[(run index, RunStatus, metrics or None)]``."""
-    from sim.engine import signals
-    from sim.engine.batch import simulate_batch
+@dataclass(frozen=True, eq=False)
+class _BlockResult:
+    """What a worker returns for a task: arrays, not per-run objects (cheap to pickle).
+
+    ``metrics[j, a, k]`` is run ``first + j``'s metric ``keys[k]`` on axis ``AXES[a]`` (nan
+    where the run has no such key, ``present[j, k]`` False, or diverged); ``status`` the
+    diverged runs' :class:`sim.engine.batch.RunStatus` by run index (completed runs are
+    absent).
+    """
+
+    first: int
+    keys: tuple
+    metrics: np.ndarray
+    present: np.ndarray
+    completed: np.ndarray
+    status: dict
+    seconds: float
+
+    def rows(self) -> list:
+        """``[(run index, RunStatus, {axis: {metric: float}} or None)]`` (the per-run form)."""
+        from sim.engine.batch import RunStatus
+        from sim.output.results import AXES
+
+        out = []
+        for j in range(self.completed.size):
+            i = self.first + j
+            if not self.completed[j]:
+                out.append((i, self.status[i], None))
+                continue
+            keys = [(k, name) for k, name in enumerate(self.keys) if self.present[j, k]]
+            m = {a: {name: float(self.metrics[j, ia, k]) for k, name in keys}
+                 for ia, a in enumerate(AXES)}
+            out.append((i, RunStatus(True), m))
+        return out
+
+
+def _run_block(task: _Task) -> _BlockResult:
+    """Simulate a task's runs and measure them: one set-up per task, one record at a time.
+
+    The worker's loop is built once per process (:func:`sim.studies.scenarios._cached_loop`)
+    and its compiled library loaded once; the time grid and the reference are made once per
+    task; each run is one call of the compiled whole-run entry (:func:`sim.engine.simulate`),
+    its metrics are computed at once and its record dropped, so a worker holds one run's
+    trajectory, whatever ``runs_per_task`` is.  The same numbers as one
+    :func:`sim.engine.simulate` per run (it is that).
+    """
+    from sim.engine import DivergenceError, signals, simulate
+    from sim.engine.batch import RunStatus
+    from sim.output.results import AXES
     from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
+    t_start = time.perf_counter()
     name, d = task.scenario, task.draws
-    runs = [scenario_setup(name, run_parameters(task.params, name, d, j), plant=task.plant,
+    loop = t = reference = None
+    keys: dict[str, int] = {}
+    rows: list = []
+    completed = np.zeros(d.n_runs, dtype=bool)
+    status: dict = {}
+    for j in range(d.n_runs):
+        r = scenario_setup(name, run_parameters(task.params, name, d, j), plant=task.plant,
                            duration=task.duration, **dict(task.options))
-            for j in range(d.n_runs)]
-    loop = _cached_loop(runs[0])
-    n = signals.step_count(runs[0].duration, loop.plant_dt)
-    t = np.arange(n + 1) * loop.plant_dt
-    x0, z0, xs0, p, dist, noise = [], [], [], [], [], []
-    for r in runs:
-        if _cached_loop(r) is not loop:  # pragma: no cover - draws change numbers only
+        if loop is None:
+            loop = _cached_loop(r)
+            n = signals.step_count(r.duration, loop.plant_dt)
+            t = np.arange(n + 1) * loop.plant_dt
+        elif _cached_loop(r) is not loop:  # pragma: no cover - draws change numbers only
             raise RuntimeError("montecarlo: a draw changed the loop's structure")
         inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise, plant=r.plant)
-        states = r.initial_states()
-        x0.append(states["x0"])
-        z0.append(states["z0"])
-        xs0.append(states["xs0"])
-        p.append(r.p)
-        dist.append(inputs["disturbance"])
-        noise.append(inputs["noise"] if inputs["noise"] is not None
-                     else np.zeros((t.size, loop.n_noise)))
-    shared_d = task.params.scenario(name).disturbance is None
-    batch = simulate_batch(
-        loop, duration=runs[0].duration, x0=np.array(x0), reference=inputs["reference"],
-        disturbance=dist[0] if shared_d else np.array(dist), noise=np.array(noise),
-        z0=np.array(z0), xs0=None if xs0[0] is None else np.array(xs0), p=np.array(p),
-        limits=inputs["limits"], engine=task.engine, threads=1)
-    del noise, dist
-    out = []
-    for j, r in enumerate(runs):
-        st = batch.status[j]
-        if not st.completed:
-            out.append((d.first + j, st, None))
+        if reference is None:
+            reference = inputs["reference"]
+        try:
+            traj = simulate(loop, duration=r.duration, reference=reference,
+                            disturbance=inputs["disturbance"], noise=inputs["noise"],
+                            limits=inputs["limits"], p=r.p, engine=task.engine,
+                            **r.initial_states())
+        except DivergenceError as exc:
+            status[d.first + j] = RunStatus.from_error(exc)
+            rows.append(None)
             continue
-        out.append((d.first + j, st, r.result(batch.trajectory(j), loop).metrics()))
-    return out
+        m = r.result(traj, loop).metrics()
+        del traj, inputs
+        completed[j] = True
+        for a in AXES:
+            for k in m.get(a, {}):
+                keys.setdefault(k, len(keys))
+        rows.append(m)
+    names = tuple(keys)
+    M = np.full((d.n_runs, len(AXES), len(names)), np.nan)
+    present = np.zeros((d.n_runs, len(names)), dtype=bool)
+    for j, m in enumerate(rows):
+        if m is None:
+            continue
+        for ia, a in enumerate(AXES):
+            for k, v in m.get(a, {}).items():
+                M[j, ia, keys[k]] = v
+                present[j, keys[k]] = True
+    return _BlockResult(d.first, names, M, present, completed, status,
+                        time.perf_counter() - t_start)
 
 
 # --------------------------------------------------------------------------------------------
@@ -454,7 +514,7 @@ def run_montecarlo(scenario: str, params: ParameterSet | None = None, *, n_runs:
         futures = [ex.submit(_run_block, task) for task in tasks]
         done = 0
         for fut in _completed(futures):
-            for i, st, m in fut.result():
+            for i, st, m in fut.result().rows():
                 statuses[i], metrics[i] = st, m
                 done += 1
             if progress is not None:
