@@ -115,9 +115,14 @@ def test_metrics_of_paper_runs_equal_the_oracle(name, duration):
 
 
 def test_reversal_count_equals_the_per_sample_state_machine():
-    """The extrema pre-filter (no ``numpy.unique``) keeps the zigzag count of every sample."""
+    """The windowed running-extremum count equals the per-sample state machine, on random
+    walks and with nan samples (which change nothing)."""
     rng = np.random.default_rng(7)
     for _ in range(50):
         v = np.cumsum(rng.normal(size=int(rng.integers(3, 400))))
         h = float(rng.uniform(0.1, 3))
-        assert ev._reversals_fast(v, h) == oracle._reversals(v, h)
+        assert ev._reversals(v, h) == oracle._reversals(v, h)
+        v[rng.integers(0, v.size, 3)] = np.nan
+        assert ev._reversals(v, h) == oracle._reversals(v, h)
+    long = np.cumsum(rng.normal(size=50_000))          # many windows, many turns
+    assert ev._reversals(long, 2.0) == oracle._reversals(long, 2.0) > 100

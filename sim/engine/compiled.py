@@ -77,7 +77,7 @@ __all__ = [
 ENGINES = ("sx", "compiled", "auto")
 
 #: Version of the C driver template; part of the cache key.
-DRIVER_VERSION = 3
+DRIVER_VERSION = 4
 
 #: Compiler flags: optimised, position-independent shared library, no fused multiply-add (so
 #: that results match the SX engine's to rounding on every target).
@@ -331,15 +331,24 @@ HOVER_EXPORT int @NAME@(const casadi_real** arg, casadi_real** res, casadi_int* 
    Stops after the first offending row: status = [row, column, value] (row -1: none).
    Returns 0, 1 (the period function failed) or 2 (no memory). */
 #include <stdlib.h>
+#define HV_B 256   /* rows per block of the signal-major record */
+static void hv_flush(const casadi_real* blk, long long nb, casadi_real* Y, long long ldy,
+                     long long rec0) {
+  long long j, q;
+  for (j = 0; j < HV_NOUT; ++j) {
+    casadi_real* dst = Y + j * ldy + rec0;
+    for (q = 0; q < nb; ++q) dst[q] = blk[q * HV_NOUT + j];
+  }
+}
 HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const casadi_real* D,
                            const casadi_real* V, long long nr, long long nd,
                            const casadi_real* p, const casadi_real* lim, long long n_rows,
                            long long every, casadi_real* Y, long long ldy, casadi_real* s_end,
                            casadi_real* status) {
   casadi_int a = 0, r = 0, niw = 0, nw = 0;
-  long long nv = HV_NW - nr - nd, last = n_rows - 1, n_per, k, i, j, row, rec, bad_i = -1;
-  long long bad_j = -1;
-  casadi_real bad_v = 0, *sa, *sb, *tmp, *wb, *yb, *w, *yk, *wc;
+  long long nv = HV_NW - nr - nd, last = n_rows - 1, n_per, k, i, j, row, bad_i = -1;
+  long long bad_j = -1, nb = 0, rec0 = 0, rec;
+  casadi_real bad_v = 0, *sa, *sb, *tmp, *wb, *yb, *w, *yk, *wc, *blk;
   const casadi_real **farg;
   casadi_real **fres;
   casadi_int *iw;
@@ -349,11 +358,13 @@ HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const c
   if (a < 3) a = 3;
   if (r < 2) r = 2;
   mem = malloc(a * sizeof(void*) + r * sizeof(void*) + (niw + 1) * sizeof(casadi_int)
-               + (nw + 2 * HV_NS + HV_NW * HV_M + HV_NOUT * HV_M) * sizeof(casadi_real));
+               + (nw + 2 * HV_NS + HV_NW * HV_M + HV_NOUT * HV_M + HV_NOUT * HV_B)
+                 * sizeof(casadi_real));
   if (!mem) return 2;
   w = (casadi_real*) mem;
   sa = w + nw; sb = sa + HV_NS; wb = sb + HV_NS; yb = wb + HV_NW * HV_M;
-  farg = (const casadi_real**) (yb + HV_NOUT * HV_M);
+  blk = yb + HV_NOUT * HV_M;
+  farg = (const casadi_real**) (blk + HV_NOUT * HV_B);
   fres = (casadi_real**) (farg + a);
   iw = (casadi_int*) (fres + r);
   if (s0) memcpy(sa, s0, HV_NS * sizeof(casadi_real));
@@ -364,12 +375,9 @@ HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const c
       row = k * HV_M + i;
       if (row > last) row = last;
       wc = wb + i * HV_NW;
-      if (R) memcpy(wc, R + row * nr, nr * sizeof(casadi_real));
-      else memset(wc, 0, nr * sizeof(casadi_real));
-      if (D) memcpy(wc + nr, D + row * nd, nd * sizeof(casadi_real));
-      else memset(wc + nr, 0, nd * sizeof(casadi_real));
-      if (V) memcpy(wc + nr + nd, V + row * nv, nv * sizeof(casadi_real));
-      else memset(wc + nr + nd, 0, nv * sizeof(casadi_real));
+      for (j = 0; j < nr; ++j) wc[j] = R ? R[row * nr + j] : 0.0;
+      for (j = 0; j < nd; ++j) wc[nr + j] = D ? D[row * nd + j] : 0.0;
+      for (j = 0; j < nv; ++j) wc[nr + nd + j] = V ? V[row * nv + j] : 0.0;
     }
     farg[0] = sa; farg[1] = wb; farg[2] = p;
     fres[0] = sb; fres[1] = yb;
@@ -384,11 +392,16 @@ HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const c
       else if (row % every == 0) rec = row / every;
       else if (row == last) rec = last / every + 1;
       else rec = -1;
-      if (rec >= 0 && Y) for (j = 0; j < HV_NOUT; ++j) Y[j * ldy + rec] = yk[j];
+      if (rec >= 0 && Y) {            /* kept rows have consecutive record indices */
+        if (nb == 0) rec0 = rec;
+        memcpy(blk + nb * HV_NOUT, yk, HV_NOUT * sizeof(casadi_real));
+        if (++nb == HV_B) { hv_flush(blk, nb, Y, ldy, rec0); nb = 0; }
+      }
       if (bad_i >= 0) break;
     }
     tmp = sa; sa = sb; sb = tmp;
   }
+  if (nb > 0) hv_flush(blk, nb, Y, ldy, rec0);
   if (s_end) memcpy(s_end, sa, HV_NS * sizeof(casadi_real));
   if (status) { status[0] = (casadi_real) bad_i; status[1] = (casadi_real) bad_j;
                 status[2] = bad_v; }

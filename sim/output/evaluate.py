@@ -305,46 +305,51 @@ def _enough(t, t0, t1) -> bool:
         _win(t, t0, t1).stop - _win(t, t0, t1).start >= 2
 
 
+def _first_hit(v, start: int, test) -> int:
+    """First index ``i >= start`` with ``test(v[a:b], a)`` true at ``i - a``, scanning windows
+    that double in length (2048, 4096, ...): work proportional to the distance scanned."""
+    n, a, length = v.size, start, 2048
+    while a < n:
+        b = min(n, a + length)
+        cond = test(v[a:b], a)
+        i = int(np.argmax(cond))            # the first True (bool argmax stops there)
+        if cond[i]:
+            return a + i
+        a, length = b, 2 * length
+    return -1
+
+
 def _reversals(v, hysteresis: float) -> int:
-    """Number of direction reversals of ``v`` larger than ``hysteresis`` (zigzag count)."""
+    """Number of direction reversals of ``v`` larger than ``hysteresis`` (zigzag count).
+
+    The direction is unknown until ``v`` leaves ``v[0]`` by more than ``hysteresis`` (rising
+    if above); rising, the running maximum since the last turn is followed and a sample more
+    than ``hysteresis`` below it is a reversal (falling from there, with the running minimum);
+    nan samples change nothing.  Each stretch between turns is found with running extrema
+    over windows (``numpy.fmax.accumulate``: the same comparisons as a per-sample state
+    machine, which ``tests/metrics_oracle.py`` keeps).
+    """
     v = np.asarray(v, dtype=float)
     if v.size < 3 or not hysteresis > 0:
         return 0
-    count, direction, ref = 0, 0, float(v[0])   # direction: +1 rising, -1 falling, 0 unknown
-    ext = ref
-    for x in v[1:].tolist():
-        if direction == 0:
-            if x - ref > hysteresis:
-                direction, ext = 1, x
-            elif ref - x > hysteresis:
-                direction, ext = -1, x
-        elif direction == 1:
-            if x > ext:
-                ext = x
-            elif ext - x > hysteresis:
-                count, direction, ext = count + 1, -1, x
-        else:
-            if x < ext:
-                ext = x
-            elif x - ext > hysteresis:
-                count, direction, ext = count + 1, 1, x
-    return count
-
-
-def _reversals_fast(v, hysteresis: float) -> int:
-    """Vectorised pre-filter for :func:`_reversals`: drop samples that are not local extrema."""
-    v = np.asarray(v, dtype=float)
-    if v.size < 3:
+    h, ref = float(hysteresis), float(v[0])
+    k = _first_hit(v, 1, lambda seg, a: (seg - ref > h) | (ref - seg > h))
+    if k < 0:
         return 0
-    dv = np.diff(v)
-    nz = np.nonzero(dv)[0]
-    if nz.size == 0:
-        return 0
-    s = np.sign(dv[nz])
-    turn = nz[1:][s[1:] != s[:-1]]        # indices where the slope sign changes
-    # 0 < turn <= v.size - 2: already sorted and distinct
-    keep = np.concatenate(([0], turn, [v.size - 1]))
-    return _reversals(v[keep], hysteresis)
+    direction, count = (1 if v[k] - ref > h else -1), 0
+    while True:
+        state = {"ext": float(v[k])}
+
+        def test(seg, a, rising=direction == 1, state=state):
+            acc = np.fmax.accumulate(seg) if rising else np.fmin.accumulate(seg)
+            ext = np.fmax(acc, state["ext"]) if rising else np.fmin(acc, state["ext"])
+            state["ext"] = float(ext[-1])
+            return (ext - seg > h) if rising else (seg - ext > h)
+
+        k = _first_hit(v, k + 1, test)
+        if k < 0:
+            return count
+        count, direction = count + 1, -direction
 
 
 def _sign_changes(u) -> int:
@@ -478,8 +483,10 @@ def scenario_metrics(result, *, half_period_s: float | None = None,
     nz = np.nonzero(np.any(np.abs(d_all) > 0, axis=1))[0]
     t_d = float(t[nz[0]]) if nz.size else _NAN
     out = {}
+    shared = {"t_ok": _t_ok(t)}           # what every axis reuses (checks, diff of a grid)
     for j, axis in enumerate(AXES):
-        out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s)
+        out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s,
+                                  shared)
     if applicable_only:
         keep = {k for f in metric_families(result) for k in METRIC_FAMILIES[f]}
         out = {axis: {k: v for k, v in m.items() if k in keep} for axis, m in out.items()}
@@ -492,9 +499,10 @@ class _Series:
     slice; the same floats, summed in the same order, as :func:`sim.output.metrics.rms` on
     the window)."""
 
-    __slots__ = ("t", "v", "abs", "ok", "_trap")
+    __slots__ = ("t", "v", "abs", "ok", "_trap", "_shared")
 
-    def __init__(self, t, v, t_ok: bool):
+    def __init__(self, t, v, t_ok: bool, shared=None):
+        self._shared = {} if shared is None else shared
         self.t = t
         self.v = v
         self.abs = np.abs(v)
@@ -519,7 +527,10 @@ class _Series:
             return _NAN
         if self._trap is None:
             sq = self.v * self.v
-            self._trap = 0.5 * (sq[1:] + sq[:-1]) * np.diff(self.t)
+            dt = self._shared.get(("diff", self.t.size))      # one grid per call
+            if dt is None:
+                dt = self._shared[("diff", self.t.size)] = np.diff(self.t)
+            self._trap = 0.5 * (sq[1:] + sq[:-1]) * dt
         i0, i1 = w
         integral = float(np.sum(self._trap[i0:i1 - 1]))
         return math.sqrt(integral / float(self.t[i1 - 1] - self.t[i0]))
@@ -587,7 +598,8 @@ def _column(a, j):
     return np.ascontiguousarray(np.asarray(a, dtype=float)[:, j])
 
 
-def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[str, float]:
+def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s,
+                  shared=None) -> dict[str, float]:
     """One axis' metrics.  Every number equals that of the per-window calls of
     :mod:`sim.output.metrics` on the same samples (the windows are index slices of arrays
     computed once per axis: ``|e|``, the trapezoid terms of ``e^2``; ``tests/metrics_oracle.py``
@@ -598,10 +610,11 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     uc = _column(r.u_c, j)
     u = _column(r.u, j)
     e = _column(r.e, j)
-    t_ok = _t_ok(t)
+    shared = {} if shared is None else shared
+    t_ok = shared["t_ok"] if "t_ok" in shared else shared.setdefault("t_ok", _t_ok(t))
     # error signal on which tracking is judged: samples only for the STR
     te, ee = (t[mask], e[mask]) if sampled else (t, e)
-    es = _Series(te, ee, t_ok)
+    es = _Series(te, ee, t_ok, shared)
 
     m["reference_step_deg"] = float(np.max(uc) - np.min(uc)) * _DEG
     edges = reference_edges(t, uc)
@@ -626,10 +639,10 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         m["model_overshoot_pct"], m["model_settling_time_s"] = pom, _nan_to_inf(stm, True)
         w = _win(t, ts, t1)
         hyst = SETTLING_BAND * abs(jump)
-        m["output_reversals"] = float(_reversals_fast(y[w], hyst))
-        m["model_reversals"] = float(_reversals_fast(ym[w], hyst))
+        m["output_reversals"] = float(_reversals(y[w], hyst))
+        m["model_reversals"] = float(_reversals(ym[w], hyst))
         du = abs(float(u[i_s]) - float(u[i_s - 1]))
-        m["input_reversals"] = float(_reversals_fast(u[w], INPUT_REVERSAL_FRACTION * du)) \
+        m["input_reversals"] = float(_reversals(u[w], INPUT_REVERSAL_FRACTION * du)) \
             if du > 0 else 0.0
         if sampled:
             ws = _win(t, ts + H / 2.0, t1)

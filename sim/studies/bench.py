@@ -1,6 +1,7 @@
 """Benchmark of the simulation engines (compiled C, CasADi SX, a NumPy loop, python-control).
 
-Run ``python -m sim.studies.bench [--json] [--repeats N] [--batch-runs N]``.
+Run ``python -m sim.studies.bench [--json] [--repeats N] [--batch-runs N] [--only studies|startup]
+[--mc-runs N] [--workers N]``.
 
 One closed loop, four ways, side by side in one process: the paper parameter set's
 ``mrac_fsf`` scenario (full-state MRAC on all three axes, Eq. 32-43, Table II; nonlinear rigid
@@ -38,7 +39,15 @@ cores).
 
 Also the cold start of ``hover-design gains`` and ``hover-sim run proportional --duration 1``
 as a ratio to a NumPy import in the same run (:mod:`sim.studies.startup`; target <= 3x for
-``gains``); ``--startup-only`` measures that part alone.
+``gains``); ``--startup-only`` (or ``--only startup``) measures that part alone.
+
+And the studies at engine speed (:mod:`sim.studies.speed`), side by side in the same run: the
+warm single-run rate (one run end to end: simulate, result, metrics), the Monte Carlo
+end-to-end rate with ``--workers`` processes (default 2) over ``--mc-runs`` runs (default 60)
+and its ratio to workers x the single-run rate (target >= 0.70), one run end to end / the
+compiled loop alone (target <= 1.25) and the loop / a plain C for-loop over the same
+generated step (built by the benchmark, target <= 1.5).  ``--only studies`` measures that part
+alone (about 10-20 s).
 
 Targets (reported, never asserted: timings depend on the machine and its load): compiled
 <= 20 ms and >= 50x python-control, SX >= 10x, paper simulations < 1 s compiled, >= 40 batched
@@ -233,7 +242,7 @@ def _paper_simulations(engine: str) -> dict:
 
 
 def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int | None = None,
-                  progress=None) -> dict:
+                  mc_runs: int = 60, workers: int = 2, progress=None) -> dict:
     """Measure everything; returns the JSON-serialisable record (see :func:`main`)."""
     import casadi
     import control
@@ -356,6 +365,11 @@ def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int 
     rec["batch"] = batch
     from sim.studies.startup import cold_starts
 
+    from sim.studies.speed import measure_studies
+
+    if build["available"]:
+        rec["studies"] = measure_studies(repeats=max(3, repeats), mc_runs=mc_runs,
+                                         workers=workers, progress=say)
     rec["startup"] = cold_starts(repeats=max(3, repeats))
     say("cold start: " + ", ".join(f"{k} {v['ratio_vs_numpy']:.2f}x"
                                    for k, v in rec["startup"]["commands"].items()))
@@ -436,6 +450,10 @@ def render_text(rec: dict) -> str:
                   t["compiled_s"] * 1e3, t["compiled_ratio_vs_python_control"],
                   t["sx_ratio_vs_python_control"], t["paper_compiled_s"],
                   t["batch_runs_per_s"])]
+    if "studies" in rec:
+        from sim.studies.speed import render_studies
+
+        lines += [""] + render_studies(rec["studies"])
     if "startup" in rec:
         lines += [""] + render_startup(rec["startup"])
     return "\n".join(lines) + "\n"
@@ -457,10 +475,34 @@ def main(argv=None) -> int:
                     help="runs of the compiled batch (default 40; SX: a tenth)")
     ap.add_argument("--startup-only", action="store_true",
                     help="measure only the cold start of the commands (sim.studies.startup)")
+    ap.add_argument("--only", choices=("studies", "startup"), default=None,
+                    help="measure only the studies at engine speed (sim.studies.speed) or the "
+                         "cold start")
+    ap.add_argument("--mc-runs", type=int, default=60, metavar="N",
+                    help="Monte Carlo runs of the studies figures (default 60)")
+    ap.add_argument("--workers", type=int, default=2, metavar="N",
+                    help="Monte Carlo worker processes of the studies figures (default 2)")
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.batch_runs < 2:
-        ap.error("--repeats must be >= 1 and --batch-runs >= 2")
-    if args.startup_only:
+    if args.repeats < 1 or args.batch_runs < 2 or args.mc_runs < 1 or args.workers < 1:
+        ap.error("--repeats, --mc-runs and --workers must be >= 1 and --batch-runs >= 2")
+    if args.only == "studies":
+        from sim.engine.compiled import find_compiler
+        from sim.studies.speed import measure_studies, render_studies
+
+        if find_compiler() is None:
+            print("sim.studies.bench: --only studies needs a C compiler ($CC, cc, gcc, clang)",
+                  file=sys.stderr)
+            return 2
+        rec = measure_studies(repeats=max(3, args.repeats), mc_runs=args.mc_runs,
+                              workers=args.workers,
+                              progress=None if args.json else
+                              (lambda msg: print(msg, file=sys.stderr, flush=True)))
+        if args.json:
+            print(json.dumps({"studies": rec}, indent=2, allow_nan=False))
+        else:
+            sys.stdout.write("\n".join(render_studies(rec)) + "\n")
+        return 0 if rec["plain_c_equals_engine"] else 1
+    if args.startup_only or args.only == "startup":
         from sim.studies.startup import cold_starts
 
         st = cold_starts(repeats=args.repeats)
@@ -470,6 +512,7 @@ def main(argv=None) -> int:
             sys.stdout.write("\n".join(render_startup(st)) + "\n")
         return 0
     rec = run_benchmark(repeats=args.repeats, batch_runs=args.batch_runs,
+                        mc_runs=args.mc_runs, workers=args.workers,
                         progress=None if args.json else
                         (lambda msg: print(msg, file=sys.stderr, flush=True)))
     if args.json:

@@ -108,7 +108,7 @@ class _BlockResult:
     ``metrics[j, a, k]`` is run ``first + j``'s metric ``keys[k]`` on axis ``AXES[a]`` (nan
     where the run has no such key, ``present[j, k]`` False, or diverged); ``status`` the
     diverged runs' :class:`sim.engine.batch.RunStatus` by run index (completed runs are
-    absent).
+    absent); ``cpu_seconds`` the worker's CPU time on the task.
     """
 
     first: int
@@ -117,7 +117,7 @@ class _BlockResult:
     present: np.ndarray
     completed: np.ndarray
     status: dict
-    seconds: float
+    cpu_seconds: float
 
     def rows(self) -> list:
         """``[(run index, RunStatus, {axis: {metric: float}} or None)]`` (the per-run form)."""
@@ -152,7 +152,7 @@ def _run_block(task: _Task) -> _BlockResult:
     from sim.output.results import AXES
     from sim.studies.scenarios import _cached_loop, scenario_inputs, scenario_setup
 
-    t_start = time.perf_counter()
+    t_start = time.process_time()
     name, d = task.scenario, task.draws
     loop = t = reference = None
     keys: dict[str, int] = {}
@@ -168,7 +168,9 @@ def _run_block(task: _Task) -> _BlockResult:
             t = np.arange(n + 1) * loop.plant_dt
         elif _cached_loop(r) is not loop:  # pragma: no cover - draws change numbers only
             raise RuntimeError("montecarlo: a draw changed the loop's structure")
-        inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise, plant=r.plant)
+        # the reference does not depend on the draws: made once per task
+        inputs = scenario_inputs(name, r.params, t, n_noise=loop.n_noise, plant=r.plant,
+                                 reference=reference is None)
         if reference is None:
             reference = inputs["reference"]
         try:
@@ -198,7 +200,7 @@ def _run_block(task: _Task) -> _BlockResult:
                 M[j, ia, keys[k]] = v
                 present[j, keys[k]] = True
     return _BlockResult(d.first, names, M, present, completed, status,
-                        time.perf_counter() - t_start)
+                        time.process_time() - t_start)
 
 
 # --------------------------------------------------------------------------------------------
@@ -512,9 +514,11 @@ def run_montecarlo(scenario: str, params: ParameterSet | None = None, *, n_runs:
     with dispatch as ex:
         t0 = time.perf_counter()
         futures = [ex.submit(_run_block, task) for task in tasks]
-        done = 0
+        done, worker_cpu = 0, 0.0
         for fut in _completed(futures):
-            for i, st, m in fut.result().rows():
+            block = fut.result()
+            worker_cpu += block.cpu_seconds
+            for i, st, m in block.rows():
                 statuses[i], metrics[i] = st, m
                 done += 1
             if progress is not None:
@@ -546,6 +550,7 @@ def run_montecarlo(scenario: str, params: ParameterSet | None = None, *, n_runs:
                        "executor": executor if isinstance(executor, str) else
                        type(executor).__name__,
                        "workers": w, "where": dispatch.where, "tasks": len(tasks),
+                       "worker_cpu_s": worker_cpu,
                        "runs_per_task": per},
     }
     return MonteCarloResult(scenario, draws, tuple(statuses), tuple(metrics), summary, wall)

@@ -278,7 +278,7 @@ def scenario_disturbance(name: str, params: ParameterSet, *, plant: str | None =
 
 
 def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: int = 6,
-                    plant: str | None = None) -> dict:
+                    plant: str | None = None, reference: bool = True) -> dict:
     """Reference ``(N, 3)``, disturbance ``(N, 3)``, noise ``(N, n_noise)`` and limits.
 
     ``n_noise`` is the loop's noise width (6 for the ideal sensor: every state; 3 for the rig's
@@ -294,13 +294,17 @@ def scenario_inputs(name: str, params: ParameterSet, t: np.ndarray, *, n_noise: 
     * limits: ``simulation.max_angle_deg`` (rad) on the three angles, ``max_torque_nm`` on the
       torques.
 
-    Per-axis columns in the order pitch, roll, yaw.
+    Per-axis columns in the order pitch, roll, yaw.  ``reference=False``: the reference is
+    not made (``None``; a study that draws other quantities makes it once).
     """
     rec = params.scenario(name)
-    ref = params.reference
-    wave = signals.square_wave(t, amplitude=math.radians(ref.amplitude_deg),
-                               period=ref.period_s, start_high=ref.start_high)
-    reference = np.repeat(np.asarray(wave, dtype=float).reshape(-1, 1), 3, axis=1)
+    if reference:
+        ref = params.reference
+        wave = signals.square_wave(t, amplitude=math.radians(ref.amplitude_deg),
+                                   period=ref.period_s, start_high=ref.start_high)
+        reference = np.repeat(np.asarray(wave, dtype=float).reshape(-1, 1), 3, axis=1)
+    else:
+        reference = None
     step = scenario_disturbance(name, params, plant=plant)
     if step is not None:
         axis, torque, t0 = step
