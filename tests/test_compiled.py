@@ -111,6 +111,39 @@ def test_compiled_equals_sx_with_noise_disturbance_and_chunking():
 
 
 @needs_cc
+def test_whole_run_entry_equals_the_chunk_function_to_the_bit():
+    """simulate(engine='compiled') runs the library's whole-run entry (signal-major record,
+    inputs read in place); the chunk function of the same library, called chunk by chunk on
+    the assembled period inputs, gives the same floats (M = 4, a partial last period)."""
+    loop = build_closed_loop(_plant(), _pd(4e-3, 0.8, 0.25), plant_dt=1e-3)
+    rng = np.random.default_rng(3)
+    n = 1237
+    D = 0.05 * rng.standard_normal((n + 1, 1))
+    V = 1e-3 * rng.standard_normal((n + 1, 2))
+    tr = simulate(loop, engine="compiled", chunk_periods=7, x0=[0.02, -0.1], duration=n * 1e-3,
+                  reference=0.1, disturbance=D, noise=V, p={"inertia": 0.07})
+    assert tr.x.flags.f_contiguous and not tr.x.flags.writeable   # one vector per signal
+    fn = loop.chunk_function(7, engine="compiled")
+    K, M = 7, 4
+    rows = -(-(n // M + 1) // K) * K * M
+    W = np.empty((rows, 4))
+    W[:, 0] = 0.1
+    W[:n + 1, 1:2], W[n + 1:, 1:2] = D, D[n]
+    W[:n + 1, 2:], W[n + 1:, 2:] = V, V[n]
+    s = np.concatenate([loop.controller.z0, [0.02, -0.1]])
+    p = loop.parameters({"inertia": 0.07})
+    lim = np.full(loop.n_out, np.finfo(float).max)
+    out = []
+    for r0 in range(0, rows, K * M):
+        s_end, Y, st = fn(s, W[r0:r0 + K * M].T, p, lim)
+        assert list(np.asarray(st).ravel()) == [-1.0, -1.0]
+        out.append(np.asarray(Y).T)
+        s = np.asarray(s_end).ravel()
+    Y = np.vstack(out)[:n + 1]
+    np.testing.assert_array_equal(np.hstack([tr.x, tr.u, tr.log, tr.u_cmd]), Y)
+
+
+@needs_cc
 def test_record_every_keeps_the_trajectory_file_rows_and_checks_every_row():
     loop = build_closed_loop(_plant(), _pd(1e-3, 0.8, 0.25), plant_dt=1e-3)
     kwargs = dict(x0=[0.05, 0.0], duration=2.0, reference=0.1)

@@ -362,3 +362,43 @@ def test_python_api_argument_errors():
         mc.run_montecarlo("nope", n_runs=2)
     with pytest.raises(ConfigError):
         load_parameters(overrides=["montecarlo.noise_std_deg=[0.1, 0.0]"])
+
+
+def test_a_task_returns_arrays_equal_to_the_runs_one_by_one():
+    """A worker's block: metrics as one (run, axis, metric) array and the diverged runs'
+    statuses, equal to the bit to run_scenario on each draw with the same engine (the
+    compiled one when there is a compiler), and the summary built from them."""
+    from sim.engine.compiled import find_compiler
+
+    engine = "compiled" if find_compiler() else "sx"
+    extra = {"simulation": {"max_torque_nm": 0.2}}         # some draws diverge
+    params = parameters_from_dict(extra, source="test")
+    d = draws.draw_runs(params, "mrac_fsf", 6, seed=0)
+    task = mc._Task("mrac_fsf", params, d.block(1, 6), None, DURATION, engine, ())
+    block = mc._run_block(task)
+    assert block.first == 1 and block.metrics.shape == (5, 3, len(block.keys))
+    assert block.metrics.dtype == np.float64 and block.cpu_seconds > 0
+    summary = {"draws": d.to_dict()}
+    n_diverged = 0
+    for j in range(5):
+        p = _draw_params(summary, 1 + j, "mrac_fsf", extra)
+        try:
+            want = run_scenario("mrac_fsf", p, duration=DURATION, engine=engine).metrics()
+        except DivergenceError as err:
+            n_diverged += 1
+            assert not block.completed[j] and np.all(np.isnan(block.metrics[j]))
+            st = block.status[1 + j]
+            assert (st.time, st.signal, st.axis, st.value, st.limit) == \
+                (err.time, err.signal, err.axis, err.value, err.limit)
+            continue
+        assert block.completed[j]
+        for ia, axis in enumerate(("pitch", "roll", "yaw")):
+            assert [k for k, here in zip(block.keys, block.present[j]) if here] == \
+                list(want[axis])
+            for k, v in want[axis].items():
+                got = block.metrics[j, ia, block.keys.index(k)]
+                assert got == v or (math.isnan(got) and math.isnan(v)), (j, axis, k)
+    assert 0 < n_diverged < 5, "the bound should split the draws"
+    rows = block.rows()
+    assert [i for i, _, _ in rows] == list(range(1, 6))
+    assert all((m is None) == (not st.completed) for _, st, m in rows)
