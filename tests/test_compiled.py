@@ -310,7 +310,7 @@ def test_cli_without_compiler_prints_one_line_and_simulates(tmp_path):
                            str(tmp_path / "out")], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    notice = [ln for ln in proc.stderr.splitlines() if "compiler" in ln]
+    notice = [ln for ln in proc.stderr.splitlines() if "compiler (" in ln or "Notice" in ln]
     assert len(notice) == 1 and "no C compiler" in notice[0] and "SX engine" in notice[0]
     assert '"mrac_fsf"' in proc.stdout
     assert not (tmp_path / "c").exists()

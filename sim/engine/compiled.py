@@ -18,6 +18,12 @@ advances the loop by ``n_periods`` control periods in compiled code:
    compiled into a temporary file and renamed into place atomically (two processes may race:
    both produce the same file); :func:`casadi.external` loads it.
 
+The same library exports a whole-run entry ``<name>_run`` (:class:`CompiledRun`, called through
+ctypes; what :func:`sim.engine.simulate` uses): one call runs every plant step of one run,
+reads the reference, disturbance and noise rows in place, checks every output row and writes
+the record signal-major (signal ``j`` of row ``r`` at ``Y[j, r]``, in blocks of 256 rows), so
+each signal of the trajectory is one contiguous vector and no Python runs between chunks.
+
 The design numbers and inertias are a run-time input ``p`` of the period function, so one
 build serves every parameter value of a loop structure, and a second loop object of the same
 structure (same generated source) hits the cache.  No compiler: :func:`resolve_engine` emits a

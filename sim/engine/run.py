@@ -480,8 +480,10 @@ def simulate(loop: ClosedLoop, *, x0, duration, reference, disturbance=None, noi
         removes a bound.  Non-finite values are always divergence.
     engine : {'auto', 'sx', 'compiled'}
         ``'sx'``: CasADi's virtual machine evaluates the ``mapaccum`` chunks; ``'compiled'``:
-        the chunk loop in C, built once per loop structure and cached on disk
-        (:mod:`sim.engine.compiled`; agrees with ``'sx'`` to rounding, 6-8x faster); no C
+        the whole run in C, built once per loop structure and cached on disk
+        (:mod:`sim.engine.compiled`: one call of its whole-run entry, the record written
+        signal-major, so the arrays are column-contiguous transposed views; agrees with
+        ``'sx'`` to rounding, 6-8x faster); no C
         compiler: a one-line :class:`sim.engine.compiled.CompilerNotice` and ``'sx'``.  ``'auto'``
         (default): ``'compiled'`` for runs of at least :data:`AUTO_MIN_STEPS` plant steps or
         when the loop already holds its compiled chunk, else ``'sx'``.
