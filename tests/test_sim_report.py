@@ -196,18 +196,18 @@ def test_disturbance_and_estimate_metrics():
 
 def test_reversal_count():
     # monotone, one overshoot, a ringing decay
-    assert ev._reversals_fast(np.linspace(0, 1, 50), 0.02) == 0
+    assert ev._reversals(np.linspace(0, 1, 50), 0.02) == 0
     tt = np.linspace(0, 20, 4001)
     ring = 1 - np.exp(-0.2 * tt) * np.cos(3 * tt)
-    n = ev._reversals_fast(ring, 0.02)
+    n = ev._reversals(ring, 0.02)
     # extrema near t = k pi / 3, k = 1..19 (swings 2 exp(-0.2 t) > 0.02 throughout); the last
     # one (t = 19.9 s) is not confirmed by a later move of 0.02 before t = 20 s
     assert n == 18
     # swings: 1.81 -> 0.342 (1.47), -> 1.53 (1.19), -> 0.567 (0.97): hysteresis 1.2 keeps one,
     # 1.0 keeps two
-    assert ev._reversals_fast(ring, 1.2) == 1
-    assert ev._reversals_fast(ring, 1.0) == 2
-    assert ev._reversals_fast(np.array([0, 1, 0.99, 1.0, 0]), 0.05) == 1
+    assert ev._reversals(ring, 1.2) == 1
+    assert ev._reversals(ring, 1.0) == 2
+    assert ev._reversals(np.array([0, 1, 0.99, 1.0, 0]), 0.05) == 1
 
 
 # --------------------------------------------------------------------------------------------

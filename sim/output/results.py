@@ -279,8 +279,11 @@ def result_from_trajectory(traj, *, scenario: str, plant: str,
     t = np.asarray(traj.t)
     # controller sampling instants: plant samples i with i % steps_per_period == 0 (read off
     # the times, so that a decimated record, simulate(record_every=k), keeps the right ones)
-    i = np.rint(t / float(traj.plant_dt)).astype(np.int64)
-    mask = (i % int(steps_per_period)) == 0
+    if int(steps_per_period) == 1:       # i % 1 == 0 for every sample
+        mask = np.ones(t.shape, dtype=bool)
+    else:
+        i = np.rint(t / float(traj.plant_dt)).astype(np.int64)
+        mask = (i % int(steps_per_period)) == 0
     u_cmd = getattr(traj, "u_cmd", None)
     return SimResult(
         scenario=str(scenario), plant=str(plant), t=t, x=x, y=y, y_m=y_m, u_c=traj.reference,
