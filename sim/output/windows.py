@@ -43,17 +43,61 @@ def first_hit(v, start: int, test) -> int:
 def reversals(v, hysteresis: float) -> int:
     """Number of direction reversals of ``v`` larger than ``hysteresis`` (zigzag count).
 
-    The direction is unknown until ``v`` leaves ``v[0]`` by more than ``hysteresis`` (rising
-    if above); rising, the running maximum since the last turn is followed and a sample more
-    than ``hysteresis`` below it is a reversal (falling from there, with the running minimum);
-    nan samples change nothing.  Each stretch between turns is found with running extrema
-    over windows (``numpy.fmax.accumulate``: the same comparisons as a per-sample state
+    Only the first sample, the turns of the slope and the last can change the count (the
+    extrema pre-filter); a short list of them is stepped through, a long one (noise) is
+    scanned with running extrema.  The direction is unknown until ``v`` leaves ``v[0]`` by
+    more than ``hysteresis`` (rising if above); rising, the running maximum since the last
+    turn is followed and a sample more than ``hysteresis`` below it is a reversal (falling
+    from there, with the running minimum); nan samples change nothing.  The scan finds each
+    stretch between turns with running extrema over windows (``numpy.fmax.accumulate``: the
+    same comparisons as a per-sample state
     machine, which ``tests/metrics_oracle.py`` keeps).
     """
     v = np.asarray(v, dtype=float)
     if v.size < 3 or not hysteresis > 0:
         return 0
-    h, ref = float(hysteresis), float(v[0])
+    if not np.all(np.isfinite(v)):
+        return _windowed_reversals(v, float(hysteresis))
+    # only the first sample, the slope turns and the last can change the state: a smooth
+    # signal has few (a per-turn loop), a noisy one many (the windowed scan over them)
+    dv = np.diff(v)
+    nz = np.flatnonzero(dv)
+    if nz.size == 0:
+        return 0
+    sg = np.sign(dv[nz])
+    turn = nz[1:][sg[1:] != sg[:-1]]      # 0 < turn <= v.size - 2: sorted and distinct
+    w = v[np.concatenate(([0], turn, [v.size - 1]))]
+    if w.size > 256:
+        return _windowed_reversals(w, float(hysteresis))
+    return _stepped_reversals(w.tolist(), float(hysteresis))
+
+
+def _stepped_reversals(x: list, h: float) -> int:
+    """The per-sample state machine of :func:`reversals` over a short list."""
+    count, direction, ref = 0, 0, x[0]
+    ext = ref
+    for xi in x[1:]:
+        if direction == 0:
+            if xi - ref > h:
+                direction, ext = 1, xi
+            elif ref - xi > h:
+                direction, ext = -1, xi
+        elif direction == 1:
+            if xi > ext:
+                ext = xi
+            elif ext - xi > h:
+                count, direction, ext = count + 1, -1, xi
+        else:
+            if xi < ext:
+                ext = xi
+            elif xi - ext > h:
+                count, direction, ext = count + 1, 1, xi
+    return count
+
+
+def _windowed_reversals(v: np.ndarray, h: float) -> int:
+    """:func:`reversals` by running extrema over windows (any length, nan allowed)."""
+    ref = float(v[0])
     k = first_hit(v, 1, lambda seg, a: (seg - ref > h) | (ref - seg > h))
     if k < 0:
         return 0
