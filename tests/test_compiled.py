@@ -376,3 +376,26 @@ def test_explicit_compiled_engine_with_a_failing_compiler_is_one_line_exit_2(tmp
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert len(err) == 1 and err[0].startswith("hover-sim: --engine compiled: ")
+
+
+@needs_cc
+def test_the_benchmarks_plain_c_loop_gives_the_engines_floats(tmp_path):
+    """sim.studies.speed's plain C for-loop over the same generated step (the benchmark's
+    reference for the loop's speed) reproduces the compiled engine's record to the bit."""
+    from sim.studies.speed import PlainCLoop
+
+    loop = build_closed_loop(_plant(), _pd(1e-3, 0.8, 0.25), plant_dt=1e-3)   # M = 1
+    n = 1500
+    rng = np.random.default_rng(5)
+    D = 0.05 * rng.standard_normal((n + 1, 1))
+    tr = simulate(loop, engine="compiled", x0=[0.02, -0.1], duration=n * 1e-3, reference=0.1,
+                  disturbance=D, p={"inertia": 0.07})
+    W = np.zeros((n + 1, loop.n_w))
+    W[:, 0], W[:, 1] = 0.1, D[:, 0]
+    Y = np.empty((n + 1, loop.n_out))
+    PlainCLoop(loop, directory=tmp_path).run(np.array([0.02, -0.1]), W,
+                                             np.asarray(loop.parameters({"inertia": 0.07})),
+                                             Y, n + 1)
+    np.testing.assert_array_equal(Y, np.hstack([tr.x, tr.u, tr.log, tr.u_cmd]))
+    with pytest.raises(ValueError, match="steps_per_period"):
+        PlainCLoop(build_closed_loop(_plant(), _pd(4e-3, 0.8, 0.25), plant_dt=1e-3))
