@@ -43,7 +43,7 @@ as a ratio to a NumPy import in the same run (:mod:`sim.studies.startup`; target
 
 And the studies at engine speed (:mod:`sim.studies.speed`), side by side in the same run: the
 warm single-run rate (one run end to end: simulate, result, metrics), the Monte Carlo
-end-to-end rate with ``--workers`` processes (default 2) over ``--mc-runs`` runs (default 60)
+end-to-end rate with ``--workers`` processes (default 2) over ``--mc-runs`` runs (default 64)
 and its ratio to workers x the single-run rate (target >= 0.70), one run end to end / the
 compiled loop alone (target <= 1.25) and the loop / a plain C for-loop over the same
 generated step (built by the benchmark, target <= 1.5).  ``--only studies`` measures that part
@@ -242,7 +242,7 @@ def _paper_simulations(engine: str) -> dict:
 
 
 def run_benchmark(*, repeats: int = 3, batch_runs: int = 40, numpy_repeats: int | None = None,
-                  mc_runs: int = 60, workers: int = 2, progress=None) -> dict:
+                  mc_runs: int = 64, workers: int = 2, progress=None) -> dict:
     """Measure everything; returns the JSON-serialisable record (see :func:`main`)."""
     import casadi
     import control
@@ -478,8 +478,9 @@ def main(argv=None) -> int:
     ap.add_argument("--only", choices=("studies", "startup"), default=None,
                     help="measure only the studies at engine speed (sim.studies.speed) or the "
                          "cold start")
-    ap.add_argument("--mc-runs", type=int, default=60, metavar="N",
-                    help="Monte Carlo runs of the studies figures (default 60)")
+    ap.add_argument("--mc-runs", type=int, default=64, metavar="N",
+                    help="Monte Carlo runs of the studies figures (default 64: 8 tasks of 8, "
+                         "an even share per worker)")
     ap.add_argument("--workers", type=int, default=2, metavar="N",
                     help="Monte Carlo worker processes of the studies figures (default 2)")
     args = ap.parse_args(argv)

@@ -16,7 +16,9 @@ simulates the task's runs one after another, each in one call of the compiled wh
 entry (:class:`sim.engine.compiled.CompiledRun`), computing each run's
 :meth:`sim.output.results.SimResult.metrics` at once and dropping its record: a worker holds
 one trajectory at a time.  It returns the task's metrics as one array (run x axis x metric)
-with the diverged runs' statuses, not per-run objects (cheap to pickle).  Executors: ``'process'``
+with the diverged runs' statuses, not per-run objects (cheap to pickle).  Before a process
+pool forks, the parent builds the loop and loads the library once, which the workers inherit.
+Executors: ``'process'``
 (:class:`concurrent.futures.ProcessPoolExecutor` with ``workers`` processes; one worker runs
 inline), ``'dask'`` (a :class:`dask.distributed.Client` on ``scheduler``, or on a
 ``LocalCluster`` of ``workers`` processes), or any object with ``submit(fn, *args)``
@@ -509,6 +511,8 @@ def run_montecarlo(scenario: str, params: ParameterSet | None = None, *, n_runs:
                    tuple(sorted(options.items()))) for a in range(0, n, per)]
     statuses: list = [None] * n
     metrics: list = [None] * n
+    if executor == "process" and w > 1:
+        _warm(nominal, eng)               # forked workers inherit the built loop and library
     dispatch = _Dispatch(executor, w, scheduler, connect_timeout_s)
     t_setup = time.perf_counter()
     with dispatch as ex:
@@ -554,6 +558,23 @@ def run_montecarlo(scenario: str, params: ParameterSet | None = None, *, n_runs:
                        "runs_per_task": per},
     }
     return MonteCarloResult(scenario, draws, tuple(statuses), tuple(metrics), summary, wall)
+
+
+def _warm(nominal, engine: str) -> None:
+    """Build the scenario's loop (and load its compiled library) in this process before a
+    process pool forks, so that no worker builds it again (the platform's start method: on
+    Linux, fork).  A failure here is left to the workers to report."""
+    from sim.studies.scenarios import _cached_loop
+
+    try:
+        loop = _cached_loop(nominal)
+        if engine == "compiled":
+            from sim.engine.compiled import compiled_run
+            from sim.engine.run import _chunk_periods
+
+            compiled_run(loop, _chunk_periods(loop, None))
+    except Exception:  # noqa: BLE001 - the workers raise it with its context
+        pass
 
 
 def _check_draws(params: ParameterSet, scenario: str, draws: Draws) -> None:

@@ -153,7 +153,7 @@ def _load() -> list[float] | None:
         return None
 
 
-def measure_studies(*, repeats: int = 5, mc_runs: int = 60, workers: int = 2,
+def measure_studies(*, repeats: int = 5, mc_runs: int = 64, workers: int = 2,
                     progress=None) -> dict:
     """Measure the figures of the module docstring; a JSON-ready record."""
     from sim.engine.run import _initial_state, simulate
