@@ -358,8 +358,7 @@ def metric_families(result) -> tuple[str, ...]:
     """
     est = getattr(result, "estimates", {}) or {}
     sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
-    d = np.asarray(result.d, dtype=float)
-    disturbance = bool(np.any(np.abs(d) > 0)) or "d_hat" in est
+    disturbance = "d_hat" in est or bool(_disturbed_rows(result.d).size)
     inertia = "inertia_hat" in est
     has = {"reference": True, "step_response": True, "tracking": True, "input": True,
            "intersample": sampled, "inertia": inertia,
@@ -422,13 +421,14 @@ def scenario_metrics(result, *, half_period_s: float | None = None,
         raise ValueError(f"result: expected a time vector of at least 3 samples, got shape "
                          f"{t.shape}")
     T = float(t[-1])
-    mask = np.asarray(getattr(result, "sample_mask", np.ones_like(t, dtype=bool)), dtype=bool)
+    mask = getattr(result, "sample_mask", None)
+    mask = np.ones_like(t, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
     sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
-    d_all = np.asarray(result.d, dtype=float)
-    nz = np.nonzero(np.any(np.abs(d_all) > 0, axis=1))[0]
+    nz = _disturbed_rows(result.d)
     t_d = float(t[nz[0]]) if nz.size else _NAN
     out = {}
-    shared = {"t_ok": _t_ok(t)}           # what every axis reuses (checks, diff of a grid)
+    # what every axis reuses: the grid check, its diff, the reference with contiguous columns
+    shared = {"t_ok": _t_ok(t), "u_c": np.asfortranarray(result.u_c, dtype=float)}
     for j, axis in enumerate(AXES):
         out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s,
                                   shared)
@@ -436,6 +436,18 @@ def scenario_metrics(result, *, half_period_s: float | None = None,
         keep = {k for f in metric_families(result) for k in METRIC_FAMILIES[f]}
         out = {axis: {k: v for k, v in m.items() if k in keep} for axis, m in out.items()}
     return out
+
+
+def _disturbed_rows(d) -> np.ndarray:
+    """Rows with a nonzero disturbance (``|d| > 0``: nan is not), column by column (no
+    temporaries of the whole block)."""
+    d = np.asarray(d, dtype=float)
+    hit = np.zeros(d.shape[0], dtype=bool)
+    for j in range(d.shape[1]):
+        c = d[:, j]
+        if c.max(initial=0.0) > 0 or c.min(initial=0.0) < 0 or np.isnan(c).any():
+            hit |= np.abs(c) > 0
+    return np.flatnonzero(hit)
 
 
 def _lost_at(t, e_deg, bound, min_duration):
@@ -460,7 +472,7 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s,
     m = {k: _NAN for k in METRIC_NAMES}
     y = _column(r.y, j)
     ym = _column(r.y_m, j)
-    uc = _column(r.u_c, j)
+    uc = _column(shared["u_c"], j) if "u_c" in shared else _column(r.u_c, j)
     u = _column(r.u, j)
     e = _column(r.e, j)
     shared = {} if shared is None else shared
@@ -570,10 +582,19 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s,
         names = sorted((k for k in est if _THETA_KEY.fullmatch(k)), key=lambda k: int(k[5:]))
         names = names or [k for k in _STR_PARAMS if k in est]
         if names:
-            norm = np.sqrt(sum(_column(est[k], j) ** 2 for k in names))
-            m["theta_norm_initial"], m["theta_norm_final"] = float(norm[0]), float(norm[-1])
-            m["theta_norm_mid"] = _interp_near(t, norm, t_mid)
-            m["theta_norm_max"] = float(norm.max())
+            # |theta|^2 summed in name order (sqrt taken only where a value is read: it is
+            # monotonic, so the largest norm is the root of the largest sum)
+            sumsq = None
+            for k in names:
+                c = _column(est[k], j)
+                if sumsq is None:
+                    sumsq = c * c
+                else:
+                    sumsq += c * c
+            ends = np.sqrt(sumsq[[0, -1]])
+            m["theta_norm_initial"], m["theta_norm_final"] = float(ends[0]), float(ends[1])
+            m["theta_norm_mid"] = _interp_near(t, sumsq, t_mid, of=np.sqrt)
+            m["theta_norm_max"] = float(np.sqrt(sumsq.max()))
     if all(k in est for k in _STR_PARAMS):
         th = np.stack([np.asarray(est[k], dtype=float)[[0, -1], j] for k in _STR_PARAMS], axis=1)
         m["parameter_change_max"] = float(np.max(np.abs(th[-1] - th[0])))

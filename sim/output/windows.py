@@ -196,12 +196,15 @@ def step_metrics(t, y, ts, y0, y1, t1, t_ok, *, band: float):
     return overshoot, max(0.0, settling) if math.isfinite(settling) else math.nan
 
 
-def interp_near(t, v, t0) -> float:
+def interp_near(t, v, t0, *, of=None) -> float:
     """``numpy.interp(t0, t, v)`` computed on the few samples around ``t0`` (the same
-    bracketing pair, the same formula: the same float, without converting all of ``v``)."""
+    bracketing pair, the same formula: the same float, without converting all of ``v``);
+    ``of``: interpolate ``of(v)`` instead, applied to those samples only (an elementwise
+    function, e.g. ``numpy.sqrt``)."""
     k = int(np.searchsorted(t, t0))
     lo, hi = max(0, k - 2), min(t.size, k + 2)
-    return float(np.interp(t0, t[lo:hi], v[lo:hi]))
+    w = v[lo:hi] if of is None else of(v[lo:hi])
+    return float(np.interp(t0, t[lo:hi], w))
 
 
 def grid_ok(t) -> bool:
