@@ -399,3 +399,19 @@ def test_the_benchmarks_plain_c_loop_gives_the_engines_floats(tmp_path):
     np.testing.assert_array_equal(Y, np.hstack([tr.x, tr.u, tr.log, tr.u_cmd]))
     with pytest.raises(ValueError, match="steps_per_period"):
         PlainCLoop(build_closed_loop(_plant(), _pd(4e-3, 0.8, 0.25), plant_dt=1e-3))
+
+
+@needs_cc
+def test_whole_run_entry_from_threads_gives_each_run_its_own_numbers():
+    """Two threads on one loop (the GIL is released in the call): each run's record and
+    divergence status are its own, equal to the same run alone."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    loop = build_closed_loop(_plant(), _pd(1e-3, 0.8, 0.25), plant_dt=1e-3)
+    inertias = [0.03, 0.05, 0.07, 0.09] * 3
+    kw = dict(x0=[0.05, 0.0], duration=3.0, reference=0.1, engine="compiled")
+    alone = [simulate(loop, p={"inertia": i}, **kw).x for i in inertias]
+    with ThreadPoolExecutor(2) as ex:
+        together = list(ex.map(lambda i: simulate(loop, p={"inertia": i}, **kw).x, inertias))
+    for a, b in zip(alone, together):
+        np.testing.assert_array_equal(a, b)

@@ -591,7 +591,10 @@ class CompiledRun:
 
     Call ``run(s0, R, D, V, p, lim, n_rows, every, Y) -> status`` with C-contiguous float64
     arrays (``D``, ``V`` may be None: zeros); ``status = (row, column, value)`` of the first
-    output outside ``|y| <= lim`` (``row = -1``: none; the run stops after that row).
+    output outside ``|y| <= lim`` (``row = -1``: none; the run stops after that row); the
+    closed-loop state after the last period is then in ``s_end`` (of the last call).
+    Thread-safe (ctypes releases the GIL during the call; every buffer is the caller's or the
+    call's own).
     """
 
     def __init__(self, path: Path, name: str, loop):
@@ -608,8 +611,6 @@ class CompiledRun:
         self.n_state, self.n_w, self.n_out = F.numel_in(0), F.size1_in(1), F.size1_out(1)
         self.nr, self.nd = loop.controller.nr, loop.plant.nd
         self.n_p = F.numel_in(2)
-        self._status = __import__("numpy").full(3, -1.0)
-        self.s_end = __import__("numpy").zeros(self.n_state)
 
     def __call__(self, s0, R, D, V, p, lim, n_rows: int, every: int, Y):
         import numpy as np
@@ -625,20 +626,21 @@ class CompiledRun:
         n_rec = Y.shape[1]
         if not Y.flags.writeable:
             raise ValueError("Y: must be writeable")
+        status = np.full(3, -1.0)             # per call: threads may share the object
+        self.s_end = s_end = np.zeros(self.n_state)
         args = (ptr(s0, (self.n_state,), "s0"), ptr(R, (n_rows, self.nr), "R"),
                 ptr(D, (n_rows, self.nd), "D"),
                 ptr(V, (n_rows, self.n_w - self.nr - self.nd), "V"), self.nr, self.nd,
                 ptr(p, (self.n_p,), "p"), ptr(lim, (self.n_out,), "lim"), int(n_rows),
-                int(every), ptr(Y, (self.n_out, n_rec), "Y"), n_rec, self.s_end.ctypes.data,
-                self._status.ctypes.data)
+                int(every), ptr(Y, (self.n_out, n_rec), "Y"), n_rec, s_end.ctypes.data,
+                status.ctypes.data)
         if self.nr and R is None:
             raise ValueError("R: required")
         rc = self._fn(*args)
         if rc != 0:
             raise RuntimeError(f"{self.name}_run failed (code {rc}: "
                                f"{'no memory' if rc == 2 else 'the period function failed'})")
-        st = self._status
-        return int(st[0]), int(st[1]), float(st[2])
+        return int(status[0]), int(status[1]), float(status[2])
 
 
 def compiled_run(loop, n_periods: int, **kwargs) -> CompiledRun:
