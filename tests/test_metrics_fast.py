@@ -126,3 +126,17 @@ def test_reversal_count_equals_the_per_sample_state_machine():
         assert ev._reversals(v, h) == oracle._reversals(v, h)
     long = np.cumsum(rng.normal(size=50_000))          # many windows, many turns
     assert ev._reversals(long, 2.0) == oracle._reversals(long, 2.0) > 100
+
+
+def test_sign_change_count_equals_the_oracle_with_zeros_and_nan():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        u = rng.normal(size=int(rng.integers(2, 60)))
+        if rng.random() < 0.3:
+            u[rng.integers(0, u.size, 3)] = 0.0
+        if rng.random() < 0.2:
+            u[0] = -0.0
+        if rng.random() < 0.1:
+            u[-1] = np.nan
+        assert ev._sign_changes(u) == oracle._sign_changes(u)
+    assert ev._sign_changes(np.array([1.0, -2.0, 3.0])) == 2

@@ -310,7 +310,11 @@ def _enough(t, t0, t1) -> bool:
 
 
 def _sign_changes(u) -> int:
-    s = np.sign(np.asarray(u, dtype=float))
+    u = np.asarray(u, dtype=float)
+    if u.size > 1 and np.count_nonzero(u) == u.size and not np.isnan(u).any():
+        sb = np.signbit(u)                  # no zero, no nan: the sign is the sign bit
+        return int(np.count_nonzero(sb[1:] != sb[:-1]))
+    s = np.sign(u)
     s = s[s != 0]
     return int(np.count_nonzero(s[1:] != s[:-1])) if s.size > 1 else 0
 
