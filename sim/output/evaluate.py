@@ -446,6 +446,8 @@ def _disturbed_rows(d) -> np.ndarray:
     """Rows with a nonzero disturbance (``|d| > 0``: nan is not), column by column (no
     temporaries of the whole block)."""
     d = np.asarray(d, dtype=float)
+    if not (d.max(initial=0.0) > 0 or d.min(initial=0.0) < 0 or np.isnan(d).any()):
+        return np.zeros(0, dtype=np.intp)   # all zero (the usual case): three passes
     hit = np.zeros(d.shape[0], dtype=bool)
     for j in range(d.shape[1]):
         c = d[:, j]
