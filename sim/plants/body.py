@@ -19,6 +19,8 @@ The nonlinear plant keeps the gyroscopic coupling of Eq. 5-6, e.g.
 
 from __future__ import annotations
 
+import functools
+
 import math
 import numbers
 from dataclasses import dataclass
@@ -187,6 +189,13 @@ class PlantSetup:
         return motor_torques(volts, self.rig)
 
 
+@functools.lru_cache(maxsize=None)
+def _body_plant(kind: str) -> Plant:
+    """The body plant ``kind`` with unit default inertias, built once per process (the
+    inertias are its run-time parameters; a frozen :class:`sim.engine.Plant`, shared)."""
+    return _BODY_PLANTS[kind]((1.0, 1.0, 1.0))
+
+
 def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
                 control_dt: float | None = None) -> PlantSetup:
     """The :class:`PlantSetup` of plant ``kind``.
@@ -206,7 +215,7 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
     """
     inertia = _inertia(inertia)
     if kind in _BODY_PLANTS:
-        return PlantSetup(kind, _BODY_PLANTS[kind]((1.0, 1.0, 1.0)), np.asarray(inertia, float),
+        return PlantSetup(kind, _body_plant(kind), np.asarray(inertia, float),
                           structure=(kind,))
     if kind != "rig":
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
