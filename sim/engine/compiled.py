@@ -21,7 +21,7 @@ advances the loop by ``n_periods`` control periods in compiled code:
 The same library exports a whole-run entry ``<name>_run`` (:class:`CompiledRun`, called through
 ctypes; what :func:`sim.engine.simulate` uses): one call runs every plant step of one run,
 reads the reference, disturbance and noise rows in place, checks every output row and writes
-the record signal-major (signal ``j`` of row ``r`` at ``Y[j, r]``, in blocks of 256 rows), so
+the record signal-major (signal ``j`` of row ``r`` at ``Y[j, r]``, in blocks of 64 rows or a period), so
 each signal of the trajectory is one contiguous vector and no Python runs between chunks.
 
 The design numbers and inertias are a run-time input ``p`` of the period function, so one
@@ -83,7 +83,7 @@ __all__ = [
 ENGINES = ("sx", "compiled", "auto")
 
 #: Version of the C driver template; part of the cache key.
-DRIVER_VERSION = 4
+DRIVER_VERSION = 5
 
 #: Compiler flags: optimised, position-independent shared library, no fused multiply-add (so
 #: that results match the SX engine's to rounding on every target).
@@ -337,7 +337,7 @@ HOVER_EXPORT int @NAME@(const casadi_real** arg, casadi_real** res, casadi_int* 
    Stops after the first offending row: status = [row, column, value] (row -1: none).
    Returns 0, 1 (the period function failed) or 2 (no memory). */
 #include <stdlib.h>
-#define HV_B 256   /* rows per block of the signal-major record */
+#define HV_B (HV_M > 64 ? HV_M : 64)   /* rows per block of the signal-major record */
 static void hv_flush(const casadi_real* blk, long long nb, casadi_real* Y, long long ldy,
                      long long rec0) {
   long long j, q;
@@ -354,6 +354,7 @@ HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const c
   casadi_int a = 0, r = 0, niw = 0, nw = 0;
   long long nv = HV_NW - nr - nd, last = n_rows - 1, n_per, k, i, j, row, bad_i = -1;
   long long bad_j = -1, nb = 0, rec0 = 0, rec;
+  int direct;
   casadi_real bad_v = 0, *sa, *sb, *tmp, *wb, *yb, *w, *yk, *wc, *blk;
   const casadi_real **farg;
   casadi_real **fres;
@@ -385,13 +386,15 @@ HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const c
       for (j = 0; j < nd; ++j) wc[nr + j] = D ? D[row * nd + j] : 0.0;
       for (j = 0; j < nv; ++j) wc[nr + nd + j] = V ? V[row * nv + j] : 0.0;
     }
+    /* every row kept and a whole period fits: the period function writes into the block */
+    direct = every == 1 && Y && nb + HV_M <= HV_B && (k + 1) * HV_M - 1 <= last;
     farg[0] = sa; farg[1] = wb; farg[2] = p;
-    fres[0] = sb; fres[1] = yb;
+    fres[0] = sb; fres[1] = direct ? blk + nb * HV_NOUT : yb;
     if (@F@(farg, fres, iw, w, 0)) { rc = 1; break; }
     for (i = 0; i < HV_M; ++i) {
       row = k * HV_M + i;
       if (row > last) break;
-      yk = yb + i * HV_NOUT;
+      yk = (direct ? blk + nb * HV_NOUT : yb + i * HV_NOUT);
       for (j = 0; j < HV_NOUT; ++j)
         if (!(fabs(yk[j]) <= lim[j])) { bad_i = row; bad_j = j; bad_v = yk[j]; break; }
       if (every == 1) rec = row;
@@ -400,11 +403,12 @@ HOVER_EXPORT int @NAME@_run(const casadi_real* s0, const casadi_real* R, const c
       else rec = -1;
       if (rec >= 0 && Y) {            /* kept rows have consecutive record indices */
         if (nb == 0) rec0 = rec;
-        memcpy(blk + nb * HV_NOUT, yk, HV_NOUT * sizeof(casadi_real));
-        if (++nb == HV_B) { hv_flush(blk, nb, Y, ldy, rec0); nb = 0; }
+        if (!direct) memcpy(blk + nb * HV_NOUT, yk, HV_NOUT * sizeof(casadi_real));
+        ++nb;
       }
       if (bad_i >= 0) break;
     }
+    if (nb + HV_M > HV_B) { hv_flush(blk, nb, Y, ldy, rec0); nb = 0; }  /* room for a period */
     tmp = sa; sa = sb; sb = tmp;
   }
   if (nb > 0) hv_flush(blk, nb, Y, ldy, rec0);
