@@ -25,7 +25,8 @@ from design.suggest import unknown_name
 from design.robust import SECTION as _ROBUST_SECTION
 from design.robust import Params as RobustParams
 from design.schema import (AXES, NONNEG, PO, POS, TRIPLE_INERTIA, TRIPLE_POS, axis_name, boolean,
-                           choice, fmt, integer, positive, real, spd2, text, vector)
+                           choice, fmt, integer, is_optional, optional, positive, real,
+                           scalar_or_vector, sign, spd2, text, vector)
 
 __all__ = [
     "AXES",
@@ -35,6 +36,7 @@ __all__ = [
     "ReferenceParams",
     "RobustParams",
     "RigParams",
+    "RigChannels",
     "SimulationParams",
     "DisturbanceStep",
     "DEFAULT_FRACTION_OF_AUTHORITY",
@@ -68,6 +70,33 @@ class PlantParams:
 
 
 @dataclass(frozen=True)
+class RigChannels:
+    """``[rig.channels]``: how one unit's logs name their columns (every key optional).
+
+    ``time``, ``pitch``, ``roll``, ``yaw`` (the encoder angles), ``front``, ``back``, ``right``,
+    ``left`` (the four motor voltages F, B, R, L) are the log's column names; ``angle_units``
+    (``'deg'`` or ``'rad'``) the unit of its angle columns; ``v_operating`` (V) the motors'
+    voltage at the operating point (hover trim), removed before the axis inputs are formed.
+    ``None``: not given (the readers' defaults apply).
+    """
+
+    time: str | None = None
+    pitch: str | None = None
+    roll: str | None = None
+    yaw: str | None = None
+    front: str | None = None
+    back: str | None = None
+    right: str | None = None
+    left: str | None = None
+    angle_units: str | None = None
+    v_operating: float | None = None
+
+    def column(self, name: str) -> str | None:
+        """The log column of ``name`` (``'time'``, an axis or a motor), or ``None``."""
+        return getattr(self, name)
+
+
+@dataclass(frozen=True)
 class RigParams:
     """``[rig]``: the real rig behind ``--plant rig`` (motors, amplifier, body, encoders).
 
@@ -76,6 +105,20 @@ class RigParams:
     amplifier.  Per axis the body adds ``-k angle - c rate``.  Encoders quantize the angles to
     ``counts_per_rev`` (0: no quantization); rates come from a filtered derivative of the
     quantized angles with cut-off ``rate_filter_hz``.
+
+    The per-axis keys a voltage log identifies (issue 19; each ``None`` when absent, then
+    derived from the datasheet keys above, see :func:`design.rig_model.rig_model`):
+    ``input_gain`` (rad/s^2 per V of the axis' differential voltage), ``stiffness_per_inertia``
+    (1/s^2), ``damping_per_inertia`` (1/s), ``accel_bias`` (rad/s^2), ``angle_sign`` (+1/-1
+    per encoder).  ``delay_s`` and ``motor_lag_s`` are one number for all axes or a tuple
+    ``(pitch, roll, yaw)``.  ``channels``: the unit's log column names (:class:`RigChannels`).
+
+    ``unit_gain_scale`` (optional, ``(s_p, s_r, s_y)``, default ``(1, 1, 1)`` when absent): the
+    simulated unit's input gain over the file's model, a mismatch nobody identified.  The
+    plant's motor torque on each axis is multiplied by it; the allocation, the applied-torque
+    estimate, the designs, the torque authority and the C export do not know it (they use the
+    model above), so it is the one key that makes the simulated unit differ from the model
+    the controllers were built with (:func:`sim.plants.rig.rig_plant`).
     """
 
     kf_n_per_v: float
@@ -84,12 +127,20 @@ class RigParams:
     v_min: float
     v_max: float
     v_bias: float
-    delay_s: float
-    motor_lag_s: float
+    delay_s: float | tuple[float, float, float]
+    motor_lag_s: float | tuple[float, float, float]
     stiffness_nm_per_rad: tuple[float, float, float]
     damping_nms_per_rad: tuple[float, float, float]
     counts_per_rev: int
     rate_filter_hz: float
+    allocation: str = "linear"
+    input_gain: tuple[float, float, float] | None = None
+    stiffness_per_inertia: tuple[float, float, float] | None = None
+    damping_per_inertia: tuple[float, float, float] | None = None
+    accel_bias: tuple[float, float, float] | None = None
+    angle_sign: tuple[int, int, int] | None = None
+    unit_gain_scale: tuple[float, float, float] | None = None
+    channels: RigChannels = RigChannels()
 
 
 @dataclass(frozen=True)
@@ -203,6 +254,11 @@ class ScenarioParams:
         600 s drift runs, which ``hover-sim run <id>`` runs on their own).
     purpose : str
         What it checks (shown in the report).
+    beside : str
+        A scenario id: ``hover-sim paper`` runs this (supplementary) scenario whenever it runs
+        that one on the scenarios' own plants, and the report sets the two side by side (e.g.
+        ``mrac_cl`` beside ``mrac_fsf``: "Concurrent learning (beyond the paper)"); ``""``:
+        none.
     """
 
     controller: str
@@ -219,6 +275,7 @@ class ScenarioParams:
     supplementary: bool = False
     paper_run: bool = True
     purpose: str = ""
+    beside: str = ""
 
     def design_overrides(self) -> dict:
         """``design`` as a dict ``{key: value}``."""
@@ -242,6 +299,9 @@ class ParameterSet:
     controllers: tuple
     scenarios: tuple
     source: str = "paper.toml"
+    #: ``((controller, ((key, value), ...)), ...)``: each section's ``on_rig`` table, the keys
+    #: ``--plant rig`` changes (:meth:`for_plant`).
+    on_rig: tuple = ()
 
     def __getattr__(self, name):
         if name.startswith("__"):
@@ -296,6 +356,26 @@ class ParameterSet:
         ctrl = tuple((k, section if k == name else v) for k, v in self.controllers)
         return replace(self, controllers=ctrl)
 
+    def rig_changes(self, name: str) -> dict:
+        """The keys of controller section ``name`` that ``--plant rig`` changes (its
+        ``[<name>.on_rig]`` table), ``{}`` when none."""
+        for key, changes in self.on_rig:
+            if key == name:
+                return dict(changes)
+        return {}
+
+    def for_plant(self, kind: str) -> "ParameterSet":
+        """The set as a run on plant ``kind`` sees it: on ``'rig'`` every controller section
+        with its ``on_rig`` keys applied (the saturation-aware defaults of the real rig); on
+        the paper's plants (``'nonlinear'``, ``'linear'``) the set itself."""
+        if kind != "rig" or not self.on_rig:
+            return self
+        out = self
+        for key, changes in self.on_rig:
+            if changes:
+                out = out.with_controller(key, **dict(changes))
+        return out
+
     def with_scenario(self, name: str, **changes) -> "ParameterSet":
         """A copy with fields of scenario ``name`` changed (values already validated), e.g.
         ``with_scenario('mrac_fsf', plant_inertia=(0.06, 0.05, 0.12))``."""
@@ -307,6 +387,8 @@ class ParameterSet:
         """Plain nested dict (tuples as lists) in the file's layout, e.g. for JSON output."""
         out = {name: _to_plain(getattr(self, name)) for name in _COMMON}
         out.update({k: _to_plain(v) for k, v in self.controllers})
+        for k, changes in self.on_rig:
+            out[k]["on_rig"] = {kk: _to_plain(vv) for kk, vv in changes}
         scen = {}
         for k, s in self.scenarios:
             d = {}
@@ -326,7 +408,9 @@ class ParameterSet:
 
 def _to_plain(obj):
     if hasattr(obj, "__dataclass_fields__"):
-        return {f.name: _to_plain(getattr(obj, f.name)) for f in fields(obj) if f.name != "source"}
+        # an optional key left out (None, its default) is left out of the file's layout too
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in fields(obj)
+                if f.name != "source" and not (getattr(obj, f.name) is None and f.default is None)}
     if isinstance(obj, tuple):
         return [_to_plain(v) for v in obj]
     return obj
@@ -361,12 +445,27 @@ _COMMON: dict[str, dict[str, Any]] = {
         "v_min": real(ge=-100, le=100),
         "v_max": real(gt=0, le=1000),
         "v_bias": real(ge=-100, le=100),
-        "delay_s": real(ge=0, le=1.0),
-        "motor_lag_s": real(ge=0, le=10.0),
+        "delay_s": scalar_or_vector(3, real(ge=0, le=1.0)),
+        "motor_lag_s": scalar_or_vector(3, real(ge=0, le=10.0)),
         "stiffness_nm_per_rad": vector(3, real(ge=0, le=1e3)),
         "damping_nms_per_rad": vector(3, real(ge=0, le=1e3)),
         "counts_per_rev": integer(ge=0, le=2**31),
         "rate_filter_hz": positive(1e-2, 1e5),
+        "allocation": choice("linear", "desaturate"),
+        # per-axis numbers a voltage log identifies (issue 19); absent: from the keys above
+        "input_gain": optional(vector(3, positive(1e-6, 1e4))),
+        "stiffness_per_inertia": optional(vector(3, real(ge=0, le=1e5))),
+        "damping_per_inertia": optional(vector(3, real(ge=0, le=1e4))),
+        "accel_bias": optional(vector(3, real(ge=-1e4, le=1e4))),
+        "angle_sign": optional(vector(3, sign)),
+        # the simulated unit's input gain over the model above, unknown to the controller side
+        "unit_gain_scale": optional(vector(3, real(gt=0.01, le=100.0))),
+        "channels": {
+            **{name: optional(text(max_length=200)) for name in
+               ("time", "pitch", "roll", "yaw", "front", "back", "right", "left")},
+            "angle_units": optional(choice("deg", "rad")),
+            "v_operating": optional(real(ge=-100, le=100)),
+        },
     },
     # robust proportional gains over an inertia interval (design.robust; not a controller)
     "robust": _ROBUST_SECTION,
@@ -427,10 +526,12 @@ SCENARIO_SCHEMA: dict[str, tuple[Any, bool]] = {
     "supplementary": (boolean, False),
     "paper_run": (boolean, False),
     "purpose": (text(), False),
+    "beside": (text(), False),
 }
 
 _COMMON_CLASSES = {"plant": PlantParams, "reference": ReferenceParams,
-                   "simulation": SimulationParams, "rig": RigParams, "robust": RobustParams,
+                   "simulation": SimulationParams, "rig": RigParams,
+                   "rig.channels": RigChannels, "robust": RobustParams,
                    "montecarlo": MonteCarloParams}
 
 
@@ -480,7 +581,10 @@ def _validate(schema: dict, data: dict, path: str, problems: list) -> dict:
     for key, rule in schema.items():
         where = f"{path}.{key}" if path else key
         if key not in data:
-            problems.append(f"{where}: missing")
+            if not is_optional(rule):
+                problems.append(f"{where}: missing")
+            elif isinstance(rule, dict):
+                out[key] = {}
             continue
         value = data[key]
         if isinstance(rule, dict):
@@ -497,6 +601,8 @@ def _build(section: str, values: dict, classes=None):
     cls = (classes or _classes())[section]
     kwargs = {}
     for f in fields(cls):
+        if f.name not in values:      # an optional key left out: the field's default
+            continue
         v = values[f.name]
         if isinstance(v, dict):
             v = _build(f"{section}.{f.name}", v, classes)
@@ -558,6 +664,23 @@ def _read_toml(path: Path, what: str) -> dict:
         raise fail("nested too deeply to be a parameter file") from None
 
 
+def _section_changes(controller: str, value: dict, where: str, problems: list) -> tuple:
+    """Keys of section ``[controller]`` (a scenario's ``design``, a section's ``on_rig``)
+    validated by the section's own rules: ``((key, value), ...)``."""
+    schema = design_module(controller).SECTION
+    checked = []
+    for k, v in value.items():
+        if k not in schema:
+            problems.append(_unknown(where, k, schema))
+            continue
+        rule_k = schema[k]
+        got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
+               else rule_k(f"{where}.{k}", v, problems))
+        if got is not None:
+            checked.append((k, got))
+    return tuple(checked)
+
+
 def _validate_scenario(name: str, data, sections: dict, problems: list):
     path = f"scenario.{name}"
     if not isinstance(data, dict):
@@ -582,18 +705,7 @@ def _validate_scenario(name: str, data, sections: dict, problems: list):
                 problems.append(f"{where}: expected a table of [{controller}] keys, got "
                                 f"{type(value).__name__}")
                 continue
-            schema = design_module(controller).SECTION
-            checked = []
-            for k, v in value.items():
-                if k not in schema:
-                    problems.append(_unknown(where, k, schema))
-                    continue
-                rule_k = schema[k]
-                got = (_validate(rule_k, v, f"{where}.{k}", problems) if isinstance(rule_k, dict)
-                       else rule_k(f"{where}.{k}", v, problems))
-                if got is not None:
-                    checked.append((k, got))
-            out[key] = tuple(checked)
+            out[key] = _section_changes(controller, value, where, problems)
         elif key == "figures":
             if not isinstance(value, list) or not all(
                     isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 999
@@ -650,6 +762,7 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     data = _with_registry_defaults(data)
     problems: list[str] = []
     scen_data = data.get("scenario", {})
+    data, on_rig = _split_on_rig(data, problems)
     values = _validate(_schema(), {k: v for k, v in data.items() if k != "scenario"}, "",
                        problems)
     scenarios = []
@@ -673,11 +786,31 @@ def parameters_from_dict(data: dict, *, source: str = "<dict>", overlay: bool = 
     controllers = tuple((name, _build(name, values[name], classes))
                         for name in controller_names())
     params = ParameterSet(**sections, controllers=controllers, scenarios=tuple(scenarios),
-                          source=source)
+                          source=source, on_rig=on_rig)
     _cross_checks(params, problems)
     if problems:
         raise ConfigError(problems, source=source)
     return params
+
+
+def _split_on_rig(data: dict, problems: list) -> tuple[dict, tuple]:
+    """``data`` without the controller sections' ``on_rig`` tables, and those tables validated
+    (``((controller, ((key, value), ...)), ...)``; an ``on_rig`` key of its own is refused)."""
+    out, on_rig = dict(data), []
+    for name in controller_names():
+        section = out.get(name)
+        if not isinstance(section, dict) or "on_rig" not in section:
+            continue
+        section = dict(section)
+        value = section.pop("on_rig")
+        out[name] = section
+        where = f"{name}.on_rig"
+        if not isinstance(value, dict):
+            problems.append(f"{where}: expected a table of [{name}] keys, got "
+                            f"{type(value).__name__}")
+            continue
+        on_rig.append((name, _section_changes(name, value, where, problems)))
+    return out, tuple(on_rig)
 
 
 def _with_registry_defaults(data: dict) -> dict:
@@ -763,6 +896,10 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
         if s.duration_s is not None and s.duration_s < period:
             problems.append(f"scenario.{name}.duration_s: must be >= one {s.controller} "
                             f"control period {fmt(period)} s, got {fmt(s.duration_s)}")
+        if s.beside and (s.beside == name or s.beside not in p.scenario_names):
+            problems.append(f"scenario.{name}.beside: must be another scenario's id (one of "
+                            f"{', '.join(k for k in p.scenario_names if k != name)}), got "
+                            f"{s.beside!r}")
         if s.plant_dt_s is not None:
             ratio = period / s.plant_dt_s
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
@@ -777,6 +914,9 @@ def _cross_checks(p: ParameterSet, problems: list) -> None:
         if check is None:
             continue
         check(p.controller(cname), p, cname, problems)
+        if p.rig_changes(cname):
+            check(replace(p.controller(cname), **p.rig_changes(cname)), p, f"{cname}.on_rig",
+                  problems)
         for name, s in p.scenarios:
             if s.controller == cname and s.design:
                 check(replace(p.controller(cname), **dict(s.design)), p,

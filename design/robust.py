@@ -324,17 +324,19 @@ def spec_for_axis(params, axis: str, *, max_torque_nm: float | None = None,
                       torque_key=key)
 
 
-def rig_torque_bounds(rig) -> tuple[float, float, float]:
+def rig_torque_bounds(rig, *, model=None) -> tuple[float, float, float]:
     """Input bounds ``(pitch, roll, yaw)`` (N m) of the real rig (``[rig]``).
 
     The torque each axis gets from the rig's allocation around the bias without a motor at an
     amplifier limit (:func:`design.authority.torque_authority`): pitch and roll ``2 l K_f
     min(v_max - v_bias, v_bias - v_min)``, yaw ``4 K_t min(v_max - v_bias, v_bias - v_min)``.
-    Beyond it the actuator clips and is no longer the linear input of the LMI design.
+    Beyond it the actuator clips and is no longer the linear input of the LMI design.  With
+    ``model`` (a :class:`design.rig_model.RigModel`, e.g. of an identified unit) the unit's
+    torque per axis volt replaces ``l K_f`` and ``K_t``.
     """
     from design.authority import torque_authority
 
-    return tuple(a.authority_nm for a in torque_authority(rig))
+    return tuple(a.authority_nm for a in torque_authority(rig, model=model))
 
 
 # --------------------------------------------------------------------------------------------

@@ -73,6 +73,9 @@ def _random_result(seed: int):
         est["eps"] = rng.normal(0, 1e-3, (n, 3))
     if seed % 4 == 1:
         est["d_hat"] = rng.normal(0, 0.1, (n, 3))
+    if seed % 3 == 0:               # an adaptive law that logs its regressor (excitation)
+        est["regressor1"] = np.sin(np.outer(t, [1.0, 1.3, 0.7])) + rng.normal(0, 1e-2, (n, 3))
+        est["regressor2"] = np.cos(np.outer(t, [0.5, 2.0, 1.1]))
     mask = (np.arange(n) % M) == 0
     volts = None
     if seed % 5 == 0:

@@ -26,6 +26,7 @@ SUPPORT_FIRST = {
 #: Support modules listed after the controllers.
 SUPPORT_LAST = {
     "robust_adaptation": "design.codegen.specs.robust_adaptation:spec",
+    "saturation": "design.codegen.specs.saturation:spec",
 }
 
 

@@ -96,7 +96,8 @@ class ScenarioRun:
         if self._setup is None:
             self._setup = plant_setup(self.plant, inertia=self.inertia, rig=self.params.rig,
                                       plant_dt=self.plant_dt,
-                                      control_dt=control_period(self.design))
+                                      control_dt=control_period(self.design),
+                                      reference_inertia=self.params.plant.inertia)
         return self._setup
 
     @property
@@ -166,8 +167,10 @@ def scenario_setup(name: str, params: ParameterSet | None = None, *, plant: str 
     if kind not in PLANT_KINDS:
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
-    sparams = params.with_controller(rec.controller, **rec.design_overrides()) if rec.design \
-        else params
+    # on the rig, each section's ``on_rig`` keys (saturation protections), then the scenario's
+    seen = params.for_plant(kind)
+    sparams = seen.with_controller(rec.controller, **rec.design_overrides()) if rec.design \
+        else seen
     if design is None:
         design = design_for(rec.controller, sparams)
     elif not isinstance(design, Design) or design.controller != rec.controller:
@@ -271,7 +274,10 @@ def scenario_disturbance(name: str, params: ParameterSet, *, plant: str | None =
     from design.parameters import ConfigError
 
     try:
-        got = rig_disturbance(params.rig, dist, key=f"scenario.{name}.disturbance")
+        from design.rig_model import rig_model
+
+        got = rig_disturbance(params.rig, dist, key=f"scenario.{name}.disturbance",
+                              model=rig_model(params))
     except AuthorityError as exc:
         raise ConfigError([str(exc)], source=params.source) from None
     return (got.axis, got.torque_nm, got.time_s)

@@ -300,11 +300,23 @@ def _rule_error_to_zero(v):
     return PARTLY if sum(flags) >= len(flags) / 2 else NOT_REPRODUCED
 
 
+#: A regressor is called persistently exciting in a run when PE holds at the level of
+#: :mod:`sim.output.excitation` over at least this share of its windows.
+PE_SHARE = 0.5
+
+
 def _rule_pe_dependent(v):
-    conv = [abs(x) <= CONVERGED for x in v.values()]
-    if any(conv) and not all(conv):
+    """Convergence differs between the estimates, and the measured PE of each estimate's
+    regressor tells which converge: reproduced; convergence differs but PE does not explain it
+    (or none converges): partly; all converge: not reproduced."""
+    keys = [k[:-len(".err")] for k in v if k.endswith(".err")]
+    conv = [abs(v[f"{k}.err"]) <= CONVERGED for k in keys]
+    pe = [v[f"{k}.pe"] >= PE_SHARE for k in keys]
+    if all(conv):
+        return NOT_REPRODUCED
+    if any(conv) and all(c == p for c, p in zip(conv, pe, strict=True)):
         return REPRODUCED
-    return PARTLY if not any(conv) else NOT_REPRODUCED
+    return PARTLY
 
 
 def _rule_leq_4s(v):
