@@ -149,10 +149,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sim.output import metrics as _m
 from sim.output.excitation import EXCITATION_KEYS as _EXCITATION_KEYS
 from sim.output.excitation import excitation_metrics, regressor_names
 from sim.output import verdict as _verdict
+from sim.output.windows import Series as _Series
+from sim.output.windows import grid_ok as _t_ok
+from sim.output.windows import interp_near as _interp_near
+from sim.output.windows import reversals as _reversals
+from sim.output.windows import step_metrics as _step_metrics
 
 __all__ = [
     "AXES",
@@ -318,49 +322,12 @@ def _enough(t, t0, t1) -> bool:
         _win(t, t0, t1).stop - _win(t, t0, t1).start >= 2
 
 
-def _reversals(v, hysteresis: float) -> int:
-    """Number of direction reversals of ``v`` larger than ``hysteresis`` (zigzag count)."""
-    v = np.asarray(v, dtype=float)
-    if v.size < 3 or not hysteresis > 0:
-        return 0
-    count, direction, ref = 0, 0, float(v[0])   # direction: +1 rising, -1 falling, 0 unknown
-    ext = ref
-    for x in v[1:].tolist():
-        if direction == 0:
-            if x - ref > hysteresis:
-                direction, ext = 1, x
-            elif ref - x > hysteresis:
-                direction, ext = -1, x
-        elif direction == 1:
-            if x > ext:
-                ext = x
-            elif ext - x > hysteresis:
-                count, direction, ext = count + 1, -1, x
-        else:
-            if x < ext:
-                ext = x
-            elif x - ext > hysteresis:
-                count, direction, ext = count + 1, 1, x
-    return count
-
-
-def _reversals_fast(v, hysteresis: float) -> int:
-    """Vectorised pre-filter for :func:`_reversals`: drop samples that are not local extrema."""
-    v = np.asarray(v, dtype=float)
-    if v.size < 3:
-        return 0
-    dv = np.diff(v)
-    nz = np.nonzero(dv)[0]
-    if nz.size == 0:
-        return 0
-    s = np.sign(dv[nz])
-    turn = nz[1:][s[1:] != s[:-1]]        # indices where the slope sign changes
-    keep = np.unique(np.concatenate(([0], turn, [v.size - 1])))
-    return _reversals(v[keep], hysteresis)
-
-
 def _sign_changes(u) -> int:
-    s = np.sign(np.asarray(u, dtype=float))
+    u = np.asarray(u, dtype=float)
+    if u.size > 1 and np.count_nonzero(u) == u.size and not np.isnan(u).any():
+        sb = np.signbit(u)                  # no zero, no nan: the sign is the sign bit
+        return int(np.count_nonzero(sb[1:] != sb[:-1]))
+    s = np.sign(u)
     s = s[s != 0]
     return int(np.count_nonzero(s[1:] != s[:-1])) if s.size > 1 else 0
 
@@ -369,18 +336,6 @@ def _value_before(t, v, t0):
     """``v`` at the last sample strictly before ``t0`` (nan if none)."""
     i = int(np.searchsorted(t, t0 - _TOL, side="left")) - 1
     return float(v[i]) if i >= 0 else _NAN
-
-
-def _interp_at(t, v, t0):
-    return float(np.interp(t0, t, v))
-
-
-def _safe(fn, *args, **kw) -> float:
-    """Call a :mod:`sim.output.metrics` function; nan when its window is not measurable."""
-    try:
-        return float(fn(*args, **kw))
-    except ValueError:
-        return _NAN
 
 
 def _nan_to_inf(x: float, measurable: bool) -> float:
@@ -422,8 +377,7 @@ def metric_families(result) -> tuple[str, ...]:
     """
     est = getattr(result, "estimates", {}) or {}
     sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
-    d = np.asarray(result.d, dtype=float)
-    disturbance = bool(np.any(np.abs(d) > 0)) or "d_hat" in est
+    disturbance = "d_hat" in est or bool(_disturbed_rows(result.d).size)
     inertia = "inertia_hat" in est
     has = {"reference": True, "step_response": True, "tracking": True, "input": True,
            "intersample": sampled, "inertia": inertia,
@@ -487,29 +441,67 @@ def scenario_metrics(result, *, half_period_s: float | None = None,
         raise ValueError(f"result: expected a time vector of at least 3 samples, got shape "
                          f"{t.shape}")
     T = float(t[-1])
-    mask = np.asarray(getattr(result, "sample_mask", np.ones_like(t, dtype=bool)), dtype=bool)
+    mask = getattr(result, "sample_mask", None)
+    mask = np.ones_like(t, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
     sampled = float(result.dt_control) > float(result.dt_plant) * (1 + 1e-9)
-    d_all = np.asarray(result.d, dtype=float)
-    nz = np.nonzero(np.any(np.abs(d_all) > 0, axis=1))[0]
+    nz = _disturbed_rows(result.d)
     t_d = float(t[nz[0]]) if nz.size else _NAN
     out = {}
+    # what every axis reuses: the grid check, its diff, the reference with contiguous columns
+    shared = {"t_ok": _t_ok(t), "u_c": np.asfortranarray(result.u_c, dtype=float)}
     for j, axis in enumerate(AXES):
-        out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s)
+        out[axis] = _axis_metrics(result, j, axis, t, T, mask, sampled, t_d, half_period_s,
+                                  shared)
     if applicable_only:
         keep = {k for f in metric_families(result) for k in METRIC_FAMILIES[f]}
         out = {axis: {k: v for k, v in m.items() if k in keep} for axis, m in out.items()}
     return out
 
 
-def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[str, float]:
+def _disturbed_rows(d) -> np.ndarray:
+    """Rows with a nonzero disturbance (``|d| > 0``: nan is not), column by column (no
+    temporaries of the whole block)."""
+    d = np.asarray(d, dtype=float)
+    if not (d.max(initial=0.0) > 0 or d.min(initial=0.0) < 0 or np.isnan(d).any()):
+        return np.zeros(0, dtype=np.intp)   # all zero (the usual case): three passes
+    hit = np.zeros(d.shape[0], dtype=bool)
+    for j in range(d.shape[1]):
+        c = d[:, j]
+        if c.max(initial=0.0) > 0 or c.min(initial=0.0) < 0 or np.isnan(c).any():
+            hit |= np.abs(c) > 0
+    return np.flatnonzero(hit)
+
+
+def _lost_at(t, e_deg, bound, min_duration):
+    """:func:`sim.output.verdict.lost_at`, answering nan at once when the last sample is
+    inside the bound (the common case)."""
+    if e_deg.size and not abs(float(e_deg[-1])) > bound:
+        return math.nan
+    return _verdict.lost_at(t, e_deg, bound, min_duration=min_duration)
+
+
+def _column(a, j):
+    """Column ``j`` of a per-axis array as a contiguous float vector (one pass)."""
+    return np.ascontiguousarray(np.asarray(a, dtype=float)[:, j])
+
+
+def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s,
+                  shared=None) -> dict[str, float]:
+    """One axis' metrics.  Every number equals that of the per-window calls of
+    :mod:`sim.output.metrics` on the same samples (the windows are index slices of arrays
+    computed once per axis: ``|e|``, the trapezoid terms of ``e^2``; ``tests/metrics_oracle.py``
+    holds the per-window implementation, checked to the bit)."""
     m = {k: _NAN for k in METRIC_NAMES}
-    y = np.asarray(r.y, dtype=float)[:, j]
-    ym = np.asarray(r.y_m, dtype=float)[:, j]
-    uc = np.asarray(r.u_c, dtype=float)[:, j]
-    u = np.asarray(r.u, dtype=float)[:, j]
-    e = np.asarray(r.e, dtype=float)[:, j]
+    y = _column(r.y, j)
+    ym = _column(r.y_m, j)
+    uc = _column(shared["u_c"], j) if "u_c" in shared else _column(r.u_c, j)
+    u = _column(r.u, j)
+    e = _column(r.e, j)
+    shared = {} if shared is None else shared
+    t_ok = shared["t_ok"] if "t_ok" in shared else shared.setdefault("t_ok", _t_ok(t))
     # error signal on which tracking is judged: samples only for the STR
     te, ee = (t[mask], e[mask]) if sampled else (t, e)
+    es = _Series(te, ee, t_ok, shared)
 
     m["reference_step_deg"] = float(np.max(uc) - np.min(uc)) * _DEG
     edges = reference_edges(t, uc)
@@ -527,27 +519,29 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         y0, y1 = float(uc[i_s - 1]), float(uc[i_s])
         m["switch_time_s"] = ts
         m["step_deg"] = jump * _DEG
-        po, st = _m.step_response_metrics(t, y, t_step=ts, y_initial=y0, y_final=y1,
-                                          t_end=t1, band=SETTLING_BAND)
+        po, st = _step_metrics(t, y, ts, y0, y1, t1, t_ok, band=SETTLING_BAND)
         m["overshoot_pct"], m["settling_time_s"] = po, _nan_to_inf(st, True)
         m["settled"] = 0.0 if math.isnan(st) else 1.0
-        pom, stm = _m.step_response_metrics(t, ym, t_step=ts, y_initial=y0, y_final=y1,
-                                            t_end=t1, band=SETTLING_BAND)
+        pom, stm = _step_metrics(t, ym, ts, y0, y1, t1, t_ok, band=SETTLING_BAND)
         m["model_overshoot_pct"], m["model_settling_time_s"] = pom, _nan_to_inf(stm, True)
         w = _win(t, ts, t1)
         hyst = SETTLING_BAND * abs(jump)
-        m["output_reversals"] = float(_reversals_fast(y[w], hyst))
-        m["model_reversals"] = float(_reversals_fast(ym[w], hyst))
+        m["output_reversals"] = float(_reversals(y[w], hyst))
+        m["model_reversals"] = float(_reversals(ym[w], hyst))
         du = abs(float(u[i_s]) - float(u[i_s - 1]))
-        m["input_reversals"] = float(_reversals_fast(u[w], INPUT_REVERSAL_FRACTION * du)) \
+        m["input_reversals"] = float(_reversals(u[w], INPUT_REVERSAL_FRACTION * du)) \
             if du > 0 else 0.0
         if sampled:
             ws = _win(t, ts + H / 2.0, t1)
             idx = np.nonzero(mask)[0]
-            pos = np.clip(np.searchsorted(idx, np.arange(t.size), side="right") - 1, 0, None)
-            last = idx[pos]
-            ripple = np.abs(y - y[last])
-            m["intersample_ripple_deg"] = float(np.max(ripple[ws])) * _DEG
+            pos = np.clip(np.searchsorted(idx, np.arange(ws.start, ws.stop), side="right") - 1,
+                          0, None)
+            ripple = np.abs(y[ws] - y[idx[pos]])
+            if ripple.size:
+                m["intersample_ripple_deg"] = float(np.max(ripple)) * _DEG
+            else:                                  # the per-sample rule: max of nothing
+                raise ValueError("zero-size array to reduction operation maximum which has "
+                                 "no identity")
 
     # ---- tracking error
     # an edge in the last second (the paper: at t = T = 60 s) starts a phase the run does not
@@ -557,31 +551,29 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     T_eff = min(late_edges) - half if late_edges else T
     w0 = max(float(t[0]), T - P) if math.isfinite(P) and T >= P - 1e-9 else float(t[0])
     m["rms_window_start_s"] = w0
-    m["rms_error_deg"] = _safe(_m.rms, te, ee, t0=w0, t1=T_eff) * _DEG
+    m["rms_error_deg"] = es.rms(w0, T_eff) * _DEG
     m["tracks"] = _verdict.tracks(m["rms_error_deg"])
-    keep = te <= T_eff + _TOL
-    m["lost_at_s"] = _verdict.lost_at(te[keep], ee[keep] * _DEG, _verdict.TRACKING_BOUND_DEG,
-                                      min_duration=H if math.isfinite(H) else 0.0)
+    n_seen = int(np.searchsorted(te, T_eff + _TOL, side="right"))   # te <= T_eff + tol
+    m["lost_at_s"] = _lost_at(te[:n_seen], ee[:n_seen] * _DEG, _verdict.TRACKING_BOUND_DEG,
+                              H if math.isfinite(H) else 0.0)
     if math.isfinite(P):
-        m["rms_error_first_period_deg"] = _safe(_m.rms, te, ee, t0=t[0],
-                                                t1=min(P - half, T_eff)) * _DEG
-        m["rms_error_first_half_deg"] = _safe(_m.rms, te, ee, t0=t[0],
-                                              t1=min(Hm, T_eff)) * _DEG
-    seen = ee[te <= T_eff + _TOL]
-    m["max_abs_error_deg"] = float(np.max(np.abs(seen))) * _DEG
+        m["rms_error_first_period_deg"] = es.rms(t[0], min(P - half, T_eff)) * _DEG
+        m["rms_error_first_half_deg"] = es.rms(t[0], min(Hm, T_eff)) * _DEG
+    seen = ee[:n_seen]
+    m["max_abs_error_deg"] = float(np.max(es.abs[:n_seen])) * _DEG
     m["max_error_deg"] = float(np.max(seen)) * _DEG
     m["min_error_deg"] = float(np.min(seen)) * _DEG
     m["error_range_deg"] = m["max_error_deg"] - m["min_error_deg"]
     wt = _win(te, T - tail, T_eff)
     if wt.stop > wt.start:
-        m["final_abs_error_deg"] = float(np.max(np.abs(ee[wt]))) * _DEG
+        m["final_abs_error_deg"] = float(np.max(es.abs[wt])) * _DEG
     if math.isfinite(H):
         peaks = []
         for ts_i, _, _ in edges:
             if T - ts_i >= H - 1e-6:
                 ww = _win(te, ts_i, ts_i + Hm)
                 if ww.stop > ww.start:
-                    peaks.append(float(np.max(np.abs(ee[ww]))) * _DEG)
+                    peaks.append(float(np.max(es.abs[ww])) * _DEG)
         if len(peaks) >= 2:
             m["error_peak_first_deg"], m["error_peak_last_deg"] = peaks[0], peaks[-1]
             m["error_peak_ratio"] = peaks[-1] / peaks[0] if peaks[0] > 0 else _NAN
@@ -597,7 +589,7 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
     true: Mapping[str, Any] = getattr(r, "true_values", {}) or {}
     ih = est.get("inertia_hat")
     if ih is not None:
-        ih = np.asarray(ih, dtype=float)[:, j]
+        ih = _column(ih, j)
         i_true = float(true["inertia_hat"][j]) if "inertia_hat" in true else _NAN
         m["inertia_true"] = i_true
         m["inertia_estimate_initial"] = float(ih[0])
@@ -605,26 +597,35 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         m["inertia_rel_error_final"] = (ih[-1] - i_true) / i_true
         m["inertia_estimate_change"] = (ih[-1] - ih[0]) / ih[0] if ih[0] != 0 else _NAN
         if math.isfinite(P) and T - P >= t[0] - 1e-9:
-            m["inertia_estimate_drift_last_period"] = (ih[-1] - _interp_at(t, ih, T - P)) / i_true
+            m["inertia_estimate_drift_last_period"] = (ih[-1] - _interp_near(t, ih, T - P)) / i_true
         t_mid = 0.5 * (float(t[0]) + T)
-        m["inertia_estimate_mid"] = _interp_at(t, ih, t_mid)
+        m["inertia_estimate_mid"] = _interp_near(t, ih, t_mid)
         m["inertia_estimate_min"], m["inertia_estimate_max"] = float(ih.min()), float(ih.max())
         names = sorted((k for k in est if _THETA_KEY.fullmatch(k)), key=lambda k: int(k[5:]))
         names = names or [k for k in _STR_PARAMS if k in est]
         if names:
-            norm = np.sqrt(sum(np.asarray(est[k], dtype=float)[:, j] ** 2 for k in names))
-            m["theta_norm_initial"], m["theta_norm_final"] = float(norm[0]), float(norm[-1])
-            m["theta_norm_mid"] = _interp_at(t, norm, t_mid)
-            m["theta_norm_max"] = float(norm.max())
+            # |theta|^2 summed in name order (sqrt taken only where a value is read: it is
+            # monotonic, so the largest norm is the root of the largest sum)
+            sumsq = None
+            for k in names:
+                c = _column(est[k], j)
+                if sumsq is None:
+                    sumsq = c * c
+                else:
+                    sumsq += c * c
+            ends = np.sqrt(sumsq[[0, -1]])
+            m["theta_norm_initial"], m["theta_norm_final"] = float(ends[0]), float(ends[1])
+            m["theta_norm_mid"] = _interp_near(t, sumsq, t_mid, of=np.sqrt)
+            m["theta_norm_max"] = float(np.sqrt(sumsq.max()))
     if all(k in est for k in _STR_PARAMS):
-        th = np.stack([np.asarray(est[k], dtype=float)[:, j] for k in _STR_PARAMS], axis=1)
+        th = np.stack([np.asarray(est[k], dtype=float)[[0, -1], j] for k in _STR_PARAMS], axis=1)
         m["parameter_change_max"] = float(np.max(np.abs(th[-1] - th[0])))
         if all(k in true for k in _STR_PARAMS):
             tv = np.array([float(true[k][j]) for k in _STR_PARAMS])
             m["parameter_rel_error_final"] = float(np.max(np.abs(th[-1] - tv) / np.abs(tv)))
     eps_key = next((k for k in _EPS_KEYS if k in est), None)
     if eps_key is not None:
-        eps = np.asarray(est[eps_key], dtype=float)[:, j]
+        eps = _column(est[eps_key], j)
         te_, eps_s = (t[mask], eps[mask]) if sampled else (t, eps)
         m["estimation_error_max"] = float(np.max(np.abs(eps_s)))
         wl = _win(te_, w0, T)
@@ -636,22 +637,19 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
         m["disturbance_time_s"] = t_d
         t1 = min(t_d + Hm, T)
         if _enough(t, t_d, t1):
-            m["peak_error_after_disturbance_deg"] = _safe(_m.peak_abs, te, ee, t0=t_d, t1=t1) * _DEG
-            rec = _safe(_m.recovery_time, te, ee, t0=t_d, t1=t1,
-                        threshold=RECOVERY_BAND_DEG / _DEG)
+            m["peak_error_after_disturbance_deg"] = es.peak(t_d, t1) * _DEG
+            rec = es.recovery(t_d, t1, RECOVERY_BAND_DEG / _DEG)
             m["recovery_time_s"] = _nan_to_inf(rec, True)
         if _enough(t, t_d - P, t_d - P + Hm):
-            m["peak_error_same_phase_before_deg"] = _safe(
-                _m.peak_abs, te, ee, t0=t_d - P, t1=t_d - P + Hm) * _DEG
+            m["peak_error_same_phase_before_deg"] = es.peak(t_d - P, t_d - P + Hm) * _DEG
         if _enough(t, t_d - H, t_d - half):
-            m["rms_error_before_disturbance_deg"] = _safe(_m.rms, te, ee, t0=t_d - H,
-                                                          t1=t_d - half) * _DEG
-        d = np.asarray(r.d, dtype=float)[:, j]
+            m["rms_error_before_disturbance_deg"] = es.rms(t_d - H, t_d - half) * _DEG
+        d = _column(r.d, j)
         m["disturbance_true_before"] = _value_before(t, d, t_d)
         m["disturbance_true_final"] = float(d[-1])
         dh = est.get("d_hat")
         if dh is not None:
-            dh = np.asarray(dh, dtype=float)[:, j]
+            dh = _column(dh, j)
             m["disturbance_estimate_before"] = _value_before(t, dh, t_d)
             m["disturbance_estimate_final"] = float(dh[-1])
             m["disturbance_estimate_error_final"] = float(dh[-1] - d[-1])
@@ -661,7 +659,7 @@ def _axis_metrics(r, j, axis, t, T, mask, sampled, t_d, half_period_s) -> dict[s
             seg = u[wj]
             m["input_after_disturbance_nm"] = float(seg[np.argmax(np.abs(seg))])
         if ih is not None:
-            i_d = _interp_at(t, ih, t_d)
+            i_d = _interp_near(t, ih, t_d)
             m["inertia_estimate_at_disturbance"] = i_d
             wd = _win(t, t_d, t1)
             if wd.stop > wd.start:

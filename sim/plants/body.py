@@ -19,6 +19,8 @@ The nonlinear plant keeps the gyroscopic coupling of Eq. 5-6, e.g.
 
 from __future__ import annotations
 
+import functools
+
 import math
 import numbers
 from dataclasses import dataclass
@@ -204,6 +206,13 @@ class PlantSetup:
         return sum((x[:, 6:10] if m else u) @ P.T for m, P in zip(mask, axis_projectors()))
 
 
+@functools.lru_cache(maxsize=None)
+def _body_plant(kind: str) -> Plant:
+    """The body plant ``kind`` with unit default inertias, built once per process (the
+    inertias are its run-time parameters; a frozen :class:`sim.engine.Plant`, shared)."""
+    return _BODY_PLANTS[kind]((1.0, 1.0, 1.0))
+
+
 def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
                 control_dt: float | None = None, reference_inertia=None) -> PlantSetup:
     """The :class:`PlantSetup` of plant ``kind``.
@@ -227,7 +236,7 @@ def plant_setup(kind: str, *, inertia, rig=None, plant_dt: float | None = None,
     """
     inertia = _inertia(inertia)
     if kind in _BODY_PLANTS:
-        return PlantSetup(kind, _BODY_PLANTS[kind]((1.0, 1.0, 1.0)), np.asarray(inertia, float),
+        return PlantSetup(kind, _body_plant(kind), np.asarray(inertia, float),
                           structure=(kind,))
     if kind != "rig":
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
