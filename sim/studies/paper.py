@@ -61,6 +61,7 @@ __all__ = [
     "metrics_to_json",
     "variant_parameters",
     "check_out_dir",
+    "written_figures",
 ]
 
 
@@ -224,7 +225,7 @@ def _scenario_info(name: str) -> dict:
 #: The files a scenario run writes into its folder (glob patterns); only these are ever
 #: replaced or removed there.
 RESULT_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "fig[0-9][0-9]_*.png",
-                "supp_*.png")
+                "supp_*.png", "rig_voltages.png")
 #: The files of a paper run at the top of its folder.
 PAPER_FILES = ("metrics.json", "claims.json", "report.md")
 
@@ -278,6 +279,26 @@ def _result_files(folder: Path):
     if not folder.is_dir():
         return []
     return sorted({p for pat in RESULT_FILES for p in folder.glob(pat) if p.is_file()})
+
+
+def written_figures(folder) -> tuple[Path, ...]:
+    """The PNG figures that exist in a scenario folder after its files were written (sorted).
+
+    The report lists these, not the catalogue: a figure that was not written is never linked.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+
+    Returns
+    -------
+    tuple of Path
+        ``folder/<name>.png`` files, by name; empty when the folder does not exist.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return ()
+    return tuple(sorted(p for p in folder.glob("*.png") if p.is_file()))
 
 
 def _clear_results(folder: Path, keep=()) -> None:
@@ -557,8 +578,9 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         for name, info in partial.items():
             job = pending.get(name)
             if job is not None:
-                figs, trajs, tf, tt = job.result() if pool is not None else job
-                info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
+                _figs, trajs, tf, tt = job.result() if pool is not None else job
+                # the figures are the files that exist, not the ones the catalogue names
+                info.update(figures=written_figures(out / name), trajectories=trajs, figure_seconds=tf,
                             trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
     except BaseException:     # an interrupt: stop the workers now, not after their queue

@@ -4,7 +4,9 @@
               :func:`assess`, :func:`assess_all`
 ``rules``     the measurements and verdict rules the table uses
 ``claims``    the table: :data:`CLAIMS`, :data:`OBSERVATIONS`, the supplementary scenarios
-``render``    report.md (:func:`render_report`, :func:`rig_section`, :func:`format_value`)
+``render``    report.md (:func:`render_report`, :func:`rig_section`, :func:`format_value`,
+              :func:`not_reproduced`: every claim whose verdict is not 'reproduced')
+``citations`` the ids a text cites and those that name nothing (:func:`unknown_citations`)
 
 Each claim quotes (or closely paraphrases) one statement of the paper, names the figure it
 rests on, measures values from the metrics of :func:`sim.output.evaluate.scenario_metrics`
@@ -17,7 +19,9 @@ modules are re-exported here.
 from __future__ import annotations
 
 from sim.output.report.claims import CLAIMS, OBSERVATIONS, SUPPLEMENTARY_SCENARIOS, Supplementary
-from sim.output.report.render import format_value, render_report, rig_section
+from sim.output.report.citations import cited_ids, unknown_citations
+from sim.output.report.render import (format_value, not_reproduced, not_reproduced_section,
+                                      render_report, rig_section)
 from sim.output.report.verdicts import (CLOSE, CONVERGED, FAIR_TRACKING, FROZEN, GOOD_TRACKING,
                                         NOT_MEASURABLE, NOT_REPRODUCED, PARTLY, REPRODUCED,
                                         RINGING, ROUGH, UNCHANGED, VERDICTS, VISIBLE_PO,
@@ -42,6 +46,10 @@ __all__ = [
     "render_report",
     "rig_section",
     "format_value",
+    "not_reproduced",
+    "not_reproduced_section",
+    "cited_ids",
+    "unknown_citations",
     "GOOD_TRACKING",
     "FAIR_TRACKING",
     "ZERO_ERROR",

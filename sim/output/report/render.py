@@ -9,9 +9,11 @@ from typing import Mapping, Sequence
 
 from design.schema import AXES
 from sim.output.report.claims import OBSERVATIONS
-from sim.output.report.verdicts import NOT_MEASURABLE, VERDICTS, Assessment, _Metrics
+from sim.output.report.verdicts import (NOT_MEASURABLE, REPRODUCED, VERDICTS, Assessment,
+                                        _Metrics)
 
-__all__ = ["format_value", "render_report", "rig_section"]
+__all__ = ["format_value", "render_report", "rig_section", "not_reproduced",
+           "not_reproduced_section"]
 
 # --------------------------------------------------------------------------------------------
 # report.md
@@ -63,6 +65,62 @@ def _rel(path, base: Path) -> str:
         return Path(os.path.relpath(Path(path), base)).as_posix()
     except ValueError:
         return Path(path).as_posix()
+
+
+def _claim_dict(a) -> dict:
+    """An :class:`Assessment` or a ``claims.json`` entry as the dict of ``claims.json``."""
+    return a.to_dict() if isinstance(a, Assessment) else dict(a)
+
+
+def not_reproduced(claims) -> tuple[dict, ...]:
+    """The claims whose verdict is anything but ``'reproduced'``, in table order.
+
+    Parameters
+    ----------
+    claims : sequence of Assessment or of dict
+        The judged claims, or the ``"claims"`` list of ``claims.json``.
+
+    Returns
+    -------
+    tuple of dict
+        The ``claims.json`` entries (``id``, ``verdict``, ``figure``, ``paper``, ``reason``...)
+        of every claim that is partly reproduced, not reproduced or not measurable.
+    """
+    return tuple(d for d in map(_claim_dict, claims) if d["verdict"] != REPRODUCED)
+
+
+def not_reproduced_section(claims) -> str:
+    """The "What is not reproduced" section of report.md (markdown), from the verdicts.
+
+    One list per verdict other than ``'reproduced'`` (in the order of :data:`VERDICTS`, then
+    ``'not measurable'``): claim id, figure, the paper's words and the reason.
+
+    Parameters
+    ----------
+    claims : sequence of Assessment or of dict
+        As :func:`not_reproduced`.
+
+    Returns
+    -------
+    str
+        Markdown, ending with a newline.
+    """
+    rows = not_reproduced(claims)
+    total = len(list(claims))
+    lines = ["## What is not reproduced", "",
+             f"{len(rows)} of {total} claims have a verdict other than *reproduced* (the "
+             f"verdicts of `claims.json`):", ""]
+    for verdict in (*[v for v in VERDICTS if v != REPRODUCED], NOT_MEASURABLE):
+        group = [d for d in rows if d["verdict"] == verdict]
+        if not group:
+            continue
+        lines += [f"**{verdict}** ({len(group)}): " + ", ".join(d["id"] for d in group), ""]
+        for d in group:
+            why = f" -- {_md(d['reason'])}" if d.get("reason") else ""
+            lines.append(f"- {d['id']} ({_md(d.get('figure', ''))}): "
+                         f"\"{_md(d.get('paper', ''))}\"{why}")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
 
 
 def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
@@ -137,6 +195,7 @@ def render_report(*, metrics: _Metrics, assessments: Sequence[Assessment],
                      f"{_md(_measured_text(a))} | {_md(c.criterion)} | **{a.verdict}** | "
                      f"{_md(a.reason)} |")
     lines.append("")
+    lines += [not_reproduced_section(assessments).rstrip("\n"), ""]
 
     for section in sections:
         lines += [section.rstrip("\n"), ""]
