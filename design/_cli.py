@@ -29,7 +29,7 @@ from typing import Callable, Mapping, Sequence
 
 __all__ = ["EXIT_USAGE", "EXIT_INTERNAL", "EXIT_SIGINT", "EXIT_SIGTERM", "DEBUG_ENV", "Handler",
            "Terminated", "run_cli", "console_entry", "internal_error_line", "note_interrupt",
-           "ignore_interrupts", "kill_pool", "raise_if_interrupted"]
+           "ignore_interrupts", "kill_pool", "raise_if_interrupted", "say_wrote"]
 
 #: Exit code of bad usage or bad input (argparse, parameter files, user paths).
 EXIT_USAGE = 2
@@ -276,3 +276,20 @@ def console_entry(main: Callable[[], int], *, prog: str | None = None) -> None:
             pass
         code = EXIT_SIGTERM if term else EXIT_SIGINT
     sys.exit(code)
+
+
+def say_wrote(*paths, json_stdout: bool = False) -> None:
+    """Name every file a command wrote: ``wrote PATH`` on stdout, or on stderr when stdout
+    carries JSON (``--format json``), so that the JSON stays parseable.
+
+    Parameters
+    ----------
+    *paths : str or os.PathLike or None
+        The files written (None entries, options not given, are skipped).
+    json_stdout : bool
+        Whether stdout carries a JSON document.
+    """
+    stream = sys.stderr if json_stdout else sys.stdout
+    for path in paths:
+        if path is not None and str(path):
+            print(f"wrote {path}", file=stream, flush=True)

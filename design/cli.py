@@ -58,6 +58,7 @@ import argparse
 import sys
 from typing import Callable, Mapping, Sequence
 
+from design._cli import say_wrote
 from design.registry import CONTROLLER_NAMES as VARIANTS
 from design.suggest import Parser
 from design.registry import PLANT_KINDS
@@ -248,6 +249,7 @@ def _cmd_robust(args) -> int:
 
     if args.plot and not args.plot.lower().endswith(".png"):
         raise ConfigError([f"--plot: expected a .png file, got {args.plot!r}"])
+    _check_folder("--plot", args.plot)       # before the LMIs, not after
     params = _load(args)
     torque = None
     if args.plant == "rig":
@@ -264,8 +266,20 @@ def _cmd_robust(args) -> int:
     if args.plot:
         plot_robust(gains, args.plot)
         if args.format == "text":
-            print(f"\nwrote {args.plot}")
+            print()
+        say_wrote(args.plot, json_stdout=args.format == "json")
     return 0
+
+
+def _check_folder(option: str, path) -> None:
+    """One line (exit 2) when the folder of an output file ``path`` does not exist."""
+    import os
+
+    from design.parameters import ConfigError
+
+    folder = os.path.dirname(os.path.abspath(path)) if path else None
+    if folder and not os.path.isdir(folder):
+        raise ConfigError([f"{option}: no such directory {folder}"])
 
 
 def _cmd_generate(args) -> int:
@@ -309,16 +323,12 @@ def _parse_columns(text):
 
 
 def _cmd_identify(args) -> int:
-    import os
-
     from design.identify import (identify, plot_identification, read_log,
                                  render_identification, render_snippet)
     from design.parameters import ConfigError
 
     for option, path in (("--plot", args.plot), ("--snippet", args.snippet)):
-        folder = os.path.dirname(os.path.abspath(path)) if path else None
-        if folder and not os.path.isdir(folder):
-            raise ConfigError([f"{option}: no such directory {folder}"])
+        _check_folder(option, path)
     log = read_log(args.log, axis=args.axis,
                    columns=_parse_columns(args.columns) if args.columns is not None else None,
                    input_units=args.input_units, angle_units=args.angle_units or "rad",
@@ -335,10 +345,7 @@ def _cmd_identify(args) -> int:
     if args.snippet:
         with open(args.snippet, "w", encoding="utf-8") as fh:
             fh.write(render_snippet(ident, source=args.log))
-    if args.format == "text":
-        for path in (args.plot, args.snippet):
-            if path:
-                print(f"wrote {path}")
+    say_wrote(args.plot, args.snippet, json_stdout=args.format == "json")
     return 0
 
 

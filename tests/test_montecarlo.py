@@ -262,7 +262,9 @@ def test_cli_writes_the_summary_and_figure(tmp_path, capsys):
                  "--format", "json", "--seed", "2"])
     cap = capsys.readouterr()
     assert code == 0, cap.err
-    assert cap.err == ""                      # stderr is not a terminal: no progress bar
+    # stderr is not a terminal: no progress bar; the files written are named there (stdout
+    # carries the JSON)
+    assert cap.err.splitlines() == [f"wrote {out / 'summary.json'}", f"wrote {out / 'boxplots.png'}"]
     on_disk = json.loads((out / "summary.json").read_text())
     assert json.loads(cap.out) == on_disk
     assert on_disk["n_runs"] == 4 and on_disk["seed"] == 2 and on_disk["duration_s"] == 2.0

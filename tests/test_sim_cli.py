@@ -240,6 +240,14 @@ def test_paper_short_run(tmp_path, capsys):
     assert [ln.split()[1] for ln in progress] == ran
     assert all("elapsed" in ln for ln in progress)
     assert "report.md" in captured.out
+    # every file written is named on stdout (the top files, then one line per folder)
+    named = set()
+    for line in captured.out.splitlines():
+        if line.startswith("  ") and "/: " in line:
+            folder, _, files = line.strip().partition("/: ")
+            named |= {Path(folder) / f for f in files.split(", ")}
+    named |= {out / n for n in ("report.md", "metrics.json", "claims.json")}
+    assert named == {p for p in out.rglob("*") if p.is_file()}
     doc, claims = _check_paper_outputs(out, source=str(cfg))
     # 12 s: no full half period after a downward edge, no disturbance yet -> "nan" metrics
     pitch = doc["scenarios"]["mrac_dr"]["pitch"]

@@ -81,6 +81,9 @@ def _cmd_tune(args) -> int:
         Path(args.snippet).write_text(result.snippet, encoding="utf-8")
     if args.plot:
         plot_tune(result, params, args.plot)
+    from design._cli import say_wrote
+
+    say_wrote(args.snippet, args.plot, json_stdout=args.format == "json")
     return 0
 
 

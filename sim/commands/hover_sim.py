@@ -272,7 +272,10 @@ def _cmd_paper(args) -> int:
     folders = sorted({p.parts[0] for p in written if len(p.parts) > 1})
     print(f"wrote {out / 'report.md'}, {out / 'metrics.json'}, {out / 'claims.json'} and "
           f"{len(written) - 3} files in {len(folders)} scenario folders under {out} "
-          f"({result.timings['total_s']:.1f} s)")
+          f"({result.timings['total_s']:.1f} s):")
+    for folder in folders:      # every file named, one line per scenario folder
+        names = [p.name for p in written if len(p.parts) > 1 and p.parts[0] == folder]
+        print(f"  {out / folder}/: " + ", ".join(names))
     if result.failed:
         return EXIT_USAGE
     return EXIT_DIVERGED if result.diverged else 0

@@ -76,9 +76,11 @@ def command(args) -> int:
                                 plant=args.plant, duration=args.duration, engine=args.engine,
                                 progress=bar, connect_timeout_s=CONNECT_TIMEOUT_S)
         paths = [out / p.name for p in write_results(result, stage, figures=not args.no_figures)]
+    from design._cli import say_wrote
+
     if args.format == "json":
         sys.stdout.write(summary_json(result.summary))
     else:
         sys.stdout.write(summary_text(result.summary))
-        print("wrote " + ", ".join(str(p) for p in paths))
+    say_wrote(*paths, json_stdout=args.format == "json")
     return 0
