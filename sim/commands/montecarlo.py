@@ -22,14 +22,19 @@ class _Progress:
         self.label, self.stream, self.t0 = label, stream or sys.stderr, time.perf_counter()
 
     def __call__(self, done: int, total: int) -> None:
+        from sim.output.progress import format_seconds
+
         width = 30
         fill = int(width * done / total)
         el = time.perf_counter() - self.t0
-        rate = done / el if el > 0 else 0.0
-        eta = f"ETA {(total - done) / rate:.0f} s" if rate > 0 and done < total else \
-            f"{el:.1f} s"
+        rate = done / el if el > 0 and done > 0 else 0.0
+        eta = 0.0 if done >= total else ((total - done) / rate if rate > 0 else float("nan"))
+        w = len(str(total))
+        # one line, rewritten in place; every field of a fixed width
         self.stream.write(f"\r{self.label}: [{'#' * fill}{'.' * (width - fill)}] "
-                          f"{done}/{total} runs  {rate:.1f} runs/s  {eta}   ")
+                          f"{done:>{w}d}/{total} runs {100.0 * done / total:3.0f} %  "
+                          f"{rate:7.1f} runs/s  elapsed {format_seconds(el)}  "
+                          f"ETA {format_seconds(eta)}")
         if done >= total:
             self.stream.write("\n")
         self.stream.flush()

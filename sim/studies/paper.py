@@ -45,6 +45,7 @@ from design.parameters import ConfigError
 from design.registry import PLANT_KINDS
 from design.suggest import unknown_name
 from sim.output.evaluate import METRIC_NAMES
+from sim.output.progress import progress_line
 from sim.output.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
                                rig_section)
 from sim.output.results import metrics_to_json
@@ -545,6 +546,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
                                    initializer=ignore_interrupts)
     t_start = time.perf_counter()
+    width = max(len(j[0]) for j in jobs) if jobs else 0
     pending, partial = {}, {}
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
@@ -570,9 +572,10 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 pending[name] = _render(name, result, out / name, figs_on, trajectories,
                                         full_rate, csv)
             status = (f"failed: {fail}" if fail else div if div
-                      else f"sim {ts:5.2f} s, metrics {tm:4.2f} s")
-            say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
-                f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
+                      else f"sim {ts:5.2f} s  metrics {tm:4.2f} s")
+            say(progress_line(k, len(jobs), elapsed=time.perf_counter() - t_start,
+                              label=name, label_width=width,
+                              detail=f"{kind:<9}  {status}", unit="scenarios"))
         t_sims = time.perf_counter()
         outcomes = []
         for name, info in partial.items():
@@ -580,8 +583,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
             if job is not None:
                 _figs, trajs, tf, tt = job.result() if pool is not None else job
                 # the figures are the files that exist, not the ones the catalogue names
-                info.update(figures=written_figures(out / name), trajectories=trajs, figure_seconds=tf,
-                            trajectory_seconds=tt)
+                info.update(figures=written_figures(out / name), trajectories=trajs,
+                            figure_seconds=tf, trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
     except BaseException:     # an interrupt: stop the workers now, not after their queue
         if pool is not None:

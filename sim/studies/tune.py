@@ -44,6 +44,7 @@ import numpy as np
 from design.suggest import unknown_name
 from design.designs import Design
 from design.schema import AXES
+from sim.output.progress import format_seconds, progress_line
 
 __all__ = ["tunable", "tunable_variants", "COSTS", "Variable", "TuneRun", "TuneResult", "tune",
            "cost_function", "trajectory_cost", "render_tune", "plot_tune"]
@@ -521,7 +522,22 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
     fJ = ca.Function("J", [v], [J])
     say(f"tune {variant} on {scenario}: {len(variables)} gains, {len(train)} training run(s) "
         f"of {run.duration:g} s, J = {j0:.6g}")
-    counter = {"evals": 0, "failed": 0}
+    counter = {"evals": 0, "failed": 0, "best": 1.0, "last": 0.0}
+    t_opt = time.perf_counter()
+
+    def _eval_line(value: float) -> None:
+        """At most one line a second: evaluations, J / J(start), best so far, rate."""
+        now = time.perf_counter()
+        if np.isfinite(value):
+            counter["best"] = min(counter["best"], value)
+        if now - counter["last"] < 1.0:
+            return
+        counter["last"] = now
+        el = now - t_opt
+        n = counter["evals"]
+        say(f"  optimizing  eval {n:>5d}  J/J0 {value:10.6g}  best {counter['best']:10.6g}  "
+            f"{n / el if el > 0 else 0.0:6.2f} evals/s  elapsed {format_seconds(el)}  "
+            f"(at most {int(max_iterations)} iterations)")
 
     class _Counted(ca.Callback):
         def __init__(self):
@@ -542,6 +558,7 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
             counter["evals"] += 1
             if not np.isfinite(float(out)):
                 counter["failed"] += 1
+            _eval_line(float(out))
             return [out]
 
         def has_jacobian(self):
@@ -580,11 +597,26 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
                             effort_weight)
         return TuneRun(name, tuple(inertia), cb, ca_, rb, ra)
 
-    training = tuple(evaluate(scenario, i, run.design, tuned, run.params) for i in train)
+    step_run = heldout and params.scenario(scenario).disturbance is None and any(
+        r.disturbance is not None for _, r in params.scenarios)
+    n_eval = len(train) + (3 if heldout else 0) + int(step_run)
+    t_eval = time.perf_counter()
+    done = [0]
+    name_width = len("checked ") + len(scenario) + max(len(n) for n in params.scenario_names) + 6
+
+    def _counted(r):
+        done[0] += 1
+        say(progress_line(done[0], n_eval, elapsed=time.perf_counter() - t_eval,
+                          label=f"checked {r.name}", label_width=name_width,
+                          detail="before and after", unit="runs"))
+        return r
+
+    training = tuple(_counted(evaluate(scenario, i, run.design, tuned, run.params))
+                     for i in train)
     held = []
     if heldout:
         for inertia in _inertias(run.inertia, 3, seed + 1):
-            held.append(evaluate(scenario, inertia, run.design, tuned, run.params))
+            held.append(_counted(evaluate(scenario, inertia, run.design, tuned, run.params)))
         # the tuned controller under a disturbance it was not trained for: the first
         # disturbance step of the parameter set, over that scenario's horizon
         dist = next(((n, r) for n, r in params.scenarios if r.disturbance is not None), None)
@@ -595,7 +627,7 @@ def tune(variant: str, params=None, *, scenario: str | None = None, cost: str = 
             horizon = drec.duration_s or params.simulation.duration_s
             pd = run.params.with_scenario(scenario, disturbance=drec.disturbance)
             r = evaluate(scenario, run.inertia, run.design, tuned, pd, horizon)
-            held.append(replace(r, name=f"{scenario}+{dname} step"))
+            held.append(_counted(replace(r, name=f"{scenario}+{dname} step")))
     return TuneResult(
         variant=variant, scenario=scenario, cost=cost, effort_weight=float(effort_weight),
         duration=float(run.duration), variables=tuple(variables), before=tuple(before),
