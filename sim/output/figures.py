@@ -164,7 +164,12 @@ def _finish(fig, axes, t, title, ylabels, user_axes: bool, path):
     for ax, ylabel in zip(axes, ylabels):
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.4)
-        ax.legend(loc="best", fontsize="small")
+        entries = len(ax.get_legend_handles_labels()[1])
+        if entries > 4:   # a crowded legend goes beside the panel, not over the data
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
+                      borderaxespad=0.0, frameon=False)
+        elif entries:
+            ax.legend(loc="best", fontsize="small")
         ax.set_xlim(t[0], t[-1])
     axes[-1].set_xlabel("Time (s)")
     if title:
@@ -435,9 +440,18 @@ def plot_estimates(*args, estimates: Mapping[str, object], true_values: Mapping[
             a.plot(tt, series[lab], color=col, lw=1.4, label=f"{lab} (estimate)")
             if lab in true_values:
                 a.axhline(float(true_values[lab]), color=col, ls="--", lw=1.1,
-                          label=f"{lab} true = {float(true_values[lab]):.4g}")
+                          label=f"true {_true_label(lab)} = {float(true_values[lab]):.4g}")
     names = ylabels if ylabels is not None else [", ".join(g) for g in groups]
     return _finish(fig, axes, tt, title, names, user, path)
+
+
+def _true_label(label: str) -> str:
+    """The true quantity of an estimate's label: ``'$\\hat I_x$'`` -> ``'$I_x$'`` (so that a
+    legend reads "true I_x", not "Î_x true")."""
+    import re
+
+    return re.sub(r"\\hat\s*(\{[^}]*\}|\\?[A-Za-z]+)", lambda m: m.group(1).strip("{}"),
+                  str(label))
 
 
 def plot_lines(*args, panels: Sequence[Sequence[tuple]], ylabels: Sequence[str],

@@ -15,7 +15,7 @@ import numpy as np
 
 from design.schema import AXES
 
-__all__ = ["FIGURES", "figure_catalogue", "scenario_figures", "MAX_PLOT_POINTS"]
+__all__ = ["FIGURES", "figure_catalogue", "scenario_figures", "MAX_PLOT_POINTS", "VOLTAGE_BINS"]
 
 _LABEL = {"pitch": "Pitch $\\phi$", "roll": "Roll $\\theta$", "yaw": "Yaw $\\psi$"}
 _INERTIA = {"pitch": "$\\hat I_x$", "roll": "$\\hat I_y$", "yaw": "$\\hat I_z$"}
@@ -209,22 +209,24 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
                                           title=title,
                                           ylabels=[f"{_INERTIA[a]} (kg m$^2$)" for a in axes]))
         elif kind == "str_estimates":
-            keys = ("a1", "a2", "b0", "b1")
+            # A(q) = q^2 + a1 q + a2 (dimensionless) and B(q) = b0 q + b1 (rad per N m, the
+            # pulse transfer function from the torque to the angle): one panel each per axis
             tt = t_full[mask] if sampled else t_full
-            series, tv, groups = {}, {}, []
+            series, tv, groups, ylabels = {}, {}, [], []
             for a in axes:
-                g = []
-                for k in keys:
-                    lab = f"{a} {k}"
-                    arr = np.asarray(est[k])[:, ix[a]]
-                    series[lab] = arr[mask] if sampled else arr
-                    if k in true:
-                        tv[lab] = float(true[k][ix[a]])
-                    g.append(lab)
-                groups.append(g)
+                for keys, unit in ((("a1", "a2"), "(1)"), (("b0", "b1"), "(rad/(N m))")):
+                    g = []
+                    for k in keys:
+                        lab = f"$\\hat {k[0]}_{k[1]}$, {a}"
+                        arr = np.asarray(est[k])[:, ix[a]]
+                        series[lab] = arr[mask] if sampled else arr
+                        if k in true:
+                            tv[lab] = float(true[k][ix[a]])
+                        g.append(lab)
+                    groups.append(g)
+                    ylabels.append(f"{_LABEL[a]}: {keys[0][0]}$_i$ {unit}")
             paths.append(F.plot_estimates(path, tt, estimates=series, true_values=tv,
-                                          title=title, groups=groups,
-                                          ylabels=[f"{_LABEL[a]} parameters" for a in axes]))
+                                          title=title, groups=groups, ylabels=ylabels))
         elif kind == "eps":
             eps = np.asarray(est["eps"])[:, cols[0]]
             tt, ee = (t_full[mask], eps[mask]) if sampled else (t_full, eps)
@@ -257,16 +259,59 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
     return tuple(paths)
 
 
+#: Time bins of the rig voltage figure: beyond this many samples each motor is drawn as the
+#: envelope (min to max) and the mean of each bin.
+VOLTAGE_BINS = 600
+
+
+def _bins(t, v, n_bins: int):
+    """``(t_mid, lo, mean, hi)`` per bin of ``n_bins`` equal-count bins of a 1-D signal."""
+    n = t.size
+    edges = np.linspace(0, n, n_bins + 1).astype(int)
+    starts = edges[:-1]
+    lo = np.minimum.reduceat(v, starts)
+    hi = np.maximum.reduceat(v, starts)
+    mean = np.add.reduceat(v, starts) / np.diff(edges)
+    t_mid = 0.5 * (t[starts] + t[edges[1:] - 1])
+    return t_mid, lo, mean, hi
+
+
 def _voltage_figure(path: Path, t, volts, limits, *, title: str) -> Path:
-    """Two panels (front/back, right/left) of the applied motor voltages with the limits."""
-    lo, hi = limits
-    sel = _plot_indices(t.size, [volts])
-    ts_ = t[sel]
-    styles = {"lw": 0.9, "drawstyle": "steps-post"}
-    lim = {"color": "0.4", "ls": ":", "lw": 1.0}
-    panels = [[(name, ts_, volts[sel, k], {**styles}) for k, name in pair]
-              + [("limits", ts_, np.full(ts_.size, lo), lim),
-                 ("", ts_, np.full(ts_.size, hi), lim)]
-              for pair in (((0, "$V_F$"), (1, "$V_B$")), ((2, "$V_R$"), (3, "$V_L$")))]
-    return _plot_lines(path, ts_, panels, title=title,
-                       ylabels=["front / back (V)", "right / left (V)"])
+    """One panel per motor (front, back, right, left) of the applied voltage against the
+    amplifier limits.
+
+    Over minutes of data a chattering voltage would fill its panel; beyond
+    :data:`VOLTAGE_BINS` samples each panel shows the envelope (min to max of each time bin,
+    shaded) and the bin mean (line), so the level and the spread stay readable."""
+    from matplotlib.figure import Figure
+
+    from sim.output.figures import save_figure
+
+    lo_v, hi_v = limits
+    t = np.asarray(t, dtype=float)
+    volts = np.asarray(volts, dtype=float)
+    names = ("front $V_F$", "back $V_B$", "right $V_R$", "left $V_L$")
+    colors = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+    fig = Figure(figsize=(8.0, 1.2 + 1.7 * len(names)), layout="constrained")
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    binned = t.size > 2 * VOLTAGE_BINS
+    for k, (ax, name, col) in enumerate(zip(axes, names, colors)):
+        if binned:
+            tm, lo, mean, hi = _bins(t, volts[:, k], VOLTAGE_BINS)
+            ax.fill_between(tm, lo, hi, color=col, alpha=0.3, lw=0,
+                            label="min to max per %.3g s" % ((t[-1] - t[0]) / VOLTAGE_BINS))
+            ax.plot(tm, mean, color=col, lw=1.0, label="mean")
+        else:
+            ax.plot(t, volts[:, k], color=col, lw=0.9, drawstyle="steps-post", label="voltage")
+        for v in (lo_v, hi_v):
+            ax.axhline(v, color="0.4", ls=":", lw=1.0)
+        ax.set_ylabel(f"{name} (V)")
+        ax.set_ylim(lo_v - 0.05 * (hi_v - lo_v), hi_v + 0.05 * (hi_v - lo_v))
+        ax.grid(True, alpha=0.4)
+        ax.set_xlim(t[0], t[-1])
+    axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
+                   frameon=False, title=f"limits {lo_v:g} / {hi_v:g} V (dotted)",
+                   title_fontsize="small")
+    axes[-1].set_xlabel("Time (s)")
+    fig.suptitle(title)
+    return save_figure(fig, path)
