@@ -722,8 +722,10 @@ def render_robust(gains: dict, *, source: str = "", fmt: str = "text") -> str:
 def plot_robust(gains: dict, path, *, samples: int = SAMPLES):
     """Closed-loop poles over each axis's interval with the region's boundary, as a PNG.
 
-    One panel per axis: the poles of ``A - B(I) K`` for both ends and ``samples`` inertias
-    between (coloured by inertia), the decay line ``Re s = -alpha``, the damping sector's rays
+    Two panels per axis, each on its own scale: every pole of ``A - B(I) K`` for both ends
+    and ``samples`` inertias between (coloured by inertia), and the dominant poles near the
+    region's boundary (``Re s`` in ``[-3 alpha, 0]``, so a wide spread such as yaw's does not
+    squash them); the decay line ``Re s = -alpha``, the damping sector's rays
     and, when bounded, the disk ``|s| = max_wn``.  Matplotlib's Agg canvas, no pyplot.
 
     Returns
@@ -742,46 +744,57 @@ def plot_robust(gains: dict, path, *, samples: int = SAMPLES):
     if path.suffix.lower() != ".png":
         raise ValueError(f"path: expected a .png file, got {str(path)!r}")
     n = len(gains)
-    fig = Figure(figsize=(4.2 * n, 4.0), dpi=120)
+    # two rows: every pole (its own scale per axis), then the dominant poles near the region's
+    # boundary (Re s in [-3 alpha, 0]), where a wide spread (yaw) would squash them
+    fig = Figure(figsize=(4.4 * n, 7.6), dpi=120, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(1, n, squeeze=False)[0]
-    for ax, (axis, g) in zip(axes, gains.items()):
+    grid = fig.subplots(2, n, squeeze=False)
+    for col, (axis, g) in enumerate(gains.items()):
         sp = g.spec
         inertias = np.geomspace(sp.inertia_min, sp.inertia_max, samples + 2)
         poles = closed_loop_poles(g.K, inertias)
         colour = np.repeat(inertias, 2)
-        sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=colour, s=10, cmap="viridis",
-                        norm=LogNorm(vmin=sp.inertia_min, vmax=max(sp.inertia_max,
-                                                                   sp.inertia_min * 1.001)),
-                        zorder=3)
-        left = min(poles.real.min(), -sp.decay_rate) * 1.15
+        norm = LogNorm(vmin=sp.inertia_min, vmax=max(sp.inertia_max, sp.inertia_min * 1.001))
+        full_left = min(poles.real.min(), -sp.decay_rate) * 1.15
         if sp.max_wn is not None:
-            left = min(left, -sp.max_wn * 1.05)
-        top = max(abs(poles.imag).max(), 1.5 * sp.decay_rate) * 1.3
-        ax.axvline(-sp.decay_rate, color="tab:red", lw=1.2,
-                   label=f"Re s = -{_g(sp.decay_rate)} (ts {_g(sp.ts_s)} s)")
-        theta = math.acos(sp.min_damping)
-        rho = np.array([0.0, abs(left) / math.cos(theta)])
-        for sign in (1, -1):
-            ax.plot(-rho * math.cos(theta), sign * rho * math.sin(theta), color="tab:orange",
-                    lw=1.2, label=(f"damping {sp.min_damping:.3f} (PO {_g(sp.po_pct)} %)"
-                                   if sign > 0 else None))
-        if sp.max_wn is not None:
-            phi = np.linspace(math.pi / 2, 3 * math.pi / 2, 200)
-            ax.plot(sp.max_wn * np.cos(phi), sp.max_wn * np.sin(phi), color="tab:purple",
-                    lw=1.2, label=f"|s| = {_g(sp.max_wn)} rad/s")
-        ax.set_xlim(left, abs(left) * 0.05)
-        ax.set_ylim(-top, top)
-        ax.axhline(0, color="0.6", lw=0.6)
-        ax.axvline(0, color="0.6", lw=0.6)
-        ax.grid(True, alpha=0.3)
-        ax.set_title(f"{axis}: K = [{g.K[0]:.3g}, {g.K[1]:.3g}], "
-                     f"I in [{_g(sp.inertia_min)}, {_g(sp.inertia_max)}]", fontsize=9)
-        ax.set_xlabel("Re s (1/s)")
-        ax.legend(fontsize=7, loc="upper left")
-        fig.colorbar(sc, ax=ax, label="inertia (kg m^2)")
-    axes[0].set_ylabel("Im s (rad/s)")
-    fig.tight_layout()
+            full_left = min(full_left, -sp.max_wn * 1.05)
+        near = poles.real >= -3.0 * sp.decay_rate
+        views = ((full_left, max(abs(poles.imag).max(), 1.5 * sp.decay_rate) * 1.3,
+                  "all poles"),
+                 (-3.0 * sp.decay_rate,
+                  max(abs(poles.imag[near]).max() if near.any() else 0.0,
+                      1.5 * sp.decay_rate) * 1.3,
+                  "near the boundary"))
+        for row, (left, top, what) in enumerate(views):
+            ax = grid[row, col]
+            sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=colour, s=10,
+                            cmap="viridis", norm=norm, zorder=3)
+            ax.axvline(-sp.decay_rate, color="tab:red", lw=1.2,
+                       label=f"Re s = -{_g(sp.decay_rate)} 1/s (ts {_g(sp.ts_s)} s)")
+            theta = math.acos(sp.min_damping)
+            rho = np.array([0.0, 2.0 * max(abs(left), top) / math.cos(theta)])
+            for sign in (1, -1):
+                ax.plot(-rho * math.cos(theta), sign * rho * math.sin(theta),
+                        color="tab:orange", lw=1.2,
+                        label=(f"damping {sp.min_damping:.3f} (PO {_g(sp.po_pct)} %)"
+                               if sign > 0 else None))
+            if sp.max_wn is not None:
+                phi = np.linspace(math.pi / 2, 3 * math.pi / 2, 200)
+                ax.plot(sp.max_wn * np.cos(phi), sp.max_wn * np.sin(phi), color="tab:purple",
+                        lw=1.2, label=f"|s| = {_g(sp.max_wn)} rad/s")
+            ax.set_xlim(left, abs(left) * 0.05)
+            ax.set_ylim(-top, top)
+            ax.axhline(0, color="0.6", lw=0.6)
+            ax.axvline(0, color="0.6", lw=0.6)
+            ax.grid(True, alpha=0.3)
+            ax.set_title(f"{axis}: {what}\nK = [{g.K[0]:.3g}, {g.K[1]:.3g}], "
+                         f"I in [{_g(sp.inertia_min)}, {_g(sp.inertia_max)}] kg m$^2$",
+                         fontsize=9)
+            ax.set_xlabel("Re s (1/s)")
+            ax.set_ylabel("Im s (rad/s)")
+            if row == 0:
+                ax.legend(fontsize=7, loc="upper left")
+            fig.colorbar(sc, ax=ax, label="inertia (kg m$^2$)")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png")
     return path
