@@ -11,12 +11,26 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = ["FIGURE_METRICS", "summary_json", "summary_text", "write_results"]
+__all__ = ["FIGURE_METRICS", "METRIC_LABELS", "summary_json", "summary_text", "write_results"]
 
 #: Metrics drawn in the box plots and printed in the text summary (those present).
 FIGURE_METRICS = ("rms_error_deg", "max_abs_error_deg", "overshoot_pct", "settling_time_s",
                   "max_abs_input_nm", "inertia_rel_error_final",
                   "peak_error_after_disturbance_deg", "recovery_time_s")
+
+#: Title and y label (with its unit) of each box plot (definitions: :mod:`sim.output.evaluate`).
+METRIC_LABELS = {
+    "rms_error_deg": ("RMS tracking error e = y - y_m (tracking window)", "RMS e (deg)"),
+    "max_abs_error_deg": ("largest tracking error |e| over the run", "max |e| (deg)"),
+    "overshoot_pct": ("overshoot on the reference switch", "overshoot (%)"),
+    "settling_time_s": ("2 % settling time after the switch", "settling time (s)"),
+    "max_abs_input_nm": ("largest control torque |u|", "max |u| (N m)"),
+    "inertia_rel_error_final": ("final inertia estimate error (I_hat - I) / I",
+                                "relative error (1)"),
+    "peak_error_after_disturbance_deg": ("peak |e| after the disturbance step",
+                                         "peak |e| (deg)"),
+    "recovery_time_s": ("recovery into the 0.2 deg band after the step", "recovery time (s)"),
+}
 
 
 def summary_json(summary: Mapping) -> str:
@@ -66,7 +80,9 @@ def _boxplots(result):
         vals = [v[np.isfinite(v)] for v in data[k]]
         ax.boxplot(vals, whis=(5, 95))
         ax.set_xticks([1, 2, 3], [f"{a}\n(n={v.size})" for a, v in zip(axes, vals)])
-        ax.set_title(k, fontsize=10)
+        title, ylabel = METRIC_LABELS.get(k, (k, k))
+        ax.set_title(title, fontsize=10)
+        ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
     for ax in grid.ravel()[len(keys):]:
         ax.set_visible(False)
