@@ -154,21 +154,28 @@ def test_to_timeresponse_labels_and_arrays():
     resp = r.to_timeresponse()
     assert isinstance(resp, control.TimeResponseData)
     np.testing.assert_array_equal(resp.time, r.t)
-    assert resp.output_labels == ["pitch", "roll", "yaw", "pitch.y_m", "roll.y_m", "yaw.y_m"]
+    # every label carries its unit (SI, as stored)
+    assert resp.output_labels == ["pitch (rad)", "roll (rad)", "yaw (rad)", "pitch.y_m (rad)",
+                                  "roll.y_m (rad)", "yaw.y_m (rad)"]
     np.testing.assert_array_equal(resp.outputs, np.vstack([r.y.T, r.y_m.T]))
-    assert resp.input_labels == [f"{a}.{k}" for k in ("u", "u_c", "d", "u_cmd") for a in AXES]
+    assert resp.input_labels == [f"{a}.{k} ({unit})" for k, unit in (
+        ("u", "N m"), ("u_c", "rad"), ("d", "N m"), ("u_cmd", "N m")) for a in AXES]
     np.testing.assert_array_equal(resp.inputs, np.vstack([r.u.T, r.u_c.T, r.d.T, r.u_cmd.T]))
     assert resp.state_labels == (
-        ["pitch.angle", "pitch.rate", "roll.angle", "roll.rate", "yaw.angle", "yaw.rate"]
-        + [f"{a}.{k}" for k in ("inertia_hat", "d_hat") for a in AXES])
+        ["pitch.angle (rad)", "pitch.rate (rad/s)", "roll.angle (rad)", "roll.rate (rad/s)",
+         "yaw.angle (rad)", "yaw.rate (rad/s)"]
+        + [f"{a}.{k} ({unit})" for k, unit in (("inertia_hat", "kg m^2"), ("d_hat", "N m"))
+           for a in AXES])
+    assert resp.params["units"]["pitch.rate"] == "rad/s"
+    assert resp.params["units"]["yaw.inertia_hat"] == "kg m^2"
     np.testing.assert_array_equal(resp.states, np.vstack(
         [r.x.T, r.estimates["inertia_hat"].T, r.estimates["d_hat"].T]))
     assert resp.params["pitch.inertia_hat"] == 0.1 and resp.params["yaw.inertia_hat"] == 0.3
     assert resp.params["dt_control"] == 0.04 and resp.sysname == "synthetic"
     # a signal by its label
-    np.testing.assert_array_equal(resp.outputs[resp.output_labels.index("roll.y_m")],
+    np.testing.assert_array_equal(resp.outputs[resp.output_labels.index("roll.y_m (rad)")],
                                   r.y_m[:, 1])
-    np.testing.assert_array_equal(resp.states[resp.state_labels.index("yaw.d_hat")],
+    np.testing.assert_array_equal(resp.states[resp.state_labels.index("yaw.d_hat (N m)")],
                                   r.estimates["d_hat"][:, 2])
     assert resp.ninputs == 12 and resp.noutputs == 6 and resp.nstates == 12
 
@@ -176,7 +183,8 @@ def test_to_timeresponse_labels_and_arrays():
 def test_to_timeresponse_omits_u_cmd_when_it_is_u():
     _, r = _result()
     resp = r.to_timeresponse()
-    assert resp.input_labels == [f"{a}.{k}" for k in ("u", "u_c", "d") for a in AXES]
+    assert resp.input_labels == [f"{a}.{k} ({unit})" for k, unit in (
+        ("u", "N m"), ("u_c", "rad"), ("d", "N m")) for a in AXES]
     # the engine's u_cmd equals u element by element without an actuator: still omitted
     traj = _trajectory()
     traj.u_cmd = traj.u.copy()

@@ -42,6 +42,7 @@ import numpy as np
 
 __all__ = [
     "AXES",
+    "SIGNAL_UNITS",
     "SimResult",
     "result_from_trajectory",
     "distinct_u_cmd",
@@ -57,6 +58,27 @@ __all__ = [
 AXES = ("pitch", "roll", "yaw")
 #: Plant-state labels in Eq. 7 order (``x = [phi, phi_dot, theta, theta_dot, psi, psi_dot]``).
 _STATE_LABELS = tuple(f"{a}.{q}" for a in AXES for q in ("angle", "rate"))
+#: Units of the signals and estimates of :meth:`SimResult.to_timeresponse` (SI, as stored);
+#: an estimate whose unit depends on the controller's parametrization is not listed.
+SIGNAL_UNITS = {
+    "y": "rad", "y_m": "rad", "u": "N m", "u_c": "rad", "d": "N m", "u_cmd": "N m",
+    "angle": "rad", "rate": "rad/s",
+    "inertia_hat": "kg m^2", "d_hat": "N m", "u_mrac": "N m", "u_d": "N m",
+    "b0_hat": "1/(kg m^2)", "eps": "rad",
+    # the STR (Eqs. 20-27): A(q) = q^2 + a1 q + a2, B(q) = b0 q + b1 from N m to rad,
+    # R(q) = q + r1, S and T from rad to N m
+    "a1": "1", "a2": "1", "b0": "rad/(N m)", "b1": "rad/(N m)", "r1": "1",
+    "s0": "N m/rad", "s1": "N m/rad", "t0": "N m/rad", "t1": "N m/rad",
+}
+#: The full-state MRAC law u = theta1 u_c - theta2 x1 - theta3 x2 (Eq. 33; MRAC-DR too).
+_FSF_THETA_UNITS = {"theta1": "N m/rad", "theta2": "N m/rad", "theta3": "N m s/rad"}
+
+
+def _labelled(name: str, unit: str | None) -> str:
+    """``'pitch.u'`` -> ``'pitch.u (N m)'`` (unchanged without a unit)."""
+    return f"{name} ({unit})" if unit else name
+
+
 #: Columns of ``x`` holding the angles ``y = [pitch, roll, yaw]``.
 _ANGLE_COLUMNS = [0, 2, 4]
 
@@ -171,14 +193,17 @@ class SimResult:
         Returns
         -------
         control.TimeResponseData
-            ``time`` = :attr:`t`; ``outputs`` (6, N): ``'pitch', 'roll', 'yaw'`` (:attr:`y`)
-            then ``'pitch.y_m', 'roll.y_m', 'yaw.y_m'``; ``inputs``: ``'<axis>.u'``
-            (:attr:`u`), ``'<axis>.u_c'``, ``'<axis>.d'`` and, when it differs from ``u``,
-            ``'<axis>.u_cmd'`` (``'u_cmd[i]'`` when there are not three commands); ``states``: the plant state ``'pitch.angle', 'pitch.rate',
-            'roll.angle', ...`` (:attr:`x`, Eq. 7 order) then every estimate
-            ``'<axis>.<name>'`` (estimates in :attr:`estimates` order, axes inner).
-            ``params`` holds ``dt_plant``, ``dt_control``, ``params_source`` and the true
-            values as ``'<axis>.<name>'``; ``sysname`` and ``title`` name the scenario.
+            Every label carries its unit: ``time`` = :attr:`t` (s); ``outputs`` (6, N):
+            ``'pitch (rad)', 'roll (rad)', 'yaw (rad)'`` (:attr:`y`) then ``'pitch.y_m
+            (rad)', ...``; ``inputs``: ``'<axis>.u (N m)'`` (:attr:`u`), ``'<axis>.u_c
+            (rad)'``, ``'<axis>.d (N m)'`` and, when it differs from ``u``, ``'<axis>.u_cmd
+            (N m)'`` (``'u_cmd[i]'``, no unit stated, when there are not three commands); ``states``: the plant state ``'pitch.angle (rad)', 'pitch.rate
+            (rad/s)', 'roll.angle (rad)', ...`` (:attr:`x`, Eq. 7 order) then every estimate
+            ``'<axis>.<name> (<unit>)'`` (estimates in :attr:`estimates` order, axes inner;
+            the unit is left out where it depends on the controller's parametrization, see
+            :data:`SIGNAL_UNITS`).  ``params`` holds ``dt_plant``, ``dt_control``,
+            ``params_source``, ``units`` (label without unit -> unit) and the true values as
+            ``'<axis>.<name>'``; ``sysname`` and ``title`` name the scenario.
 
         Notes
         -----
@@ -188,21 +213,35 @@ class SimResult:
         """
         import control  # lazy: only this method needs python-control
 
+        units = dict(SIGNAL_UNITS)
+        if "b0_hat" not in self.estimates:          # output-feedback thetas: other units
+            units.update(_FSF_THETA_UNITS)
+        names: dict[str, str] = {}                  # label without unit -> unit
+
+        def lab(name, kind):
+            unit = units.get(kind)
+            if unit:
+                names[name] = unit
+            return _labelled(name, unit)
+
         outputs = np.vstack([np.asarray(self.y, float).T, np.asarray(self.y_m, float).T])
-        out_labels = list(AXES) + [f"{a}.y_m" for a in AXES]
+        out_labels = [lab(a, "y") for a in AXES] + [lab(f"{a}.y_m", "y_m") for a in AXES]
         blocks = [("u", self.u), ("u_c", self.u_c), ("d", self.d)]
-        in_labels = [f"{a}.{k}" for k, _ in blocks for a in AXES]
+        in_labels = [lab(f"{a}.{k}", k) for k, _ in blocks for a in AXES]
         if distinct_u_cmd(self):
             blocks.append(("u_cmd", self.u_cmd))
-            in_labels += _command_labels(np.shape(self.u_cmd)[1])
+            n_cmd = np.shape(self.u_cmd)[1]
+            # three commands are torques; any other width has no stated unit
+            in_labels += [lab(c, "u_cmd" if n_cmd == len(AXES) else None)
+                          for c in _command_labels(n_cmd)]
         inputs = np.vstack([np.asarray(v, float).T for _, v in blocks])
         states = [np.asarray(self.x, float).T]
-        st_labels = list(_STATE_LABELS)
+        st_labels = [lab(name, name.split(".")[1]) for name in _STATE_LABELS]
         for k, v in self.estimates.items():
             states.append(np.asarray(v, float).T)
-            st_labels += [f"{a}.{k}" for a in AXES]
+            st_labels += [lab(f"{a}.{k}", k) for a in AXES]
         params = {"dt_plant": float(self.dt_plant), "dt_control": float(self.dt_control),
-                  "params_source": str(self.params_source)}
+                  "params_source": str(self.params_source), "units": names}
         for k, v in self.true_values.items():
             params.update({f"{a}.{k}": float(x) for a, x in zip(AXES, v)})
         name = f"{self.scenario} ({self.plant} plant)"
