@@ -1176,8 +1176,10 @@ def plot_identification(ident: Identification, path) -> Path:
     ax2.set_xlabel("time (s)")
     ax2.grid(True, alpha=0.3)
     b, tau = ident.input_gain.value, ident.dead_time_s.value
-    ax1.set_title(f"b = {_g(b, 4)}, a1 = {_g(ident.damping.value, 4)}, "
-                  f"a0 = {_g(ident.stiffness.value, 4)}, tau = {_g(tau, 3)} s")
+    per = _UNIT_TEXT[ident.input_units]
+    ax1.set_title(f"b = {_g(b, 4)} rad/s$^2$ per {per}, a1 = {_g(ident.damping.value, 4)} 1/s, "
+                  f"a0 = {_g(ident.stiffness.value, 4)} 1/s$^2$, tau = {_g(tau, 3)} s",
+                  fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
