@@ -78,25 +78,43 @@ def test_the_scanner_reads_the_convention(tmp_path):
     assert US.normalize("took 0.25 s") == "took 0.25 s"
 
 
-@pytest.mark.parametrize("cmd", LINES, ids=_id)
-def test_command_line_names_real_subcommands_and_options(cmd):
-    parser = _parser(cmd.program)
-    subs = _subparsers(parser)
+def _problems(cmd) -> list[str]:
+    """What is wrong with a documented command line (empty when nothing)."""
+    subs = _subparsers(_parser(cmd.program))
     if not cmd.args or cmd.args[0].startswith("-"):
-        return                                   # `hover-sim --help`
-    assert cmd.args[0] in subs, f"{_id(cmd)}: no subcommand {cmd.args[0]!r}"
+        return []                                # `hover-sim --help`
+    if cmd.args[0] not in subs:
+        return [f"{_id(cmd)}: no subcommand {cmd.args[0]!r}"]
     sub = subs[cmd.args[0]]
     known = {o for a in sub._actions for o in a.option_strings}
+    out = []
     for word in cmd.args[1:]:
         opt = word.strip("[]()").split("=")[0]
-        if opt.startswith("--"):
-            assert opt in known, f"{_id(cmd)}: {cmd.args[0]} has no option {opt}"
-    if cmd.concrete:
+        if opt.startswith("--") and opt not in known:
+            out.append(f"{_id(cmd)}: {cmd.args[0]} has no option {opt}")
+    if cmd.concrete and not out:
         with contextlib.redirect_stderr(io.StringIO()) as err:
             try:
                 sub.parse_args(list(cmd.args[1:]))
             except SystemExit as exc:
-                pytest.fail(f"{_id(cmd)}: does not parse ({exc.code}): {err.getvalue()}")
+                out.append(f"{_id(cmd)}: does not parse ({exc.code}): {err.getvalue()}")
+    return out
+
+
+@pytest.mark.parametrize("cmd", LINES, ids=_id)
+def test_command_line_names_real_subcommands_and_options(cmd):
+    assert _problems(cmd) == []
+
+
+def test_bad_command_lines_are_caught(tmp_path):
+    doc = tmp_path / "bad.md"
+    doc.write_text("    $ .venv/bin/hover-design gains --varient x\n\n"
+                   "    .venv/bin/hover-sim runn X\n\n"
+                   "    $ .venv/bin/hover-sim run\n")
+    found = [p for c in US.command_lines(doc) for p in _problems(c)]
+    assert len(found) == 3
+    assert "no option --varient" in found[0] and "no subcommand 'runn'" in found[1]
+    assert "does not parse" in found[2]
 
 
 @pytest.mark.parametrize("sample", SAMPLES, ids=_id)
