@@ -19,10 +19,21 @@ The convention (docs/docs-convention.md):
 - Commands run as ``python -m design ...`` / ``python -m sim ...`` of this checkout in a
   temporary working directory (a file a command writes goes there), with ``COLUMNS=100``.
 
+- The list of the paper's claims that are not reproduced is generated from a paper run's
+  ``claims.json`` between two comments::
+
+      <!-- begin: not reproduced (hover-sim paper) -->
+      ...
+      <!-- end: not reproduced -->
+
+  ``--claims out/claims.json`` rewrites it (:func:`sim.output.report.not_reproduced_section`
+  without its heading); the slow full paper-run test checks it against the run's verdicts.
+
 Usage::
 
     .venv/bin/python docs/update_samples.py            # rewrite every sample block in place
     .venv/bin/python docs/update_samples.py --check    # exit 1 naming the stale blocks
+    .venv/bin/python docs/update_samples.py --claims out/claims.json   # and the claim list
 
 ``tests/test_docs_commands.py`` imports this file and checks the same blocks.
 """
@@ -40,7 +51,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["ROOT", "FAST_COMMANDS", "CommandLine", "Sample", "doc_files", "command_lines",
-           "samples", "run_command", "normalize", "update", "main"]
+           "samples", "run_command", "normalize", "update", "unreproduced_region",
+           "listed_claims", "update_claims", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -279,6 +291,60 @@ def update(paths=None, *, check: bool = False) -> list[str]:
     return sorted(changed)
 
 
+_BEGIN = re.compile(r"^<!--\s*begin: not reproduced.*-->\s*$")
+_END = re.compile(r"^<!--\s*end: not reproduced\s*-->\s*$")
+
+
+def unreproduced_region(path: Path) -> tuple[int, int] | None:
+    """``(start, end)`` 0-based line indices of the generated claim list in a doc (content
+    ``lines[start:end]``), or None when the doc has none."""
+    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    start = next((i for i, ln in enumerate(lines) if _BEGIN.match(ln.strip())), None)
+    if start is None:
+        return None
+    end = next((i for i in range(start + 1, len(lines)) if _END.match(lines[i].strip())), None)
+    if end is None:
+        raise ValueError(f"{path}:{start + 1}: 'begin: not reproduced' without its 'end'")
+    return start + 1, end
+
+
+def listed_claims(path: Path) -> set[str]:
+    """The claim ids the generated list of a doc names (``- <id> (...)`` items)."""
+    region = unreproduced_region(path)
+    if region is None:
+        return set()
+    lines = Path(path).read_text(encoding="utf-8").splitlines()[region[0]:region[1]]
+    return {m.group(1) for ln in lines if (m := re.match(r"^- (\S+) \(", ln))}
+
+
+def update_claims(claims_json: Path, paths=None) -> list[str]:
+    """Rewrite the generated claim list of every doc from a paper run's ``claims.json``.
+
+    Returns
+    -------
+    list of str
+        The docs rewritten.
+    """
+    import json
+
+    sys.path.insert(0, str(ROOT))
+    from sim.output.report import not_reproduced_section
+
+    claims = json.loads(Path(claims_json).read_text(encoding="utf-8"))["claims"]
+    body = not_reproduced_section(claims).splitlines()[2:]      # without the heading
+    changed = []
+    for path in (doc_files() if paths is None else paths):
+        region = unreproduced_region(path)
+        if region is None:
+            continue
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+        new = lines[:region[0]] + [""] + body + [""] + lines[region[1]:]
+        if new != lines:
+            Path(path).write_text("\n".join(new).rstrip("\n") + "\n", encoding="utf-8")
+            changed.append(str(path))
+    return changed
+
+
 def main(argv=None) -> int:
     """``update_samples.py [--check] [FILE ...]``: exit 0, or 1 with ``--check`` when stale."""
     parser = argparse.ArgumentParser(prog="update_samples.py",
@@ -286,7 +352,12 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true",
                         help="write nothing; exit 1 naming the stale blocks")
     parser.add_argument("files", nargs="*", type=Path, help="default: README.md, docs/*.md")
+    parser.add_argument("--claims", type=Path, metavar="CLAIMS_JSON",
+                        help="also rewrite the 'not reproduced' lists from this claims.json")
     args = parser.parse_args(argv)
+    if args.claims is not None and not args.check:
+        for path in update_claims(args.claims, args.files or None):
+            print(f"updated: {path}: the claims not reproduced")
     changed = update(args.files or None, check=args.check)
     for c in changed:
         print(("stale: " if args.check else "updated: ") + c)

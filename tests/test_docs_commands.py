@@ -140,3 +140,30 @@ def test_update_rewrites_a_stale_block(tmp_path):
     text = doc.read_text()
     assert "old" not in text and "invalid choice 'bogus'" in text and text.endswith("```\nend\n")
     assert US.update([doc], check=True) == []
+
+
+def test_the_claim_list_is_generated_from_claims_json(tmp_path):
+    import json
+
+    claims = [{"id": "V-A.1", "verdict": "reproduced", "figure": "Fig. 4", "paper": "x"},
+              {"id": "V-E.4", "verdict": "partly", "figure": "Fig. 24", "paper": "y"},
+              {"id": "VI.4", "verdict": "not reproduced", "figure": "Fig. 16", "paper": "z",
+               "reason": "E9"}]
+    src = tmp_path / "claims.json"
+    src.write_text(json.dumps({"claims": claims}))
+    doc = tmp_path / "r.md"
+    doc.write_text("# x\n<!-- begin: not reproduced (hover-sim paper) -->\n- V-A.1 (old)\n"
+                   "<!-- end: not reproduced -->\nafter\n")
+    assert US.update_claims(src, [doc]) == [str(doc)]
+    assert US.listed_claims(doc) == {"V-E.4", "VI.4"}
+    text = doc.read_text()
+    assert text.startswith("# x\n<!-- begin") and text.endswith("<!-- end: not reproduced -->\nafter\n")
+    assert US.update_claims(src, [doc]) == []             # idempotent
+
+
+def test_claim_lists_in_the_docs_name_real_claims():
+    from sim.output.report import CLAIMS
+
+    ids = {c.id for c in CLAIMS}
+    for path in DOCS:
+        assert US.listed_claims(path) <= ids, path

@@ -266,6 +266,21 @@ def test_paper_full_run(tmp_path):
     res = run_paper(load_parameters(), out=tmp_path, progress=None)
     assert not res.diverged
     doc, claims = _check_paper_outputs(tmp_path, source="paper.toml")
+    # the docs' generated lists of the claims not reproduced are this run's
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location("update_samples",
+                                                  Path(__file__).parent.parent / "docs"
+                                                  / "update_samples.py")
+    us = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = us
+    spec.loader.exec_module(us)
+    expected = {c["id"] for c in claims if c["verdict"] != "reproduced"}
+    for path in us.doc_files():
+        if us.unreproduced_region(path) is not None:
+            assert us.listed_claims(path) == expected, (
+                f"{path}: run docs/update_samples.py --claims out/claims.json")
     assert all(c["verdict"] != NOT_MEASURABLE for c in claims), \
         [c["id"] for c in claims if c["verdict"] == NOT_MEASURABLE]
     prop = doc["scenarios"]["proportional"]
