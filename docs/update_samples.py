@@ -19,7 +19,8 @@ The convention (docs/docs-convention.md):
 - Commands run as ``python -m design ...`` / ``python -m sim ...`` of this checkout in a
   temporary working directory (a file a command writes goes there), with ``COLUMNS=100``.
 
-- The list of the paper's claims that are not reproduced is generated from a paper run's
+- The list of the paper's claims that are not reproduced (markers at the start of a line)
+  is generated from a paper run's
   ``claims.json`` between two comments::
 
       <!-- begin: not reproduced (hover-sim paper) -->
@@ -299,10 +300,10 @@ def unreproduced_region(path: Path) -> tuple[int, int] | None:
     """``(start, end)`` 0-based line indices of the generated claim list in a doc (content
     ``lines[start:end]``), or None when the doc has none."""
     lines = Path(path).read_text(encoding="utf-8").splitlines()
-    start = next((i for i, ln in enumerate(lines) if _BEGIN.match(ln.strip())), None)
+    start = next((i for i, ln in enumerate(lines) if _BEGIN.match(ln)), None)
     if start is None:
         return None
-    end = next((i for i in range(start + 1, len(lines)) if _END.match(lines[i].strip())), None)
+    end = next((i for i in range(start + 1, len(lines)) if _END.match(lines[i])), None)
     if end is None:
         raise ValueError(f"{path}:{start + 1}: 'begin: not reproduced' without its 'end'")
     return start + 1, end
