@@ -18,10 +18,8 @@ The convention (docs/docs-convention.md):
   ``tune``...) that neither the test nor this script re-runs.
 - Commands run as ``python -m design ...`` / ``python -m sim ...`` of this checkout in a
   temporary working directory (a file a command writes goes there), with ``COLUMNS=100``.
-
-- The list of the paper's claims that are not reproduced (markers at the start of a line)
-  is generated from a paper run's
-  ``claims.json`` between two comments::
+- The list of the paper's claims that are not reproduced is generated from a paper run's
+  ``claims.json`` between two comments, each at the start of a line::
 
       <!-- begin: not reproduced (hover-sim paper) -->
       ...
