@@ -237,7 +237,8 @@ def scenario_figures(result, out_dir: Path, *, name: str | None = None) -> tuple
                         {"color": "tab:purple", "marker": ".", "ms": 3, "lw": 0.8})]]
             paths.append(_plot_lines(path, tt, panels, title=title,
                                      ylabels=[f"{labels[0]} $\\epsilon$ (rad)",
-                                              "$|\\epsilon|$ (rad, log scale)"], logy=[False, True]))
+                                              "$|\\epsilon|$ (rad, log scale)"],
+                                     logy=[False, True]))
         elif kind == "dhat":
             dh = np.asarray(est["d_hat"])[:, cols]
             d = np.asarray(result.d)[:, cols]
