@@ -45,7 +45,8 @@ TOL = 1e-12
 #: The entry of p retuned per variant (a gain): its name in the simulator and its header macro.
 RETUNE = {"proportional": ("pitch.K[0]", "PITCH_K_0"), "istr": ("pitch.forgetting", "PITCH_FORGETTING"),
           "mrac_fsf": ("pitch.Gamma[0]", "PITCH_GAMMA_0"), "mrac_of": ("pitch.gamma2", "PITCH_GAMMA2"),
-          "mrac_dr": ("pitch.gamma_d[0]", "PITCH_GAMMA_D_0"), "lqr": ("roll.K[1]", "ROLL_K_1")}
+          "mrac_dr": ("pitch.gamma_d[0]", "PITCH_GAMMA_D_0"),
+          "mrac_cl": ("pitch.kc", "PITCH_KC"), "lqr": ("roll.K[1]", "ROLL_K_1")}
 
 _HARNESS = """#include "hover_{v}.h"
 void harness_{v}_p_default(double *out) {{
@@ -231,14 +232,14 @@ def test_sizes_names_and_defaults_are_the_controllers(built, variant):
     design = design_for(variant, PARAMS)
     ctrl = build_controller(design)
     assert lib.sizes == {"NZ": ctrl.nz, "NMEAS": ctrl.nm, "NREF": 3, "NU": 3, "NP": ctrl.np,
-                         "NLOG": ctrl.nl, "NRIG": 6}
+                         "NLOG": ctrl.nl, "NRIG": 9}
     assert float(lib.macros[f"{lib.up}_DT"]) == control_period(design)
     # the numbers in the header read back exactly as the design's
     np.testing.assert_array_equal(lib.defaults("p", ctrl.np), design.vector())
     rig = PARAMS.rig
-    np.testing.assert_array_equal(lib.defaults("rig", 6), [rig.v_bias, rig.kf_n_per_v,
+    np.testing.assert_array_equal(lib.defaults("rig", 9), [rig.v_bias, rig.kf_n_per_v,
                                                           rig.kt_nm_per_v, rig.arm_m,
-                                                          rig.v_min, rig.v_max])
+                                                          rig.v_min, rig.v_max, 1.0, 1.0, 1.0])
     # named indices: one per entry, in the simulator's order
     for group, names in (("P", ctrl.parameter_names), ("MEAS", ctrl.measurement_names),
                          ("LOG", ctrl.log_names), ("Z", ctrl.state_names)):
@@ -249,7 +250,12 @@ def test_sizes_names_and_defaults_are_the_controllers(built, variant):
     assert lib.index("P", macro) == ctrl.parameter_names.index(name)
 
 
-@pytest.mark.parametrize("variant", CONTROLLER_NAMES)
+#: Controllers whose replay (10 s stepped one period at a time from Python) takes over ~5 s.
+_SLOW_REPLAY = {"mrac_cl"}
+
+
+@pytest.mark.parametrize("variant", [pytest.param(v, marks=pytest.mark.slow) if v in _SLOW_REPLAY
+                                     else v for v in CONTROLLER_NAMES])
 def test_c_step_reproduces_the_closed_loop_run(built, variant):
     lib = built[1][variant]
     r = closed_loop(variant)
@@ -309,7 +315,7 @@ def test_allocate_is_the_simulators_rig_actuator(built):
     clipped = 0
     taus = np.vstack([rng.normal(0.0, 0.05, (20, 3)), rng.normal(0.0, 2.0, (20, 3))])
     for v, lib in built[1].items():
-        rigv = lib.defaults("rig", 6)
+        rigv = lib.defaults("rig", 9)
         for tau in taus:
             volts = np.zeros(4)
             assert lib.fn("allocate")(_ptr(np.array(tau)), _ptr(rigv), _ptr(volts)) == 0

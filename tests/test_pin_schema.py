@@ -110,6 +110,22 @@ PINNED_RANGES: dict[str, Range | str] = {
     "mrac_dr.cutoff_hz": _positive(1e-3, 5e4),
     "mrac_dr.d0[*]": Range(ge=-1e3, le=1e3),
     "mrac_dr.gamma_d[*][*]": GAIN,
+    "mrac_cl.stack_size": Range(ge=3, le=64, integer=True),
+    "mrac_cl.half_window": Range(ge=1, le=50, integer=True),
+    "mrac_cl.record_period_s": _positive(1e-3, 10.0),
+    "mrac_cl.kc[*]": GAIN,
+    "mrac_cl.novelty": Range(ge=0, le=10),
+    "mrac_cl.phi_floor": Range(ge=0, le=1e6),
+    "mrac_cl.torque_limit[*]": GAIN,
+    "mrac_cl.input_delay_s": Range(ge=0, le=10.0),
+    # saturation protections (derive/saturation.py) and the rig's defaults ([<c>.on_rig])
+    "istr.info_threshold": Range(ge=0, le=1e6),
+    "istr.inertia_min[*]": INERTIA,
+    "istr.inertia_max[*]": INERTIA,
+    "mrac_dr.d_max_nm[*]": Range(ge=0, le=1e3),
+    "mrac_dr.on_rig.gamma_d[*][*]": GAIN,
+    "mrac_of.on_rig.gamma2[*]": GAIN,
+    **{f"{sec}.on_rig.inertia_max[*]": INERTIA for sec in ("mrac_fsf", "mrac_of", "mrac_dr")},
     # robust adaptation (derive/robust_adaptation.py), the same keys in each controller
     # section that declares them (the MRAC sections, read from the registry)
     **{f"{sec}.{key}": rng for sec in _ROBUST_SECTIONS for key, rng in (
@@ -128,6 +144,13 @@ PINNED_RANGES: dict[str, Range | str] = {
     "rig.damping_nms_per_rad[*]": Range(ge=0, le=1e3),
     "rig.counts_per_rev": Range(ge=0, le=2**31, integer=True),
     "rig.rate_filter_hz": _positive(1e-2, 1e5),
+    # the optional per-axis keys of issue 19 (absent from paper.toml: pinned by declaration)
+    "rig.input_gain[*]": _positive(1e-6, 1e4),
+    "rig.stiffness_per_inertia[*]": Range(ge=0, le=1e5),
+    "rig.damping_per_inertia[*]": Range(ge=0, le=1e4),
+    "rig.accel_bias[*]": Range(ge=-1e4, le=1e4),
+    "rig.unit_gain_scale[*]": Range(gt=0.01, le=100.0),
+    "rig.channels.v_operating": Range(ge=-100, le=100),
     "lqr.q[*]": Range(ge=0, le=1e9),
     "lqr.r": _positive(1e-9, 1e9),
     "lqr.design_inertia[*]": INERTIA,
@@ -153,6 +176,10 @@ PINNED_RANGES: dict[str, Range | str] = {
     "scenario.*.noise_std_deg": Range(ge=0, le=90),
     "scenario.*.duration_s": Range(gt=0, le=1e5),
     "scenario.*.figures[*]": Range(ge=0, le=999, integer=True),
+    "scenario.*.design.torque_limit[*]": GAIN,
+    "scenario.*.design.input_delay_s": Range(ge=0, le=10.0),
+    "scenario.*.design.half_window": Range(ge=1, le=50, integer=True),
+    "scenario.*.design.record_period_s": _positive(1e-3, 10.0),
 }
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 from design.designs import mrac_fsf as _fsf
 from design.designs._base import AxisDesign, Design, informational, number, structural
-from design.schema import AXES, GAIN, choice, positive, real, vector
+from design.schema import AXES, GAIN, boolean, choice, positive, real, vector
 from generated import specs as _gspecs
 
 __all__ = ["SECTION", "Params", "MRACDisturbanceDesign", "FORMS", "design", "true_values",
@@ -33,6 +33,9 @@ SECTION = {
     "form": choice(*FORMS),
     "gamma_d": vector(3, vector(2, GAIN)),
     **_fsf.ROBUST_SECTION,
+    "saturation": choice(*_fsf.SATURATION_MODES),
+    "project_gains": boolean,
+    "d_max_nm": vector(3, real(ge=0, le=1e3)),   # N m; 0 = unbounded
 }
 
 
@@ -44,6 +47,9 @@ class Params(_fsf.RobustParams):
     d0: tuple[float, float, float]
     form: str
     gamma_d: tuple[tuple[float, float], ...]
+    saturation: str
+    project_gains: bool
+    d_max_nm: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,11 @@ class MRACDisturbanceDesign(AxisDesign):
         Low-pass cut-off (informational; ``alpha`` is what the law uses).
     alpha : float
         ``exp(-2 pi cutoff_hz dt)``.
+    d_bounds : tuple of 2 floats
+        Projection bounds ``[-d_max, d_max]`` of ``d_hat`` (N m); ``d_max = 0``: unbounded
+        (structural ``d_bounded``).
+    d_bounded : bool
+        Whether ``d_hat`` is projected.
     dt : float
         Control period (s).
     """
@@ -73,6 +84,8 @@ class MRACDisturbanceDesign(AxisDesign):
     d0: float = number()
     cutoff_hz: float = informational()
     alpha: float = number()
+    d_bounds: tuple = number()
+    d_bounded: bool = structural()
     dt: float = structural()
 
 
@@ -84,15 +97,18 @@ def design(params) -> Design:
     axes = tuple(
         MRACDisturbanceDesign(axis=axis, base=_robust_base(params, dr, i), form=dr.form,
                               gamma_d=tuple(dr.gamma_d[i]), d0=dr.d0[i], cutoff_hz=dr.cutoff_hz,
-                              alpha=alpha, dt=dt)
+                              alpha=alpha, d_bounds=(0.0 - dr.d_max_nm[i], dr.d_max_nm[i]),
+                              d_bounded=dr.d_max_nm[i] > 0, dt=dt)
         for i, axis in enumerate(AXES))
     return Design("mrac_dr", axes, params.source)
 
 
 def _robust_base(params, dr, i: int):
-    """Table II's full-state design of axis ``i`` with this section's robust law."""
+    """Table II's full-state design of axis ``i`` with this section's robust law and
+    saturation protection."""
     base = _fsf.axis_design(params, i)
-    return replace(base, **_fsf.robust_fields(dr, i, base.bm0))
+    return replace(base, **_fsf.robust_fields(dr, i, base.bm0),
+                   **_fsf.saturation_fields(dr, i, base.am1, base.am2))
 
 
 def cross_check(section, params, where: str, problems: list) -> None:

@@ -21,6 +21,12 @@ Commands
     dead time (:mod:`sim.studies.robustness`); ``robustness.json`` and ``robustness.png`` per
     controller in DIR (default ``out/robustness/<CONTROLLER>``), ``comparison.png`` for
     ``all``.
+``validate LOG [--config F] [--axis AX ...|all] [--columns ROLE=NAME,...] [--angle-units deg|rad]
+[--horizon S] [--format text|json] [--plot FILE.png]``
+    Replay a unit's logged voltages through the rig of the parameter file and score the
+    predicted angles per axis (R^2, NRMSE fit %, RMS error; with ``--horizon`` the
+    S-second-ahead prediction re-started at every sample): :mod:`sim.studies.validate`
+    (:mod:`sim.studies.unit_logs` reads the log, :mod:`sim.output.validation` prints and plots).
 ``montecarlo SCENARIO --n N [--seed S] [--workers W] [--executor process|dask]
 [--scheduler ADDRESS] [--out DIR] [--duration S] [--plant P] [--format text|json] [--quiet]
 [--no-figures]``
@@ -123,7 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "--out (default out/runs/<SCENARIO>).")
     p.add_argument("scenario", metavar="SCENARIO",
                    help="a scenario id of the parameter set: " + ", ".join(SCENARIO_IDS)
-                        + " (or one of your --config file's [scenario.<id>] tables)")
+                        + " (or one of your --config file's [scenario.<id>] tables, or a "
+                          "registered plant's scenario: 'hover-sim list')")
     add_config(p)
     p.add_argument("--duration", type=_duration, metavar="S",
                    help="simulated time in s (default: simulation.duration_s of the config)")
@@ -186,7 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a controller of the registry, or 'all' (the five laws and the LQR)")
     add_config(p)
     p.add_argument("--gain-scale", metavar="LO:HI:N",
-                   help="input-gain scales of the motors' K_f, K_t (default 0.3:1.5:5)")
+                   help="the unit's input-gain scales ([rig] unit_gain_scale, unknown to the "
+                        "controller side; default 0.3:1.5:5)")
     p.add_argument("--delay", metavar="LO:HI:M",
                    help="dead times in s (default 0:0.12:4)")
     p.add_argument("--duration", type=_duration, metavar="S",
@@ -200,6 +208,34 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stdout: a text grid per controller (default) or the JSON")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNGs")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+    p = sub.add_parser("validate", help="replay a unit's logged voltages through the rig model "
+                                        "of --config and score the predicted angles",
+                       description="Replay a unit's log (CSV: time, encoder angles, the four "
+                                   "motor voltages) through the rig of the parameter file (the "
+                                   "plant of --plant rig: clip, delay, lag, quantization) from "
+                                   "the logged initial state; per axis R^2, the NRMSE fit % "
+                                   "(MATLAB compare) and the RMS error, and with --horizon the "
+                                   "S-second-ahead prediction re-started at every sample.")
+    p.add_argument("log", metavar="LOG", help="the log (CSV with a header row; .gz too)")
+    add_config(p)
+    p.add_argument("--axis", action="append", metavar="AX",
+                   help="pitch, roll, yaw or all (repeatable; default: every axis the log has)")
+    p.add_argument("--columns", metavar="ROLE=NAME,...",
+                   help="the log's column names, roles time, pitch, roll, yaw, front, back, "
+                        "right, left (default: [rig.channels] of --config, else time, pitch, "
+                        "roll, yaw, V_F, V_B, V_R, V_L)")
+    p.add_argument("--angle-units", choices=("deg", "rad"),
+                   help="unit of the angle columns (default: [rig.channels] angle_units, "
+                        "else rad)")
+    p.add_argument("--horizon", type=_duration, metavar="S",
+                   help="also score the S-second-ahead prediction re-started from the logged "
+                        "state at every sample (how an integrating axis such as yaw is judged)")
+    p.add_argument("--format", choices=("text", "json"), default="text",
+                   help="stdout: text (default) or JSON {\"axes\": {axis: {\"r2\", "
+                        "\"fit_pct\", \"rms_deg\", ...}}}")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="draw measured against replayed angle and the residual per axis")
 
     p = sub.add_parser("list", help="list the scenarios",
                        description="List the scenario ids, controllers, plants, descriptions.")
@@ -221,7 +257,12 @@ def _cmd_run(args) -> int:
 
     params = _load(args)
     if args.scenario not in params.scenario_names:
-        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, params.scenario_names)}"])
+        from design.registry import plant_scenarios
+
+        if args.scenario in plant_scenarios():
+            return _run_plant_scenario(args)
+        known = (*params.scenario_names, *plant_scenarios())
+        raise ConfigError([f"SCENARIO: {unknown_name('scenario', args.scenario, known)}"])
     out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
     with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
         outcome, _ = run_one(args.scenario, params, out=stage, duration=args.duration,
@@ -243,6 +284,29 @@ def _cmd_run(args) -> int:
     if not outcome.verdict.stable:
         print(f"hover-sim: {args.scenario}: not stable: {outcome.verdict.text[4:]}",
               file=sys.stderr)
+    return 0
+
+
+def _run_plant_scenario(args) -> int:
+    """``hover-sim run`` of a user-defined plant's scenario (:mod:`sim.studies.plant_scenarios`):
+    metrics JSON on stdout, ``metrics.json``, ``trajectory.npz`` and a figure in ``--out``."""
+    from design.parameters import ConfigError
+    from sim.output.staging import check_out_dir, staged_output
+    from sim.studies.paper import RESULT_FILES
+    from sim.studies.plant_scenarios import metrics_json, run_plant_scenario, write_plant_run
+
+    if args.plant is not None:
+        raise ConfigError([f"--plant: scenario {args.scenario} runs on its own plant (a "
+                           "user-defined plant's scenario); leave --plant out"])
+    out = check_out_dir(Path(args.out) if args.out else Path("out") / "runs" / args.scenario)
+    with staged_output(out, what=f"run {args.scenario}", stale=RESULT_FILES) as stage:
+        run = run_plant_scenario(args.scenario, duration=args.duration, engine=args.engine)
+        written = write_plant_run(run, stage, figures=not args.no_figures)
+    print("hover-sim: wrote " + ", ".join(str(out / p.name) for p in written), file=sys.stderr)
+    if run.diverged:
+        print(f"hover-sim: {args.scenario}: {run.diverged}", file=sys.stderr)
+        return EXIT_DIVERGED
+    sys.stdout.write(metrics_json(run))
     return 0
 
 
@@ -286,6 +350,14 @@ def _cmd_list(args) -> int:
     for name, rec in params.scenarios:
         tag = " (supplementary)" if rec.supplementary else ""
         print(f"{name:<20} {rec.controller:<13} {rec.plant:<9} {rec.description}{tag}")
+    from design.registry import plant_scenarios
+    from sim.studies.plant_scenarios import plant_scenario
+
+    for name in plant_scenarios():     # the user-defined plants' scenarios (their files)
+        if name in params.scenario_names:
+            continue
+        rec = plant_scenario(name)
+        print(f"{name:<20} {rec.law_name:<13} {rec.plant:<9} {rec.description} (benchmark)")
     return 0
 
 
@@ -295,6 +367,42 @@ def _cmd_montecarlo(args) -> int:
     return command(args)
 
 
+def _cmd_validate(args) -> int:
+    """Read the log in the unit's names and signs, replay it, print the scores, plot."""
+    from design.parameters import ConfigError
+    from design.rig_model import rig_model
+    from design.schema import AXES
+    from sim.output.validation import plot_validation, render_validation
+    from sim.studies.unit_logs import parse_columns, read_log
+    from sim.studies.validate import default_axes, validate
+
+    params = _load(args)
+    asked = list(AXES) if "all" in (args.axis or []) else list(dict.fromkeys(args.axis or []))
+    for a in asked:
+        if a not in AXES:
+            raise ConfigError([f"--axis: expected one of {', '.join(AXES)} or all, got {a!r}"])
+    columns = parse_columns(args.columns)
+    if args.plot and Path(args.plot).is_dir():
+        raise ConfigError([f"--plot: {args.plot} is a directory; expected a .png file name"])
+    log = read_log(args.log, axes=tuple(asked), columns=columns, channels=params.rig.channels,
+                   angle_units=args.angle_units, angle_sign=rig_model(params).angle_sign)
+    axes = tuple(asked) or default_axes(log)
+    if not axes:
+        raise ConfigError([f"{log.source}: no excited axis with an angle column (pitch, roll, "
+                           f"yaw); name the columns with --columns or [rig.channels]"])
+    result = validate(log, params, axes=axes, horizon_s=args.horizon)
+    sys.stdout.write(render_validation(result, fmt=args.format))
+    if args.plot:
+        try:
+            written = plot_validation(result, Path(args.plot))
+        except OSError as exc:
+            raise ConfigError([f"--plot: cannot write {args.plot} ({exc.strerror or exc})"]) \
+                from None
+        print(f"wrote {written}", file=sys.stderr if args.format == "json" else sys.stdout)
+    return 0
+
+
+
 def _cmd_robustness(args) -> int:
     from sim.studies.robustness import command
 
@@ -302,7 +410,8 @@ def _cmd_robustness(args) -> int:
 
 
 _COMMANDS = {"run": _cmd_run, "paper": _cmd_paper, "list": _cmd_list,
-             "montecarlo": _cmd_montecarlo, "robustness": _cmd_robustness}
+             "montecarlo": _cmd_montecarlo, "robustness": _cmd_robustness,
+             "validate": _cmd_validate}
 
 
 def _divergence(exc):

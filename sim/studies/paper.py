@@ -24,8 +24,9 @@ the target and moved into place only when all of them are written, replacing the
 earlier run (figures, trajectories, ``metrics.json``; other files are left alone); a diverged
 scenario's earlier files are removed (an empty folder is removed too).  ``metrics.json``,
 ``claims.json`` and ``report.md`` are written atomically, and those of an earlier run are
-removed when a paper run starts.  :func:`check_out_dir` checks an output folder before any
-simulation starts.
+removed when a paper run starts.  :func:`sim.output.staging.check_out_dir` checks an output
+folder before any simulation starts (creating nothing), and the commands stage the whole folder
+(:func:`sim.output.staging.staged_output`).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from design._cli import raise_if_interrupted
+from sim.output.staging import check_out_dir  # noqa: F401  (re-exported: one rule)
 from design.parameters import ConfigError
 from design.registry import PLANT_KINDS
 from design.suggest import unknown_name
@@ -231,51 +233,6 @@ RESULT_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "fig[0-9][0-
 PAPER_FILES = ("metrics.json", "claims.json", "report.md")
 
 
-def check_out_dir(path) -> Path:
-    """Check (and create) an output folder before anything is simulated.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The folder (created with its parents when missing).
-
-    Returns
-    -------
-    Path
-        ``path``.
-
-    Raises
-    ------
-    design.parameters.ConfigError
-        One line naming the path: it is a file, it is not writable, or it cannot be created.
-    """
-    from design.parameters import ConfigError
-
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ConfigError([f"--out: {out}: exists and is not a directory"])
-    if not out.exists():
-        anc = out.absolute().parent
-        while not anc.exists() and anc != anc.parent:
-            anc = anc.parent
-        if not anc.is_dir():
-            raise ConfigError([f"--out: {out}: cannot be created ({anc} is not a directory)"])
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError([f"--out: {out}: cannot be created "
-                               f"({exc.strerror or exc})"]) from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ConfigError([f"--out: {out}: directory is not writable"])
-    try:  # os.access is not the whole truth (root, read-only mounts, ACLs)
-        probe = Path(tempfile.mkdtemp(prefix=".hover-write-check-", dir=out))
-        probe.rmdir()
-    except OSError as exc:
-        raise ConfigError([f"--out: {out}: directory is not writable "
-                           f"({exc.strerror or exc})"]) from None
-    return out
-
-
 def _result_files(folder: Path):
     if not folder.is_dir():
         return []
@@ -458,6 +415,26 @@ def _divergence_text(exc) -> str:
             f"{exc.value:.6g}{bound}")
 
 
+def _beside_sections(besides: Mapping[str, str], kept: Mapping[str, object], out: Path,
+                     figures: bool) -> tuple[str, ...]:
+    """The report sections of the scenarios run ``beside`` another (both runs finished): for
+    a concurrent-learning run (it logs the stack's ``sigma_min``) beside an inertia-estimating
+    law, :func:`sim.studies.concurrent.report_section` with its figures
+    (``<id>/supp_concurrent_<axis>.png``, drawn after the scenario's own files)."""
+    from sim.studies.concurrent import comparison_from_results, plot_comparison, report_section
+
+    sections = []
+    for name, other in besides.items():
+        a, b = kept.get(other), kept.get(name)
+        if a is None or b is None or "sigma_min" not in b.estimates or \
+                "inertia_hat" not in a.estimates:
+            continue
+        cmp = comparison_from_results(a, b, names=(other, name))
+        paths = plot_comparison(cmp, out / name, prefix="supp_concurrent") if figures else []
+        sections.append(report_section(cmp, names=(other, name), figures=paths, base=out))
+    return tuple(sections)
+
+
 def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = print,
               figures: bool = True, trajectories: bool = True, supplementary: bool = True,
               scenarios: Sequence[str] | None = None, workers: int | None = None,
@@ -525,12 +502,17 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         raise ValueError(f"plant: must be one of {', '.join(map(repr, PLANT_KINDS))}, got "
                          f"{plant!r}")
     jobs = [(n, None, params, plant, figures and params.scenario(n).plot) for n in names]
+    besides = {}     # supplementary id -> the scenario it runs beside (report comparison)
     if supplementary:
         chosen = {params.scenario(n).controller for n in names}
         for n, rec in params.scenarios:
+            beside = plant is None and rec.beside in names
             if rec.supplementary and rec.paper_run and n not in names and (
-                    rec.controller in chosen or (plant is not None and rec.plant == plant)):
+                    rec.controller in chosen or beside
+                    or (plant is not None and rec.plant == plant)):
                 jobs.append((n, None, params, plant, figures and rec.plot))
+                if beside:
+                    besides[n] = rec.beside
     if workers is None:
         workers = min(2, os.cpu_count() or 1)
     render = figures or trajectories
@@ -547,7 +529,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                                    initializer=ignore_interrupts)
     t_start = time.perf_counter()
     width = max(len(j[0]) for j in jobs) if jobs else 0
-    pending, partial = {}, {}
+    pending, partial, kept = {}, {}, {}
+    keep = set(besides) | set(besides.values())
     try:
         for k, (name, base, p, plant, figs_on) in enumerate(jobs, 1):
             raise_if_interrupted()
@@ -563,6 +546,8 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 plant or _scenario_info(base or name).get("plant", ""))
             partial[name] = dict(name=name, plant=kind, metrics=metrics, diverged=div,
                                  failed=fail, sim_seconds=ts, metrics_seconds=tm)
+            if result is not None and name in keep:
+                kept[name] = result
             if result is None:
                 _clear_results(out / name)     # no stale files of an earlier run
             elif pool is not None:
@@ -663,6 +648,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
     extra_sections = ()
     if plant == "rig":
         extra_sections = (rig_section(params, outcomes),)
+    extra_sections += _beside_sections(besides, kept, out, figures)
     report = render_report(metrics=metrics, assessments=assessments, header=header,
                            scenarios=infos, figures={o.name: o.figures for o in outcomes},
                            diverged=diverged, failed=failed, out_dir=out,
