@@ -265,7 +265,7 @@ def _cmd_robust(args) -> int:
 
     if args.plot and not args.plot.lower().endswith(".png"):
         raise ConfigError([f"--plot: expected a .png file, got {args.plot!r}"])
-    _check_folder("--plot", args.plot)       # before the LMIs, not after
+    _check_folder("--plot", args.plot, create=True)       # before the LMIs, not after
     params = _load(args)
     torque = None
     if args.plant == "rig":
@@ -289,15 +289,24 @@ def _cmd_robust(args) -> int:
     return 0
 
 
-def _check_folder(option: str, path) -> None:
-    """One line (exit 2) when the folder of an output file ``path`` does not exist."""
+def _check_folder(option: str, path, *, create: bool = False) -> None:
+    """One line (exit 2) when an output file's folder does not exist (``create``: when it
+    cannot be created: its nearest existing ancestor is not a writable folder)."""
     import os
 
     from design.parameters import ConfigError
 
     folder = os.path.dirname(os.path.abspath(path)) if path else None
-    if folder and not os.path.isdir(folder):
+    if not folder or os.path.isdir(folder):
+        return
+    if not create:
         raise ConfigError([f"{option}: no such directory {folder}"])
+    anc = folder
+    while not os.path.exists(anc) and os.path.dirname(anc) != anc:
+        anc = os.path.dirname(anc)
+    if not os.path.isdir(anc) or not os.access(anc, os.W_OK | os.X_OK):
+        raise ConfigError([f"{option}: {folder} cannot be created ({anc} is not a writable "
+                           f"directory)"])
 
 
 def _cmd_generate(args) -> int:

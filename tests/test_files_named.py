@@ -64,10 +64,11 @@ def test_robust_plot_folder_checked_before_the_lmis(tmp_path, capsys, monkeypatc
         raise AssertionError("the LMIs ran before the --plot folder was checked")
 
     monkeypatch.setattr(design.robust, "robust_gains", never)
-    bad = tmp_path / "missing" / "poles.png"
+    (tmp_path / "file").write_text("x")
+    bad = tmp_path / "file" / "sub" / "poles.png"      # under a file: cannot be created
     assert design_main(["robust", "--plot", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "--plot: no such directory" in err and len(err.strip().splitlines()) == 1
+    assert "--plot:" in err and "cannot be created" in err and len(err.strip().splitlines()) == 1
 
 
 def test_tune_names_snippet_and_plot(tmp_path, capsys):
