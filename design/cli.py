@@ -63,6 +63,7 @@ import argparse
 import sys
 from typing import Callable, Mapping, Sequence
 
+from design._cli import say_wrote
 from design.registry import CONTROLLER_NAMES as VARIANTS
 from design.suggest import Parser
 from design.registry import PLANT_KINDS
@@ -264,6 +265,7 @@ def _cmd_robust(args) -> int:
 
     if args.plot and not args.plot.lower().endswith(".png"):
         raise ConfigError([f"--plot: expected a .png file, got {args.plot!r}"])
+    _check_folder("--plot", args.plot, create=True)       # before the LMIs, not after
     params = _load(args)
     torque = None
     if args.plant == "rig":
@@ -282,8 +284,29 @@ def _cmd_robust(args) -> int:
     if args.plot:
         plot_robust(gains, args.plot)
         if args.format == "text":
-            print(f"\nwrote {args.plot}")
+            print()
+        say_wrote(args.plot, json_stdout=args.format == "json")
     return 0
+
+
+def _check_folder(option: str, path, *, create: bool = False) -> None:
+    """One line (exit 2) when an output file's folder does not exist (``create``: when it
+    cannot be created: its nearest existing ancestor is not a writable folder)."""
+    import os
+
+    from design.parameters import ConfigError
+
+    folder = os.path.dirname(os.path.abspath(path)) if path else None
+    if not folder or os.path.isdir(folder):
+        return
+    if not create:
+        raise ConfigError([f"{option}: no such directory {folder}"])
+    anc = folder
+    while not os.path.exists(anc) and os.path.dirname(anc) != anc:
+        anc = os.path.dirname(anc)
+    if not os.path.isdir(anc) or not os.access(anc, os.W_OK | os.X_OK):
+        raise ConfigError([f"{option}: {folder} cannot be created ({anc} is not a writable "
+                           f"directory)"])
 
 
 def _cmd_generate(args) -> int:
@@ -332,7 +355,6 @@ def _parse_columns(text):
 
 def _cmd_identify(args) -> int:
     import json
-    import os
 
     from design.identify import (identification_json, identify, plot_identification,
                                  read_log, render_identification, render_snippet, write_into)
@@ -341,9 +363,7 @@ def _cmd_identify(args) -> int:
 
     for option, path in (("--plot", args.plot), ("--snippet", args.snippet),
                          ("--into", args.into)):
-        folder = os.path.dirname(os.path.abspath(path)) if path else None
-        if folder and not os.path.isdir(folder):
-            raise ConfigError([f"{option}: no such directory {folder}"])
+        _check_folder(option, path)
     log = read_log(args.log, axis=args.axis,
                    columns=_parse_columns(args.columns) if args.columns is not None else None,
                    input_units=args.input_units, angle_units=args.angle_units or "rad",
@@ -374,10 +394,7 @@ def _cmd_identify(args) -> int:
         line = (f"{what} the {written.axis} numbers in {written.file} ("
                 + ", ".join(f"{k} {v:.6g}" for k, v in written.keys.items()) + ")")
         print(line, file=sys.stderr if args.format == "json" else sys.stdout)
-    if args.format == "text":
-        for path in (args.plot, args.snippet):
-            if path:
-                print(f"wrote {path}")
+    say_wrote(args.plot, args.snippet, json_stdout=args.format == "json")
     return 0
 
 

@@ -47,6 +47,7 @@ from design.parameters import ConfigError
 from design.registry import PLANT_KINDS
 from design.suggest import unknown_name
 from sim.output.evaluate import METRIC_NAMES
+from sim.output.progress import progress_line
 from sim.output.report import (SUPPLEMENTARY_SCENARIOS, Assessment, assess_all, render_report,
                                rig_section)
 from sim.output.results import metrics_to_json
@@ -63,6 +64,7 @@ __all__ = [
     "metrics_to_json",
     "variant_parameters",
     "check_out_dir",
+    "written_figures",
 ]
 
 
@@ -226,7 +228,7 @@ def _scenario_info(name: str) -> dict:
 #: The files a scenario run writes into its folder (glob patterns); only these are ever
 #: replaced or removed there.
 RESULT_FILES = ("trajectory.npz", "trajectory.csv", "metrics.json", "fig[0-9][0-9]_*.png",
-                "supp_*.png")
+                "supp_*.png", "rig_voltages.png")
 #: The files of a paper run at the top of its folder.
 PAPER_FILES = ("metrics.json", "claims.json", "report.md")
 
@@ -235,6 +237,26 @@ def _result_files(folder: Path):
     if not folder.is_dir():
         return []
     return sorted({p for pat in RESULT_FILES for p in folder.glob(pat) if p.is_file()})
+
+
+def written_figures(folder) -> tuple[Path, ...]:
+    """The PNG figures that exist in a scenario folder after its files were written (sorted).
+
+    The report lists these, not the catalogue: a figure that was not written is never linked.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+
+    Returns
+    -------
+    tuple of Path
+        ``folder/<name>.png`` files, by name; empty when the folder does not exist.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return ()
+    return tuple(sorted(p for p in folder.glob("*.png") if p.is_file()))
 
 
 def _clear_results(folder: Path, keep=()) -> None:
@@ -506,6 +528,7 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method),
                                    initializer=ignore_interrupts)
     t_start = time.perf_counter()
+    width = max(len(j[0]) for j in jobs) if jobs else 0
     pending, partial, kept = {}, {}, {}
     keep = set(besides) | set(besides.values())
     try:
@@ -534,17 +557,19 @@ def run_paper(params, *, out: Path, progress: Callable[[str], None] | None = pri
                 pending[name] = _render(name, result, out / name, figs_on, trajectories,
                                         full_rate, csv)
             status = (f"failed: {fail}" if fail else div if div
-                      else f"sim {ts:5.2f} s, metrics {tm:4.2f} s")
-            say(f"[{k}/{len(jobs)}] {name:<16} {kind:<9} {status}  "
-                f"(elapsed {time.perf_counter() - t_start:5.1f} s)")
+                      else f"sim {ts:5.2f} s  metrics {tm:4.2f} s")
+            say(progress_line(k, len(jobs), elapsed=time.perf_counter() - t_start,
+                              label=name, label_width=width,
+                              detail=f"{kind:<9}  {status}", unit="scenarios"))
         t_sims = time.perf_counter()
         outcomes = []
         for name, info in partial.items():
             job = pending.get(name)
             if job is not None:
-                figs, trajs, tf, tt = job.result() if pool is not None else job
-                info.update(figures=figs, trajectories=trajs, figure_seconds=tf,
-                            trajectory_seconds=tt)
+                _figs, trajs, tf, tt = job.result() if pool is not None else job
+                # the figures are the files that exist, not the ones the catalogue names
+                info.update(figures=written_figures(out / name), trajectories=trajs,
+                            figure_seconds=tf, trajectory_seconds=tt)
             outcomes.append(ScenarioOutcome(**info))
     except BaseException:     # an interrupt: stop the workers now, not after their queue
         if pool is not None:
