@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 #: Link targets other branches are writing (the coordinator empties this when they are merged).
-PENDING = {"docs/docs-convention.md"}
+PENDING: set = set()
 
 _LINK = re.compile(r"\]\(([^)\s]+)\)")
 _PYM = re.compile(r"python3?\s+-m\s+([A-Za-z_][\w.]*)")

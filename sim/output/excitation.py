@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["PE_LEVEL_REL", "EXCITATION_KEYS", "windowed_information", "excitation_metrics",
+__all__ = ["PE_LEVEL_REL", "MAX_WINDOWS", "EXCITATION_KEYS", "windowed_information", "excitation_metrics",
            "regressor_names"]
 
 #: PE level relative to the whole run's largest eigenvalue of the information matrix.
@@ -40,8 +40,9 @@ def regressor_names(estimates) -> tuple[str, ...]:
     return tuple(sorted(names, key=lambda k: int(k[9:])))
 
 
-def windowed_information(t, phi, window_s: float):
-    """``lambda_min`` and ``lambda_max`` of ``R(t)`` at every sample with a full window.
+def windowed_information(t, phi, window_s: float, *, stride: int = 1):
+    """``lambda_min`` and ``lambda_max`` of ``R(t)`` at every ``stride``-th sample with a full
+    window (the last one always included).
 
     Parameters
     ----------
@@ -52,6 +53,9 @@ def windowed_information(t, phi, window_s: float):
         Regressor samples.
     window_s : float
         Window length ``T`` (s), > 0.
+    stride : int, keyword-only
+        Evaluate every ``stride``-th window end (default every sample); the integral itself
+        always uses every sample.
 
     Returns
     -------
@@ -80,9 +84,14 @@ def windowed_information(t, phi, window_s: float):
     start = np.searchsorted(t, t - window_s * (1 - 1e-12), side="left")
     full = t - t[0] >= window_s * (1 - 1e-9)
     ends = np.nonzero(full)[0]
-    R = (C[ends] - C[start[ends]]) / window_s
     if ends.size == 0:
         return t[:0], np.zeros(0), np.zeros(0)
+    if int(stride) > 1:
+        last = ends[-1]
+        ends = ends[::int(stride)]
+        if ends[-1] != last:
+            ends = np.append(ends, last)
+    R = (C[ends] - C[start[ends]]) / window_s
     lam = np.linalg.eigvalsh(R)
     return t[ends], lam[:, 0], lam[:, -1]
 
@@ -98,8 +107,14 @@ def _longest_run(flags: np.ndarray):
     return int(starts[k]), int(stops[k])
 
 
-def excitation_metrics(t, phi, *, window_s: float,
-                       level_rel: float = PE_LEVEL_REL) -> dict[str, float]:
+#: Window ends evaluated per run by :func:`excitation_metrics` (a stride over the samples: the
+#: eigenvalues of 120 000 windows of a 60 s run at 2 kHz cost 0.2 s; 2 000 resolve the PE
+#: interval to 1/2000 of the run).
+MAX_WINDOWS = 2000
+
+
+def excitation_metrics(t, phi, *, window_s: float, level_rel: float = PE_LEVEL_REL,
+                       max_windows: int | None = MAX_WINDOWS) -> dict[str, float]:
     """Excitation of a regressor over a run (keys :data:`EXCITATION_KEYS`).
 
     Parameters
@@ -108,6 +123,9 @@ def excitation_metrics(t, phi, *, window_s: float,
         As :func:`windowed_information`.
     level_rel : float
         PE level relative to ``lambda_max(R_run)``.
+    max_windows : int or None, keyword-only
+        At most about this many window ends are evaluated (every ``ceil(M / max_windows)``-th
+        of the ``M`` full windows, the last always); None evaluates every sample.
 
     Returns
     -------
@@ -127,11 +145,15 @@ def excitation_metrics(t, phi, *, window_s: float,
     phi = np.asarray(phi, dtype=float)
     if phi.ndim == 1:
         phi = phi[:, None]
-    t_end, lo, _ = windowed_information(t, phi, window_s)
+    n_full = int(np.count_nonzero(t - t[0] >= window_s * (1 - 1e-9)))
+    stride = 1 if max_windows is None else max(1, -(-n_full // int(max_windows)))
+    t_end, lo, _ = windowed_information(t, phi, window_s, stride=stride)
     if t_end.size == 0:
         return out
     span = t[-1] - t[0]
-    _, run_lo, run_hi = windowed_information(t, phi, span)
+    dt = np.diff(t)
+    lam_run = np.linalg.eigvalsh((phi[:-1].T * dt) @ phi[:-1] / span)
+    run_lo, run_hi = lam_run[:1], lam_run[-1:]
     alpha = level_rel * float(run_hi[-1])
     ok = lo >= alpha
     out.update(excitation_min_eig=float(lo.min()), excitation_max_eig=float(lo.max()),
