@@ -40,7 +40,32 @@ def regressor_names(estimates) -> tuple[str, ...]:
     return tuple(sorted(names, key=lambda k: int(k[9:])))
 
 
-def windowed_information(t, phi, window_s: float, *, stride: int = 1):
+def _cumulative(t, phi):
+    """Cumulative sums (N, m) of the ``m = n (n + 1) / 2`` distinct products ``phi_i phi_j dt``
+    (left Riemann sum, a zero first row) and the index pairs ``(iu, ju)``."""
+    iu, ju = np.triu_indices(phi.shape[1])
+    prod = phi[:-1, iu] * phi[:-1, ju] * np.diff(t)[:, None]
+    C = np.empty((t.size, iu.size))
+    C[0] = 0.0
+    np.cumsum(prod, axis=0, out=C[1:])
+    return C, iu, ju
+
+
+def _window_sums(t, cum, ends, window_s):
+    """``R`` (len(ends), n, n) over ``[t_end - T, t_end]`` at the indices ``ends`` from
+    :func:`_cumulative`'s sums, differenced ``T`` apart; a window starts at the first sample
+    with ``t >= t_end - T``."""
+    C, iu, ju = cum
+    n = int(ju.max()) + 1
+    start = np.searchsorted(t, t[ends] - window_s * (1 - 1e-12), side="left")
+    V = (C[ends] - C[start]) / window_s
+    R = np.empty((ends.size, n, n))
+    R[:, iu, ju] = V
+    R[:, ju, iu] = V
+    return R
+
+
+def windowed_information(t, phi, window_s: float, *, stride: int = 1, _cum=None):
     """``lambda_min`` and ``lambda_max`` of ``R(t)`` at every ``stride``-th sample with a full
     window (the last one always included).
 
@@ -77,11 +102,6 @@ def windowed_information(t, phi, window_s: float, *, stride: int = 1):
         raise ValueError(f"phi: expected shape ({t.size}, n) matching t, got {phi.shape}")
     if not (isinstance(window_s, (int, float)) and window_s > 0 and math.isfinite(window_s)):
         raise ValueError(f"window_s: must be a finite number > 0, got {window_s!r}")
-    dt = np.diff(t)
-    outer = phi[:-1, :, None] * phi[:-1, None, :] * dt[:, None, None]
-    C = np.concatenate([np.zeros((1,) + outer.shape[1:]), np.cumsum(outer, axis=0)])
-    # window start index for each end index: the first sample with t >= t_end - T
-    start = np.searchsorted(t, t - window_s * (1 - 1e-12), side="left")
     full = t - t[0] >= window_s * (1 - 1e-9)
     ends = np.nonzero(full)[0]
     if ends.size == 0:
@@ -91,7 +111,7 @@ def windowed_information(t, phi, window_s: float, *, stride: int = 1):
         ends = ends[::int(stride)]
         if ends[-1] != last:
             ends = np.append(ends, last)
-    R = (C[ends] - C[start[ends]]) / window_s
+    R = _window_sums(t, _cumulative(t, phi) if _cum is None else _cum, ends, window_s)
     lam = np.linalg.eigvalsh(R)
     return t[ends], lam[:, 0], lam[:, -1]
 
@@ -147,12 +167,12 @@ def excitation_metrics(t, phi, *, window_s: float, level_rel: float = PE_LEVEL_R
         phi = phi[:, None]
     n_full = int(np.count_nonzero(t - t[0] >= window_s * (1 - 1e-9)))
     stride = 1 if max_windows is None else max(1, -(-n_full // int(max_windows)))
-    t_end, lo, _ = windowed_information(t, phi, window_s, stride=stride)
+    cum = _cumulative(t, phi) if t.size >= 2 else None
+    t_end, lo, _ = windowed_information(t, phi, window_s, stride=stride, _cum=cum)
     if t_end.size == 0:
         return out
     span = t[-1] - t[0]
-    dt = np.diff(t)
-    lam_run = np.linalg.eigvalsh((phi[:-1].T * dt) @ phi[:-1] / span)
+    lam_run = np.linalg.eigvalsh(_window_sums(t, cum, np.array([t.size - 1]), span))[0]
     run_lo, run_hi = lam_run[:1], lam_run[-1:]
     alpha = level_rel * float(run_hi[-1])
     ok = lo >= alpha
