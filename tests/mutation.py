@@ -132,7 +132,7 @@ def prepare(path: str, tests: list[str], work: Path, timeout_multiplier: float) 
         f"source_paths ={_cfg_list(PACKAGES)}\n"
         f"only_mutate ={_cfg_list([path])}\n"
         f"pytest_add_cli_args_test_selection ={_cfg_list(tests)}\n"
-        f"pytest_add_cli_args ={_cfg_list(['-m', 'not slow', '-p', 'no:cacheprovider', '-x'])}\n"
+        f"pytest_add_cli_args ={_cfg_list(['-m', 'not slow', '-p', 'no:cacheprovider', '-n', '0', '-x'])}\n"
         f"timeout_multiplier = {timeout_multiplier}\n"
         "timeout_constant = 5.0\n")
 
