@@ -103,3 +103,33 @@ def test_reference_period_spans_four_control_periods_of_the_longest():
                and line.endswith(f"= {_fmt(4 * h)} s), got {_fmt(short)}") for line in got), got
     assert not any(line.startswith("reference.period_s")
                    for line in _problems({"reference": {"period_s": 4 * h}}))
+
+
+def test_the_longest_period_is_named_in_the_reference_message():
+    # a scenario's design override of h_s makes it the longest period: its key path is named
+    got = _problems({"scenario": {"istr_linear": {"design": {"h_s": 2.0}}},
+                     "reference": {"period_s": 7.0}})
+    assert got == ["reference.period_s: must be >= 4 control periods (4 x "
+                   "scenario.istr_linear.design.h_s = 8 s), got 7"], got
+    # the section's own h_s when no scenario overrides it
+    h = P.istr.h_s
+    got = _problems({"reference": {"period_s": 3.9 * h}})
+    assert got == [f"reference.period_s: must be >= 4 control periods (4 x istr.h_s = "
+                   f"{_fmt(4 * h)} s), got {_fmt(3.9 * h)}"], got
+
+
+def test_montecarlo_ranges_and_the_sections_own_checks():
+    got = _problems({"montecarlo": {"noise_std_deg": [0.2, 0.1]}})
+    assert got == ["montecarlo.noise_std_deg: a range [low, high] whose low end does not exceed "
+                   "its high end, got [0.2, 0.1]"], got
+    assert _problems({"montecarlo": {"noise_std_deg": [0.1, 0.1]}}) == []
+    got = _problems({"mrac_fsf": {"inertia_min": [0.3, 0.01, 0.01],
+                                  "inertia_max": [0.3, 0.3, 1.0]}})
+    # the section itself first, then the tables built on it (its on_rig table keeps the bound)
+    assert got[0] == ("mrac_fsf.inertia_min[0]: must be < mrac_fsf.inertia_max[0] = 0.3 "
+                      "(pitch), got 0.3"), got
+    assert ("mrac_fsf.on_rig.inertia_min[0]: must be < mrac_fsf.on_rig.inertia_max[0] = 0.3 "
+            "(pitch), got 0.3") in got
+    got = _problems({"mrac_dr": {"cutoff_hz": NYQ}})
+    assert got == [f"mrac_dr.cutoff_hz: must be below the Nyquist frequency simulation.rate_hz "
+                   f"/ 2 = {_fmt(NYQ)} Hz, got {_fmt(NYQ)}"], got
