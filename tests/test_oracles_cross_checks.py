@@ -133,3 +133,12 @@ def test_montecarlo_ranges_and_the_sections_own_checks():
     got = _problems({"mrac_dr": {"cutoff_hz": NYQ}})
     assert got == [f"mrac_dr.cutoff_hz: must be below the Nyquist frequency simulation.rate_hz "
                    f"/ 2 = {_fmt(NYQ)} Hz, got {_fmt(NYQ)}"], got
+
+
+def test_the_longest_period_wins_over_a_later_shorter_override():
+    # istr_linear's override shortens its period; istr_nonlinear keeps istr.h_s, the longest
+    h = P.istr.h_s
+    got = _problems({"scenario": {"istr_linear": {"design": {"h_s": h / 2}}},
+                     "reference": {"period_s": 3.9 * h}})
+    assert got == [f"reference.period_s: must be >= 4 control periods (4 x istr.h_s = "
+                   f"{_fmt(4 * h)} s), got {_fmt(3.9 * h)}"], got
