@@ -36,7 +36,7 @@ from design.schema import AXES
 
 __all__ = ["INPUT_UNITS", "ANGLE_UNITS", "COUNTS_PER_REV", "MIN_SAMPLES", "MAX_SAMPLES",
            "SAMPLING_TOLERANCE", "ROLES", "MOTOR_ROLES", "Log", "read_log", "axis_input",
-           "check_signals", "vector", "check_time"]
+           "check_signals", "vector", "check_time", "open_text"]
 
 #: Input units: the input is never converted, ``input_gain`` is per this unit.
 INPUT_UNITS = ("V", "Nm")
@@ -179,7 +179,7 @@ def _parse_float(text):
         return None
 
 
-def _open_text(p: Path):
+def open_text(p: Path):
     """The CSV text of ``p`` (``.gz``: through gzip, as NumPy's reader opens it too)."""
     if p.suffix.lower() == ".gz":
         import gzip
@@ -190,7 +190,7 @@ def _open_text(p: Path):
 
 def _read_csv(p: Path, names: Mapping[str, str], roles):
     try:
-        with _open_text(p) as fh:
+        with open_text(p) as fh:
             reader = csv.reader(fh)
             header = next(reader, None)
             if header is None:
@@ -221,7 +221,7 @@ def _read_csv(p: Path, names: Mapping[str, str], roles):
 def _read_rows(p: Path, names, roles, index) -> np.ndarray:
     """The slow path, for its error message: the first cell that is not a number."""
     out = []
-    with _open_text(p) as fh:
+    with open_text(p) as fh:
         reader = csv.reader(fh)
         next(reader, None)
         for row_no, row in enumerate(reader, start=2):
@@ -239,13 +239,6 @@ def _read_rows(p: Path, names, roles, index) -> np.ndarray:
             if len(out) > MAX_SAMPLES:
                 break
     return np.asarray(out, dtype=float).reshape(-1, len(roles))
-
-
-def _parse_float(text):
-    try:
-        return float(text)
-    except ValueError:
-        return None
 
 
 def _read_npz(p: Path, names: Mapping[str, str], axis: str, roles):

@@ -36,8 +36,9 @@ _MOTORS = ("front", "back", "right", "left")
 MIN_SAMPLES = 50
 #: Most rows read (a longer log: one line, exit 2).
 MAX_ROWS = 2_000_000
-#: Relative deviation of a sampling interval from the median accepted as uniform.
-SAMPLING_TOLERANCE = 0.01
+#: Relative deviation of a sampling interval from the median accepted as uniform (the same
+#: rule as identification's).
+from design.identify.logs import SAMPLING_TOLERANCE  # noqa: E402
 
 def _fail(msg: str):
     return ConfigError([msg])
@@ -95,13 +96,10 @@ def _resolve_columns(columns, channels) -> dict:
 
 def _read_columns(p: Path, wanted: dict, optional: dict):
     """The columns ``wanted`` (role -> name; required) and ``optional`` (read when present)."""
-    try:
-        if p.suffix.lower() == ".gz":
-            import gzip
+    from design.identify.logs import open_text
 
-            fh = gzip.open(p, "rt", newline="", encoding="utf-8-sig")
-        else:
-            fh = p.open(newline="", encoding="utf-8-sig")
+    try:
+        fh = open_text(p)
     except OSError as exc:
         raise _fail(f"{p}: cannot read ({exc.strerror or exc})") from None
     with fh:
