@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from design.identify.logs import SAMPLING_TOLERANCE  # the rule of identification too
 from design.parameters import ConfigError
 from design.schema import AXES
 
@@ -36,9 +37,6 @@ _MOTORS = ("front", "back", "right", "left")
 MIN_SAMPLES = 50
 #: Most rows read (a longer log: one line, exit 2).
 MAX_ROWS = 2_000_000
-#: Relative deviation of a sampling interval from the median accepted as uniform (the same
-#: rule as identification's).
-from design.identify.logs import SAMPLING_TOLERANCE  # noqa: E402
 
 def _fail(msg: str):
     return ConfigError([msg])
